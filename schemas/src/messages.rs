@@ -155,9 +155,14 @@ pub struct Diagnostics {
     pub kinetic_z: f64,
     /// Σ I |ω|²/2 at the end of the period.
     pub kinetic_rot: f64,
-    /// T_xy = m⟨|v_xy − v̄_xy|²⟩/2, period average of per-step values sampled at frames.
+    /// Σ m g z (z from the bottom plate's rest position) at the end of the period.
+    pub potential_gravity: f64,
+    /// Σ k δ²/2 over pair and wall contacts at the end of the period.
+    pub potential_elastic: f64,
+    /// T_xy = m⟨|v_xy − v̄_xy|²⟩/2 at the end of the period.
     pub temperature_xy: f64,
-    /// T_z = m⟨(v_z − v̄_z)²⟩, v̄_z the layer's centre-of-mass vertical velocity.
+    /// T_z = m⟨(v_z − v̄_z)²⟩ at the end of the period, v̄_z the layer's centre-of-mass
+    /// vertical velocity.
     pub temperature_z: f64,
     /// Particle–particle contacts per particle (each contact counted once), end of period.
     pub contacts_per_particle: f64,
