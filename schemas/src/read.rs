@@ -1,0 +1,848 @@
+//! [`ArchiveReader`]: streams the messages, metadata and summary out of an archive.
+//!
+//! Every pass reads the file from the start through `mcap`'s sans-io
+//! [`LinearReader`], pulling at most [`READ_BLOCK`] bytes at a time, so memory is
+//! bounded by the largest chunk, not by the length of the file. Each chunk's CRC is
+//! checked before any of its messages is handed out, so a damaged chunk yields no
+//! garbage. A file whose writer was killed ends in the middle of a record: the reader
+//! yields every message of the complete chunks and then exactly one
+//! [`ReadError::Truncated`]. No input makes the reader panic: the sans-io parser is
+//! additionally fenced with `catch_unwind`, because it subtracts lengths taken from
+//! the file.
+
+use std::collections::{BTreeMap, HashMap};
+use std::fs::File;
+use std::io::{BufReader, ErrorKind, Read, Seek};
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::{Path, PathBuf};
+
+use mcap::McapError;
+use mcap::records::{Record, op};
+use mcap::sans_io::{
+    LinearReadEvent, LinearReader, LinearReaderOptions, SummaryReadEvent, SummaryReader,
+    SummaryReaderOptions,
+};
+
+use crate::any_message::{Message, ShapeError};
+use crate::codec::{CodecError, MESSAGE_ENCODING, SCHEMA_ENCODING};
+use crate::layout::{SchemaKind, SchemaNameError};
+use crate::messages::{ATTACHMENT_SCENE, METADATA_RUN, RunMetadata};
+use crate::metadata::{MetadataError, PROFILE};
+
+/// Largest read handed to the parser at once; a corrupt length field therefore makes
+/// the reader buffer what the file really holds, not what the field claims.
+pub const READ_BLOCK: usize = 1 << 20;
+
+/// Options of an [`ArchiveReader`].
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ReadOptions {
+    max_record_bytes: usize,
+}
+
+impl ReadOptions {
+    /// Default bound on one record or (uncompressed) chunk: 1 GiB.
+    pub const DEFAULT_MAX_RECORD_BYTES: usize = 1 << 30;
+
+    pub fn new() -> Self {
+        ReadOptions {
+            max_record_bytes: Self::DEFAULT_MAX_RECORD_BYTES,
+        }
+    }
+
+    /// Refuses (as corrupt) any record or uncompressed chunk longer than `bytes`. This
+    /// bounds the memory a damaged length field can make the reader allocate.
+    pub fn max_record_bytes(mut self, bytes: usize) -> Self {
+        self.max_record_bytes = bytes;
+        self
+    }
+
+    pub fn get_max_record_bytes(&self) -> usize {
+        self.max_record_bytes
+    }
+}
+
+impl Default for ReadOptions {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// Why reading an archive failed. Every variant names the file.
+#[derive(Debug, thiserror::Error)]
+pub enum ReadError {
+    #[error("cannot open archive {}: {source}", path.display())]
+    Open {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("cannot read archive {} at byte {offset}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        offset: u64,
+        source: std::io::Error,
+    },
+    #[error(
+        "{} is not a vlayer archive: it does not start with the MCAP magic bytes \
+         89 4D 43 41 50 30 0D 0A (it starts with {found})",
+        path.display()
+    )]
+    NotMcap { path: PathBuf, found: String },
+    #[error(
+        "{} is an MCAP file but not a vlayer archive: its header profile is `{found}`, \
+         not `{PROFILE}`",
+        path.display()
+    )]
+    ForeignProfile { path: PathBuf, found: String },
+    #[error(
+        "{} ends in the middle of a record after {offset} bytes: the file is truncated \
+         (was its writer killed?); the {complete_messages} messages before that point \
+         were read",
+        path.display()
+    )]
+    Truncated {
+        path: PathBuf,
+        offset: u64,
+        complete_messages: u64,
+    },
+    #[error("{} is corrupt (found after reading {offset} bytes): {source}", path.display())]
+    Corrupt {
+        path: PathBuf,
+        offset: u64,
+        source: McapError,
+    },
+    #[error("{}: {source}", path.display())]
+    Schema {
+        path: PathBuf,
+        source: SchemaNameError,
+    },
+    #[error("{}: {what} `{name}` has encoding `{found}`, expected `{expected}`", path.display())]
+    Encoding {
+        path: PathBuf,
+        what: &'static str,
+        name: String,
+        expected: &'static str,
+        found: String,
+    },
+    #[error("{}: channel `{channel}` has no schema", path.display())]
+    ChannelWithoutSchema { path: PathBuf, channel: String },
+    #[error(
+        "{}: channel `{channel}` carries {schema} messages, which belong on `{}`",
+        path.display(),
+        schema.channel()
+    )]
+    WrongChannel {
+        path: PathBuf,
+        channel: String,
+        schema: SchemaKind,
+    },
+    #[error(
+        "{}: cannot decode message {sequence} of channel `{channel}` ({schema}, \
+         log time {log_time} ns): {source}",
+        path.display()
+    )]
+    Decode {
+        path: PathBuf,
+        channel: String,
+        schema: SchemaKind,
+        sequence: u32,
+        log_time: u64,
+        source: CodecError,
+    },
+    #[error(
+        "{}: message {sequence} of channel `{channel}` ({schema}) is malformed: {source}",
+        path.display()
+    )]
+    Shape {
+        path: PathBuf,
+        channel: String,
+        schema: SchemaKind,
+        sequence: u32,
+        source: ShapeError,
+    },
+    #[error("{} has no `{METADATA_RUN}` metadata record", path.display())]
+    MissingMetadata { path: PathBuf },
+    #[error("{}: {source}", path.display())]
+    Metadata {
+        path: PathBuf,
+        source: MetadataError,
+    },
+    #[error("{}: the `{ATTACHMENT_SCENE}` attachment is not UTF-8 text", path.display())]
+    SceneNotText { path: PathBuf },
+}
+
+/// An archive on disk. Each method makes its own pass over the file.
+#[derive(Debug, Clone)]
+pub struct ArchiveReader {
+    path: PathBuf,
+    len: u64,
+    options: ReadOptions,
+}
+
+impl ArchiveReader {
+    /// Opens an archive, refusing files that do not start with the MCAP magic. A file
+    /// shorter than the magic whose bytes begin it is accepted: reading it reports
+    /// [`ReadError::Truncated`].
+    pub fn open(path: impl AsRef<Path>) -> Result<Self, ReadError> {
+        Self::open_with_options(path, ReadOptions::default())
+    }
+
+    pub fn open_with_options(
+        path: impl AsRef<Path>,
+        options: ReadOptions,
+    ) -> Result<Self, ReadError> {
+        let path = path.as_ref().to_owned();
+        let mut file = File::open(&path).map_err(|source| ReadError::Open {
+            path: path.clone(),
+            source,
+        })?;
+        let len = file
+            .metadata()
+            .map_err(|source| ReadError::Open {
+                path: path.clone(),
+                source,
+            })?
+            .len();
+        let mut start = Vec::with_capacity(mcap::MAGIC.len());
+        (&mut file)
+            .take(mcap::MAGIC.len() as u64)
+            .read_to_end(&mut start)
+            .map_err(|source| ReadError::Io {
+                path: path.clone(),
+                offset: 0,
+                source,
+            })?;
+        if !mcap::MAGIC.starts_with(&start) {
+            let found = start
+                .iter()
+                .map(|b| format!("{b:02X}"))
+                .collect::<Vec<_>>()
+                .join(" ");
+            return Err(ReadError::NotMcap { path, found });
+        }
+        Ok(ArchiveReader { path, len, options })
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Length of the file when it was opened, bytes.
+    pub fn file_len(&self) -> u64 {
+        self.len
+    }
+
+    /// Streams every message in file order. Refuses, as the first item, any schema this
+    /// build does not know (unknown type or version) and any foreign encoding or
+    /// profile. After the first error the iterator ends.
+    pub fn messages(&self) -> Result<Messages, ReadError> {
+        Ok(Messages {
+            scanner: Scanner::open(&self.path, &self.options, false)?,
+            links: Links::default(),
+        })
+    }
+
+    /// The `run` metadata record. Read from the start of the file, where the writer
+    /// puts it, without decompressing any chunk.
+    pub fn run_metadata(&self) -> Result<RunMetadata, ReadError> {
+        let mut scanner = Scanner::open(&self.path, &self.options, true)?;
+        let found = scanner.next_with(|path, offset, opcode, data| {
+            if opcode != op::METADATA {
+                return Ok(None);
+            }
+            match parse(opcode, data).map_err(|source| corrupt(path, offset, source))? {
+                Record::Metadata(metadata) if metadata.name == METADATA_RUN => {
+                    Ok(Some(metadata.metadata))
+                }
+                _ => Ok(None),
+            }
+        });
+        match found {
+            Some(Ok(record)) => {
+                RunMetadata::from_record(&record).map_err(|source| ReadError::Metadata {
+                    path: self.path.clone(),
+                    source,
+                })
+            }
+            Some(Err(err)) => Err(err),
+            None => Err(ReadError::MissingMetadata {
+                path: self.path.clone(),
+            }),
+        }
+    }
+
+    /// The scene file attached to the archive, or `None` if it has none.
+    pub fn scene(&self) -> Result<Option<String>, ReadError> {
+        let mut scanner = Scanner::open(&self.path, &self.options, true)?;
+        let found = scanner.next_with(|path, offset, opcode, data| {
+            if opcode != op::ATTACHMENT {
+                return Ok(None);
+            }
+            match parse(opcode, data).map_err(|source| corrupt(path, offset, source))? {
+                Record::Attachment { header, data, .. } if header.name == ATTACHMENT_SCENE => {
+                    Ok(Some(data.into_owned()))
+                }
+                _ => Ok(None),
+            }
+        });
+        match found {
+            Some(Ok(bytes)) => {
+                String::from_utf8(bytes)
+                    .map(Some)
+                    .map_err(|_| ReadError::SceneNotText {
+                        path: self.path.clone(),
+                    })
+            }
+            Some(Err(err)) => Err(err),
+            None => Ok(None),
+        }
+    }
+
+    /// What the file holds. A cleanly finished file is summarized from its summary
+    /// section (a few reads at its end); any other file by a linear scan of all of it.
+    pub fn summary(&self) -> Result<ArchiveSummary, ReadError> {
+        match self.summary_section() {
+            Some(summary) => Ok(summary),
+            None => self.scan_summary(),
+        }
+    }
+
+    /// The summary from the file's summary section, if it has a complete one.
+    fn summary_section(&self) -> Option<ArchiveSummary> {
+        let mut file = File::open(&self.path).ok()?;
+        let mut reader = SummaryReader::new_with_options(
+            SummaryReaderOptions::default()
+                .with_file_size(self.len)
+                .with_record_length_limit(self.options.max_record_bytes),
+        );
+        loop {
+            let event = catch_unwind(AssertUnwindSafe(|| reader.next_event())).ok()?;
+            match event {
+                None => break,
+                Some(Err(_)) => return None,
+                Some(Ok(SummaryReadEvent::ReadRequest(n))) => {
+                    let n = n.min(READ_BLOCK);
+                    let read = read_retrying(&mut file, reader.insert(n)).ok()?;
+                    reader.notify_read(read);
+                }
+                Some(Ok(SummaryReadEvent::SeekRequest(to))) => {
+                    let position = file.seek(to).ok()?;
+                    reader.notify_seeked(position);
+                }
+            }
+        }
+        let summary = reader.finish()?;
+        let stats = summary.stats.as_ref()?;
+        let channels = summary
+            .channels
+            .values()
+            .map(|channel| {
+                let schema = channel
+                    .schema
+                    .as_ref()
+                    .map(|schema| schema.name.clone())
+                    .unwrap_or_default();
+                let message_count = stats
+                    .channel_message_counts
+                    .get(&channel.id)
+                    .copied()
+                    .unwrap_or(0);
+                (
+                    channel.topic.clone(),
+                    ChannelSummary {
+                        schema,
+                        message_count,
+                    },
+                )
+            })
+            .collect();
+        Some(ArchiveSummary {
+            finished_cleanly: true,
+            truncated_at: None,
+            channels,
+            message_count: stats.message_count,
+            time_span_ns: (stats.message_count > 0)
+                .then_some((stats.message_start_time, stats.message_end_time)),
+            metadata_names: summary
+                .metadata_indexes
+                .iter()
+                .map(|index| index.name.clone())
+                .collect(),
+            attachment_names: summary
+                .attachment_indexes
+                .iter()
+                .map(|index| index.name.clone())
+                .collect(),
+        })
+    }
+
+    /// The summary from reading every record of the file.
+    fn scan_summary(&self) -> Result<ArchiveSummary, ReadError> {
+        let mut scanner = Scanner::open(&self.path, &self.options, false)?;
+        let mut tally = Tally::default();
+        let end = scanner.next_with(|path, offset, opcode, data| {
+            tally
+                .visit(opcode, data)
+                .map_err(|source| corrupt(path, offset, source))
+        });
+        let truncated_at = match end {
+            None => None,
+            Some(Err(ReadError::Truncated { offset, .. })) => Some(offset),
+            Some(Err(err)) => return Err(err),
+            Some(Ok(never)) => match never {},
+        };
+        Ok(tally.into_summary(truncated_at))
+    }
+}
+
+/// What an archive holds, from its summary section or from a scan.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ArchiveSummary {
+    /// Whether the writer finished the file (summary, footer and end magic present).
+    pub finished_cleanly: bool,
+    /// For a file that ends in the middle of a record: its length, bytes.
+    pub truncated_at: Option<u64>,
+    /// Per channel topic: its schema name and message count (of the complete chunks).
+    pub channels: BTreeMap<String, ChannelSummary>,
+    pub message_count: u64,
+    /// First and last message log time, ns (simulated time).
+    pub time_span_ns: Option<(u64, u64)>,
+    pub metadata_names: Vec<String>,
+    pub attachment_names: Vec<String>,
+}
+
+/// One channel of an [`ArchiveSummary`].
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ChannelSummary {
+    pub schema: String,
+    pub message_count: u64,
+}
+
+impl ArchiveSummary {
+    pub fn is_finished_cleanly(&self) -> bool {
+        self.finished_cleanly
+    }
+
+    /// Messages on `channel` (0 for a channel the file does not have).
+    pub fn message_count(&self, channel: &str) -> u64 {
+        self.channels
+            .get(channel)
+            .map_or(0, |channel| channel.message_count)
+    }
+
+    /// First and last message time, s.
+    pub fn time_span(&self) -> Option<(f64, f64)> {
+        self.time_span_ns
+            .map(|(start, end)| (start as f64 * 1e-9, end as f64 * 1e-9))
+    }
+}
+
+/// The messages of an archive, in file order (see [`ArchiveReader::messages`]).
+pub struct Messages {
+    scanner: Scanner,
+    links: Links,
+}
+
+impl Messages {
+    /// Bytes of the file read so far.
+    pub fn bytes_read(&self) -> u64 {
+        self.scanner.fed
+    }
+}
+
+impl Iterator for Messages {
+    type Item = Result<Message, ReadError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        let links = &mut self.links;
+        self.scanner
+            .next_with(|path, offset, opcode, data| links.visit(path, offset, opcode, data))
+    }
+}
+
+fn corrupt(path: &Path, offset: u64, source: McapError) -> ReadError {
+    ReadError::Corrupt {
+        path: path.to_owned(),
+        offset,
+        source,
+    }
+}
+
+/// `mcap::parse_record`, refusing the malformed attachment records that would make it
+/// slice out of bounds, and fenced against any other panic.
+fn parse(opcode: u8, data: &[u8]) -> Result<Record<'_>, McapError> {
+    if opcode == op::ATTACHMENT && !attachment_fits(data) {
+        return Err(McapError::BadAttachmentLength {
+            header: data.len() as u64,
+            available: data.len() as u64,
+        });
+    }
+    catch_unwind(|| mcap::parse_record(opcode, data)).unwrap_or_else(|_| {
+        Err(McapError::DecompressionError(format!(
+            "the MCAP parser failed on a record with opcode {opcode:#04x}"
+        )))
+    })
+}
+
+/// Whether an attachment record body is long enough for its header and trailing CRC:
+/// log_time u64, create_time u64, name (u32 length + bytes), media_type (u32 length +
+/// bytes), data length u64, data, crc u32.
+fn attachment_fits(body: &[u8]) -> bool {
+    let u32_at = |offset: usize| -> Option<usize> {
+        let bytes = body.get(offset..offset.checked_add(4)?)?;
+        usize::try_from(u32::from_le_bytes(bytes.try_into().ok()?)).ok()
+    };
+    let fits = || -> Option<bool> {
+        let name_len = u32_at(16)?;
+        let media_at = 20usize.checked_add(name_len)?;
+        let media_len = u32_at(media_at)?;
+        let header_len = media_at
+            .checked_add(4)?
+            .checked_add(media_len)?
+            .checked_add(8)?;
+        Some(body.len() >= header_len.checked_add(4)?)
+    };
+    fits().unwrap_or(false)
+}
+
+fn read_retrying(source: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {
+    loop {
+        match source.read(buf) {
+            Err(err) if err.kind() == ErrorKind::Interrupted => continue,
+            other => return other,
+        }
+    }
+}
+
+/// Drives the sans-io reader over a file, handing each record to a visitor.
+struct Scanner {
+    path: PathBuf,
+    source: BufReader<File>,
+    reader: LinearReader,
+    /// Bytes handed to the parser so far.
+    fed: u64,
+    /// Message records handed to the visitor (all from chunks whose CRC was checked).
+    messages_seen: u64,
+    done: bool,
+}
+
+impl Scanner {
+    /// `emit_chunks`: hand whole chunk records to the visitor instead of opening them
+    /// (for passes that look only at file-level records).
+    fn open(path: &Path, options: &ReadOptions, emit_chunks: bool) -> Result<Self, ReadError> {
+        let file = File::open(path).map_err(|source| ReadError::Open {
+            path: path.to_owned(),
+            source,
+        })?;
+        let reader = LinearReader::new_with_options(
+            LinearReaderOptions::default()
+                .with_emit_chunks(emit_chunks)
+                .with_validate_chunk_crcs(true)
+                .with_prevalidate_chunk_crcs(true)
+                .with_validate_data_section_crc(true)
+                .with_validate_summary_section_crc(true)
+                .with_check_finishes_after_end_magic(true)
+                .with_record_length_limit(options.max_record_bytes),
+        );
+        Ok(Scanner {
+            path: path.to_owned(),
+            source: BufReader::with_capacity(256 * 1024, file),
+            reader,
+            fed: 0,
+            messages_seen: 0,
+            done: false,
+        })
+    }
+
+    /// Runs until `visit` returns an item (`Some(Ok)`), the file ends cleanly (`None`)
+    /// or an error is found (`Some(Err)`, after which the scanner yields nothing).
+    /// `visit` gets the path, the bytes read so far, and the record's opcode and body.
+    fn next_with<T>(
+        &mut self,
+        mut visit: impl FnMut(&Path, u64, u8, &[u8]) -> Result<Option<T>, ReadError>,
+    ) -> Option<Result<T, ReadError>> {
+        if self.done {
+            return None;
+        }
+        let result = self.drive(&mut visit);
+        if !matches!(result, Some(Ok(_))) {
+            self.done = true;
+        }
+        result
+    }
+
+    fn drive<T>(
+        &mut self,
+        visit: &mut impl FnMut(&Path, u64, u8, &[u8]) -> Result<Option<T>, ReadError>,
+    ) -> Option<Result<T, ReadError>> {
+        loop {
+            let reader = &mut self.reader;
+            // Moving the reference in makes the closure `FnOnce`, so the event it returns
+            // may keep borrowing the reader.
+            let step = move || {
+                let reader = reader;
+                reader.next_event()
+            };
+            let event = match catch_unwind(AssertUnwindSafe(step)) {
+                Ok(None) => return None,
+                Ok(Some(Ok(event))) => event,
+                Ok(Some(Err(err))) => return Some(Err(self.classify(err))),
+                Err(_) => {
+                    let err = McapError::DecompressionError(
+                        "the MCAP parser failed on malformed input".to_owned(),
+                    );
+                    return Some(Err(corrupt(&self.path, self.fed, err)));
+                }
+            };
+            match event {
+                LinearReadEvent::ReadRequest(need) => {
+                    let want = need.clamp(1, READ_BLOCK);
+                    match read_retrying(&mut self.source, self.reader.insert(want)) {
+                        Ok(read) => {
+                            self.reader.notify_read(read);
+                            self.fed += read as u64;
+                        }
+                        Err(source) => {
+                            return Some(Err(ReadError::Io {
+                                path: self.path.clone(),
+                                offset: self.fed,
+                                source,
+                            }));
+                        }
+                    }
+                }
+                LinearReadEvent::Record { opcode, data } => {
+                    if opcode == op::HEADER {
+                        match parse(opcode, data) {
+                            Ok(Record::Header(header)) if header.profile == PROFILE => {}
+                            Ok(Record::Header(header)) => {
+                                return Some(Err(ReadError::ForeignProfile {
+                                    path: self.path.clone(),
+                                    found: header.profile,
+                                }));
+                            }
+                            Ok(_) => {}
+                            Err(err) => return Some(Err(corrupt(&self.path, self.fed, err))),
+                        }
+                    }
+                    if opcode == op::MESSAGE {
+                        self.messages_seen += 1;
+                    }
+                    match visit(&self.path, self.fed, opcode, data) {
+                        Ok(Some(item)) => return Some(Ok(item)),
+                        Ok(None) => {}
+                        Err(err) => return Some(Err(err)),
+                    }
+                }
+            }
+        }
+    }
+
+    fn classify(&self, err: McapError) -> ReadError {
+        match err {
+            McapError::UnexpectedEof => ReadError::Truncated {
+                path: self.path.clone(),
+                offset: self.fed,
+                complete_messages: self.messages_seen,
+            },
+            McapError::Io(source) => ReadError::Io {
+                path: self.path.clone(),
+                offset: self.fed,
+                source,
+            },
+            other => corrupt(&self.path, self.fed, other),
+        }
+    }
+}
+
+/// The schemas and channels seen so far by a strict message pass.
+#[derive(Default)]
+struct Links {
+    schemas: HashMap<u16, SchemaKind>,
+    channels: HashMap<u16, (String, SchemaKind)>,
+    /// The summary section repeats schemas and channels; nothing new comes after the
+    /// data end record.
+    past_data_end: bool,
+}
+
+impl Links {
+    fn visit(
+        &mut self,
+        path: &Path,
+        offset: u64,
+        opcode: u8,
+        data: &[u8],
+    ) -> Result<Option<Message>, ReadError> {
+        if self.past_data_end || !matches!(opcode, op::SCHEMA | op::CHANNEL | op::MESSAGE) {
+            self.past_data_end |= opcode == op::DATA_END;
+            return Ok(None);
+        }
+        let record = parse(opcode, data).map_err(|source| corrupt(path, offset, source))?;
+        match record {
+            Record::Schema { header, .. } => {
+                if header.id == 0 {
+                    return Err(corrupt(path, offset, McapError::InvalidSchemaId));
+                }
+                if header.encoding != SCHEMA_ENCODING {
+                    return Err(ReadError::Encoding {
+                        path: path.to_owned(),
+                        what: "schema",
+                        name: header.name,
+                        expected: SCHEMA_ENCODING,
+                        found: header.encoding,
+                    });
+                }
+                let kind =
+                    SchemaKind::from_name(&header.name).map_err(|source| ReadError::Schema {
+                        path: path.to_owned(),
+                        source,
+                    })?;
+                if self
+                    .schemas
+                    .insert(header.id, kind)
+                    .is_some_and(|k| k != kind)
+                {
+                    let err = McapError::ConflictingSchemas(header.name);
+                    return Err(corrupt(path, offset, err));
+                }
+                Ok(None)
+            }
+            Record::Channel(channel) => {
+                if channel.schema_id == 0 {
+                    return Err(ReadError::ChannelWithoutSchema {
+                        path: path.to_owned(),
+                        channel: channel.topic,
+                    });
+                }
+                let Some(&kind) = self.schemas.get(&channel.schema_id) else {
+                    let err = McapError::UnknownSchema(channel.topic, channel.schema_id);
+                    return Err(corrupt(path, offset, err));
+                };
+                if channel.message_encoding != MESSAGE_ENCODING {
+                    return Err(ReadError::Encoding {
+                        path: path.to_owned(),
+                        what: "channel",
+                        name: channel.topic,
+                        expected: MESSAGE_ENCODING,
+                        found: channel.message_encoding,
+                    });
+                }
+                if channel.topic != kind.channel() {
+                    return Err(ReadError::WrongChannel {
+                        path: path.to_owned(),
+                        channel: channel.topic,
+                        schema: kind,
+                    });
+                }
+                let entry = (channel.topic, kind);
+                if let Some(previous) = self.channels.insert(channel.id, entry.clone())
+                    && previous != entry
+                {
+                    let err = McapError::ConflictingChannels(entry.0);
+                    return Err(corrupt(path, offset, err));
+                }
+                Ok(None)
+            }
+            Record::Message { header, data } => {
+                let Some((topic, kind)) = self.channels.get(&header.channel_id) else {
+                    let err = McapError::UnknownChannel(header.sequence, header.channel_id);
+                    return Err(corrupt(path, offset, err));
+                };
+                let message =
+                    Message::decode(*kind, &data).map_err(|source| ReadError::Decode {
+                        path: path.to_owned(),
+                        channel: topic.clone(),
+                        schema: *kind,
+                        sequence: header.sequence,
+                        log_time: header.log_time,
+                        source,
+                    })?;
+                message.check_shape().map_err(|source| ReadError::Shape {
+                    path: path.to_owned(),
+                    channel: topic.clone(),
+                    schema: *kind,
+                    sequence: header.sequence,
+                    source,
+                })?;
+                Ok(Some(message))
+            }
+            _ => Ok(None),
+        }
+    }
+}
+
+/// Counts of a summary scan; lenient about schemas, which it only reports.
+#[derive(Default)]
+struct Tally {
+    schemas: HashMap<u16, String>,
+    /// Channel id → (topic, schema name).
+    channels: HashMap<u16, (String, String)>,
+    counts: HashMap<u16, u64>,
+    span: Option<(u64, u64)>,
+    metadata_names: Vec<String>,
+    attachment_names: Vec<String>,
+    past_data_end: bool,
+}
+
+/// An item type that cannot exist: the summary scan yields nothing, it only counts.
+enum Never {}
+
+impl Tally {
+    fn visit(&mut self, opcode: u8, data: &[u8]) -> Result<Option<Never>, McapError> {
+        if self.past_data_end {
+            return Ok(None);
+        }
+        match opcode {
+            op::DATA_END => self.past_data_end = true,
+            op::SCHEMA | op::CHANNEL | op::MESSAGE | op::METADATA | op::ATTACHMENT => {
+                match parse(opcode, data)? {
+                    Record::Schema { header, .. } => {
+                        self.schemas.insert(header.id, header.name);
+                    }
+                    Record::Channel(channel) => {
+                        let schema = self
+                            .schemas
+                            .get(&channel.schema_id)
+                            .cloned()
+                            .unwrap_or_default();
+                        self.channels.insert(channel.id, (channel.topic, schema));
+                    }
+                    Record::Message { header, .. } => {
+                        *self.counts.entry(header.channel_id).or_default() += 1;
+                        let t = header.log_time;
+                        self.span = Some(match self.span {
+                            None => (t, t),
+                            Some((start, end)) => (start.min(t), end.max(t)),
+                        });
+                    }
+                    Record::Metadata(metadata) => self.metadata_names.push(metadata.name),
+                    Record::Attachment { header, .. } => self.attachment_names.push(header.name),
+                    _ => {}
+                }
+            }
+            _ => {}
+        }
+        Ok(None)
+    }
+
+    fn into_summary(self, truncated_at: Option<u64>) -> ArchiveSummary {
+        let mut channels: BTreeMap<String, ChannelSummary> = BTreeMap::new();
+        for (id, (topic, schema)) in &self.channels {
+            channels.insert(
+                topic.clone(),
+                ChannelSummary {
+                    schema: schema.clone(),
+                    message_count: self.counts.get(id).copied().unwrap_or(0),
+                },
+            );
+        }
+        ArchiveSummary {
+            finished_cleanly: truncated_at.is_none(),
+            truncated_at,
+            channels,
+            message_count: self.counts.values().sum(),
+            time_span_ns: self.span,
+            metadata_names: self.metadata_names,
+            attachment_names: self.attachment_names,
+        }
+    }
+}
