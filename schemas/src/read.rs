@@ -40,8 +40,11 @@ pub struct ReadOptions {
 }
 
 impl ReadOptions {
-    /// Default bound on one record or (uncompressed) chunk: 1 GiB.
-    pub const DEFAULT_MAX_RECORD_BYTES: usize = 1 << 30;
+    /// Default bound on one record or uncompressed chunk: 256 MiB, room for a
+    /// checkpoint of 1.8 million particles. A damaged chunk header can make the reader
+    /// allocate this much before its CRC check fails. [`crate::ArchiveWriter`] refuses
+    /// messages that would make a chunk exceed it.
+    pub const DEFAULT_MAX_RECORD_BYTES: usize = 256 << 20;
 
     pub fn new() -> Self {
         ReadOptions {
@@ -93,10 +96,13 @@ pub enum ReadError {
         path.display()
     )]
     ForeignProfile { path: PathBuf, found: String },
+    /// The file ends in a record that was never finished: cut short, or holding the
+    /// open chunk of a writer that was killed. Every complete record ends before byte
+    /// `offset` (the bytes read when this was found).
     #[error(
-        "{} ends in the middle of a record after {offset} bytes: the file is truncated \
-         (was its writer killed?); the {complete_messages} messages before that point \
-         were read",
+        "{} is truncated: it ends in an unfinished record (found after reading {offset} \
+         bytes; was its writer killed?); the {complete_messages} messages of its complete \
+         chunks were read",
         path.display()
     )]
     Truncated {
@@ -236,7 +242,7 @@ impl ArchiveReader {
     /// profile. After the first error the iterator ends.
     pub fn messages(&self) -> Result<Messages, ReadError> {
         Ok(Messages {
-            scanner: Scanner::open(&self.path, &self.options, false)?,
+            scanner: Scanner::open(&self.path, &self.options, true)?,
             links: Links::default(),
         })
     }
@@ -244,7 +250,7 @@ impl ArchiveReader {
     /// The `run` metadata record. Read from the start of the file, where the writer
     /// puts it, without decompressing any chunk.
     pub fn run_metadata(&self) -> Result<RunMetadata, ReadError> {
-        let mut scanner = Scanner::open(&self.path, &self.options, true)?;
+        let mut scanner = Scanner::open(&self.path, &self.options, false)?;
         let found = scanner.next_with(|path, offset, opcode, data| {
             if opcode != op::METADATA {
                 return Ok(None);
@@ -272,7 +278,7 @@ impl ArchiveReader {
 
     /// The scene file attached to the archive, or `None` if it has none.
     pub fn scene(&self) -> Result<Option<String>, ReadError> {
-        let mut scanner = Scanner::open(&self.path, &self.options, true)?;
+        let mut scanner = Scanner::open(&self.path, &self.options, false)?;
         let found = scanner.next_with(|path, offset, opcode, data| {
             if opcode != op::ATTACHMENT {
                 return Ok(None);
@@ -377,7 +383,7 @@ impl ArchiveReader {
 
     /// The summary from reading every record of the file.
     fn scan_summary(&self) -> Result<ArchiveSummary, ReadError> {
-        let mut scanner = Scanner::open(&self.path, &self.options, false)?;
+        let mut scanner = Scanner::open(&self.path, &self.options, true)?;
         let mut tally = Tally::default();
         let end = scanner.next_with(|path, offset, opcode, data| {
             tally
@@ -399,7 +405,8 @@ impl ArchiveReader {
 pub struct ArchiveSummary {
     /// Whether the writer finished the file (summary, footer and end magic present).
     pub finished_cleanly: bool,
-    /// For a file that ends in the middle of a record: its length, bytes.
+    /// For a truncated file: the `offset` of its [`ReadError::Truncated`]; every
+    /// complete record ends before this byte.
     pub truncated_at: Option<u64>,
     /// Per channel topic: its schema name and message count (of the complete chunks).
     pub channels: BTreeMap<String, ChannelSummary>,
@@ -513,12 +520,37 @@ fn read_retrying(source: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usiz
     }
 }
 
-/// Drives the sans-io reader over a file, handing each record to a visitor.
+/// One step of a sans-io reader, turning a panic of the parser into an error.
+fn step(reader: &mut LinearReader) -> Option<Result<LinearReadEvent<'_>, McapError>> {
+    // Moving the reference in makes the closure `FnOnce`, so the event it returns may
+    // keep borrowing the reader.
+    let next = move || {
+        let reader = reader;
+        reader.next_event()
+    };
+    catch_unwind(AssertUnwindSafe(next)).unwrap_or_else(|_| {
+        Some(Err(McapError::DecompressionError(
+            "the MCAP parser failed on malformed input".to_owned(),
+        )))
+    })
+}
+
+/// Drives the sans-io readers over a file, handing each record to a visitor.
+///
+/// Two levels: the outer reader hands over whole top-level records, chunks included;
+/// each chunk is then opened by an inner reader that decompresses it completely and
+/// checks its CRC before yielding its first record. Seeing chunks whole is what lets
+/// the unfinished chunk of a killed writer (whose length field still holds the
+/// writer's placeholder, all ones) be told apart from a damaged one.
 struct Scanner {
     path: PathBuf,
     source: BufReader<File>,
-    reader: LinearReader,
-    /// Bytes handed to the parser so far.
+    outer: LinearReader,
+    /// The chunk being read, when chunks are opened.
+    inner: Option<LinearReader>,
+    open_chunks: bool,
+    max_record_bytes: usize,
+    /// Bytes handed to the outer reader so far.
     fed: u64,
     /// Message records handed to the visitor (all from chunks whose CRC was checked).
     messages_seen: u64,
@@ -526,18 +558,16 @@ struct Scanner {
 }
 
 impl Scanner {
-    /// `emit_chunks`: hand whole chunk records to the visitor instead of opening them
-    /// (for passes that look only at file-level records).
-    fn open(path: &Path, options: &ReadOptions, emit_chunks: bool) -> Result<Self, ReadError> {
+    /// `open_chunks`: read the records inside chunks; without it, passes see only the
+    /// file-level records (metadata, attachments) and never decompress anything.
+    fn open(path: &Path, options: &ReadOptions, open_chunks: bool) -> Result<Self, ReadError> {
         let file = File::open(path).map_err(|source| ReadError::Open {
             path: path.to_owned(),
             source,
         })?;
-        let reader = LinearReader::new_with_options(
+        let outer = LinearReader::new_with_options(
             LinearReaderOptions::default()
-                .with_emit_chunks(emit_chunks)
-                .with_validate_chunk_crcs(true)
-                .with_prevalidate_chunk_crcs(true)
+                .with_emit_chunks(true)
                 .with_validate_data_section_crc(true)
                 .with_validate_summary_section_crc(true)
                 .with_check_finishes_after_end_magic(true)
@@ -546,7 +576,10 @@ impl Scanner {
         Ok(Scanner {
             path: path.to_owned(),
             source: BufReader::with_capacity(256 * 1024, file),
-            reader,
+            outer,
+            inner: None,
+            open_chunks,
+            max_record_bytes: options.max_record_bytes,
             fed: 0,
             messages_seen: 0,
             done: false,
@@ -575,30 +608,44 @@ impl Scanner {
         visit: &mut impl FnMut(&Path, u64, u8, &[u8]) -> Result<Option<T>, ReadError>,
     ) -> Option<Result<T, ReadError>> {
         loop {
-            let reader = &mut self.reader;
-            // Moving the reference in makes the closure `FnOnce`, so the event it returns
-            // may keep borrowing the reader.
-            let step = move || {
-                let reader = reader;
-                reader.next_event()
-            };
-            let event = match catch_unwind(AssertUnwindSafe(step)) {
-                Ok(None) => return None,
-                Ok(Some(Ok(event))) => event,
-                Ok(Some(Err(err))) => return Some(Err(self.classify(err))),
-                Err(_) => {
-                    let err = McapError::DecompressionError(
-                        "the MCAP parser failed on malformed input".to_owned(),
-                    );
-                    return Some(Err(corrupt(&self.path, self.fed, err)));
+            if let Some(inner) = &mut self.inner {
+                match step(inner) {
+                    None => self.inner = None,
+                    // The chunk record is complete, so anything wrong inside is damage.
+                    Some(Err(err)) => return Some(Err(corrupt(&self.path, self.fed, err))),
+                    // Everything of the chunk was handed over: signal its end.
+                    Some(Ok(LinearReadEvent::ReadRequest(_))) => {
+                        inner.insert(0);
+                        inner.notify_read(0);
+                    }
+                    // Only schemas, channels and messages belong in a chunk.
+                    Some(Ok(LinearReadEvent::Record { opcode, data }))
+                        if matches!(opcode, op::SCHEMA | op::CHANNEL | op::MESSAGE) =>
+                    {
+                        if opcode == op::MESSAGE {
+                            self.messages_seen += 1;
+                        }
+                        match visit(&self.path, self.fed, opcode, data) {
+                            Ok(Some(item)) => return Some(Ok(item)),
+                            Ok(None) => {}
+                            Err(err) => return Some(Err(err)),
+                        }
+                    }
+                    Some(Ok(LinearReadEvent::Record { .. })) => {}
                 }
+                continue;
+            }
+            let event = match step(&mut self.outer) {
+                None => return None,
+                Some(Ok(event)) => event,
+                Some(Err(err)) => return Some(Err(self.classify(err))),
             };
             match event {
                 LinearReadEvent::ReadRequest(need) => {
                     let want = need.clamp(1, READ_BLOCK);
-                    match read_retrying(&mut self.source, self.reader.insert(want)) {
+                    match read_retrying(&mut self.source, self.outer.insert(want)) {
                         Ok(read) => {
-                            self.reader.notify_read(read);
+                            self.outer.notify_read(read);
                             self.fed += read as u64;
                         }
                         Err(source) => {
@@ -608,6 +655,28 @@ impl Scanner {
                                 source,
                             }));
                         }
+                    }
+                }
+                LinearReadEvent::Record {
+                    opcode: op::CHUNK,
+                    data,
+                } => {
+                    if self.open_chunks {
+                        let mut inner = LinearReader::new_with_options(
+                            LinearReaderOptions::default()
+                                .with_skip_start_magic(true)
+                                .with_skip_end_magic(true)
+                                .with_validate_chunk_crcs(true)
+                                .with_prevalidate_chunk_crcs(true)
+                                .with_record_length_limit(self.max_record_bytes),
+                        );
+                        let record_len = 9 + data.len();
+                        let buf = inner.insert(record_len);
+                        buf[0] = op::CHUNK;
+                        buf[1..9].copy_from_slice(&(data.len() as u64).to_le_bytes());
+                        buf[9..record_len].copy_from_slice(data);
+                        inner.notify_read(record_len);
+                        self.inner = Some(inner);
                     }
                 }
                 LinearReadEvent::Record { opcode, data } => {
@@ -637,9 +706,15 @@ impl Scanner {
         }
     }
 
+    /// Errors of the outer reader: a file that ends early, or that ends with the
+    /// unfinished chunk of a killed writer, is truncated; anything else is damage.
     fn classify(&self, err: McapError) -> ReadError {
         match err {
-            McapError::UnexpectedEof => ReadError::Truncated {
+            McapError::UnexpectedEof
+            | McapError::RecordTooLarge {
+                opcode: op::CHUNK,
+                len: u64::MAX,
+            } => ReadError::Truncated {
                 path: self.path.clone(),
                 offset: self.fed,
                 complete_messages: self.messages_seen,

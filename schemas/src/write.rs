@@ -151,6 +151,17 @@ pub enum WriteError {
          [0, 584 years) that a u64 count of nanoseconds can hold"
     )]
     BadTime { schema: SchemaKind, time: f64 },
+    #[error(
+        "a {schema} message of {bytes} bytes is too large: with {chunk_size}-byte chunks a \
+         message may take at most {limit} bytes, so that no chunk exceeds what readers \
+         accept (ReadOptions::DEFAULT_MAX_RECORD_BYTES)"
+    )]
+    MessageTooLarge {
+        schema: SchemaKind,
+        bytes: usize,
+        chunk_size: u64,
+        limit: u64,
+    },
     #[error("the run metadata declares format version {found}, but this build writes {expected}")]
     FormatVersion { expected: u32, found: u32 },
     #[error("invalid run metadata: {0}")]
@@ -175,6 +186,7 @@ struct Stream {
 pub struct ArchiveWriter<W: Write + Seek> {
     mcap: mcap::Writer<W>,
     precision: FramePrecision,
+    chunk_size: u64,
     /// Indexed by the position of the kind in [`SchemaKind::ALL`]; `None` for the
     /// particle-frame schema of the precision this run does not use.
     streams: [Option<Stream>; 6],
@@ -209,6 +221,18 @@ fn index_of(kind: SchemaKind) -> usize {
         .iter()
         .position(|k| *k == kind)
         .expect("SchemaKind::ALL lists every kind")
+}
+
+/// Room in a chunk for the schema and channel records and the record headers.
+const CHUNK_OVERHEAD: u64 = 256 << 10;
+
+/// Largest message that keeps every chunk within the readers' default record limit: a
+/// chunk is closed once it exceeds `chunk_size`, so it holds at most `chunk_size`
+/// bytes plus one message plus overhead.
+fn message_limit(chunk_size: u64) -> u64 {
+    (crate::ReadOptions::DEFAULT_MAX_RECORD_BYTES as u64)
+        .saturating_sub(chunk_size)
+        .saturating_sub(CHUNK_OVERHEAD)
 }
 
 /// Converts a simulated time to the MCAP log time, integer nanoseconds.
@@ -290,6 +314,7 @@ impl<W: Write + Seek> ArchiveWriter<W> {
         Ok(ArchiveWriter {
             mcap,
             precision,
+            chunk_size: options.chunk_size,
             streams,
         })
     }
@@ -309,6 +334,15 @@ impl<W: Write + Seek> ArchiveWriter<W> {
             schema: kind,
             source,
         })?;
+        let limit = message_limit(self.chunk_size);
+        if data.len() as u64 > limit {
+            return Err(WriteError::MessageTooLarge {
+                schema: kind,
+                bytes: data.len(),
+                chunk_size: self.chunk_size,
+                limit,
+            });
+        }
         let log_time = log_time(kind, time)?;
         let stream = self.streams[index_of(kind)]
             .as_mut()
