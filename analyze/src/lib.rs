@@ -1,1 +1,36 @@
-//! placeholder crate root
+//! Analysis of vibrated-layer runs: per-frame structure (neighbours, bond order,
+//! phases, square-phase area) and accumulators over frames (edge profiles, Lindemann
+//! ratios). The physics is specified in `PHYSICS.md` §5 of the project.
+//!
+//! Data flow: a [`Frame`] (plain in-memory snapshot) → [`analyze_frame`] →
+//! [`AnalyzedFrame`] (frame + [`FrameStructure`]) → accumulators
+//! ([`EdgeProfile`], [`Lindemann`]) → `finish()` → owned results.
+//!
+//! Every per-particle computation runs in parallel with rayon, each value computed by
+//! one thread; sums across particles are taken afterwards in index order, so results do
+//! not depend on the number of threads.
+
+pub mod box2d;
+mod cells;
+pub mod error;
+pub mod frame;
+pub mod lindemann;
+pub mod neighbors;
+pub mod order;
+pub mod phase;
+pub mod profile;
+pub mod temperature;
+pub mod voronoi;
+
+pub use box2d::PlaneBox;
+pub use error::{Error, Result};
+pub use frame::Frame;
+pub use lindemann::{Lindemann, LindemannParams, LindemannResult};
+pub use neighbors::{Bond, NeighborList, NeighborQuery, NeighborRule};
+pub use order::BondOrder;
+pub use phase::{
+    AnalyzedFrame, Cluster, FrameStructure, FrameSummary, Phase, PhaseParams, analyze_frame,
+};
+pub use profile::{EdgeProfile, ProfileParams, ProfileTable};
+pub use temperature::GroupTemperature;
+pub use voronoi::Voronoi;

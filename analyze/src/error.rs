@@ -1,0 +1,101 @@
+//! The one error type of the analysis library.
+
+use thiserror::Error;
+
+/// Everything that can go wrong while analysing frames.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum Error {
+    /// Two per-particle arrays of one frame disagree in length.
+    #[error("frame has {expected} particle ids but {found} {what}")]
+    LengthMismatch {
+        what: &'static str,
+        expected: usize,
+        found: usize,
+    },
+    /// A value that must be finite is NaN or infinite.
+    #[error("{what} of particle {index} is not finite")]
+    NonFinite { what: &'static str, index: usize },
+    /// A particle id appears twice in one frame.
+    #[error("particle id {id} appears twice in one frame")]
+    DuplicateId { id: u32 },
+    /// A scalar parameter is out of its allowed range.
+    #[error("{name} = {value} is out of range: must be {allowed}")]
+    InvalidParameter {
+        name: &'static str,
+        value: f64,
+        allowed: &'static str,
+    },
+    /// A particle lies outside the circular plate.
+    #[error(
+        "particle {index} is {distance:.6e} from the plate centre, outside the plate of radius {radius:.6e}"
+    )]
+    OutsidePlate {
+        index: usize,
+        distance: f64,
+        radius: f64,
+    },
+    /// A query needs a radius beyond half the periodic box, where minimum-image
+    /// distances stop being unique.
+    #[error(
+        "{what} needs a search radius of {needed:.6e}, more than half the smallest periodic box side ({half_box:.6e}); the box is too small or too sparse for it"
+    )]
+    BoxTooSmall {
+        what: &'static str,
+        needed: f64,
+        half_box: f64,
+    },
+    /// A k-nearest query asked for more neighbours than can be found.
+    #[error("particle {index} has only {found} neighbours within reach, {k} were asked for")]
+    NotEnoughNeighbors {
+        index: usize,
+        k: usize,
+        found: usize,
+    },
+    /// An accumulator was finished before it saw any usable frame.
+    #[error("{accumulator}: no usable frame was accumulated ({reason})")]
+    NoFrames {
+        accumulator: &'static str,
+        reason: &'static str,
+    },
+    /// An accumulator saw frames but nothing in them qualifies for the measurement.
+    #[error("{accumulator}: nothing to measure ({reason})")]
+    NothingToMeasure {
+        accumulator: &'static str,
+        reason: String,
+    },
+    /// An accumulator's frames do not fit together.
+    #[error("{accumulator}: {reason}")]
+    Inconsistent {
+        accumulator: &'static str,
+        reason: String,
+    },
+}
+
+/// Result with the library's error.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Checks that `value` is finite and strictly positive.
+pub(crate) fn positive(name: &'static str, value: f64) -> Result<f64> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(Error::InvalidParameter {
+            name,
+            value,
+            allowed: "finite and > 0",
+        })
+    }
+}
+
+/// Checks that `value` lies in [0, 1].
+pub(crate) fn unit_interval(name: &'static str, value: f64) -> Result<f64> {
+    if (0.0..=1.0).contains(&value) {
+        Ok(value)
+    } else {
+        Err(Error::InvalidParameter {
+            name,
+            value,
+            allowed: "in [0, 1]",
+        })
+    }
+}

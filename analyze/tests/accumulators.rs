@@ -1,0 +1,192 @@
+//! Accumulators over frames with known answers: Lindemann ratios of translated and
+//! jittered crystals, edge profiles of a crystal and a liquid at two temperatures.
+
+mod common;
+
+use analyze::{
+    AnalyzedFrame, EdgeProfile, Error, Lindemann, LindemannParams, Phase, PhaseParams, PlaneBox,
+    ProfileParams, analyze_frame,
+};
+use common::*;
+
+fn analyzed(f: analyze::Frame) -> AnalyzedFrame {
+    analyze_frame(f, &PhaseParams::default()).unwrap()
+}
+
+#[test]
+fn rigid_translation_gives_zero_lindemann_ratios() {
+    let a = 0.75;
+    let base = square_bilayer(12, a);
+    let mut acc = Lindemann::new(LindemannParams::default()).unwrap();
+    for t in 0..10 {
+        let mut f = base.clone();
+        // Drift across the periodic boundary several times over the window.
+        let shift = [1.37 * t as f64, -0.61 * t as f64];
+        for p in &mut f.positions {
+            let w = f.region.wrap_point([p[0] + shift[0], p[1] + shift[1]]);
+            (p[0], p[1]) = (w[0], w[1]);
+        }
+        f.time = t as f64;
+        acc.accumulate(&analyzed(f)).unwrap();
+    }
+    let r = acc.finish().unwrap();
+    assert_eq!((r.particles, r.frames), (144, 10));
+    assert!(
+        (r.lattice_spacing - a).abs() < 1e-9,
+        "a = {}",
+        r.lattice_spacing
+    );
+    assert_eq!(r.bonds, 144 * 4);
+    assert!(r.classic < 1e-9, "classic {}", r.classic);
+    assert!(r.relative < 1e-9, "relative {}", r.relative);
+}
+
+/// Independent Gaussian jitter of rms s per axis about a fixed lattice in every frame:
+/// relative γ_L = 4 s²/a² exactly in expectation (see `lindemann` docs), classic
+/// L = (s/a) √(2 (1 − 1/T)(1 − 1/N)): the deviation from the T-frame time average has
+/// variance s²(1 − 1/T) per axis and removing the N-particle mean drift takes another
+/// factor (1 − 1/N).
+#[test]
+fn gaussian_jitter_matches_the_analytic_lindemann_ratios() {
+    let (n, a, frames) = (20usize, 0.75, 40usize);
+    let base = square_bilayer(n, a);
+    let mut r = rng(3);
+    for s_over_a in [0.02, 0.05] {
+        let s = s_over_a * a;
+        let mut acc = Lindemann::new(LindemannParams::default()).unwrap();
+        for _ in 0..frames {
+            let mut f = base.clone();
+            jitter_xy(&mut f.positions, s, &mut r);
+            acc.accumulate(&analyzed(f)).unwrap();
+        }
+        let res = acc.finish().unwrap();
+        assert_eq!(
+            res.particles,
+            n * n,
+            "every particle must stay square at s/a = {s_over_a}"
+        );
+        let (t, m) = (frames as f64, (n * n) as f64);
+        let classic = s_over_a * (2.0 * (1.0 - 1.0 / t) * (1.0 - 1.0 / m)).sqrt();
+        let relative = 4.0 * s_over_a * s_over_a;
+        println!(
+            "s/a = {s_over_a}: classic {:.5} (analytic {classic:.5}), relative {:.6} (analytic {relative:.6}), a = {:.5}",
+            res.classic, res.relative, res.lattice_spacing
+        );
+        assert!((res.classic / classic - 1.0).abs() < 0.05);
+        assert!((res.relative / relative - 1.0).abs() < 0.05);
+        assert!((res.lattice_spacing / a - 1.0).abs() < 0.01);
+    }
+}
+
+#[test]
+fn lindemann_refuses_empty_windows_and_liquids() {
+    let acc = Lindemann::new(LindemannParams::default()).unwrap();
+    assert!(matches!(acc.finish(), Err(Error::NoFrames { .. })));
+    let region = PlaneBox::periodic(15.0, 15.0).unwrap();
+    let mut acc = Lindemann::new(LindemannParams::default()).unwrap();
+    for seed in 0..3 {
+        let pos = random_liquid(region, 0.6, &[], |_, _| true, &mut rng(100 + seed));
+        let mut f = frame(region, pos);
+        f.ids.reverse();
+        acc.accumulate(&analyzed(f)).unwrap();
+    }
+    assert!(matches!(acc.finish(), Err(Error::NothingToMeasure { .. })));
+    assert!(
+        Lindemann::new(LindemannParams {
+            bond_cutoff: 0.0,
+            phase: Phase::Square
+        })
+        .is_err()
+    );
+}
+
+/// A square crystal at (T_xy, T_z) = (1, 0.5) in a liquid at (4, 3): far from the edge
+/// the profile must give each phase's temperatures within 4 standard errors
+/// (T_xy per sample is exponential, s.d. T; T_z is T·χ²₁, s.d. √2 T).
+#[test]
+fn edge_profile_recovers_crystal_and_liquid_temperatures_far_from_the_edge() {
+    let (a, n, side) = (0.75, 28usize, 40.0);
+    let region = PlaneBox::periodic(side, side).unwrap();
+    let origin = [0.5 * (side - n as f64 * a); 2];
+    let (lo, hi) = (origin[0], origin[0] + n as f64 * a);
+    let mut r = rng(77);
+    let mut pos = square_patch(n, a, origin);
+    let liquid = random_liquid(
+        region,
+        0.8,
+        &pos,
+        |x, y| !((lo..hi).contains(&x) && (lo..hi).contains(&y)),
+        &mut r,
+    );
+    pos.extend(liquid);
+    let (crystal_t, liquid_t) = ((1.0, 0.5), (4.0, 3.0));
+    let mut profile = EdgeProfile::new(ProfileParams::default()).unwrap();
+    profile.accumulate(&analyzed(square_bilayer(4, a)));
+    let frames = 12;
+    for _ in 0..frames {
+        let mut f = frame(region, pos.clone());
+        for (k, v) in f.velocities.iter_mut().enumerate() {
+            let (txy, tz) = if k < n * n { crystal_t } else { liquid_t };
+            *v = thermal_velocity(txy, tz, &mut r);
+        }
+        profile.accumulate(&analyzed(f));
+    }
+    let table = profile.finish().unwrap();
+    assert_eq!((table.frames, table.skipped_frames), (frames, 1));
+    let pooled = |keep: &dyn Fn(f64) -> bool| {
+        let (mut n, mut txy, mut tz) = (0u64, 0.0, 0.0);
+        for k in 0..table.distance.len() {
+            if keep(table.distance[k]) && table.count[k] > 0 {
+                n += table.count[k];
+                txy += table.t_xy[k] * table.count[k] as f64;
+                tz += table.t_z[k] * table.count[k] as f64;
+            }
+        }
+        (n, txy / n as f64, tz / n as f64)
+    };
+    for (name, keep, (txy, tz)) in [
+        (
+            "crystal",
+            &(|d: f64| d < -4.0) as &dyn Fn(f64) -> bool,
+            crystal_t,
+        ),
+        ("liquid", &|d: f64| d > 4.0, liquid_t),
+    ] {
+        let (count, m_xy, m_z) = pooled(keep);
+        let se = 1.0 / (count as f64).sqrt();
+        println!(
+            "{name}: {count} samples, T_xy {m_xy:.4} (imposed {txy}), T_z {m_z:.4} (imposed {tz})"
+        );
+        assert!(count > 2000, "{name}: only {count} samples");
+        assert!((m_xy - txy).abs() < 4.0 * txy * se, "{name} T_xy");
+        assert!((m_z - tz).abs() < 4.0 * 2f64.sqrt() * tz * se, "{name} T_z");
+    }
+    // Crystal interior: density of a square bilayer of spacing a, |ψ₄| = 1.
+    let inner = table.distance.iter().position(|&d| d > -6.0).unwrap() - 1;
+    assert!(table.count[inner] > 0);
+    let rho_crystal = 0.5 * 3f64.sqrt() / (a * a);
+    assert!(
+        (table.density[inner] - rho_crystal).abs() < 1e-9,
+        "density {}",
+        table.density[inner]
+    );
+    assert!((table.psi4[inner] - 1.0).abs() < 1e-9);
+    // Nobody sits on the boundary itself: the first samples are ~ a spacing away.
+    let zero = table.distance.iter().position(|&d| d > 0.0).unwrap();
+    assert_eq!(table.count[zero - 1] + table.count[zero], 0);
+    assert!(table.t_xy[zero - 1].is_nan());
+}
+
+#[test]
+fn edge_profile_without_a_boundary_is_an_error() {
+    let mut p = EdgeProfile::new(ProfileParams::default()).unwrap();
+    p.accumulate(&analyzed(square_bilayer(6, 0.75)));
+    assert!(matches!(p.finish(), Err(Error::NoFrames { .. })));
+    assert!(
+        EdgeProfile::new(ProfileParams {
+            bin_width: 0.0,
+            ..ProfileParams::default()
+        })
+        .is_err()
+    );
+}
