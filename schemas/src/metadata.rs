@@ -62,9 +62,10 @@ message encoding `bincode2-fixint-le`)
   /checkpoint   vlayer.Checkpoint/v1: full f64 state for resuming the run
 
 Every message's log_time is its simulated time in nanoseconds. Messages are stored in
-zstd-compressed chunks that are closed regularly, so a file whose writer was killed
-still holds every message of its complete chunks; such a file lacks the summary
-section and footer at its end, and must be read from the start (streaming).
+chunks (zstd-compressed unless the writer was told otherwise) that are closed
+regularly, so a file whose writer was killed still holds every message of its complete
+chunks; such a file lacks the summary section and footer at its end, and must be read
+from the start (streaming).
 ";
 
 /// Precision of the particle frames of a run.

@@ -779,3 +779,41 @@ fn uncompressed_archives_read_back() {
     assert!(err.is_none(), "{err:?}");
     assert_eq!(read, messages);
 }
+
+#[test]
+fn messages_that_would_overflow_a_readable_chunk_are_refused() {
+    // With chunks as large as the readers' record limit, no message fits beside one.
+    let options = WriterOptions::new().chunk_size(ReadOptions::DEFAULT_MAX_RECORD_BYTES as u64);
+    let run = run_metadata(FramePrecision::F32);
+    let mut writer = ArchiveWriter::new(Cursor::new(Vec::new()), &options, &run, SCENE).unwrap();
+    let sample = PlateSample {
+        time: 0.0,
+        step: 0,
+        position: 0.0,
+        velocity: 0.0,
+        acceleration: 0.0,
+        gamma: 1.0,
+    };
+    let err = writer.write_plate(&sample).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            WriteError::MessageTooLarge {
+                bytes: 48,
+                limit: 0,
+                ..
+            }
+        ),
+        "{err:?}"
+    );
+    writer.finish().unwrap();
+}
+
+#[test]
+fn readers_can_move_to_another_thread() {
+    fn assert_send<T: Send>() {}
+    assert_send::<ArchiveReader>();
+    assert_send::<Messages>();
+    assert_send::<ReadError>();
+    assert_send::<WriteError>();
+}
