@@ -1,1 +1,10 @@
-//! placeholder crate root
+//! `simulate`: soft-sphere molecular dynamics of a vibrated layer of spheres confined
+//! between two plates (see `shared/PHYSICS.md`): scene → engine → protocol → archive.
+
+pub mod boundary;
+pub mod check;
+pub mod contact;
+pub mod engine;
+pub mod init;
+pub mod neighbors;
+pub mod scene;

@@ -1,0 +1,29 @@
+//! Runs one configuration of the reference scene for a fixed number of steps, for
+//! instruction counting (`valgrind --tool=callgrind`) and profiling:
+//! `steps N FRICTION(0|1) WARM_STEPS STEPS`.
+
+use simulate::engine::build;
+use simulate::init::initial_state;
+use simulate::scene::{RawScene, Scene};
+
+fn main() {
+    let a: Vec<String> = std::env::args().skip(1).collect();
+    let arg = |i: usize, d: usize| a.get(i).and_then(|v| v.parse().ok()).unwrap_or(d);
+    let (n, friction, warm, steps) = (arg(0, 2000), arg(1, 1) == 1, arg(2, 5000), arg(3, 2000));
+    let text = std::fs::read_to_string("data/scenes/steel.toml").expect("run from the workspace root");
+    let mut raw: RawScene = toml::from_str(&text).unwrap();
+    raw.particles.count = Some(n as i64);
+    if !friction {
+        raw.contact.tangential = Some("none".into());
+        raw.contact.friction = None;
+        raw.contact.tangential_damping = None;
+    }
+    let scene = Scene::from_raw(&raw, "steel.toml").unwrap();
+    let state = initial_state(&scene).unwrap();
+    let mut e = build(&scene, simulate::engine::Start::Fresh { state: &state, step: 0 }, 1.85).unwrap();
+    e.advance(warm as u64).unwrap();
+    let t0 = std::time::Instant::now();
+    e.advance(steps as u64).unwrap();
+    let ns = t0.elapsed().as_secs_f64() * 1e9 / (steps as f64 * n as f64);
+    println!("N {n} friction {friction} steps {steps}: {ns:.2} ns/particle-step, {} neighbor builds", e.neighbor_builds());
+}

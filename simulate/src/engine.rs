@@ -1,0 +1,823 @@
+//! The integrator: velocity Verlet over struct-of-arrays f64 state, one parallel pass
+//! per step, generic over the contact parts and the side boundary.
+//!
+//! One pass evaluates, for every particle i, the forces at x_{n+1} (with half-step
+//! velocities, as LAMMPS's nve/sphere does), completes v_{n+1} = v_{n+½} + a dt/2, and
+//! predicts v_{n+3/2} and x_{n+2} into the other half of a double buffer. Each particle
+//! sums its own contacts over a full neighbor list in index order, so no two tasks write
+//! the same value and the trajectory is bit-identical for any number of threads.
+
+use crate::boundary::{CircularWall, PeriodicBox, Side};
+use crate::contact::{
+    contact, cross, Clamped, Coefficients, ContactForce, CoulombViscous, Geometry, NoDamping, NoTangential,
+    NormalClamp, NormalDamping, TangentialForce, Unclamped, ViscousDamping,
+};
+use crate::neighbors::{Grid, NeighborList, CHUNK, INDEX_MASK};
+use crate::scene::{Boundary, Scene, Tangential};
+use rayon::prelude::*;
+use std::marker::PhantomData;
+
+/// Particle state at one step, SI units, in id order.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct State {
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    pub z: Vec<f64>,
+    pub vx: Vec<f64>,
+    pub vy: Vec<f64>,
+    pub vz: Vec<f64>,
+    /// Angular velocities (empty without spins).
+    pub wx: Vec<f64>,
+    pub wy: Vec<f64>,
+    pub wz: Vec<f64>,
+}
+
+impl State {
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+}
+
+/// Forces and torques at one step.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Loads {
+    pub fx: Vec<f64>,
+    pub fy: Vec<f64>,
+    pub fz: Vec<f64>,
+    /// Torques (empty without spins).
+    pub tx: Vec<f64>,
+    pub ty: Vec<f64>,
+    pub tz: Vec<f64>,
+}
+
+/// A run that went bad.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("run stopped at step {step} (t = {time:.6} s): particle {particle} {what}; {hint}")]
+pub struct Unstable {
+    pub particle: usize,
+    pub step: u64,
+    pub time: f64,
+    pub what: String,
+    pub hint: String,
+}
+
+/// What went wrong with a particle, found inside the pass.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Fault {
+    NotFinite,
+    BelowPlate(f64),
+    AbovePlate(f64),
+    OutsideWall(f64),
+    Overlap(f64),
+}
+
+/// Per-step counters of the last pass.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepStats {
+    /// Pair contacts (each counted once).
+    pub pair_contacts: u64,
+    pub wall_contacts: u64,
+    /// Largest overlap of the step, m.
+    pub max_overlap: f64,
+    /// Power the plates and wall put in, W.
+    pub power_in: f64,
+    /// Power dissipated in contacts, W.
+    pub dissipation: f64,
+    /// Elastic energy in all contacts, J.
+    pub elastic_energy: f64,
+}
+
+/// Sums over a stretch of steps (reset by [`Dynamics::take_totals`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Totals {
+    pub steps: u64,
+    pub energy_injected: f64,
+    pub energy_dissipated: f64,
+    pub max_overlap: f64,
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct ChunkStats {
+    max_disp2: f64,
+    pair_visits: u64,
+    wall_contacts: u64,
+    max_overlap: f64,
+    power_in: f64,
+    dissipation: f64,
+    elastic: f64,
+    fault: Option<(usize, Fault)>,
+}
+
+/// The plates' sinusoidal drive.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Drive {
+    pub omega: f64,
+    pub phase: f64,
+    pub gravity: f64,
+    pub gamma: f64,
+    pub amplitude: f64,
+}
+
+impl Drive {
+    pub fn new(scene: &Scene, gamma: f64) -> Self {
+        Drive {
+            omega: scene.omega,
+            phase: scene.phase,
+            gravity: scene.gravity,
+            gamma,
+            amplitude: scene.amplitude(gamma),
+        }
+    }
+    /// Bottom-plate position, velocity and acceleration at time t.
+    #[inline]
+    pub fn at(&self, t: f64) -> (f64, f64, f64) {
+        let arg = self.omega * t + self.phase;
+        let (s, c) = arg.sin_cos();
+        let a = self.amplitude;
+        (a * s, a * self.omega * c, -a * self.omega * self.omega * s)
+    }
+    pub fn set_gamma(&mut self, gamma: f64) {
+        self.gamma = gamma;
+        self.amplitude = gamma * self.gravity / (self.omega * self.omega);
+    }
+}
+
+/// The engine as the protocol sees it, whatever its contact parts.
+pub trait Dynamics: Send {
+    /// Advances `steps` steps, stopping at the first sign of a bad run.
+    fn advance(&mut self, steps: u64) -> Result<(), Unstable>;
+    /// Current step n; the state is at t = n dt.
+    fn step(&self) -> u64;
+    fn time(&self) -> f64;
+    fn drive(&self) -> Drive;
+    /// Changes Γ from the next step on.
+    fn set_gamma(&mut self, gamma: f64);
+    /// Positions (wrapped into a periodic box), velocities and spins at the current
+    /// step, in id order.
+    fn state(&self) -> State;
+    /// Forces and torques at the current step, in id order.
+    fn loads(&self) -> Loads;
+    /// The full state in memory order, from which [`build`] resumes bit for bit.
+    fn snapshot(&self) -> Snapshot;
+    /// Counters of the last step.
+    fn last_stats(&self) -> StepStats;
+    /// Totals since the last call, then resets them.
+    fn take_totals(&mut self) -> Totals;
+    /// Neighbor-list builds so far.
+    fn neighbor_builds(&self) -> u64;
+    /// Entries in the current neighbor list (each pair appears twice).
+    fn neighbor_entries(&self) -> usize;
+}
+
+/// Raw output pointers written by disjoint index ranges of one pass.
+struct Out {
+    ptr: [*mut f64; 21],
+}
+// SAFETY: every task of a pass writes only the indices of its own chunk, the chunks are
+// disjoint, and the arrays outlive the pass and are not otherwise accessed during it.
+unsafe impl Sync for Out {}
+unsafe impl Send for Out {}
+
+impl Out {
+    #[inline(always)]
+    fn ptr(&self) -> [*mut f64; 21] {
+        self.ptr
+    }
+    #[inline(always)]
+    fn set(&self, array: usize, i: usize, value: f64) {
+        // SAFETY: see the `Sync` impl; `i` is in bounds for every non-empty array.
+        unsafe { *self.ptr[array].add(i) = value }
+    }
+}
+
+// Output array slots of a pass.
+const VX: usize = 0; // full-step velocity (3)
+const WX: usize = 3; // full-step spin (3)
+const FX: usize = 6; // force (3)
+const TX: usize = 9; // torque (3)
+const PX: usize = 12; // predicted position (3)
+const HX: usize = 15; // predicted half-step velocity (3)
+const QX: usize = 18; // predicted half-step spin (3)
+
+/// Steps between wrapping periodic positions back into the box and re-sorting the
+/// particles in memory by cell (for cache locality). A fixed schedule, so that the
+/// memory order, and with it every floating-point sum, is a function of the step alone.
+pub const REORDER_EVERY: u64 = 1024;
+
+/// How an engine starts.
+pub enum Start<'a> {
+    /// From a state in id order at step `step`; forces are evaluated from it.
+    Fresh { state: &'a State, step: u64 },
+    /// From a checkpoint's snapshot (memory order, forces included).
+    Resume(&'a Snapshot),
+}
+
+/// The integrator's full state in its memory order, for checkpoints.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Snapshot {
+    pub step: u64,
+    /// Particle id of each memory slot.
+    pub ids: Vec<u32>,
+    /// Positions as integrated (periodic ones are wrapped every [`REORDER_EVERY`] steps).
+    pub state: State,
+    pub loads: Loads,
+}
+
+/// The integrator for one combination of contact parts and side boundary.
+pub struct Engine<D, C, T, B> {
+    n: usize,
+    radius: f64,
+    diameter: f64,
+    mass: f64,
+    inertia: f64,
+    gap: f64,
+    dt: f64,
+    max_overlap: f64,
+    skin: f64,
+    pair: Coefficients,
+    plates: Coefficients,
+    wall: Coefficients,
+    side: B,
+    drive: Drive,
+    step: u64,
+    /// Particle id of each memory slot.
+    ids: Vec<u32>,
+    /// Double buffers of (positions, half-step velocities, half-step spins).
+    pos: [[Vec<f64>; 3]; 2],
+    half: [[Vec<f64>; 3]; 2],
+    half_spin: [[Vec<f64>; 3]; 2],
+    /// Index of the buffer holding the next evaluation point x_{n+1}.
+    cur: usize,
+    vel: [Vec<f64>; 3],
+    spin: [Vec<f64>; 3],
+    force: [Vec<f64>; 3],
+    torque: [Vec<f64>; 3],
+    list: NeighborList,
+    stats: StepStats,
+    totals: Totals,
+    _parts: PhantomData<fn() -> (D, C, T)>,
+}
+
+#[inline(always)]
+fn kick_drift(x: f64, v: f64, a: f64, half_dt: f64, dt: f64) -> (f64, f64) {
+    let vh = v + half_dt * a;
+    (x + dt * vh, vh)
+}
+
+fn permute(v: &mut Vec<f64>, order: &[u32]) {
+    if !v.is_empty() {
+        *v = order.iter().map(|&k| v[k as usize]).collect();
+    }
+}
+
+impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C, T, B> {
+    pub fn new(scene: &Scene, side: B, start: Start<'_>, gamma: f64) -> Result<Self, Unstable> {
+        let spins = T::SPINS;
+        let (state, loads, ids, step) = match start {
+            Start::Fresh { state, step } => (state, None, (0..state.len() as u32).collect(), step),
+            Start::Resume(snap) => (&snap.state, Some(&snap.loads), snap.ids.clone(), snap.step),
+        };
+        let n = state.len();
+        let zeros = |len: usize| vec![0.0; len];
+        let spin_len = if spins { n } else { 0 };
+        let spin0 = if !spins {
+            [Vec::new(), Vec::new(), Vec::new()]
+        } else if state.wx.len() != n {
+            [zeros(n), zeros(n), zeros(n)]
+        } else {
+            [state.wx.clone(), state.wy.clone(), state.wz.clone()]
+        };
+        let wall = scene.side_wall.as_ref().unwrap_or(&scene.plates);
+        let mut e = Engine {
+            n,
+            radius: scene.diameter / 2.0,
+            diameter: scene.diameter,
+            mass: scene.mass,
+            inertia: scene.inertia,
+            gap: scene.gap,
+            dt: scene.dt,
+            max_overlap: scene.max_overlap,
+            skin: scene.skin,
+            pair: Coefficients::from(&scene.pair),
+            plates: Coefficients::from(&scene.plates),
+            wall: Coefficients::from(wall),
+            side,
+            drive: Drive::new(scene, gamma),
+            step,
+            ids,
+            pos: [
+                [state.x.clone(), state.y.clone(), state.z.clone()],
+                [zeros(n), zeros(n), zeros(n)],
+            ],
+            half: [
+                [state.vx.clone(), state.vy.clone(), state.vz.clone()],
+                [zeros(n), zeros(n), zeros(n)],
+            ],
+            half_spin: [spin0.clone(), [zeros(spin_len), zeros(spin_len), zeros(spin_len)]],
+            cur: 0,
+            vel: [state.vx.clone(), state.vy.clone(), state.vz.clone()],
+            spin: spin0,
+            force: [zeros(n), zeros(n), zeros(n)],
+            torque: [zeros(spin_len), zeros(spin_len), zeros(spin_len)],
+            list: NeighborList::default(),
+            stats: StepStats::default(),
+            totals: Totals::default(),
+            _parts: PhantomData,
+        };
+        match loads {
+            None => {
+                // Sort in memory, then forces at x_n with v_n and the first kick and drift.
+                e.reorder(0);
+                e.pass(true)?;
+            }
+            Some(l) => {
+                e.force = [l.fx.clone(), l.fy.clone(), l.fz.clone()];
+                if spins {
+                    e.torque = [l.tx.clone(), l.ty.clone(), l.tz.clone()];
+                }
+                e.predict_from_loads();
+                e.rebuild();
+            }
+        }
+        e.totals = Totals::default();
+        Ok(e)
+    }
+
+    fn rebuild(&mut self) {
+        let cutoff = self.diameter + self.skin;
+        self.list.build(&self.side, &self.pos[self.cur][0], &self.pos[self.cur][1], cutoff);
+    }
+
+    /// Wraps periodic positions of buffer `b` (and of the other one) into the box and
+    /// sorts every live array by cell, then rebuilds the neighbor list.
+    fn reorder(&mut self, b: usize) {
+        let grid = Grid::new(&self.side, self.diameter + self.skin);
+        for buffer in &mut self.pos {
+            if B::PERIODIC && !buffer[0].is_empty() {
+                for i in 0..self.n {
+                    let (x, y) = self.side.wrap(buffer[0][i], buffer[1][i]);
+                    buffer[0][i] = x;
+                    buffer[1][i] = y;
+                }
+            }
+        }
+        let cells: Vec<usize> = (0..self.n)
+            .map(|i| grid.cell_of(self.pos[b][0][i], self.pos[b][1][i]))
+            .collect();
+        let (_, order) = grid.sort(&cells);
+        self.ids = order.iter().map(|&k| self.ids[k as usize]).collect();
+        let [p0, p1] = &mut self.pos;
+        let live = [p0, p1, &mut self.half[b], &mut self.half_spin[b], &mut self.vel, &mut self.spin, &mut self.force, &mut self.torque];
+        for group in live {
+            for v in group.iter_mut() {
+                permute(v, &order);
+            }
+        }
+        self.cur = b;
+        self.rebuild();
+    }
+
+    /// From (x_n, v_n, F_n) predict x_{n+1}, v_{n+½} with the same arithmetic the pass
+    /// uses, so a resumed run continues bit for bit.
+    fn predict_from_loads(&mut self) {
+        let (h, dt) = (0.5 * self.dt, self.dt);
+        let inv_m = 1.0 / self.mass;
+        let inv_i = 1.0 / self.inertia;
+        let next = 1 - self.cur;
+        for i in 0..self.n {
+            for d in 0..3 {
+                let (x, vh) = kick_drift(self.pos[self.cur][d][i], self.vel[d][i], self.force[d][i] * inv_m, h, dt);
+                self.pos[next][d][i] = x;
+                self.half[next][d][i] = vh;
+            }
+            if T::SPINS {
+                for d in 0..3 {
+                    self.half_spin[next][d][i] = self.spin[d][i] + h * self.torque[d][i] * inv_i;
+                }
+            }
+        }
+        self.cur = next;
+    }
+
+    /// One parallel pass: forces at the evaluation point, completion of the step,
+    /// prediction of the next. With `prime`, the evaluation velocities are taken as the
+    /// full-step velocities (the very first step of a fresh start).
+    fn pass(&mut self, prime: bool) -> Result<(), Unstable> {
+        let n = self.n;
+        let cur = self.cur;
+        let next = 1 - cur;
+        // Time of the evaluation point.
+        let eval_step = if prime { self.step } else { self.step + 1 };
+        let t = eval_step as f64 * self.dt;
+        let (plate_z, plate_v, _) = self.drive.at(t);
+        let (h, dt) = (0.5 * self.dt, self.dt);
+        let (r, sigma) = (self.radius, self.diameter);
+        let sigma2 = sigma * sigma;
+        let (mass, inv_m, inv_i) = (self.mass, 1.0 / self.mass, 1.0 / self.inertia);
+        let gravity_force = -mass * self.drive.gravity;
+        let (pair, plates, wall) = (self.pair, self.plates, self.wall);
+        let side = self.side;
+        let (gap, max_overlap) = (self.gap, self.max_overlap);
+        let spins = T::SPINS;
+
+        let [pos_a, pos_b] = &mut self.pos;
+        let [half_a, half_b] = &mut self.half;
+        let [hs_a, hs_b] = &mut self.half_spin;
+        let (pos_in, pos_out) = if cur == 0 { (&*pos_a, pos_b) } else { (&*pos_b, pos_a) };
+        let (half_in, half_out) = if cur == 0 { (&*half_a, half_b) } else { (&*half_b, half_a) };
+        let (hs_in, hs_out) = if cur == 0 { (&*hs_a, hs_b) } else { (&*hs_b, hs_a) };
+        let mut ptr = [std::ptr::null_mut(); 21];
+        let groups = [&mut self.vel, &mut self.spin, &mut self.force, &mut self.torque, pos_out, half_out, hs_out];
+        for (g, group) in groups.into_iter().enumerate() {
+            for (d, a) in group.iter_mut().enumerate() {
+                ptr[3 * g + d] = a.as_mut_ptr();
+            }
+        }
+        let out = &Out { ptr };
+        let [px, py, pz] = pos_in;
+        let [hx, hy, hz] = half_in;
+        let [qx, qy, qz] = hs_in;
+        let list = &self.list;
+        let shifts = list.shifts;
+        let (rx, ry) = (&list.reference_x, &list.reference_y);
+
+        let chunks: Vec<ChunkStats> = (0..n.div_ceil(CHUNK))
+            .into_par_iter()
+            .map(|chunk| {
+                // A local copy: stores through these cannot alias the pointers themselves.
+                let out = Out { ptr: out.ptr() };
+                let mut s = ChunkStats::default();
+                let lo = chunk * CHUNK;
+                let hi = (lo + CHUNK).min(n);
+                for i in lo..hi {
+                    let (xi, yi, zi) = (px[i], py[i], pz[i]);
+                    let vi = [hx[i], hy[i], hz[i]];
+                    let wi = if spins { [qx[i], qy[i], qz[i]] } else { [0.0; 3] };
+                    let mut f = [0.0, 0.0, gravity_force];
+                    let mut tq = [0.0; 3];
+                    let mut worst = 0.0f64;
+                    let add = |f: &mut [f64; 3], tq: &mut [f64; 3], c: ContactForce, n: [f64; 3], s: &mut ChunkStats, share: f64| {
+                        for d in 0..3 {
+                            f[d] += c.force[d];
+                        }
+                        if spins {
+                            // Torque about the centre: (−R n) × F_t = R F_t × n.
+                            let t = cross(c.tangential, n);
+                            for d in 0..3 {
+                                tq[d] += r * t[d];
+                            }
+                        }
+                        s.dissipation += share * c.dissipation;
+                        s.elastic += share * c.elastic_energy;
+                    };
+                    for &entry in list.of(i) {
+                        let j = (entry & INDEX_MASK) as usize;
+                        let (mut dx, mut dy) = (xi - px[j], yi - py[j]);
+                        if B::PERIODIC {
+                            let shift = shifts[(entry >> 28) as usize];
+                            dx += shift[0];
+                            dy += shift[1];
+                        }
+                        let dz = zi - pz[j];
+                        let d2 = dx * dx + dy * dy + dz * dz;
+                        if d2 >= sigma2 {
+                            continue;
+                        }
+                        let d = d2.sqrt();
+                        let inv = 1.0 / d;
+                        let normal = [dx * inv, dy * inv, dz * inv];
+                        let spin_sum = if spins {
+                            [r * (wi[0] + qx[j]), r * (wi[1] + qy[j]), r * (wi[2] + qz[j])]
+                        } else {
+                            [0.0; 3]
+                        };
+                        let g = Geometry {
+                            overlap: sigma - d,
+                            normal,
+                            relative_velocity: [vi[0] - hx[j], vi[1] - hy[j], vi[2] - hz[j]],
+                            spin_sum,
+                        };
+                        worst = worst.max(g.overlap);
+                        s.pair_visits += 1;
+                        add(&mut f, &mut tq, contact::<D, C, T>(&pair, &g), normal, &mut s, 0.5);
+                    }
+                    // Plates: both move with the drive; infinite-mass partners.
+                    let below = r - (zi - plate_z);
+                    let above = r - (plate_z + gap - zi);
+                    if below > 0.0 || above > 0.0 {
+                        let spin_self = if spins { [r * wi[0], r * wi[1], r * wi[2]] } else { [0.0; 3] };
+                        let rel = [vi[0], vi[1], vi[2] - plate_v];
+                        for (overlap, nz) in [(below, 1.0), (above, -1.0)] {
+                            if overlap > 0.0 {
+                                let normal = [0.0, 0.0, nz];
+                                let g = Geometry { overlap, normal, relative_velocity: rel, spin_sum: spin_self };
+                                let c = contact::<D, C, T>(&plates, &g);
+                                s.power_in += c.force[2] * plate_v;
+                                s.wall_contacts += 1;
+                                worst = worst.max(overlap);
+                                add(&mut f, &mut tq, c, normal, &mut s, 1.0);
+                            }
+                        }
+                    }
+                    if B::WALL {
+                        if let Some((overlap, n2)) = side.wall_contact(xi, yi, r) {
+                            let spin_self = if spins { [r * wi[0], r * wi[1], r * wi[2]] } else { [0.0; 3] };
+                            let normal = [n2[0], n2[1], 0.0];
+                            let g = Geometry { overlap, normal, relative_velocity: vi, spin_sum: spin_self };
+                            s.wall_contacts += 1;
+                            worst = worst.max(overlap);
+                            add(&mut f, &mut tq, contact::<D, C, T>(&wall, &g), normal, &mut s, 1.0);
+                        }
+                    }
+                    s.max_overlap = s.max_overlap.max(worst);
+
+                    // Complete this step and predict the next.
+                    let mut xn = [0.0; 3];
+                    for d in 0..3 {
+                        let a = f[d] * inv_m;
+                        let v = if prime { vi[d] } else { vi[d] + h * a };
+                        let (x, vh) = kick_drift([xi, yi, zi][d], v, a, h, dt);
+                        xn[d] = x;
+                        out.set(VX + d, i, v);
+                        out.set(FX + d, i, f[d]);
+                        out.set(PX + d, i, x);
+                        out.set(HX + d, i, vh);
+                    }
+                    if spins {
+                        for d in 0..3 {
+                            let alpha = tq[d] * inv_i;
+                            let w = if prime { wi[d] } else { wi[d] + h * alpha };
+                            out.set(WX + d, i, w);
+                            out.set(TX + d, i, tq[d]);
+                            out.set(QX + d, i, w + h * alpha);
+                        }
+                    }
+                    let (ddx, ddy) = (xn[0] - rx[i], xn[1] - ry[i]);
+                    let disp2 = ddx * ddx + ddy * ddy;
+                    s.max_disp2 = s.max_disp2.max(disp2);
+
+                    // One cheap test per particle; NaNs fail every comparison.
+                    let healthy = zi > plate_z
+                        && zi < plate_z + gap
+                        && worst <= max_overlap
+                        && (disp2 + xn[2] + f[0] + f[1] + f[2]).is_finite()
+                        && (!B::WALL || side.contains(xi, yi));
+                    if !healthy && s.fault.is_none() {
+                        let fault = if !(xn.iter().chain(f.iter()).all(|v| v.is_finite())) {
+                            Fault::NotFinite
+                        } else if !(zi > plate_z) {
+                            Fault::BelowPlate(zi - plate_z)
+                        } else if !(zi < plate_z + gap) {
+                            Fault::AbovePlate(zi - plate_z - gap)
+                        } else if worst > max_overlap {
+                            Fault::Overlap(worst)
+                        } else {
+                            Fault::OutsideWall((xi * xi + yi * yi).sqrt())
+                        };
+                        s.fault = Some((i, fault));
+                    }
+                }
+                s
+            })
+            .collect();
+
+        let mut stats = StepStats::default();
+        let mut max_disp2 = 0.0f64;
+        let mut pair_visits = 0;
+        let mut fault = None;
+        for c in &chunks {
+            max_disp2 = max_disp2.max(c.max_disp2);
+            pair_visits += c.pair_visits;
+            stats.wall_contacts += c.wall_contacts;
+            stats.max_overlap = stats.max_overlap.max(c.max_overlap);
+            stats.power_in += c.power_in;
+            stats.dissipation += c.dissipation;
+            stats.elastic_energy += c.elastic;
+            if fault.is_none() {
+                fault = c.fault;
+            }
+        }
+        stats.pair_contacts = pair_visits / 2;
+        if let Some((i, f)) = fault {
+            return Err(self.unstable(self.ids[i] as usize, eval_step, t, f));
+        }
+        self.stats = stats;
+        if !prime {
+            self.step += 1;
+        }
+        self.totals.steps += 1;
+        self.totals.energy_injected += stats.power_in * dt;
+        self.totals.energy_dissipated += stats.dissipation * dt;
+        self.totals.max_overlap = self.totals.max_overlap.max(stats.max_overlap);
+        self.cur = next;
+        let half_skin = 0.5 * self.skin;
+        if !prime && self.step % REORDER_EVERY == 0 {
+            self.reorder(next);
+        } else if max_disp2 > half_skin * half_skin || !max_disp2.is_finite() {
+            self.rebuild();
+        }
+        Ok(())
+    }
+
+    fn unstable(&self, particle: usize, step: u64, time: f64, fault: Fault) -> Unstable {
+        let sigma = self.diameter;
+        let stiffer = "reduce integration.dt (raise steps_per_contact) or stiffen the contact (shorter contact_time)";
+        let (what, hint) = match fault {
+            Fault::NotFinite => (
+                "has a non-finite position or force".to_string(),
+                format!("the integration diverged; {stiffer}"),
+            ),
+            Fault::BelowPlate(d) => (
+                format!("passed through the bottom plate (centre {:.4} σ below it)", -d / sigma),
+                format!("the plate contact is too soft or dt too coarse for this drive; {stiffer}"),
+            ),
+            Fault::AbovePlate(d) => (
+                format!("passed through the top plate (centre {:.4} σ above it)", d / sigma),
+                format!("the plate contact is too soft or dt too coarse for this drive; {stiffer}"),
+            ),
+            Fault::OutsideWall(r) => (
+                format!("left the circular cell (centre at r = {:.4} σ)", r / sigma),
+                format!("the side-wall contact is too soft; {stiffer}"),
+            ),
+            Fault::Overlap(o) => (
+                format!(
+                    "overlaps by {:.4} σ, more than integration.max_overlap_diameters = {:.4}",
+                    o / sigma,
+                    self.max_overlap / sigma
+                ),
+                format!("impacts are too hard for this spring; {stiffer}, or raise max_overlap_diameters if this is intended"),
+            ),
+        };
+        Unstable { particle, step, time, what, hint }
+    }
+
+    /// Copies memory-order arrays into id order.
+    fn by_id(&self, v: &[f64], wrap_x: Option<&[f64]>) -> Vec<f64> {
+        let _ = wrap_x;
+        let mut out = vec![0.0; v.len()];
+        for (slot, &id) in self.ids.iter().enumerate().take(v.len()) {
+            out[id as usize] = v[slot];
+        }
+        out
+    }
+}
+
+impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Dynamics for Engine<D, C, T, B> {
+    fn advance(&mut self, steps: u64) -> Result<(), Unstable> {
+        for _ in 0..steps {
+            self.pass(false)?;
+        }
+        Ok(())
+    }
+    fn step(&self) -> u64 {
+        self.step
+    }
+    fn time(&self) -> f64 {
+        self.step as f64 * self.dt
+    }
+    fn drive(&self) -> Drive {
+        self.drive
+    }
+    fn set_gamma(&mut self, gamma: f64) {
+        self.drive.set_gamma(gamma);
+    }
+    fn state(&self) -> State {
+        // The current step's positions are in the buffer the last pass read from;
+        // frames show periodic positions wrapped into the box.
+        let p = &self.pos[1 - self.cur];
+        let (mut x, mut y) = (p[0].clone(), p[1].clone());
+        for i in 0..self.n {
+            let (wx, wy) = self.side.wrap(x[i], y[i]);
+            x[i] = wx;
+            y[i] = wy;
+        }
+        State {
+            x: self.by_id(&x, None),
+            y: self.by_id(&y, None),
+            z: self.by_id(&p[2], None),
+            vx: self.by_id(&self.vel[0], None),
+            vy: self.by_id(&self.vel[1], None),
+            vz: self.by_id(&self.vel[2], None),
+            wx: self.by_id(&self.spin[0], None),
+            wy: self.by_id(&self.spin[1], None),
+            wz: self.by_id(&self.spin[2], None),
+        }
+    }
+    fn snapshot(&self) -> Snapshot {
+        let p = &self.pos[1 - self.cur];
+        Snapshot {
+            step: self.step,
+            ids: self.ids.clone(),
+            state: State {
+                x: p[0].clone(),
+                y: p[1].clone(),
+                z: p[2].clone(),
+                vx: self.vel[0].clone(),
+                vy: self.vel[1].clone(),
+                vz: self.vel[2].clone(),
+                wx: self.spin[0].clone(),
+                wy: self.spin[1].clone(),
+                wz: self.spin[2].clone(),
+            },
+            loads: Loads {
+                fx: self.force[0].clone(),
+                fy: self.force[1].clone(),
+                fz: self.force[2].clone(),
+                tx: self.torque[0].clone(),
+                ty: self.torque[1].clone(),
+                tz: self.torque[2].clone(),
+            },
+        }
+    }
+    fn loads(&self) -> Loads {
+        Loads {
+            fx: self.by_id(&self.force[0], None),
+            fy: self.by_id(&self.force[1], None),
+            fz: self.by_id(&self.force[2], None),
+            tx: self.by_id(&self.torque[0], None),
+            ty: self.by_id(&self.torque[1], None),
+            tz: self.by_id(&self.torque[2], None),
+        }
+    }
+    fn last_stats(&self) -> StepStats {
+        self.stats
+    }
+    fn take_totals(&mut self) -> Totals {
+        std::mem::take(&mut self.totals)
+    }
+    fn neighbor_builds(&self) -> u64 {
+        self.list.builds
+    }
+    fn neighbor_entries(&self) -> usize {
+        self.list.neighbors.len()
+    }
+}
+
+/// The contact parts and boundary a scene resolves to, for `simulate check`.
+pub fn parts(scene: &Scene) -> [(&'static str, &'static str); 4] {
+    let damping = if damped(scene) { ViscousDamping::NAME } else { NoDamping::NAME };
+    let clamp = if scene.no_attraction { "clamped at zero" } else { "none" };
+    let tangential = match scene.tangential {
+        Tangential::None => NoTangential::NAME,
+        Tangential::CoulombViscous => CoulombViscous::NAME,
+    };
+    let side = match scene.boundary {
+        Boundary::Periodic { .. } => "periodic box (no side wall)",
+        Boundary::Circular { .. } => "circular side wall",
+    };
+    [("normal damping", damping), ("normal clamp", clamp), ("tangential", tangential), ("side", side)]
+}
+
+fn damped(scene: &Scene) -> bool {
+    scene.pair.damping > 0.0
+        || scene.plates.damping > 0.0
+        || scene.side_wall.is_some_and(|w| w.damping > 0.0)
+}
+
+/// Builds the engine for a scene: the contact parts and the side boundary are picked
+/// here, once, and the force loop is compiled for exactly that combination.
+pub fn build(scene: &Scene, start: Start<'_>, gamma: f64) -> Result<Box<dyn Dynamics>, Unstable> {
+    macro_rules! with_side {
+        ($d:ty, $c:ty, $t:ty) => {
+            match scene.boundary {
+                Boundary::Periodic { lx, ly } => Box::new(Engine::<$d, $c, $t, PeriodicBox>::new(
+                    scene,
+                    PeriodicBox::new(lx, ly),
+                    start,
+                    gamma,
+                )?) as Box<dyn Dynamics>,
+                Boundary::Circular { diameter } => Box::new(Engine::<$d, $c, $t, CircularWall>::new(
+                    scene,
+                    CircularWall { radius: diameter / 2.0 },
+                    start,
+                    gamma,
+                )?),
+            }
+        };
+    }
+    macro_rules! with_tangential {
+        ($d:ty, $c:ty) => {
+            match scene.tangential {
+                Tangential::None => with_side!($d, $c, NoTangential),
+                Tangential::CoulombViscous => with_side!($d, $c, CoulombViscous),
+            }
+        };
+    }
+    macro_rules! with_clamp {
+        ($d:ty) => {
+            if scene.no_attraction {
+                with_tangential!($d, Clamped)
+            } else {
+                with_tangential!($d, Unclamped)
+            }
+        };
+    }
+    Ok(if damped(scene) {
+        with_clamp!(ViscousDamping)
+    } else {
+        with_clamp!(NoDamping)
+    })
+}

@@ -1,0 +1,247 @@
+//! Neighbor search for a thin layer: particles are binned in x and y only (the layer is
+//! a few diameters thick), and a full Verlet list (each pair stored at both ends, each
+//! particle's neighbors in increasing index) is rebuilt only when some particle has
+//! moved more than half the skin in the plane since the last build.
+//!
+//! Pairs are listed when their *in-plane* distance is below σ + skin: the gap bounds
+//! the vertical separation, so vertical motion (the whole layer rides the plates)
+//! never forces a rebuild. Sorting each list by index makes the force sums independent
+//! of when the list was built, which is what lets a resumed run continue bit for bit.
+
+use crate::boundary::Side;
+use rayon::prelude::*;
+
+/// Particles per parallel task; fixed so results never depend on the thread count.
+pub const CHUNK: usize = 256;
+
+/// A grid of square-ish cells at least `cutoff` wide over the container's plane.
+#[derive(Debug, Clone, Copy)]
+pub struct Grid {
+    x0: f64,
+    y0: f64,
+    cell_w: f64,
+    cell_h: f64,
+    pub nx: usize,
+    pub ny: usize,
+    pub periodic: bool,
+}
+
+impl Grid {
+    pub fn new<B: Side>(side: &B, cutoff: f64) -> Self {
+        let (x0, y0, width, height, periodic) = side.grid_extent();
+        let nx = ((width / cutoff).floor() as usize).clamp(1, 4096);
+        let ny = ((height / cutoff).floor() as usize).clamp(1, 4096);
+        Grid {
+            x0,
+            y0,
+            cell_w: width / nx as f64,
+            cell_h: height / ny as f64,
+            nx,
+            ny,
+            periodic,
+        }
+    }
+
+    /// Row-major cell index; positions slightly outside a non-periodic grid fall in
+    /// the rim cells (the run checks catch real escapes).
+    #[inline]
+    pub fn cell_of(&self, x: f64, y: f64) -> usize {
+        // Between wraps a periodic position may lie a little outside the box.
+        let (x, y) = if self.periodic {
+            (
+                self.x0 + (x - self.x0).rem_euclid(self.cell_w * self.nx as f64),
+                self.y0 + (y - self.y0).rem_euclid(self.cell_h * self.ny as f64),
+            )
+        } else {
+            (x, y)
+        };
+        let cx = (((x - self.x0) / self.cell_w).floor() as isize).clamp(0, self.nx as isize - 1);
+        let cy = (((y - self.y0) / self.cell_h).floor() as isize).clamp(0, self.ny as isize - 1);
+        cy as usize * self.nx + cx as usize
+    }
+
+    /// Stable counting sort by cell: `members[start[c]..start[c+1]]` are the indices in
+    /// cell c, increasing.
+    pub fn sort(&self, cells: &[usize]) -> (Vec<u32>, Vec<u32>) {
+        let mut start = vec![0u32; self.nx * self.ny + 1];
+        for &c in cells {
+            start[c + 1] += 1;
+        }
+        for c in 0..self.nx * self.ny {
+            start[c + 1] += start[c];
+        }
+        let mut fill = start.clone();
+        let mut members = vec![0u32; cells.len()];
+        for (i, &c) in cells.iter().enumerate() {
+            members[fill[c] as usize] = i as u32;
+            fill[c] += 1;
+        }
+        (start, members)
+    }
+}
+
+/// Bits of a list entry holding the neighbor's index; the top four hold its image code.
+pub const INDEX_MASK: u32 = (1 << 28) - 1;
+/// Largest particle count a list can index.
+pub const MAX_PARTICLES: usize = INDEX_MASK as usize;
+
+/// A full neighbor list in compressed-row form.
+#[derive(Debug, Default, Clone)]
+pub struct NeighborList {
+    /// `neighbors[offsets[i]..offsets[i+1]]` are the neighbors of i in increasing index,
+    /// each `j | code << 28`: particle j's image seen from i is shifted by
+    /// `shifts[code]`, valid until the next build (positions are not wrapped between
+    /// builds).
+    pub offsets: Vec<u32>,
+    pub neighbors: Vec<u32>,
+    pub shifts: [[f64; 2]; 9],
+    /// Positions at the last build, for the displacement test.
+    pub reference_x: Vec<f64>,
+    pub reference_y: Vec<f64>,
+    /// Listing distance σ + skin, m.
+    pub cutoff: f64,
+    /// Number of builds so far.
+    pub builds: u64,
+}
+
+impl NeighborList {
+    #[inline(always)]
+    pub fn of(&self, i: usize) -> &[u32] {
+        &self.neighbors[self.offsets[i] as usize..self.offsets[i + 1] as usize]
+    }
+
+    /// Rebuilds the list from positions `x`, `y`.
+    pub fn build<B: Side>(&mut self, side: &B, x: &[f64], y: &[f64], cutoff: f64) {
+        let n = x.len();
+        let grid = Grid::new(side, cutoff);
+        let (nx, ny, periodic) = (grid.nx, grid.ny, grid.periodic);
+        let cells: Vec<usize> = (0..n).map(|i| grid.cell_of(x[i], y[i])).collect();
+        let (start, members) = grid.sort(&cells);
+        // The 3×3 stencil of each cell, without repeats when the grid is narrow.
+        let stencil = |c: usize| -> Vec<usize> {
+            let (cx, cy) = ((c % nx) as isize, (c / nx) as isize);
+            let mut out = Vec::with_capacity(9);
+            for dy in -1..=1isize {
+                for dx in -1..=1isize {
+                    let (mut ix, mut iy) = (cx + dx, cy + dy);
+                    if periodic {
+                        ix = ix.rem_euclid(nx as isize);
+                        iy = iy.rem_euclid(ny as isize);
+                    } else if ix < 0 || iy < 0 || ix >= nx as isize || iy >= ny as isize {
+                        continue;
+                    }
+                    let cell = iy as usize * nx + ix as usize;
+                    if !out.contains(&cell) {
+                        out.push(cell);
+                    }
+                }
+            }
+            out
+        };
+        let cut2 = cutoff * cutoff;
+        let lists: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(CHUNK))
+            .into_par_iter()
+            .map(|chunk| {
+                let lo = chunk * CHUNK;
+                let hi = (lo + CHUNK).min(n);
+                let mut counts = Vec::with_capacity(hi - lo);
+                let mut list = Vec::with_capacity((hi - lo) * 8);
+                let mut mine = Vec::with_capacity(16);
+                for i in lo..hi {
+                    mine.clear();
+                    for cell in stencil(cells[i]) {
+                        for &j in &members[start[cell] as usize..start[cell + 1] as usize] {
+                            if j as usize == i {
+                                continue;
+                            }
+                            let (dx, dy, code) =
+                                side.image(x[i] - x[j as usize], y[i] - y[j as usize]);
+                            if dx * dx + dy * dy < cut2 {
+                                mine.push(j | code << 28);
+                            }
+                        }
+                    }
+                    mine.sort_unstable_by_key(|e| e & INDEX_MASK);
+                    counts.push(mine.len() as u32);
+                    list.extend_from_slice(&mine);
+                }
+                (counts, list)
+            })
+            .collect();
+        self.offsets.clear();
+        self.offsets.reserve(n + 1);
+        self.offsets.push(0);
+        self.neighbors.clear();
+        let mut total = 0u32;
+        for (counts, list) in lists {
+            for c in counts {
+                total += c;
+                self.offsets.push(total);
+            }
+            self.neighbors.extend_from_slice(&list);
+        }
+        self.reference_x.clear();
+        self.reference_x.extend_from_slice(x);
+        self.reference_y.clear();
+        self.reference_y.extend_from_slice(y);
+        self.cutoff = cutoff;
+        self.shifts = side.shift_table();
+        self.builds += 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::boundary::{CircularWall, PeriodicBox};
+
+    fn brute<B: Side>(side: &B, x: &[f64], y: &[f64], cut: f64) -> Vec<Vec<u32>> {
+        (0..x.len())
+            .map(|i| {
+                (0..x.len())
+                    .filter(|&j| {
+                        let (dx, dy) = side.separation(x[i] - x[j], y[i] - y[j]);
+                        j != i && dx * dx + dy * dy < cut * cut
+                    })
+                    .map(|j| j as u32)
+                    .collect()
+            })
+            .collect()
+    }
+
+    fn lcg(seed: &mut u64) -> f64 {
+        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (*seed >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    #[test]
+    fn matches_brute_force_periodic_and_circular() {
+        let mut s = 7u64;
+        for (l, n) in [(2.5, 30), (7.3, 400), (20.0, 900)] {
+            let side = PeriodicBox::new(l, l * 0.8);
+            let x: Vec<f64> = (0..n).map(|_| lcg(&mut s) * l).collect();
+            let y: Vec<f64> = (0..n).map(|_| lcg(&mut s) * l * 0.8).collect();
+            let mut list = NeighborList::default();
+            list.build(&side, &x, &y, 1.2);
+            let want = brute(&side, &x, &y, 1.2);
+            for i in 0..n {
+                let got: Vec<u32> = list.of(i).iter().map(|e| e & INDEX_MASK).collect();
+                assert_eq!(got, want[i], "periodic L={l} particle {i}");
+                for &e in list.of(i) {
+                    let j = (e & INDEX_MASK) as usize;
+                    let s = list.shifts[(e >> 28) as usize];
+                    let direct = side.separation(x[i] - x[j], y[i] - y[j]);
+                    assert_eq!((x[i] - x[j] + s[0], y[i] - y[j] + s[1]), direct);
+                }
+            }
+            let wall = CircularWall { radius: l / 2.0 };
+            let (xc, yc): (Vec<f64>, Vec<f64>) = x.iter().zip(&y).map(|(a, b)| (a - l / 2.0, b - l * 0.4)).unzip();
+            list.build(&wall, &xc, &yc, 1.2);
+            let want = brute(&wall, &xc, &yc, 1.2);
+            for i in 0..n {
+                let got: Vec<u32> = list.of(i).iter().map(|e| e & INDEX_MASK).collect();
+                assert_eq!(got, want[i], "circular particle {i}");
+            }
+        }
+    }
+}
