@@ -1,9 +1,11 @@
 //! The one error type of the analysis library.
 
+use std::path::PathBuf;
+
 use thiserror::Error;
 
-/// Everything that can go wrong while analysing frames.
-#[derive(Debug, Error, Clone, PartialEq)]
+/// Everything that can go wrong while reading, analysing and writing.
+#[derive(Debug, Error)]
 pub enum Error {
     /// Two per-particle arrays of one frame disagree in length.
     #[error("frame has {expected} particle ids but {found} {what}")]
@@ -69,6 +71,40 @@ pub enum Error {
         accumulator: &'static str,
         reason: String,
     },
+    /// The archive could not be read (the message names the file).
+    #[error(transparent)]
+    Archive(#[from] schemas::ReadError),
+    /// The run's resolved scene (metadata `scene_json`) lacks what the analysis needs.
+    #[error("{}: the resolved scene in the `run` metadata {reason}", path.display())]
+    Scene { path: PathBuf, reason: String },
+    /// Two files given as one run describe different runs.
+    #[error("{} does not continue {}: {reason}", second.display(), first.display())]
+    NotOneRun {
+        first: PathBuf,
+        second: PathBuf,
+        reason: String,
+    },
+    /// Reading or writing a file failed.
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// A table could not be built or written (`table` names it or its file).
+    #[error("table {table}: {source}")]
+    Table {
+        table: String,
+        source: polars::error::PolarsError,
+    },
+    /// An output file name has an extension this tool does not write.
+    #[error("{}: unknown output format; use one of {allowed}", path.display())]
+    OutputFormat {
+        path: PathBuf,
+        allowed: &'static str,
+    },
+    /// A plot could not be drawn or saved.
+    #[error("plot {}: {reason}", path.display())]
+    Plot { path: PathBuf, reason: String },
 }
 
 /// Result with the library's error.

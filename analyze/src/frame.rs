@@ -147,26 +147,26 @@ mod tests {
         assert!(frame().validate().is_ok());
         let mut f = frame();
         f.velocities.pop();
-        assert_eq!(
+        assert!(matches!(
             f.validate(),
             Err(Error::LengthMismatch {
                 what: "velocities",
                 expected: 2,
                 found: 1
             })
-        );
+        ));
         let mut f = frame();
         f.ids[1] = 0;
-        assert_eq!(f.validate(), Err(Error::DuplicateId { id: 0 }));
+        assert!(matches!(f.validate(), Err(Error::DuplicateId { id: 0 })));
         let mut f = frame();
         f.positions[1][2] = f64::NAN;
-        assert_eq!(
+        assert!(matches!(
             f.validate(),
             Err(Error::NonFinite {
                 what: "position",
                 index: 1
             })
-        );
+        ));
         let mut f = frame();
         f.sigma = 0.0;
         assert!(matches!(

@@ -18,7 +18,13 @@ pub mod lindemann;
 pub mod neighbors;
 pub mod order;
 pub mod phase;
+pub mod pipeline;
+pub mod plot;
 pub mod profile;
+pub mod ramp;
+pub mod read;
+pub mod report;
+pub mod table;
 pub mod temperature;
 pub mod voronoi;
 
@@ -31,6 +37,9 @@ pub use order::BondOrder;
 pub use phase::{
     AnalyzedFrame, Cluster, FrameStructure, FrameSummary, Phase, PhaseParams, analyze_frame,
 };
+pub use pipeline::{FrameRow, FrameSelection, RunAnalysis, RunOptions, analyze_run};
 pub use profile::{EdgeProfile, ProfileParams, ProfileTable};
+pub use ramp::{LevelSummary, MeanSe};
+pub use read::{RunFrames, RunGeometry, StampedFrame};
 pub use temperature::GroupTemperature;
 pub use voronoi::Voronoi;

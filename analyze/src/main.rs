@@ -1,1 +1,228 @@
-fn main() {}
+//! `analyze`: command-line front end of the analysis library (argument parsing only).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use analyze::report::{ExportOptions, ReportOptions, export_particles, write_report};
+use analyze::table::TableFormat;
+use analyze::{FrameSelection, NeighborRule, PhaseParams, ProfileParams, RunOptions, analyze_run};
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+#[derive(Parser)]
+#[command(
+    name = "analyze",
+    version,
+    about = "Phases, square-phase area, temperature profiles and Lindemann ratios of vibrated-layer runs"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long, global = true)]
+    threads: Option<usize>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Describe run archives: metadata, geometry, channels, whether finished.
+    Info { files: Vec<PathBuf> },
+    /// Analyse one run (a file and its resumed continuations, in order) into tables,
+    /// `analysis.json` and figures.
+    Run {
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// Output directory.
+        #[arg(long, short)]
+        out: PathBuf,
+        #[arg(long, value_enum, default_value_t = Format::Parquet)]
+        format: Format,
+        /// Skip the figures.
+        #[arg(long)]
+        no_plots: bool,
+        /// Mean A_c/A_p above which a level counts as crystalline (nucleation/melting Γ).
+        #[arg(long, default_value_t = 0.05)]
+        transition_threshold: f64,
+        #[command(flatten)]
+        analysis: AnalysisArgs,
+    },
+    /// Write per-particle tables (positions, velocities, phase, ψ₄, ψ₆, …) of selected frames.
+    Export {
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// Output file, `.parquet` or `.csv`.
+        #[arg(long, short)]
+        out: PathBuf,
+        /// First time to export, s.
+        #[arg(long, default_value_t = f64::NEG_INFINITY, allow_negative_numbers = true)]
+        from: f64,
+        /// Last time to export, s.
+        #[arg(long, default_value_t = f64::INFINITY, allow_negative_numbers = true)]
+        to: f64,
+        #[command(flatten)]
+        analysis: AnalysisArgs,
+    },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Format {
+    Parquet,
+    Csv,
+}
+
+/// Options of the per-frame analysis; defaults are the library's documented ones.
+#[derive(Args)]
+struct AnalysisArgs {
+    /// Analyse every frame, not only those in measurement windows.
+    #[arg(long)]
+    all_frames: bool,
+    /// Analyse every n-th selected frame.
+    #[arg(long, default_value_t = 1)]
+    every: usize,
+    /// Neighbours for ψ₄, layers, coherence, clusters: nearest:K, ball:R (R in σ), voronoi, voronoi-weighted.
+    #[arg(long, default_value = "voronoi-weighted")]
+    square_rule: String,
+    /// Neighbours for ψ₆.
+    #[arg(long, default_value = "voronoi-weighted")]
+    hexagonal_rule: String,
+    #[arg(long, default_value_t = PhaseParams::default().psi4_min)]
+    psi4_min: f64,
+    #[arg(long, default_value_t = PhaseParams::default().psi6_min)]
+    psi6_min: f64,
+    #[arg(long, default_value_t = PhaseParams::default().other_layer_min)]
+    other_layer_min: f64,
+    #[arg(long, default_value_t = PhaseParams::default().same_layer_min)]
+    same_layer_min: f64,
+    #[arg(long, default_value_t = PhaseParams::default().square_coherence_min)]
+    square_coherence_min: f64,
+    #[arg(long, default_value_t = PhaseParams::default().hexagonal_coherence_min)]
+    hexagonal_coherence_min: f64,
+    /// Half-width of the mid-gap band in no layer, σ.
+    #[arg(long, default_value_t = PhaseParams::default().layer_dead_zone)]
+    layer_dead_zone: f64,
+    /// Edge-profile bin width, σ.
+    #[arg(long, default_value_t = ProfileParams::default().bin_width)]
+    bin_width: f64,
+    /// Edge-profile range, σ.
+    #[arg(long, default_value_t = ProfileParams::default().min, allow_negative_numbers = true)]
+    profile_min: f64,
+    #[arg(long, default_value_t = ProfileParams::default().max, allow_negative_numbers = true)]
+    profile_max: f64,
+}
+
+impl AnalysisArgs {
+    fn options(&self, files: &[PathBuf]) -> anyhow::Result<RunOptions> {
+        let sigma = analyze::read::inspect(&files[0])?.geometry.sigma;
+        let rule = |s: &str| NeighborRule::parse(s, sigma).map_err(anyhow::Error::msg);
+        Ok(RunOptions {
+            phase: PhaseParams {
+                square_neighbors: rule(&self.square_rule)?,
+                hexagonal_neighbors: rule(&self.hexagonal_rule)?,
+                psi4_min: self.psi4_min,
+                psi6_min: self.psi6_min,
+                other_layer_min: self.other_layer_min,
+                same_layer_min: self.same_layer_min,
+                square_coherence_min: self.square_coherence_min,
+                hexagonal_coherence_min: self.hexagonal_coherence_min,
+                layer_dead_zone: self.layer_dead_zone,
+            },
+            profile: ProfileParams {
+                bin_width: self.bin_width,
+                min: self.profile_min,
+                max: self.profile_max,
+            },
+            selection: if self.all_frames {
+                FrameSelection::All
+            } else {
+                FrameSelection::Measured
+            },
+            every: self.every,
+            ..RunOptions::default()
+        })
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    if let Some(n) = cli.threads {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()?;
+    }
+    match cli.command {
+        Command::Info { files } => {
+            for f in files {
+                println!("{}", analyze::read::inspect(&f)?);
+            }
+        }
+        Command::Run {
+            files,
+            out,
+            format,
+            no_plots,
+            transition_threshold,
+            analysis,
+        } => {
+            let options = analysis.options(&files)?;
+            let mut count = 0usize;
+            let result = analyze_run(&files, &options, |row| {
+                count += 1;
+                if count % 50 == 1 {
+                    eprintln!(
+                        "frame {count}: t = {:.4} s, Γ = {:.4}, square {:.1} %",
+                        row.time,
+                        row.gamma,
+                        100.0 * row.summary.square_fraction
+                    );
+                }
+            })?;
+            for w in &result.warnings {
+                eprintln!("warning: {w}");
+            }
+            let report = ReportOptions {
+                format: match format {
+                    Format::Parquet => TableFormat::Parquet,
+                    Format::Csv => TableFormat::Csv,
+                },
+                plots: !no_plots,
+                transition_threshold,
+            };
+            let written = write_report(&result, &files, &options, &report, &out)?;
+            eprintln!(
+                "{} frames analysed in {} levels",
+                result.rows.len(),
+                result.levels.len()
+            );
+            for p in written {
+                println!("{}", p.display());
+            }
+        }
+        Command::Export {
+            files,
+            out,
+            from,
+            to,
+            analysis,
+        } => {
+            let options = analysis.options(&files)?;
+            let export = ExportOptions {
+                selection: options.selection,
+                every: options.every,
+                from,
+                to,
+            };
+            let n = export_particles(&files, &options, &export, &out)?;
+            eprintln!("{n} frames exported to {}", out.display());
+        }
+    }
+    Ok(())
+}

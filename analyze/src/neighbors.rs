@@ -44,6 +44,28 @@ impl NeighborRule {
         }
     }
 
+    /// Parses `nearest:K`, `ball:R` (R in units of `length_unit`, e.g. σ), `voronoi` or
+    /// `voronoi-weighted`.
+    pub fn parse(text: &str, length_unit: f64) -> std::result::Result<Self, String> {
+        let bad = || {
+            format!(
+                "`{text}` is not a neighbour rule: use nearest:K, ball:R (R in σ), voronoi or voronoi-weighted"
+            )
+        };
+        let rule = match text.split_once(':') {
+            None if text == "voronoi" => Self::Voronoi,
+            None if text == "voronoi-weighted" => Self::VoronoiWeighted,
+            Some(("nearest", k)) => Self::Nearest {
+                k: k.parse().map_err(|_| bad())?,
+            },
+            Some(("ball", r)) => Self::Ball {
+                r: r.parse::<f64>().map_err(|_| bad())? * length_unit,
+            },
+            _ => return Err(bad()),
+        };
+        rule.validate().map_err(|e| e.to_string())
+    }
+
     /// A short text naming the rule, recorded in outputs: `nearest:4`, `ball:1.2e-3`,
     /// `voronoi`, `voronoi-weighted`.
     pub fn label(self) -> String {
@@ -325,4 +347,33 @@ pub fn brute_force_voronoi(points: &[[f64; 2]], region: PlaneBox) -> Result<Voro
     let region = region.validate()?;
     let pts: Vec<[f64; 2]> = points.iter().map(|&p| region.wrap_point(p)).collect();
     voronoi::tessellate_brute_force(&pts, region)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rules_parse_from_their_command_line_form() {
+        assert_eq!(
+            NeighborRule::parse("nearest:4", 2.0),
+            Ok(NeighborRule::Nearest { k: 4 })
+        );
+        assert_eq!(
+            NeighborRule::parse("ball:1.5", 2.0),
+            Ok(NeighborRule::Ball { r: 3.0 })
+        );
+        assert_eq!(
+            NeighborRule::parse("voronoi", 1.0),
+            Ok(NeighborRule::Voronoi)
+        );
+        assert_eq!(
+            NeighborRule::parse("voronoi-weighted", 1.0),
+            Ok(NeighborRule::VoronoiWeighted)
+        );
+        for bad in ["nearest:0", "nearest:x", "ball:-1", "delaunay", "ball"] {
+            assert!(NeighborRule::parse(bad, 1.0).is_err(), "{bad}");
+        }
+        assert_eq!(NeighborRule::Nearest { k: 6 }.label(), "nearest:6");
+    }
 }

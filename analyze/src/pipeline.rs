@@ -1,0 +1,189 @@
+//! One run, end to end: stream the frames of its files, analyse the selected ones, group
+//! them into Γ levels, and collect per-frame rows, level summaries and edge profiles.
+//! The CLI's `run` command is this function plus writing its results.
+
+use std::path::PathBuf;
+
+use crate::error::{Error, Result};
+use crate::lindemann::LindemannParams;
+use crate::phase::{AnalyzedFrame, FrameSummary, PhaseParams, analyze_frame};
+use crate::profile::{EdgeProfile, ProfileParams, ProfileTable};
+use crate::ramp::{LevelAccumulator, LevelSummary};
+use crate::read::{RunFrames, RunGeometry};
+
+/// Which frames are analysed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FrameSelection {
+    /// Only frames inside the protocol's measurement windows (steady state).
+    Measured,
+    /// Every frame.
+    All,
+}
+
+/// Options of a run analysis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunOptions {
+    pub phase: PhaseParams,
+    pub profile: ProfileParams,
+    pub lindemann: LindemannParams,
+    /// Default [`FrameSelection::Measured`].
+    pub selection: FrameSelection,
+    /// Analyse every `every`-th selected frame. Default 1.
+    pub every: usize,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self {
+            phase: PhaseParams::default(),
+            profile: ProfileParams::default(),
+            lindemann: LindemannParams::default(),
+            selection: FrameSelection::Measured,
+            every: 1,
+        }
+    }
+}
+
+/// The numbers of one analysed frame, with its place in the run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameRow {
+    pub time: f64,
+    pub step: u64,
+    pub gamma: f64,
+    pub stage: Option<u32>,
+    pub measuring: bool,
+    /// Index of the level (see [`crate::ramp`]) the frame belongs to.
+    pub level: usize,
+    pub summary: FrameSummary,
+}
+
+/// Everything a run analysis produces.
+#[derive(Debug, Clone)]
+pub struct RunAnalysis {
+    pub geometry: RunGeometry,
+    pub rows: Vec<FrameRow>,
+    pub levels: Vec<LevelSummary>,
+    /// Edge profile per level that had a crystal edge: (level, Γ, profile).
+    pub profiles: Vec<(usize, f64, ProfileTable)>,
+    /// Edge profile pooled over every analysed frame.
+    pub pooled_profile: Option<ProfileTable>,
+    /// The analysed frame with the largest square area (for a snapshot plot).
+    pub largest_crystal: Option<AnalyzedFrame>,
+    /// Frames read from the files (selected or not, repeats excluded).
+    pub frames_read: u64,
+    /// Frames skipped as repeats of already-read times (resumed runs).
+    pub repeated_frames: u64,
+    pub warnings: Vec<String>,
+}
+
+/// Analyses the run stored in `paths` (in order). `progress` sees every row as it is
+/// made.
+pub fn analyze_run(
+    paths: &[PathBuf],
+    options: &RunOptions,
+    mut progress: impl FnMut(&FrameRow),
+) -> Result<RunAnalysis> {
+    options.phase.validate()?;
+    if options.every == 0 {
+        return Err(Error::InvalidParameter {
+            name: "every",
+            value: 0.0,
+            allowed: "≥ 1",
+        });
+    }
+    let mut frames = RunFrames::open(paths)?;
+    let geometry = frames.geometry();
+    let mut rows = Vec::new();
+    let mut levels = Vec::new();
+    let mut profiles = Vec::new();
+    let mut pooled = EdgeProfile::new(options.profile)?;
+    let mut current: Option<LevelAccumulator> = None;
+    let mut largest: Option<AnalyzedFrame> = None;
+    let (mut read, mut selected) = (0u64, 0u64);
+    let close = |acc: LevelAccumulator,
+                 levels: &mut Vec<LevelSummary>,
+                 profiles: &mut Vec<_>|
+     -> Result<()> {
+        let (summary, profile) = acc.finish()?;
+        if let Some(p) = profile {
+            profiles.push((summary.level, summary.gamma, p));
+        }
+        levels.push(summary);
+        Ok(())
+    };
+    for stamped in frames.by_ref() {
+        let stamped = stamped?;
+        read += 1;
+        if options.selection == FrameSelection::Measured && !stamped.measuring {
+            continue;
+        }
+        selected += 1;
+        if (selected - 1) % options.every as u64 != 0 {
+            continue;
+        }
+        let analyzed = analyze_frame(stamped.frame, &options.phase)?;
+        let gamma = analyzed.frame.gamma;
+        if !current
+            .as_ref()
+            .is_some_and(|l| l.holds(stamped.stage, gamma))
+        {
+            if let Some(done) = current.take() {
+                close(done, &mut levels, &mut profiles)?;
+            }
+            current = Some(LevelAccumulator::new(
+                levels.len(),
+                stamped.stage,
+                gamma,
+                options.profile,
+                options.lindemann,
+            )?);
+        }
+        let level = current.as_mut().expect("set above");
+        level.accumulate(&analyzed);
+        pooled.accumulate(&analyzed);
+        let row = FrameRow {
+            time: analyzed.frame.time,
+            step: analyzed.frame.step,
+            gamma,
+            stage: stamped.stage,
+            measuring: stamped.measuring,
+            level: levels.len(),
+            summary: analyzed.structure.summary,
+        };
+        progress(&row);
+        rows.push(row);
+        let area = analyzed.structure.summary.square_area;
+        if largest
+            .as_ref()
+            .is_none_or(|l| area > l.structure.summary.square_area)
+        {
+            largest = Some(analyzed);
+        }
+    }
+    if let Some(done) = current.take() {
+        close(done, &mut levels, &mut profiles)?;
+    }
+    if rows.is_empty() {
+        return Err(Error::NoFrames {
+            accumulator: "run",
+            reason: match (read, options.selection) {
+                (0, _) => "the files hold no particle frame",
+                (_, FrameSelection::Measured) => {
+                    "no frame lies in a measurement window (the protocol wrote no MeasurementStarted event); analyse all frames instead"
+                }
+                _ => "no frame was selected",
+            },
+        });
+    }
+    Ok(RunAnalysis {
+        geometry,
+        rows,
+        levels,
+        profiles,
+        pooled_profile: pooled.finish().ok(),
+        largest_crystal: largest,
+        frames_read: read,
+        repeated_frames: frames.repeated_frames(),
+        warnings: frames.warnings().to_vec(),
+    })
+}

@@ -1,0 +1,203 @@
+//! Per-Γ-level summaries of a run: the frames of one protocol level averaged into one
+//! row (phase fractions, A_c/A_p, temperatures, Lindemann ratios), and the edge profile
+//! of the level. A Γ ramp then reads as a table with one row per level.
+//!
+//! A level is a maximal run of consecutive analysed frames with the same protocol stage
+//! and Γ. Means come with the standard error of the mean over frames, s/√n, which
+//! treats frames as independent; frames a drive period apart are correlated, so read it
+//! as a lower bound.
+
+use crate::error::{Error, Result};
+use crate::lindemann::{Lindemann, LindemannParams, LindemannResult};
+use crate::phase::{AnalyzedFrame, FrameSummary};
+use crate::profile::{EdgeProfile, ProfileParams, ProfileTable};
+use crate::temperature::GroupTemperature;
+
+/// A mean over frames with its standard error.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeanSe {
+    pub mean: f64,
+    /// s/√n (NaN for a single sample).
+    pub std_error: f64,
+    /// Frames that had the quantity.
+    pub count: usize,
+}
+
+impl MeanSe {
+    /// Mean and standard error of the samples; `None` when there are none.
+    pub fn of(samples: &[f64]) -> Option<Self> {
+        let n = samples.len();
+        if n == 0 {
+            return None;
+        }
+        let mean = samples.iter().sum::<f64>() / n as f64;
+        let std_error = if n > 1 {
+            let var = samples.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+            (var / n as f64).sqrt()
+        } else {
+            f64::NAN
+        };
+        Some(Self {
+            mean,
+            std_error,
+            count: n,
+        })
+    }
+}
+
+/// Everything a level row holds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LevelSummary {
+    /// Position of the level in the run (0, 1, …).
+    pub level: usize,
+    pub stage: Option<u32>,
+    pub gamma: f64,
+    pub frames: usize,
+    pub time_start: f64,
+    pub time_end: f64,
+    pub square_fraction: MeanSe,
+    pub hexagonal_fraction: MeanSe,
+    pub liquid_fraction: MeanSe,
+    /// A_c / A_p.
+    pub square_area_fraction: MeanSe,
+    /// Largest square cluster's area over A_p.
+    pub largest_cluster_area_fraction: MeanSe,
+    /// Temperatures (J) of all, square and liquid particles, over the frames that had
+    /// such particles.
+    pub t_xy_all: Option<MeanSe>,
+    pub t_z_all: Option<MeanSe>,
+    pub t_xy_square: Option<MeanSe>,
+    pub t_z_square: Option<MeanSe>,
+    pub t_xy_liquid: Option<MeanSe>,
+    pub t_z_liquid: Option<MeanSe>,
+    /// Lindemann ratios over the level's frames, or why there are none.
+    pub lindemann: std::result::Result<LindemannResult, String>,
+}
+
+/// Accumulates the frames of one level.
+#[derive(Debug, Clone)]
+pub struct LevelAccumulator {
+    level: usize,
+    stage: Option<u32>,
+    gamma: f64,
+    times: Vec<f64>,
+    summaries: Vec<FrameSummary>,
+    lindemann: std::result::Result<Lindemann, String>,
+    profile: EdgeProfile,
+}
+
+impl LevelAccumulator {
+    pub fn new(
+        level: usize,
+        stage: Option<u32>,
+        gamma: f64,
+        profile: ProfileParams,
+        lindemann: LindemannParams,
+    ) -> Result<Self> {
+        Ok(Self {
+            level,
+            stage,
+            gamma,
+            times: Vec::new(),
+            summaries: Vec::new(),
+            lindemann: Ok(Lindemann::new(lindemann)?),
+            profile: EdgeProfile::new(profile)?,
+        })
+    }
+
+    /// Whether a frame of this stage and Γ belongs to the level.
+    pub fn holds(&self, stage: Option<u32>, gamma: f64) -> bool {
+        self.stage == stage && self.gamma == gamma
+    }
+
+    pub fn accumulate(&mut self, analyzed: &AnalyzedFrame) {
+        self.times.push(analyzed.frame.time);
+        self.summaries.push(analyzed.structure.summary);
+        self.profile.accumulate(analyzed);
+        if let Ok(l) = &mut self.lindemann
+            && let Err(e) = l.accumulate(analyzed)
+        {
+            self.lindemann = Err(e.to_string());
+        }
+    }
+
+    /// The level's row and its edge profile (`None` when no frame had a crystal edge).
+    pub fn finish(self) -> Result<(LevelSummary, Option<ProfileTable>)> {
+        let s = &self.summaries;
+        let (Some(&time_start), Some(&time_end)) = (self.times.first(), self.times.last()) else {
+            return Err(Error::NoFrames {
+                accumulator: "level",
+                reason: "a level needs at least one frame",
+            });
+        };
+        let each = |f: &dyn Fn(&FrameSummary) -> f64| {
+            MeanSe::of(&s.iter().map(f).collect::<Vec<_>>()).expect("non-empty")
+        };
+        let temp = |g: &dyn Fn(&FrameSummary) -> Option<GroupTemperature>, z: bool| {
+            MeanSe::of(
+                &s.iter()
+                    .filter_map(g)
+                    .map(|t| if z { t.t_z } else { t.t_xy })
+                    .collect::<Vec<_>>(),
+            )
+        };
+        let summary = LevelSummary {
+            level: self.level,
+            stage: self.stage,
+            gamma: self.gamma,
+            frames: s.len(),
+            time_start,
+            time_end,
+            square_fraction: each(&|f| f.square_fraction),
+            hexagonal_fraction: each(&|f| f.hexagonal_fraction),
+            liquid_fraction: each(&|f| f.liquid_fraction),
+            square_area_fraction: each(&|f| f.square_area_fraction),
+            largest_cluster_area_fraction: each(&|f| f.largest_cluster_area / f.plate_area),
+            t_xy_all: temp(&|f| f.temperature_all, false),
+            t_z_all: temp(&|f| f.temperature_all, true),
+            t_xy_square: temp(&|f| f.temperature_square, false),
+            t_z_square: temp(&|f| f.temperature_square, true),
+            t_xy_liquid: temp(&|f| f.temperature_liquid, false),
+            t_z_liquid: temp(&|f| f.temperature_liquid, true),
+            lindemann: self
+                .lindemann
+                .and_then(|l| l.finish().map_err(|e| e.to_string())),
+        };
+        let profile = match self.profile.finish() {
+            Ok(p) => Some(p),
+            Err(Error::NoFrames { .. }) => None,
+            Err(e) => return Err(e),
+        };
+        Ok((summary, profile))
+    }
+}
+
+/// Transition points of a ramp from its level rows in run order, with the square phase
+/// "present" at a level when its mean A_c/A_p is at least `threshold`:
+/// nucleation = Γ of the first level where it is present; melting = Γ of the first level
+/// after the last one where it is present (where it disappears), `None` when it is
+/// still present at the end of the run.
+pub fn transition_gammas(levels: &[LevelSummary], threshold: f64) -> (Option<f64>, Option<f64>) {
+    let present = |l: &LevelSummary| l.square_area_fraction.mean >= threshold;
+    let nucleation = levels.iter().find(|l| present(l)).map(|l| l.gamma);
+    let melting = levels
+        .iter()
+        .rposition(present)
+        .and_then(|last| levels.get(last + 1))
+        .map(|l| l.gamma);
+    (nucleation, melting)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mean_and_standard_error() {
+        let m = MeanSe::of(&[1.0, 2.0, 3.0, 4.0]).unwrap();
+        assert_eq!(m.mean, 2.5);
+        assert!((m.std_error - (5.0f64 / 3.0 / 4.0).sqrt()).abs() < 1e-15);
+        assert!(MeanSe::of(&[2.0]).unwrap().std_error.is_nan());
+        assert!(MeanSe::of(&[]).is_none());
+    }
+}

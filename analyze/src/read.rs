@@ -1,0 +1,380 @@
+//! Frames from one or more run archives, in order: the bridge between the archive
+//! format (`schemas`) and the in-memory [`Frame`].
+//!
+//! The geometry a frame needs (σ, m, gap, side boundary) comes from the resolved scene
+//! stored in each file's `run` metadata (`scene_json`, keys `diameter`, `mass`, `gap`,
+//! `boundary` = `{"Periodic": {"lx", "ly"}}` or `{"Circular": {"diameter"}}`, SI units).
+//!
+//! Several files are read as one run in the order given (a run and its resumed
+//! continuations); they must share the geometry. A frame whose time is not later than
+//! the last one yielded is skipped and counted: a resumed run repeats, bit for bit, the
+//! frames its killed predecessor wrote after its last checkpoint.
+//!
+//! Protocol events set the stamp of the frames that follow: `GammaChanged`,
+//! `RunStarted` and `Resumed` set the stage, `MeasurementStarted` and
+//! `MeasurementEnded` open and close a measurement window. The window state carries
+//! over from one file to the next.
+//!
+//! A truncated file (a killed writer's open chunk) ends that file with a warning after
+//! its complete chunks; any other read error is yielded once, after which the iterator
+//! is fused.
+
+use std::path::{Path, PathBuf};
+
+use schemas::{
+    ArchiveReader, ArchiveSummary, EventKind, Message, Messages, ReadError, RunMetadata,
+};
+use serde_json::Value;
+
+use crate::box2d::PlaneBox;
+use crate::error::{Error, Result};
+use crate::frame::Frame;
+
+/// The per-run constants a frame needs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunGeometry {
+    /// Sphere diameter σ, m.
+    pub sigma: f64,
+    /// Sphere mass, kg.
+    pub mass: f64,
+    /// Plate gap h, m.
+    pub gap: f64,
+    pub region: PlaneBox,
+}
+
+impl RunGeometry {
+    /// Extracts the geometry from a resolved scene (JSON); the error says what is missing.
+    pub fn from_scene_json(json: &str) -> std::result::Result<Self, String> {
+        let scene: Value =
+            serde_json::from_str(json).map_err(|e| format!("is not valid JSON ({e})"))?;
+        let number = |v: &Value, key: &str| -> std::result::Result<f64, String> {
+            v.get(key)
+                .and_then(Value::as_f64)
+                .ok_or_else(|| format!("has no numeric `{key}`"))
+        };
+        let boundary = scene.get("boundary").ok_or("has no `boundary`")?;
+        let region = if let Some(p) = boundary.get("Periodic") {
+            PlaneBox::periodic(number(p, "lx")?, number(p, "ly")?)
+        } else if let Some(c) = boundary.get("Circular") {
+            PlaneBox::disk(number(c, "diameter")?)
+        } else {
+            return Err(format!(
+                "has a `boundary` that is neither `Periodic` nor `Circular`: {boundary}"
+            ));
+        }
+        .map_err(|e| format!("has an unusable boundary: {e}"))?;
+        let geometry = Self {
+            sigma: number(&scene, "diameter")?,
+            mass: number(&scene, "mass")?,
+            gap: number(&scene, "gap")?,
+            region,
+        };
+        for (key, v) in [
+            ("diameter", geometry.sigma),
+            ("mass", geometry.mass),
+            ("gap", geometry.gap),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("has `{key}` = {v}, not a positive number"));
+            }
+        }
+        Ok(geometry)
+    }
+
+    fn of_metadata(path: &Path, metadata: &RunMetadata) -> Result<Self> {
+        Self::from_scene_json(&metadata.scene_json).map_err(|reason| Error::Scene {
+            path: path.to_owned(),
+            reason,
+        })
+    }
+}
+
+/// What one archive holds, for `analyze info`.
+#[derive(Debug, Clone)]
+pub struct ArchiveInfo {
+    pub path: PathBuf,
+    pub metadata: RunMetadata,
+    pub geometry: RunGeometry,
+    pub summary: ArchiveSummary,
+    /// The attached scene file, verbatim.
+    pub scene_toml: Option<String>,
+}
+
+impl std::fmt::Display for ArchiveInfo {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let m = &self.metadata;
+        let g = &self.geometry;
+        let s = &self.summary;
+        writeln!(f, "{}", self.path.display())?;
+        writeln!(
+            f,
+            "  written by      {} {} (format v{}), seed {}, started {}",
+            m.tool, m.tool_version, m.format_version, m.seed, m.start_time
+        )?;
+        writeln!(
+            f,
+            "  units           {}; frames in {}",
+            m.units, m.frame_precision
+        )?;
+        let region = match g.region {
+            PlaneBox::Periodic { lx, ly } => {
+                format!("periodic {:.3} σ × {:.3} σ", lx / g.sigma, ly / g.sigma)
+            }
+            PlaneBox::Disk { diameter } => {
+                format!("circular plate, diameter {:.3} σ", diameter / g.sigma)
+            }
+        };
+        writeln!(
+            f,
+            "  geometry        σ = {:e} m, m = {:e} kg, gap = {:.4} σ, {region}",
+            g.sigma,
+            g.mass,
+            g.gap / g.sigma
+        )?;
+        if let Ok(scene) = serde_json::from_str::<Value>(&m.scene_json) {
+            let count = scene.get("count").and_then(Value::as_u64);
+            let rho = scene.get("packing_fraction").and_then(Value::as_f64);
+            let nu = scene.get("frequency").and_then(Value::as_f64);
+            if let (Some(n), Some(rho)) = (count, rho) {
+                writeln!(f, "  layer           N = {n}, ρ = N/N_max = {rho:.4}")?;
+            }
+            if let Some(nu) = nu {
+                writeln!(f, "  drive           ν = {nu} Hz")?;
+            }
+        }
+        match (s.finished_cleanly, s.truncated_at) {
+            (true, _) => writeln!(f, "  state           finished cleanly")?,
+            (false, Some(at)) => writeln!(
+                f,
+                "  state           truncated at byte {at} (complete chunks readable)"
+            )?,
+            (false, None) => writeln!(f, "  state           not finished (no summary section)")?,
+        }
+        if let Some((t0, t1)) = s.time_span() {
+            writeln!(f, "  time span       {t0:.6} s … {t1:.6} s")?;
+        }
+        writeln!(f, "  messages        {}", s.message_count)?;
+        for (topic, c) in &s.channels {
+            writeln!(f, "    {topic:<14} {:>10}  {}", c.message_count, c.schema)?;
+        }
+        writeln!(f, "  metadata        {}", s.metadata_names.join(", "))?;
+        write!(f, "  attachments     {}", s.attachment_names.join(", "))
+    }
+}
+
+/// Reads an archive's metadata, geometry and summary (no frame is decoded when the
+/// file was finished cleanly).
+pub fn inspect(path: impl AsRef<Path>) -> Result<ArchiveInfo> {
+    let path = path.as_ref();
+    let reader = ArchiveReader::open(path)?;
+    let metadata = reader.run_metadata()?;
+    let geometry = RunGeometry::of_metadata(path, &metadata)?;
+    Ok(ArchiveInfo {
+        path: path.to_owned(),
+        summary: reader.summary()?,
+        scene_toml: reader.scene()?,
+        metadata,
+        geometry,
+    })
+}
+
+/// A frame with where it sits in the run's protocol.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StampedFrame {
+    pub frame: Frame,
+    /// Protocol stage of the last stage-setting event, if any came before the frame.
+    pub stage: Option<u32>,
+    /// Whether the frame lies in a measurement window.
+    pub measuring: bool,
+    /// Index of the file (in the order given) the frame came from.
+    pub file: usize,
+}
+
+/// Streams the frames of one run stored in one or more files.
+pub struct RunFrames {
+    paths: Vec<PathBuf>,
+    geometry: RunGeometry,
+    next_file: usize,
+    current: Option<Messages>,
+    stage: Option<u32>,
+    measuring: bool,
+    last_time: Option<f64>,
+    fused: bool,
+    repeated_frames: u64,
+    warnings: Vec<String>,
+}
+
+impl RunFrames {
+    /// Opens every file and checks they describe one run (same geometry).
+    pub fn open(paths: &[PathBuf]) -> Result<Self> {
+        let Some(first) = paths.first() else {
+            return Err(Error::NoFrames {
+                accumulator: "reader",
+                reason: "no input file was given",
+            });
+        };
+        let geometry =
+            RunGeometry::of_metadata(first, &ArchiveReader::open(first)?.run_metadata()?)?;
+        for p in &paths[1..] {
+            let g = RunGeometry::of_metadata(p, &ArchiveReader::open(p)?.run_metadata()?)?;
+            if g != geometry {
+                return Err(Error::NotOneRun {
+                    first: first.clone(),
+                    second: p.clone(),
+                    reason: format!("geometry {g:?} differs from {geometry:?}"),
+                });
+            }
+        }
+        Ok(Self {
+            paths: paths.to_vec(),
+            geometry,
+            next_file: 0,
+            current: None,
+            stage: None,
+            measuring: false,
+            last_time: None,
+            fused: false,
+            repeated_frames: 0,
+            warnings: Vec::new(),
+        })
+    }
+
+    pub fn geometry(&self) -> RunGeometry {
+        self.geometry
+    }
+
+    /// Truncated files met so far, as messages for the user.
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    /// Frames skipped because their time was not later than the previous frame's.
+    pub fn repeated_frames(&self) -> u64 {
+        self.repeated_frames
+    }
+
+    fn to_frame(&self, m: schemas::ParticleFrame64) -> Frame {
+        let triples = |v: &[f64]| v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+        Frame {
+            time: m.time,
+            step: m.step,
+            gamma: m.gamma,
+            region: self.geometry.region,
+            plate_z: m.plate_z,
+            gap: self.geometry.gap,
+            sigma: self.geometry.sigma,
+            mass: self.geometry.mass,
+            positions: triples(&m.position),
+            velocities: triples(&m.velocity),
+            ids: m.ids,
+        }
+    }
+}
+
+impl Iterator for RunFrames {
+    type Item = Result<StampedFrame>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        loop {
+            if self.fused {
+                return None;
+            }
+            let Some(messages) = self.current.as_mut() else {
+                if self.next_file == self.paths.len() {
+                    return None;
+                }
+                let path = &self.paths[self.next_file];
+                self.next_file += 1;
+                match ArchiveReader::open(path).and_then(|r| r.messages()) {
+                    Ok(m) => self.current = Some(m),
+                    Err(e) => {
+                        self.fused = true;
+                        return Some(Err(e.into()));
+                    }
+                }
+                continue;
+            };
+            match messages.next() {
+                None => self.current = None,
+                Some(Err(ReadError::Truncated {
+                    path,
+                    complete_messages,
+                    ..
+                })) => {
+                    self.warnings.push(format!(
+                        "{} is truncated (its writer was killed?); its {complete_messages} messages in complete chunks were used",
+                        path.display()
+                    ));
+                    self.current = None;
+                }
+                Some(Err(e)) => {
+                    self.fused = true;
+                    return Some(Err(e.into()));
+                }
+                Some(Ok(Message::Event(event))) => match event.event_kind() {
+                    Some(EventKind::GammaChanged | EventKind::RunStarted | EventKind::Resumed) => {
+                        self.stage = Some(event.stage);
+                    }
+                    Some(EventKind::MeasurementStarted) => {
+                        self.stage = Some(event.stage);
+                        self.measuring = true;
+                    }
+                    Some(EventKind::MeasurementEnded) => self.measuring = false,
+                    _ => {}
+                },
+                Some(Ok(message @ (Message::Frame32(_) | Message::Frame64(_)))) => {
+                    let m = message.into_frame64().expect("a particle frame");
+                    if self.last_time.is_some_and(|t| m.time <= t) {
+                        self.repeated_frames += 1;
+                        continue;
+                    }
+                    self.last_time = Some(m.time);
+                    let frame = self.to_frame(m);
+                    return Some(Ok(StampedFrame {
+                        frame,
+                        stage: self.stage,
+                        measuring: self.measuring,
+                        file: self.next_file - 1,
+                    }));
+                }
+                Some(Ok(_)) => {}
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn geometry_is_read_from_the_resolved_scene() {
+        let periodic = r#"{"diameter": 0.0015875, "mass": 1.6e-5, "gap": 0.00277, "boundary": {"Periodic": {"lx": 0.05, "ly": 0.04}}}"#;
+        let g = RunGeometry::from_scene_json(periodic).unwrap();
+        assert_eq!(g.region, PlaneBox::Periodic { lx: 0.05, ly: 0.04 });
+        assert_eq!((g.sigma, g.mass, g.gap), (0.0015875, 1.6e-5, 0.00277));
+        let disk = r#"{"diameter": 1.0, "mass": 1.0, "gap": 1.75, "boundary": {"Circular": {"diameter": 112.0}}}"#;
+        assert_eq!(
+            RunGeometry::from_scene_json(disk).unwrap().region,
+            PlaneBox::Disk { diameter: 112.0 }
+        );
+        let missing =
+            r#"{"diameter": 1.0, "gap": 1.75, "boundary": {"Circular": {"diameter": 112.0}}}"#;
+        assert_eq!(
+            RunGeometry::from_scene_json(missing).unwrap_err(),
+            "has no numeric `mass`"
+        );
+        let odd = r#"{"diameter": 1.0, "mass": 1.0, "gap": 1.75, "boundary": {"Hexagonal": {}}}"#;
+        assert!(
+            RunGeometry::from_scene_json(odd)
+                .unwrap_err()
+                .contains("neither")
+        );
+        let negative = r#"{"diameter": -1.0, "mass": 1.0, "gap": 1.75, "boundary": {"Circular": {"diameter": 5.0}}}"#;
+        assert!(
+            RunGeometry::from_scene_json(negative)
+                .unwrap_err()
+                .contains("`diameter`")
+        );
+    }
+}

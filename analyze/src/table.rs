@@ -1,0 +1,403 @@
+//! The analysis results as polars tables, and writing them as CSV or Parquet (chosen
+//! by the file extension).
+//!
+//! Tables: per frame ([`frames_table`]), per Γ level ([`levels_table`]), edge profiles
+//! ([`profiles_table`], long format with a `level` column) and per particle of one
+//! frame ([`particles_table`]). Units are those of the run (SI); distances in the
+//! profile are in σ. Missing values (a group without particles, an empty bin) are nulls.
+//! The neighbour rules are columns of the frame and level tables, so every row says how
+//! its ψ_k were computed.
+
+use std::fs::File;
+use std::path::{Path, PathBuf};
+
+use polars::io::csv::write::BatchedWriter as CsvBatched;
+use polars::io::parquet::write::BatchedWriter as ParquetBatched;
+use polars::prelude::*;
+
+use crate::error::{Error, Result};
+use crate::phase::{AnalyzedFrame, PhaseParams};
+use crate::pipeline::FrameRow;
+use crate::profile::ProfileTable;
+use crate::ramp::{LevelSummary, MeanSe};
+use crate::temperature::GroupTemperature;
+
+/// Output table format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TableFormat {
+    Csv,
+    Parquet,
+}
+
+impl TableFormat {
+    /// The format named by a path's extension (`.csv` or `.parquet`).
+    pub fn of_path(path: &Path) -> Result<Self> {
+        match path.extension().and_then(|e| e.to_str()) {
+            Some("csv") => Ok(Self::Csv),
+            Some("parquet") => Ok(Self::Parquet),
+            _ => Err(Error::OutputFormat {
+                path: path.to_owned(),
+                allowed: "`.csv`, `.parquet`",
+            }),
+        }
+    }
+
+    /// The file extension, without the dot.
+    pub fn extension(self) -> &'static str {
+        match self {
+            Self::Csv => "csv",
+            Self::Parquet => "parquet",
+        }
+    }
+}
+
+fn table_err(table: impl Into<String>) -> impl FnOnce(PolarsError) -> Error {
+    let table = table.into();
+    move |source| Error::Table { table, source }
+}
+
+fn build(name: &str, columns: Vec<Column>) -> Result<DataFrame> {
+    DataFrame::new_infer_height(columns).map_err(table_err(name))
+}
+
+fn col<T>(name: &str, values: T) -> Column
+where
+    Series: NamedFrom<T, [f64]>,
+{
+    Series::new(name.into(), values).into()
+}
+
+fn col_u64(name: &str, values: Vec<u64>) -> Column {
+    Series::new(name.into(), values).into()
+}
+
+fn col_opt(name: &str, values: Vec<Option<f64>>) -> Column {
+    Series::new(name.into(), values).into()
+}
+
+fn col_str(name: &str, values: Vec<String>) -> Column {
+    Series::new(name.into(), values).into()
+}
+
+fn col_bool(name: &str, values: Vec<bool>) -> Column {
+    Series::new(name.into(), values).into()
+}
+
+fn col_opt_u32(name: &str, values: Vec<Option<u32>>) -> Column {
+    Series::new(name.into(), values).into()
+}
+
+/// One row per analysed frame.
+pub fn frames_table(rows: &[FrameRow], params: &PhaseParams) -> Result<DataFrame> {
+    let f = |g: &dyn Fn(&FrameRow) -> f64| rows.iter().map(g).collect::<Vec<f64>>();
+    let t = |g: &dyn Fn(&FrameRow) -> Option<GroupTemperature>, z: bool| {
+        rows.iter()
+            .map(|r| g(r).map(|t| if z { t.t_z } else { t.t_xy }))
+            .collect::<Vec<_>>()
+    };
+    let u = |g: &dyn Fn(&FrameRow) -> usize| rows.iter().map(|r| g(r) as u64).collect::<Vec<u64>>();
+    build(
+        "frames",
+        vec![
+            col("time", f(&|r| r.time)),
+            col_u64("step", rows.iter().map(|r| r.step).collect()),
+            col("gamma", f(&|r| r.gamma)),
+            col_opt_u32("stage", rows.iter().map(|r| r.stage).collect()),
+            col_bool("measuring", rows.iter().map(|r| r.measuring).collect()),
+            col_u64("level", u(&|r| r.level)),
+            col_u64("particles", u(&|r| r.summary.particles)),
+            col("square_fraction", f(&|r| r.summary.square_fraction)),
+            col("hexagonal_fraction", f(&|r| r.summary.hexagonal_fraction)),
+            col("liquid_fraction", f(&|r| r.summary.liquid_fraction)),
+            col("square_area", f(&|r| r.summary.square_area)),
+            col("plate_area", f(&|r| r.summary.plate_area)),
+            col(
+                "square_area_fraction",
+                f(&|r| r.summary.square_area_fraction),
+            ),
+            col_u64("cluster_count", u(&|r| r.summary.cluster_count)),
+            col_u64(
+                "largest_cluster_size",
+                u(&|r| r.summary.largest_cluster_size),
+            ),
+            col(
+                "largest_cluster_area",
+                f(&|r| r.summary.largest_cluster_area),
+            ),
+            col("mean_psi4", f(&|r| r.summary.mean_psi4)),
+            col("mean_psi6", f(&|r| r.summary.mean_psi6)),
+            col_opt("t_xy_all", t(&|r| r.summary.temperature_all, false)),
+            col_opt("t_z_all", t(&|r| r.summary.temperature_all, true)),
+            col_opt("t_xy_square", t(&|r| r.summary.temperature_square, false)),
+            col_opt("t_z_square", t(&|r| r.summary.temperature_square, true)),
+            col_opt("t_xy_liquid", t(&|r| r.summary.temperature_liquid, false)),
+            col_opt("t_z_liquid", t(&|r| r.summary.temperature_liquid, true)),
+            col_str(
+                "square_rule",
+                vec![params.square_neighbors.label(); rows.len()],
+            ),
+            col_str(
+                "hexagonal_rule",
+                vec![params.hexagonal_neighbors.label(); rows.len()],
+            ),
+        ],
+    )
+}
+
+/// A level's mean of one quantity, if it has one.
+type LevelMean = dyn Fn(&LevelSummary) -> Option<MeanSe>;
+
+/// One row per Γ level; every mean `x` comes with `x_se`, its standard error.
+pub fn levels_table(levels: &[LevelSummary], params: &PhaseParams) -> Result<DataFrame> {
+    let mut columns = vec![
+        col_u64("level", levels.iter().map(|l| l.level as u64).collect()),
+        col_opt_u32("stage", levels.iter().map(|l| l.stage).collect()),
+        col("gamma", levels.iter().map(|l| l.gamma).collect::<Vec<_>>()),
+        col_u64("frames", levels.iter().map(|l| l.frames as u64).collect()),
+        col(
+            "time_start",
+            levels.iter().map(|l| l.time_start).collect::<Vec<_>>(),
+        ),
+        col(
+            "time_end",
+            levels.iter().map(|l| l.time_end).collect::<Vec<_>>(),
+        ),
+    ];
+    let means: [(&str, &LevelMean); 11] = [
+        ("square_fraction", &|l| Some(l.square_fraction)),
+        ("hexagonal_fraction", &|l| Some(l.hexagonal_fraction)),
+        ("liquid_fraction", &|l| Some(l.liquid_fraction)),
+        ("square_area_fraction", &|l| Some(l.square_area_fraction)),
+        ("largest_cluster_area_fraction", &|l| {
+            Some(l.largest_cluster_area_fraction)
+        }),
+        ("t_xy_all", &|l| l.t_xy_all),
+        ("t_z_all", &|l| l.t_z_all),
+        ("t_xy_square", &|l| l.t_xy_square),
+        ("t_z_square", &|l| l.t_z_square),
+        ("t_xy_liquid", &|l| l.t_xy_liquid),
+        ("t_z_liquid", &|l| l.t_z_liquid),
+    ];
+    for (name, get) in means {
+        columns.push(col_opt(
+            name,
+            levels.iter().map(|l| get(l).map(|m| m.mean)).collect(),
+        ));
+        columns.push(col_opt(
+            &format!("{name}_se"),
+            levels
+                .iter()
+                .map(|l| get(l).map(|m| m.std_error).filter(|s| s.is_finite()))
+                .collect(),
+        ));
+    }
+    let lind = |g: &dyn Fn(&crate::LindemannResult) -> f64| {
+        levels
+            .iter()
+            .map(|l| l.lindemann.as_ref().ok().map(g))
+            .collect::<Vec<_>>()
+    };
+    columns.extend([
+        col_opt("lindemann_classic", lind(&|r| r.classic)),
+        col_opt("lindemann_relative", lind(&|r| r.relative)),
+        col_opt("lattice_spacing", lind(&|r| r.lattice_spacing)),
+        col_opt("lindemann_particles", lind(&|r| r.particles as f64)),
+        col_str(
+            "lindemann_note",
+            levels
+                .iter()
+                .map(|l| l.lindemann.as_ref().err().cloned().unwrap_or_default())
+                .collect(),
+        ),
+        col_str(
+            "square_rule",
+            vec![params.square_neighbors.label(); levels.len()],
+        ),
+        col_str(
+            "hexagonal_rule",
+            vec![params.hexagonal_neighbors.label(); levels.len()],
+        ),
+    ]);
+    build("levels", columns)
+}
+
+/// Edge profiles of several levels, one row per (level, bin).
+pub fn profiles_table(profiles: &[(usize, f64, ProfileTable)]) -> Result<DataFrame> {
+    let mut level = Vec::new();
+    let mut gamma = Vec::new();
+    let (mut d, mut n, mut txy, mut tz, mut rho, mut psi4) =
+        (vec![], vec![], vec![], vec![], vec![], vec![]);
+    let opt = |x: f64| x.is_finite().then_some(x);
+    for (l, g, p) in profiles {
+        for k in 0..p.distance.len() {
+            level.push(*l as u64);
+            gamma.push(*g);
+            d.push(p.distance[k]);
+            n.push(p.count[k]);
+            txy.push(opt(p.t_xy[k]));
+            tz.push(opt(p.t_z[k]));
+            rho.push(opt(p.density[k]));
+            psi4.push(opt(p.psi4[k]));
+        }
+    }
+    build(
+        "profiles",
+        vec![
+            col_u64("level", level),
+            col("gamma", gamma),
+            col("distance_sigma", d),
+            col_u64("count", n),
+            col_opt("t_xy", txy),
+            col_opt("t_z", tz),
+            col_opt("density", rho),
+            col_opt("psi4", psi4),
+        ],
+    )
+}
+
+/// One row per particle of an analysed frame.
+pub fn particles_table(a: &AnalyzedFrame) -> Result<DataFrame> {
+    let (f, s) = (&a.frame, &a.structure);
+    let n = f.len();
+    let p = |k: usize| f.positions.iter().map(|p| p[k]).collect::<Vec<f64>>();
+    let v = |k: usize| f.velocities.iter().map(|v| v[k]).collect::<Vec<f64>>();
+    build(
+        "particles",
+        vec![
+            col("time", vec![f.time; n]),
+            col_u64("step", vec![f.step; n]),
+            col("gamma", vec![f.gamma; n]),
+            col_u64("id", f.ids.iter().map(|&i| i as u64).collect()),
+            col("x", p(0)),
+            col("y", p(1)),
+            col("z", p(2)),
+            col("vx", v(0)),
+            col("vy", v(1)),
+            col("vz", v(2)),
+            col_str(
+                "phase",
+                s.phase.iter().map(|p| p.name().to_owned()).collect(),
+            ),
+            col(
+                "psi4_abs",
+                s.psi4.iter().map(|p| p.norm()).collect::<Vec<_>>(),
+            ),
+            col(
+                "psi4_arg",
+                s.psi4.iter().map(|p| p.arg()).collect::<Vec<_>>(),
+            ),
+            col(
+                "psi6_abs",
+                s.psi6.iter().map(|p| p.norm()).collect::<Vec<_>>(),
+            ),
+            col(
+                "psi6_arg",
+                s.psi6.iter().map(|p| p.arg()).collect::<Vec<_>>(),
+            ),
+            col("psi4_coherence", s.psi4_coherence.clone()),
+            col("psi6_coherence", s.psi6_coherence.clone()),
+            Series::new(
+                "layer".into(),
+                s.layer.iter().map(|&l| l as i32).collect::<Vec<_>>(),
+            )
+            .into(),
+            col("other_layer_fraction", s.other_layer_fraction.clone()),
+            col("same_layer_fraction", s.same_layer_fraction.clone()),
+            col("cell_area", s.cell_area.clone()),
+            col_opt_u32("cluster", s.cluster.clone()),
+            col_opt(
+                "edge_distance_sigma",
+                match &s.edge_distance {
+                    Some(d) => d.iter().map(|d| Some(d / f.sigma)).collect(),
+                    None => vec![None; n],
+                },
+            ),
+        ],
+    )
+}
+
+/// Writes a whole table to `path` (format from the extension).
+pub fn write_table(df: &mut DataFrame, path: &Path) -> Result<()> {
+    let format = TableFormat::of_path(path)?;
+    let file = File::create(path).map_err(|source| Error::Io {
+        path: path.to_owned(),
+        source,
+    })?;
+    let name = path.display().to_string();
+    match format {
+        TableFormat::Csv => CsvWriter::new(file).finish(df).map_err(table_err(name)),
+        TableFormat::Parquet => ParquetWriter::new(file)
+            .finish(df)
+            .map(|_| ())
+            .map_err(table_err(name)),
+    }
+}
+
+enum Batched {
+    Csv(CsvBatched<File>),
+    Parquet(Box<ParquetBatched<File>>),
+}
+
+/// A table written in batches (one per frame, say) with a fixed schema: the schema of
+/// the first batch.
+pub struct TableStream {
+    path: PathBuf,
+    format: TableFormat,
+    writer: Option<Batched>,
+    rows: u64,
+}
+
+impl TableStream {
+    /// Prepares to write `path`; the file is created with the first batch.
+    pub fn new(path: &Path) -> Result<Self> {
+        Ok(Self {
+            format: TableFormat::of_path(path)?,
+            path: path.to_owned(),
+            writer: None,
+            rows: 0,
+        })
+    }
+
+    pub fn write(&mut self, df: &DataFrame) -> Result<()> {
+        let err = table_err(self.path.display().to_string());
+        if self.writer.is_none() {
+            let file = File::create(&self.path).map_err(|source| Error::Io {
+                path: self.path.clone(),
+                source,
+            })?;
+            let schema = df.schema().as_ref().clone();
+            self.writer = Some(match self.format {
+                TableFormat::Csv => Batched::Csv(
+                    CsvWriter::new(file)
+                        .batched(&schema)
+                        .map_err(table_err(self.path.display().to_string()))?,
+                ),
+                TableFormat::Parquet => Batched::Parquet(Box::new(
+                    ParquetWriter::new(file)
+                        .batched(&schema)
+                        .map_err(table_err(self.path.display().to_string()))?,
+                )),
+            });
+        }
+        match self.writer.as_mut().expect("created above") {
+            Batched::Csv(w) => w.write_batch(df).map_err(err)?,
+            Batched::Parquet(w) => w.write_batch(df).map_err(err)?,
+        }
+        self.rows += df.height() as u64;
+        Ok(())
+    }
+
+    /// Closes the file; returns the rows written. A stream that saw no batch writes no
+    /// file.
+    pub fn finish(self) -> Result<u64> {
+        let err = table_err(self.path.display().to_string());
+        match self.writer {
+            None => {}
+            Some(Batched::Csv(mut w)) => w.finish().map_err(err)?,
+            Some(Batched::Parquet(w)) => {
+                w.finish().map_err(err)?;
+            }
+        }
+        Ok(self.rows)
+    }
+}
