@@ -404,7 +404,7 @@ protocol_state. Write P = 24 + 4N for the end of `ids`.
   16                        u64        N               count of ids
   24                        u32 x N    ids             stable particle ids
   P                         u64        3N              count of position values
-  P + 8                     f64 x 3N   position        m, wrapped into the periodic box
+  P + 8                     f64 x 3N   position        m, as integrated (see below)
   P + 8 + 24N               u64        3N              count of velocity values
   P + 16 + 24N              f64 x 3N   velocity        m/s, at `step`
   P + 16 + 48N              u64        M               count of spin values
@@ -418,7 +418,11 @@ protocol_state. Write P = 24 + 4N for the end of `ids`.
                                                        recorder's counters
   P + 48 + 72N + 8M + 8R + L  (end of message)
 Arrays are interleaved per particle (x0 y0 z0 x1 y1 z1 ...) in the order of `ids`,
-as in vlayer.ParticleFrame64/v1.
+which is the engine's memory order (particles sorted by cell), not increasing id: use
+`ids` to map slot k to its particle. Periodic positions are wrapped into the box every
+1024 steps only, so between wraps they may lie a little outside it (wrap with
+x mod L_x, y mod L_y to place them). Resuming from this state, in this order,
+reproduces the uninterrupted run bit for bit.
 "
 );
 

@@ -186,8 +186,9 @@ pub struct Checkpoint {
     pub time: f64,
     /// Step at which the state below holds.
     pub step: u64,
+    /// Particle id of each slot, in the engine's memory order.
     pub ids: Vec<u32>,
-    /// Positions (wrapped into the box), 3N, m.
+    /// Positions as integrated (periodic ones wrapped every 1024 steps), 3N, m.
     pub position: Vec<f64>,
     /// Velocities at `step`, 3N, m/s.
     pub velocity: Vec<f64>,

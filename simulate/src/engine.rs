@@ -409,6 +409,7 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
         let n = self.n;
         let cur = self.cur;
         let next = 1 - cur;
+        assert!(self.pos[cur].iter().all(|a| a.len() == n) && self.list.offsets.len() == n + 1);
         // Time of the evaluation point.
         let eval_step = if prime { self.step } else { self.step + 1 };
         let t = eval_step as f64 * self.dt;
@@ -475,13 +476,16 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                     };
                     for &entry in list.of(i) {
                         let j = (entry & INDEX_MASK) as usize;
-                        let (mut dx, mut dy) = (xi - px[j], yi - py[j]);
+                        // SAFETY: the list was built from arrays of length n, so j < n,
+                        // and image codes are < 9 (checked at build).
+                        let (xj, yj, zj) = unsafe { (*px.get_unchecked(j), *py.get_unchecked(j), *pz.get_unchecked(j)) };
+                        let (mut dx, mut dy) = (xi - xj, yi - yj);
                         if B::PERIODIC {
-                            let shift = shifts[(entry >> 28) as usize];
+                            let shift = unsafe { shifts.get_unchecked((entry >> 28) as usize) };
                             dx += shift[0];
                             dy += shift[1];
                         }
-                        let dz = zi - pz[j];
+                        let dz = zi - zj;
                         let d2 = dx * dx + dy * dy + dz * dz;
                         if d2 >= sigma2 {
                             continue;

@@ -7,4 +7,7 @@ pub mod contact;
 pub mod engine;
 pub mod init;
 pub mod neighbors;
+pub mod progress;
+pub mod protocol;
+pub mod run;
 pub mod scene;

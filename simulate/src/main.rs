@@ -1,8 +1,11 @@
 //! Command line of `simulate`: parses arguments and calls the library.
 
 use clap::{Parser, Subcommand};
+use simulate::run::{RunOptions, RunSummary};
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 #[derive(Parser)]
 #[command(name = "simulate", version, about = "Soft-sphere MD of a vibrated, confined layer of spheres")]
@@ -11,20 +14,89 @@ struct Cli {
     command: Command,
 }
 
+#[derive(clap::Args)]
+struct RunArgs {
+    /// Output archive (MCAP).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// No progress display.
+    #[arg(short, long)]
+    quiet: bool,
+    /// Replace the output file if it exists.
+    #[arg(long)]
+    overwrite: bool,
+    /// Stop, as if interrupted, at the first drive-period end after this simulated time (s).
+    #[arg(long)]
+    stop_after: Option<f64>,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Validate a scene and print its resolved constants and the run's cost.
     Check { scene: PathBuf },
+    /// Run a scene into an archive.
+    Run {
+        scene: PathBuf,
+        #[command(flatten)]
+        args: RunArgs,
+    },
+    /// Continue a run from the last checkpoint of its archive (finished or truncated).
+    Resume {
+        archive: PathBuf,
+        #[command(flatten)]
+        args: RunArgs,
+    },
     /// Print the scene-file reference (docs/scene.md).
     SceneDoc,
 }
 
+fn execute(args: &RunArgs, job: impl FnOnce(&RunOptions) -> Result<RunSummary, simulate::run::RunError> + Send) -> anyhow::Result<()> {
+    let interrupt = Arc::new(AtomicBool::new(false));
+    let flag = interrupt.clone();
+    // SIGINT and SIGTERM finish the archive properly at the next drive-period end.
+    ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed))?;
+    let options = RunOptions {
+        quiet: args.quiet,
+        overwrite: args.overwrite,
+        stop_after: args.stop_after,
+        interrupt: Some(interrupt),
+    };
+    let mut pool = rayon::ThreadPoolBuilder::new();
+    if let Some(t) = args.threads {
+        pool = pool.num_threads(t);
+    }
+    let summary = pool.build()?.install(|| job(&options))?;
+    if !args.quiet {
+        eprintln!(
+            "{} {} steps, {:.4} s simulated, {} frames, {:.1} s wall → {}",
+            if summary.interrupted { "interrupted after" } else { "finished:" },
+            summary.steps,
+            summary.time,
+            summary.frames,
+            summary.wall_seconds,
+            args.output.display()
+        );
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result = match cli.command {
-        Command::Check { scene } => simulate::scene::Scene::from_file(&scene).map(|(s, _)| {
-            print!("{}", simulate::check::report(&s, &scene.display().to_string()));
-        }),
+    let result: anyhow::Result<()> = match cli.command {
+        Command::Check { scene } => simulate::scene::Scene::from_file(&scene)
+            .map(|(s, _)| print!("{}", simulate::check::report(&s, &scene.display().to_string())))
+            .map_err(Into::into),
+        Command::Run { scene, args } => {
+            let out = args.output.clone();
+            execute(&args, |o| simulate::run::run(&scene, &out, o))
+        }
+        Command::Resume { archive, args } => {
+            let out = args.output.clone();
+            execute(&args, |o| simulate::run::resume(&archive, &out, o))
+        }
         Command::SceneDoc => {
             print!("{}", simulate::scene::reference_markdown());
             Ok(())
@@ -33,7 +105,7 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            eprintln!("error: {e:#}");
             ExitCode::FAILURE
         }
     }

@@ -184,6 +184,8 @@ impl NeighborList {
         self.reference_x.extend_from_slice(x);
         self.reference_y.clear();
         self.reference_y.extend_from_slice(y);
+        // The force loop reads neighbors without bounds checks on the strength of this.
+        assert!(self.neighbors.iter().all(|&e| ((e & INDEX_MASK) as usize) < n && (e >> 28) < 9));
         self.cutoff = cutoff;
         self.shifts = side.shift_table();
         self.builds += 1;

@@ -1,0 +1,485 @@
+//! Running a scene into an archive: the loop that advances the engine between the
+//! instants the recorder needs (plate samples, frames, period ends), logs protocol
+//! events, writes diagnostics and checkpoints, and survives interruption.
+//!
+//! Every instant is computed from an integer index (sample k at t = kT/S, period end p
+//! at the p-th drive-phase zero), never by summing times, and the messages of one step
+//! are always written in the same order, so a run and its resumed continuation write
+//! the same messages.
+
+use crate::engine::{build, Dynamics, Loads, Snapshot, Start, State, Unstable};
+use crate::init::{initial_state, InitError};
+use crate::protocol::{Phase, ProtocolState};
+use crate::scene::{Precision, Scene, SceneError};
+use schemas::{
+    ArchiveReader, ArchiveWriter, Checkpoint, Diagnostics, EventKind, Message, ParticleFrame,
+    PlateSample, ProtocolEvent, ReadError, RunMetadata, WriteError, WriterOptions,
+};
+use std::f64::consts::TAU;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    #[error("scene {path}: {source}")]
+    Init { path: String, source: InitError },
+    #[error("{source}\n(the archive {} holds everything up to the last drive period before the failure and ends with a run_interrupted event)", path.display())]
+    Unstable { path: PathBuf, source: Unstable },
+    #[error("output {}: {source}", path.display())]
+    Write { path: PathBuf, source: WriteError },
+    #[error("output {} already exists; choose another name or pass --overwrite", path.display())]
+    Exists { path: PathBuf },
+    #[error(transparent)]
+    Read(#[from] ReadError),
+    #[error("cannot resume from {}: {reason}", path.display())]
+    Resume { path: PathBuf, reason: String },
+}
+
+/// Knobs of a run that are not part of the scene.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// No progress display.
+    pub quiet: bool,
+    /// Replace an existing output file.
+    pub overwrite: bool,
+    /// Stop (as if interrupted) at the first drive-period end at or after this simulated
+    /// time, s.
+    pub stop_after: Option<f64>,
+    /// Set to stop the run at the next period end (signal handlers set it).
+    pub interrupt: Option<Arc<AtomicBool>>,
+}
+
+/// What a finished (or interrupted) run did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunSummary {
+    pub steps: u64,
+    pub time: f64,
+    pub interrupted: bool,
+    pub frames: u64,
+    pub wall_seconds: f64,
+}
+
+/// The instants the recorder needs, as step numbers computed from integer indices.
+#[derive(Debug, Clone, Copy)]
+struct Clock {
+    dt: f64,
+    omega: f64,
+    /// φ reduced to [0, 2π).
+    phase0: f64,
+    period: f64,
+    frame_phase: f64,
+    frame_every: u64,
+    plate_per_period: u64,
+}
+
+impl Clock {
+    fn new(scene: &Scene) -> Self {
+        Clock {
+            dt: scene.dt,
+            omega: scene.omega,
+            phase0: scene.phase.rem_euclid(TAU),
+            period: scene.period(),
+            frame_phase: scene.output.frame_phase,
+            frame_every: scene.output.frame_every_periods as u64,
+            plate_per_period: scene.output.plate_samples_per_period as u64,
+        }
+    }
+    fn to_step(&self, t: f64) -> u64 {
+        (t / self.dt).round().max(0.0) as u64
+    }
+    /// End of drive period p ≥ 1: the p-th time the drive phase reaches a multiple of 2π.
+    fn period_end(&self, p: u64) -> u64 {
+        self.to_step((TAU * p as f64 - self.phase0) / self.omega)
+    }
+    /// Frame k ≥ 0: drive phase `frame_phase`, every `frame_every` periods.
+    fn frame(&self, k: u64) -> u64 {
+        let first = if self.frame_phase >= self.phase0 { 0.0 } else { 1.0 };
+        let q = first + (k * self.frame_every) as f64;
+        self.to_step((TAU * q + self.frame_phase - self.phase0) / self.omega)
+    }
+    fn plate(&self, k: u64) -> u64 {
+        self.to_step(k as f64 * self.period / self.plate_per_period as f64)
+    }
+    /// First index ≥ `lo` whose step is ≥ `from`.
+    fn first_from(&self, f: impl Fn(&Self, u64) -> u64, lo: u64, from: u64, steps_per_index: f64) -> u64 {
+        let mut i = ((from as f64 / steps_per_index).floor() as u64).saturating_sub(2).max(lo);
+        while f(self, i) < from {
+            i += 1;
+        }
+        i
+    }
+}
+
+/// Interleaves three coordinate arrays into x0 y0 z0 x1 …, converting precision.
+fn interleave<T: Copy>(a: &[f64], b: &[f64], c: &[f64], conv: impl Fn(f64) -> T) -> Vec<T> {
+    let mut out = Vec::with_capacity(3 * a.len());
+    for i in 0..a.len() {
+        out.push(conv(a[i]));
+        out.push(conv(b[i]));
+        out.push(conv(c[i]));
+    }
+    out
+}
+
+fn split3(v: &[f64]) -> [Vec<f64>; 3] {
+    std::array::from_fn(|d| v.iter().skip(d).step_by(3).copied().collect())
+}
+
+/// The recorder's side of a run.
+struct Recorder<'a> {
+    scene: &'a Scene,
+    writer: ArchiveWriter<BufWriter<File>>,
+    path: PathBuf,
+    frames: u64,
+}
+
+impl Recorder<'_> {
+    fn err(&self) -> impl FnOnce(WriteError) -> RunError + '_ {
+        |source| RunError::Write {
+            path: self.path.clone(),
+            source,
+        }
+    }
+
+    fn event(&mut self, e: &dyn Dynamics, stage: u32, kind: EventKind, detail: String) -> Result<(), RunError> {
+        let ev = ProtocolEvent {
+            time: e.time(),
+            step: e.step(),
+            kind: kind.code(),
+            stage,
+            gamma: e.drive().gamma,
+            detail,
+        };
+        let r = self.writer.write_event(&ev);
+        r.map_err(self.err())
+    }
+
+    fn plate(&mut self, e: &dyn Dynamics) -> Result<(), RunError> {
+        let (z, v, a) = e.drive().at(e.time());
+        let s = PlateSample {
+            time: e.time(),
+            step: e.step(),
+            position: z,
+            velocity: v,
+            acceleration: a,
+            gamma: e.drive().gamma,
+        };
+        let r = self.writer.write_plate(&s);
+        r.map_err(self.err())
+    }
+
+    fn frame(&mut self, e: &dyn Dynamics) -> Result<(), RunError> {
+        let st = e.state();
+        let drive = e.drive();
+        let t = e.time();
+        let ids: Vec<u32> = (0..st.len() as u32).collect();
+        let phase = (drive.omega * t + drive.phase).rem_euclid(TAU);
+        let plate_z = drive.at(t).0;
+        let r = match self.scene.output.precision {
+            Precision::F32 => {
+                let c = |x: f64| x as f32;
+                self.writer.write_frame32(&ParticleFrame {
+                    time: t,
+                    step: e.step(),
+                    drive_phase: phase,
+                    gamma: drive.gamma,
+                    plate_z,
+                    ids,
+                    position: interleave(&st.x, &st.y, &st.z, c),
+                    velocity: interleave(&st.vx, &st.vy, &st.vz, c),
+                    spin: interleave(&st.wx, &st.wy, &st.wz, c),
+                })
+            }
+            Precision::F64 => {
+                let c = |x: f64| x;
+                self.writer.write_frame64(&ParticleFrame {
+                    time: t,
+                    step: e.step(),
+                    drive_phase: phase,
+                    gamma: drive.gamma,
+                    plate_z,
+                    ids,
+                    position: interleave(&st.x, &st.y, &st.z, c),
+                    velocity: interleave(&st.vx, &st.vy, &st.vz, c),
+                    spin: interleave(&st.wx, &st.wy, &st.wz, c),
+                })
+            }
+        };
+        self.frames += 1;
+        r.map_err(self.err())
+    }
+
+    fn checkpoint(&mut self, e: &dyn Dynamics, protocol: &ProtocolState) -> Result<(), RunError> {
+        let s = e.snapshot();
+        let c = Checkpoint {
+            time: e.time(),
+            step: s.step,
+            ids: s.ids,
+            position: interleave(&s.state.x, &s.state.y, &s.state.z, |x| x),
+            velocity: interleave(&s.state.vx, &s.state.vy, &s.state.vz, |x| x),
+            spin: interleave(&s.state.wx, &s.state.wy, &s.state.wz, |x| x),
+            force: interleave(&s.loads.fx, &s.loads.fy, &s.loads.fz, |x| x),
+            torque: interleave(&s.loads.tx, &s.loads.ty, &s.loads.tz, |x| x),
+            protocol_state: serde_json::to_string(protocol).expect("protocol state serializes"),
+        };
+        let r = self.writer.write_checkpoint(&c);
+        r.map_err(self.err())
+    }
+}
+
+/// Whole-layer diagnostics at the current step.
+pub fn diagnostics(scene: &Scene, e: &mut dyn Dynamics, wall_seconds: f64) -> Diagnostics {
+    let st = e.state();
+    let totals = e.take_totals();
+    let stats = e.last_stats();
+    let n = st.len().max(1) as f64;
+    let m = scene.mass;
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / n;
+    let (mx, my, mz) = (mean(&st.vx), mean(&st.vy), mean(&st.vz));
+    let sq = |v: &[f64], c: f64| v.iter().map(|x| (x - c) * (x - c)).sum::<f64>();
+    let ke = |v: &[f64]| 0.5 * m * v.iter().map(|x| x * x).sum::<f64>();
+    let rot = 0.5 * scene.inertia * (st.wx.iter().chain(&st.wy).chain(&st.wz).map(|w| w * w).sum::<f64>());
+    Diagnostics {
+        time: e.time(),
+        step: e.step(),
+        gamma: e.drive().gamma,
+        kinetic_xy: ke(&st.vx) + ke(&st.vy),
+        kinetic_z: ke(&st.vz),
+        kinetic_rot: rot,
+        potential_gravity: m * scene.gravity * st.z.iter().sum::<f64>(),
+        potential_elastic: stats.elastic_energy,
+        temperature_xy: m * (sq(&st.vx, mx) + sq(&st.vy, my)) / (2.0 * n),
+        temperature_z: m * sq(&st.vz, mz) / n,
+        contacts_per_particle: stats.pair_contacts as f64 / n,
+        wall_contacts_per_particle: stats.wall_contacts as f64 / n,
+        max_overlap: totals.max_overlap / scene.diameter,
+        energy_injected: totals.energy_injected,
+        energy_dissipated: totals.energy_dissipated,
+        wall_seconds,
+        particle_steps_per_second: if wall_seconds > 0.0 { totals.steps as f64 * n / wall_seconds } else { 0.0 },
+    }
+}
+
+fn metadata(scene: &Scene) -> RunMetadata {
+    RunMetadata {
+        format_version: schemas::FORMAT_VERSION,
+        tool: "simulate".into(),
+        tool_version: env!("CARGO_PKG_VERSION").into(),
+        seed: scene.initial.seed,
+        start_time: humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string(),
+        units: "SI: m, s, kg, rad, N, J; Γ dimensionless; overlaps in σ where the field says so".into(),
+        scene_json: serde_json::to_string_pretty(scene).expect("scene serializes"),
+        frame_precision: match scene.output.precision {
+            Precision::F32 => "f32".into(),
+            Precision::F64 => "f64".into(),
+        },
+    }
+}
+
+fn open_output(path: &Path, options: &RunOptions, meta: &RunMetadata, scene_text: &str) -> Result<ArchiveWriter<BufWriter<File>>, RunError> {
+    if path.exists() && !options.overwrite {
+        return Err(RunError::Exists { path: path.to_owned() });
+    }
+    ArchiveWriter::create(path, &WriterOptions::new(), meta, scene_text).map_err(|source| RunError::Write {
+        path: path.to_owned(),
+        source,
+    })
+}
+
+/// Runs the scene file `scene_path` into the archive `out`.
+pub fn run(scene_path: &Path, out: &Path, options: &RunOptions) -> Result<RunSummary, RunError> {
+    let (scene, text) = Scene::from_file(scene_path)?;
+    let name = scene_path.display().to_string();
+    let state = initial_state(&scene).map_err(|source| RunError::Init { path: name.clone(), source })?;
+    let meta = metadata(&scene);
+    let writer = open_output(out, options, &meta, &text)?;
+    let mut rec = Recorder { scene: &scene, writer, path: out.to_owned(), frames: 0 };
+    let engine = build(&scene, Start::Fresh { state: &state, step: 0 }, scene.protocol.initial_gamma());
+    let mut engine = match engine {
+        Ok(e) => e,
+        Err(source) => return Err(RunError::Unstable { path: out.to_owned(), source }),
+    };
+    let protocol = ProtocolState::new(&scene);
+    rec.event(
+        engine.as_ref(),
+        0,
+        EventKind::RunStarted,
+        format!("scene {name}: N = {}, ρ = {:.4}, seed {}", scene.count, scene.packing_fraction, scene.initial.seed),
+    )?;
+    drive(&scene, rec, engine.as_mut(), protocol, 0, options)
+}
+
+/// The last checkpoint of an archive, with the scene it belongs to.
+pub struct ResumePoint {
+    pub scene: Scene,
+    pub scene_text: String,
+    pub checkpoint: Checkpoint,
+    /// The file was cut short (its writer was killed); the checkpoint is the last one in
+    /// its complete chunks.
+    pub truncated: bool,
+}
+
+/// Finds the last checkpoint in an archive (streaming, constant memory).
+pub fn resume_point(path: &Path) -> Result<ResumePoint, RunError> {
+    let reader = ArchiveReader::open(path)?;
+    let bad = |reason: String| RunError::Resume { path: path.to_owned(), reason };
+    let meta = reader.run_metadata()?;
+    let scene: Scene = serde_json::from_str(&meta.scene_json).map_err(|e| bad(format!("its scene_json metadata does not describe a scene of this version: {e}")))?;
+    let scene_text = reader.scene()?.unwrap_or_default();
+    let mut last = None;
+    let mut truncated = false;
+    for m in reader.messages()? {
+        match m {
+            Ok(Message::Checkpoint(c)) => last = Some(c),
+            Ok(_) => {}
+            Err(ReadError::Truncated { .. }) => {
+                truncated = true;
+                break;
+            }
+            Err(e) => return Err(e.into()),
+        }
+    }
+    let checkpoint = last.ok_or_else(|| bad("it holds no complete checkpoint".into()))?;
+    Ok(ResumePoint { scene, scene_text, checkpoint, truncated })
+}
+
+/// Continues the run of archive `from` from its last checkpoint into archive `out`.
+pub fn resume(from: &Path, out: &Path, options: &RunOptions) -> Result<RunSummary, RunError> {
+    let point = resume_point(from)?;
+    if point.truncated && !options.quiet {
+        eprintln!("warning: {} is truncated (its writer was killed); resuming from its last complete checkpoint, step {}", from.display(), point.checkpoint.step);
+    }
+    let scene = point.scene;
+    let c = &point.checkpoint;
+    let bad = |reason: String| RunError::Resume { path: from.to_owned(), reason };
+    let protocol: ProtocolState = serde_json::from_str(&c.protocol_state).map_err(|e| bad(format!("its checkpoint's protocol state is unreadable: {e}")))?;
+    let n = c.ids.len();
+    if c.position.len() != 3 * n || c.velocity.len() != 3 * n || c.force.len() != 3 * n || n != scene.count {
+        return Err(bad(format!("its checkpoint holds {n} ids but arrays of {} / {} / {} values for a scene of {} particles", c.position.len(), c.velocity.len(), c.force.len(), scene.count)));
+    }
+    let [x, y, z] = split3(&c.position);
+    let [vx, vy, vz] = split3(&c.velocity);
+    let [wx, wy, wz] = split3(&c.spin);
+    let [fx, fy, fz] = split3(&c.force);
+    let [tx, ty, tz] = split3(&c.torque);
+    let snapshot = Snapshot {
+        step: c.step,
+        ids: c.ids.clone(),
+        state: State { x, y, z, vx, vy, vz, wx, wy, wz },
+        loads: Loads { fx, fy, fz, tx, ty, tz },
+    };
+    let meta = metadata(&scene);
+    let writer = open_output(out, options, &meta, &point.scene_text)?;
+    let mut rec = Recorder { scene: &scene, writer, path: out.to_owned(), frames: 0 };
+    let mut engine = build(&scene, Start::Resume(&snapshot), protocol.gamma).map_err(|source| RunError::Unstable { path: out.to_owned(), source })?;
+    let stage = protocol.stage;
+    rec.event(engine.as_ref(), stage, EventKind::Resumed, format!("from {} at step {}", from.display(), c.step))?;
+    drive(&scene, rec, engine.as_mut(), protocol, c.step + 1, options)
+}
+
+/// The run loop, from step `from` (inclusive) on.
+fn drive(scene: &Scene, mut rec: Recorder<'_>, e: &mut dyn Dynamics, mut protocol: ProtocolState, from: u64, options: &RunOptions) -> Result<RunSummary, RunError> {
+    let clock = Clock::new(scene);
+    let spp = scene.steps_per_period();
+    let mut next_plate = clock.first_from(Clock::plate, 0, from, spp / clock.plate_per_period as f64);
+    let mut next_frame = clock.first_from(Clock::frame, 0, from, spp * clock.frame_every as f64);
+    let mut next_period = clock.first_from(Clock::period_end, 1, from, spp);
+    let started = Instant::now();
+    let mut period_started = Instant::now();
+    let mut progress = crate::progress::Progress::new(scene, options.quiet);
+    let stop_step = options.stop_after.map(|t| clock.to_step(t));
+    let mut interrupted = None;
+    loop {
+        let step = e.step();
+        // Everything due at this step, in a fixed order.
+        if step >= from {
+            if clock.plate(next_plate) == step {
+                rec.plate(e)?;
+                next_plate += 1;
+            }
+            if clock.frame(next_frame) == step {
+                rec.frame(e)?;
+                next_frame += 1;
+            }
+        }
+        let end = protocol.end_step(scene);
+        let at_end = end == Some(step);
+        if clock.period_end(next_period) == step || at_end {
+            if clock.period_end(next_period) == step {
+                next_period += 1;
+            }
+            let wall = period_started.elapsed().as_secs_f64();
+            period_started = Instant::now();
+            let d = diagnostics(scene, e, wall);
+            rec.writer.write_diagnostics(&d).map_err(rec.err())?;
+            let events = protocol.period_end(scene, step, d.temperature_xy + d.temperature_z);
+            for ev in events {
+                if ev.kind == EventKind::GammaChanged {
+                    e.set_gamma(protocol.gamma);
+                }
+                rec.event(e, protocol.stage, ev.kind, ev.detail)?;
+            }
+            let finished = protocol.is_done() || protocol.end_step(scene) == Some(step);
+            if interrupted.is_none() {
+                if options.interrupt.as_ref().is_some_and(|f| f.load(Ordering::Relaxed)) {
+                    interrupted = Some("interrupted by a signal".to_string());
+                } else if stop_step.is_some_and(|s| step >= s) && !finished {
+                    interrupted = Some("stopped by --stop-after".to_string());
+                }
+            }
+            let due = (step - protocol.last_checkpoint) as f64 * scene.dt >= scene.output.checkpoint_every - 0.5 * scene.dt;
+            if due || finished || interrupted.is_some() {
+                protocol.last_checkpoint = step;
+                rec.checkpoint(e, &protocol)?;
+            }
+            rec.writer.flush().map_err(rec.err())?;
+            progress.update(e.time(), e.drive().gamma, &protocol, d.particle_steps_per_second);
+            if finished || interrupted.is_some() {
+                let (kind, detail) = match &interrupted {
+                    Some(why) => (EventKind::RunInterrupted, why.clone()),
+                    None => {
+                        protocol.phase = Phase::Done;
+                        (EventKind::RunFinished, format!("{} steps", e.step()))
+                    }
+                };
+                rec.event(e, protocol.stage, kind, detail)?;
+                break;
+            }
+        }
+        // Advance to the next instant that needs the recorder.
+        let mut target = clock.plate(next_plate).min(clock.frame(next_frame)).min(clock.period_end(next_period));
+        if let Some(end) = protocol.end_step(scene) {
+            target = target.min(end.max(step + 1));
+        }
+        let target = target.max(step + 1);
+        if let Err(source) = e.advance(target - step) {
+            let detail = format!("run failed: {source}");
+            let _ = rec.event(e, protocol.stage, EventKind::RunInterrupted, detail);
+            let path = rec.path.clone();
+            finish(rec)?;
+            return Err(RunError::Unstable { path, source });
+        }
+    }
+    progress.finish();
+    let summary = RunSummary {
+        steps: e.step(),
+        time: e.time(),
+        interrupted: interrupted.is_some(),
+        frames: rec.frames,
+        wall_seconds: started.elapsed().as_secs_f64(),
+    };
+    finish(rec)?;
+    Ok(summary)
+}
+
+/// Writes the summary and footer; the file is complete only after this.
+fn finish(rec: Recorder<'_>) -> Result<(), RunError> {
+    let path = rec.path;
+    rec.writer.finish().map(|_| ()).map_err(|source| RunError::Write { path, source })
+}
