@@ -115,12 +115,18 @@ pub fn report(scene: &Scene, path: &str) -> String {
         Protocol::Step { gamma, duration, gamma_after, duration_after } => {
             format!("step: Γ = {gamma} for {duration} s, then Γ = {gamma_after} for {duration_after} s")
         }
-        Protocol::Ramp { gamma_start, gamma_end, gamma_step, settle_min, settle_max, measure, .. } => format!(
-            "ramp Γ = {gamma_start} → {gamma_end} in steps of {gamma_step} ({} levels); per level settle {settle_min}–{settle_max} s, measure {measure} s",
-            levels.len()
+        Protocol::Ramp { gamma_start, gamma_end, gamma_step, settle_max, measure } => format!(
+            "ramp Γ = {gamma_start} → {gamma_end} in steps of {gamma_step} ({} levels); per level settle {}–{settle_max} s, measure {measure} s",
+            levels.len(),
+            s.steady.settle_min
         ),
     };
     let _ = writeln!(out, "  {desc}");
+    let _ = writeln!(
+        out,
+        "  steady state: T_xy + T_z of two consecutive {}-period windows within {} standard errors, after at least {} s",
+        s.steady.window_periods, s.steady.tolerance, s.steady.settle_min
+    );
     let duration = s.protocol.max_duration();
     let steps = (duration / s.dt).ceil();
     let particle_steps = steps * s.count as f64;

@@ -4,7 +4,12 @@
 //! Decisions are taken at drive-period boundaries (drive phase ωt + φ crossing a
 //! multiple of 2π), where sin = 0, so a change of amplitude never makes the plates jump.
 //!
-//! **Steady-state rule (ramps).** At each period end the granular temperature
+//! Every protocol looks for a steady state after each change of Γ (and after the start)
+//! and opens a measurement window once it finds one: a ramp level is then measured for
+//! `measure` seconds and the ramp steps on; a fixed run, or each half of a step run,
+//! measures until its end. Windows are logged as `measurement_started` / `_ended`.
+//!
+//! **Steady-state rule.** At each period end the granular temperature
 //! T = T_xy + T_z of the whole layer is recorded. Once at least `settle_min` has passed
 //! at a level and 2W periods have been recorded there (W = `steady_window_periods`),
 //! the means of the last two windows of W periods are compared: the level is steady
@@ -45,6 +50,8 @@ pub struct ProtocolState {
     pub history: Vec<f64>,
     /// Step of the last checkpoint written.
     pub last_checkpoint: u64,
+    /// Whether a measurement window is open (fixed and step protocols).
+    pub measuring: bool,
 }
 
 /// An event the protocol asks the recorder to log.
@@ -67,7 +74,30 @@ impl ProtocolState {
             phase_start: 0,
             history: Vec::new(),
             last_checkpoint: 0,
+            measuring: false,
         }
+    }
+
+    /// Records a period's temperature; true once the last 2W periods are steady and
+    /// `settle_min` has passed since `phase_start`.
+    fn settle(&mut self, scene: &Scene, step: u64, temperature: f64) -> bool {
+        let w = scene.steady.window_periods as usize;
+        self.history.push(temperature);
+        if self.history.len() > 2 * w {
+            self.history.remove(0);
+        }
+        let elapsed = (step - self.phase_start) as f64 * scene.dt;
+        elapsed >= scene.steady.settle_min - 0.5 * scene.dt
+            && self.history.len() == 2 * w
+            && steady(&self.history, w, scene.steady.tolerance)
+    }
+
+    /// Closes an open measurement window of a fixed or step run (at its end).
+    pub fn close_window(&mut self) -> Option<Event> {
+        std::mem::take(&mut self.measuring).then(|| Event {
+            kind: EventKind::MeasurementEnded,
+            detail: format!("level {} (Γ = {})", self.stage, self.gamma),
+        })
     }
 
     pub fn is_done(&self) -> bool {
@@ -94,76 +124,69 @@ impl ProtocolState {
         let elapsed = (step - self.phase_start) as f64 * scene.dt;
         match (scene.protocol.clone(), self.phase) {
             (Protocol::Step { duration, gamma_after, .. }, Phase::Running) if step as f64 * scene.dt >= duration - 0.5 * scene.dt => {
+                events.extend(self.close_window());
                 self.stage = 1;
                 self.phase = Phase::After;
                 self.phase_start = step;
+                self.history.clear();
                 self.gamma = gamma_after;
                 events.push(Event {
                     kind: EventKind::GammaChanged,
                     detail: format!("sudden step to Γ = {gamma_after}"),
                 });
             }
-            (
-                Protocol::Ramp {
-                    settle_min,
-                    settle_max,
-                    measure,
-                    steady_window_periods,
-                    steady_tolerance,
-                    ..
-                },
-                phase,
-            ) => {
-                let w = steady_window_periods as usize;
-                match phase {
-                    Phase::Settling => {
-                        self.history.push(temperature);
-                        if self.history.len() > 2 * w {
-                            self.history.remove(0);
-                        }
-                        let steady = elapsed >= settle_min - 0.5 * scene.dt
-                            && self.history.len() == 2 * w
-                            && steady(&self.history, w, steady_tolerance);
-                        let timed_out = elapsed >= settle_max - 0.5 * scene.dt;
-                        if steady || timed_out {
-                            let (kind, detail) = if steady {
-                                (EventKind::SteadyStateReached, format!("after {elapsed:.3} s at Γ = {}", self.gamma))
-                            } else {
-                                (
-                                    EventKind::SteadyStateNotReached,
-                                    format!("no steady state within settle_max = {settle_max} s at Γ = {}; measuring anyway", self.gamma),
-                                )
-                            };
-                            events.push(Event { kind, detail });
-                            events.push(Event {
-                                kind: EventKind::MeasurementStarted,
-                                detail: format!("level {} (Γ = {})", self.stage, self.gamma),
-                            });
-                            self.phase = Phase::Measuring;
-                            self.phase_start = step;
-                        }
-                    }
-                    Phase::Measuring if elapsed >= measure - 0.5 * scene.dt => {
-                        events.push(Event {
-                            kind: EventKind::MeasurementEnded,
-                            detail: format!("level {} (Γ = {}), {elapsed:.3} s", self.stage, self.gamma),
-                        });
-                        let levels = scene.protocol.levels();
-                        if (self.stage as usize + 1) < levels.len() {
-                            self.stage += 1;
-                            self.gamma = levels[self.stage as usize];
-                            self.phase = Phase::Settling;
-                            self.phase_start = step;
-                            self.history.clear();
-                            events.push(Event {
-                                kind: EventKind::GammaChanged,
-                                detail: format!("ramp level {} of {}", self.stage + 1, levels.len()),
-                            });
-                        } else {
-                            self.phase = Phase::Done;
-                        }
-                    }
-                    _ => {}
+            (Protocol::Fixed { .. } | Protocol::Step { .. }, Phase::Running | Phase::After) => {
+                if !self.measuring && self.settle(scene, step, temperature) {
+                    events.push(Event {
+                        kind: EventKind::SteadyStateReached,
+                        detail: format!("after {elapsed:.3} s at Γ = {}", self.gamma),
+                    });
+                    events.push(Event {
+                        kind: EventKind::MeasurementStarted,
+                        detail: format!("level {} (Γ = {}) until the end of the stage", self.stage, self.gamma),
+                    });
+                    self.measuring = true;
+                }
+            }
+            (Protocol::Ramp { settle_max, measure, .. }, Phase::Settling) => {
+                let steady = self.settle(scene, step, temperature);
+                let timed_out = elapsed >= settle_max - 0.5 * scene.dt;
+                if steady || timed_out {
+                    let (kind, detail) = if steady {
+                        (EventKind::SteadyStateReached, format!("after {elapsed:.3} s at Γ = {}", self.gamma))
+                    } else {
+                        (
+                            EventKind::SteadyStateNotReached,
+                            format!("no steady state within settle_max = {settle_max} s at Γ = {}; measuring anyway", self.gamma),
+                        )
+                    };
+                    events.push(Event { kind, detail });
+                    events.push(Event {
+                        kind: EventKind::MeasurementStarted,
+                        detail: format!("level {} (Γ = {}) for {measure} s", self.stage, self.gamma),
+                    });
+                    self.phase = Phase::Measuring;
+                    self.phase_start = step;
+                }
+            }
+            (Protocol::Ramp { measure, .. }, Phase::Measuring) if elapsed >= measure - 0.5 * scene.dt => {
+                events.push(Event {
+                    kind: EventKind::MeasurementEnded,
+                    detail: format!("level {} (Γ = {}), {elapsed:.3} s", self.stage, self.gamma),
+                });
+                let levels = scene.protocol.levels();
+                if (self.stage as usize + 1) < levels.len() {
+                    self.stage += 1;
+                    self.gamma = levels[self.stage as usize];
+                    self.phase = Phase::Settling;
+                    self.phase_start = step;
+                    self.history.clear();
+                    events.push(Event {
+                        kind: EventKind::GammaChanged,
+                        detail: format!("ramp level {} of {}", self.stage + 1, levels.len()),
+                    });
+                } else {
+                    self.phase = Phase::Done;
                 }
             }
             _ => {}

@@ -441,6 +441,11 @@ fn drive(scene: &Scene, mut rec: Recorder<'_>, e: &mut dyn Dynamics, mut protoco
             rec.writer.flush().map_err(rec.err())?;
             progress.update(e.time(), e.drive().gamma, &protocol, d.particle_steps_per_second);
             if finished || interrupted.is_some() {
+                if finished {
+                    if let Some(ev) = protocol.close_window() {
+                        rec.event(e, protocol.stage, ev.kind, ev.detail)?;
+                    }
+                }
                 let (kind, detail) = match &interrupted {
                     Some(why) => (EventKind::RunInterrupted, why.clone()),
                     None => {

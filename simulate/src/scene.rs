@@ -207,11 +207,11 @@ pub const KEYS: &[KeyDoc] = &[
     key!("protocol.duration_after", "s", "required (step)", "> 0", "time after the step"),
     key!("protocol.gamma_end", "", "required (ramp)", "0 ≤ Γ ≤ 50", "last Γ level of a ramp"),
     key!("protocol.gamma_step", "", "0.025", "> 0", "ramp increment ΔΓ (sign taken from gamma_end − gamma)"),
-    key!("protocol.settle_min", "s", "1", "≥ 0", "shortest wait for steady state at a ramp level"),
+    key!("protocol.settle_min", "s", "1", "≥ 0", "shortest wait for a steady state at each Γ (every protocol kind)"),
     key!("protocol.settle_max", "s", "10", "≥ settle_min", "longest wait; reached without steady state, the event log says so"),
     key!("protocol.measure", "s", "2", "> 0", "measurement window at each ramp level once steady"),
-    key!("protocol.steady_window_periods", "", "25", "2 … 10⁶", "drive periods per averaging window of the steady-state test"),
-    key!("protocol.steady_tolerance", "", "2", "> 0", "steady when two consecutive window means of T differ by less than this many standard errors"),
+    key!("protocol.steady_window_periods", "", "25", "2 … 10⁶", "drive periods per averaging window of the steady-state test (every protocol kind)"),
+    key!("protocol.steady_tolerance", "", "2", "> 0", "steady when two consecutive window means of T = T_xy + T_z differ by less than this many combined standard errors (every protocol kind)"),
     key!("output.precision", "", "\"f32\"", "\"f32\", \"f64\"", "precision of particle frames"),
     key!("output.frame_every_periods", "", "1", "1 … 10⁶", "one particle frame every this many drive periods"),
     key!("output.frame_phase", "rad", "drive.phase", "0 ≤ · < 2π", "drive phase ωt+φ at which frames are taken"),
@@ -364,12 +364,20 @@ pub enum Protocol {
         gamma_start: f64,
         gamma_end: f64,
         gamma_step: f64,
-        settle_min: f64,
         settle_max: f64,
         measure: f64,
-        steady_window_periods: u32,
-        steady_tolerance: f64,
     },
+}
+
+/// The steady-state rule's parameters (see `protocol`), shared by every protocol.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Steady {
+    /// Shortest wait at a Γ before a steady state may be declared, s.
+    pub settle_min: f64,
+    /// Drive periods per averaging window.
+    pub window_periods: u32,
+    /// Allowed difference of two window means, in combined standard errors.
+    pub tolerance: f64,
 }
 
 impl Protocol {
@@ -491,6 +499,7 @@ pub struct Scene {
     pub max_overlap: f64,
     pub initial: Initial,
     pub protocol: Protocol,
+    pub steady: Steady,
     pub output: Output,
 }
 
@@ -966,12 +975,14 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
     let ramp_keys = [
         ("gamma_end", pr.gamma_end),
         ("gamma_step", pr.gamma_step),
-        ("settle_min", pr.settle_min),
         ("settle_max", pr.settle_max),
         ("measure", pr.measure),
-        ("steady_tolerance", pr.steady_tolerance),
-        ("steady_window_periods", pr.steady_window_periods.map(|x| x as f64)),
     ];
+    let steady = Steady {
+        settle_min: c.num("protocol.settle_min", pr.settle_min, 1.0, |x| x >= 0.0, "≥ 0 s"),
+        window_periods: c.int("protocol.steady_window_periods", pr.steady_window_periods, 25, 2, 1_000_000) as u32,
+        tolerance: c.num("protocol.steady_tolerance", pr.steady_tolerance, 2.0, |x| x > 0.0, "> 0 standard errors"),
+    };
     let step_keys = [("gamma_after", pr.gamma_after), ("duration_after", pr.duration_after)];
     let gamma = c.required("protocol.gamma", pr.gamma, gamma_ok, gamma_allowed);
     let protocol = match pkind {
@@ -993,17 +1004,14 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
         _ => {
             not_for(&mut c, &[("duration", pr.duration)]);
             not_for(&mut c, &step_keys);
-            let settle_min = c.num("protocol.settle_min", pr.settle_min, 1.0, |x| x >= 0.0, "≥ 0 s");
+            let settle_min = steady.settle_min;
             let settle_max = c.num("protocol.settle_max", pr.settle_max, 10.0f64.max(settle_min), |x| x >= settle_min, "≥ settle_min s");
             Protocol::Ramp {
                 gamma_start: gamma,
                 gamma_end: c.required("protocol.gamma_end", pr.gamma_end, gamma_ok, gamma_allowed),
                 gamma_step: c.num("protocol.gamma_step", pr.gamma_step, 0.025, |x| x > 0.0, "> 0"),
-                settle_min,
                 settle_max,
                 measure: c.num("protocol.measure", pr.measure, 2.0, |x| x > 0.0, "> 0 s"),
-                steady_window_periods: c.int("protocol.steady_window_periods", pr.steady_window_periods, 25, 2, 1_000_000) as u32,
-                steady_tolerance: c.num("protocol.steady_tolerance", pr.steady_tolerance, 2.0, |x| x > 0.0, "> 0 standard errors"),
             }
         }
     };
@@ -1050,6 +1058,7 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
         max_overlap,
         initial,
         protocol,
+        steady,
         output,
     })
 }
