@@ -10,7 +10,8 @@ fn main() {
     let a: Vec<String> = std::env::args().skip(1).collect();
     let arg = |i: usize, d: usize| a.get(i).and_then(|v| v.parse().ok()).unwrap_or(d);
     let (n, friction, warm, steps) = (arg(0, 2000), arg(1, 1) == 1, arg(2, 5000), arg(3, 2000));
-    let text = std::fs::read_to_string("data/scenes/steel.toml").expect("run from the workspace root");
+    let text =
+        std::fs::read_to_string("data/scenes/steel.toml").expect("run from the workspace root");
     let mut raw: RawScene = toml::from_str(&text).unwrap();
     raw.particles.count = Some(n as i64);
     if !friction {
@@ -20,17 +21,32 @@ fn main() {
     }
     let scene = Scene::from_raw(&raw, "steel.toml").unwrap();
     let state = initial_state(&scene).unwrap();
-    let threads: usize = std::env::var("THREADS").ok().and_then(|v| v.parse().ok()).unwrap_or(1);
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    let threads: usize = std::env::var("THREADS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(1);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
     pool.install(|| run(&scene, &state, n, warm, steps));
 }
 
 fn run(scene: &Scene, state: &simulate::engine::State, n: usize, warm: usize, steps: usize) {
     let (scene, state) = (scene, state);
-    let mut e = build(scene, simulate::engine::Start::Fresh { state, step: 0 }, 1.85).unwrap();
+    let mut e = build(
+        scene,
+        simulate::engine::Start::Fresh { state, step: 0 },
+        1.85,
+    )
+    .unwrap();
     e.advance(warm as u64).unwrap();
     let t0 = std::time::Instant::now();
     e.advance(steps as u64).unwrap();
     let ns = t0.elapsed().as_secs_f64() * 1e9 / (steps as f64 * n as f64);
-    println!("N {n} steps {steps}: {ns:.2} ns/particle-step, {} neighbor builds, {} pair contacts", e.neighbor_builds(), e.last_stats().pair_contacts);
+    println!(
+        "N {n} steps {steps}: {ns:.2} ns/particle-step, {} neighbor builds, {} pair contacts",
+        e.neighbor_builds(),
+        e.last_stats().pair_contacts
+    );
 }

@@ -2,15 +2,23 @@
 //! thread counts and with or without friction. Release build:
 //! `cargo run --release -p simulate --example throughput -- [N…]`.
 
-use simulate::engine::{build, Dynamics};
+use simulate::engine::{Dynamics, build};
 use simulate::init::initial_state;
 use simulate::scene::{RawScene, Scene};
 use std::time::Instant;
 
 fn main() {
-    let args: Vec<usize> = std::env::args().skip(1).filter_map(|a| a.parse().ok()).collect();
-    let sizes = if args.is_empty() { vec![2000, 6000, 20000] } else { args };
-    let text = std::fs::read_to_string("data/scenes/steel.toml").expect("run from the workspace root");
+    let args: Vec<usize> = std::env::args()
+        .skip(1)
+        .filter_map(|a| a.parse().ok())
+        .collect();
+    let sizes = if args.is_empty() {
+        vec![2000, 6000, 20000]
+    } else {
+        args
+    };
+    let text =
+        std::fs::read_to_string("data/scenes/steel.toml").expect("run from the workspace root");
     let repeats = 3;
     println!("N\tfriction\tthreads\tns_per_particle_step(median of {repeats})\tall");
     for &n in &sizes {
@@ -25,7 +33,10 @@ fn main() {
             let scene = Scene::from_raw(&raw, "steel.toml").unwrap();
             let state = initial_state(&scene).unwrap();
             for threads in [1, 2] {
-                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
                 let mut times = Vec::new();
                 pool.install(|| {
                     let mut e: Box<dyn Dynamics> = build(&scene, simulate::engine::Start::Fresh { state: &state, step: 0 }, 1.85).unwrap();
@@ -47,7 +58,11 @@ fn main() {
                 println!(
                     "{n}\t{friction}\t{threads}\t{:.2}\t{}",
                     sorted[repeats / 2],
-                    times.iter().map(|t| format!("{t:.2}")).collect::<Vec<_>>().join(",")
+                    times
+                        .iter()
+                        .map(|t| format!("{t:.2}"))
+                        .collect::<Vec<_>>()
+                        .join(",")
                 );
             }
         }

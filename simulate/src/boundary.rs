@@ -64,7 +64,11 @@ fn wrap_into(x: f64, l: f64) -> f64 {
         if w >= l { x.rem_euclid(l) } else { w }
     } else if x < 0.0 {
         let w = x + l;
-        if w >= l || w < 0.0 { x.rem_euclid(l).min(l.next_down()) } else { w }
+        if w >= l || w < 0.0 {
+            x.rem_euclid(l).min(l.next_down())
+        } else {
+            w
+        }
     } else {
         x
     }
@@ -143,7 +147,13 @@ impl Side for CircularWall {
         (x, y)
     }
     fn grid_extent(&self) -> (f64, f64, f64, f64, bool) {
-        (-self.radius, -self.radius, 2.0 * self.radius, 2.0 * self.radius, false)
+        (
+            -self.radius,
+            -self.radius,
+            2.0 * self.radius,
+            2.0 * self.radius,
+            false,
+        )
     }
     #[inline(always)]
     fn wall_contact(&self, x: f64, y: f64, r: f64) -> Option<(f64, [f64; 2])> {

@@ -51,7 +51,12 @@ pub fn report(scene: &Scene, path: &str) -> String {
             );
         }
         Boundary::Circular { diameter } => {
-            let _ = writeln!(out, "  circular cell, diameter {:.6e} m = {:.3} σ", diameter, diameter / sigma);
+            let _ = writeln!(
+                out,
+                "  circular cell, diameter {:.6e} m = {:.3} σ",
+                diameter,
+                diameter / sigma
+            );
         }
     }
     let _ = writeln!(
@@ -83,7 +88,10 @@ pub fn report(scene: &Scene, path: &str) -> String {
             break;
         }
     }
-    let _ = writeln!(out, "contact laws (linear spring-dashpot, F_n = k_n δ − γ_n m_eff v_n)");
+    let _ = writeln!(
+        out,
+        "contact laws (linear spring-dashpot, F_n = k_n δ − γ_n m_eff v_n)"
+    );
     law(&mut out, "pair", &s.pair, s.dt);
     law(&mut out, "plates", &s.plates, s.dt);
     if let Some(w) = &s.side_wall {
@@ -94,7 +102,11 @@ pub fn report(scene: &Scene, path: &str) -> String {
         .map(|(k, v)| format!("{k}: {v}"))
         .collect::<Vec<_>>()
         .join("   ");
-    let _ = writeln!(out, "  model parts   {parts}   spins: {}", if s.has_spins() { "integrated" } else { "none" });
+    let _ = writeln!(
+        out,
+        "  model parts   {parts}   spins: {}",
+        if s.has_spins() { "integrated" } else { "none" }
+    );
     let _ = writeln!(out, "integration (velocity Verlet)");
     let _ = writeln!(
         out,
@@ -112,10 +124,23 @@ pub fn report(scene: &Scene, path: &str) -> String {
     let _ = writeln!(out, "protocol");
     let desc = match &s.protocol {
         Protocol::Fixed { gamma, duration } => format!("fixed Γ = {gamma} for {duration} s"),
-        Protocol::Step { gamma, duration, gamma_after, duration_after } => {
-            format!("step: Γ = {gamma} for {duration} s, then Γ = {gamma_after} for {duration_after} s")
+        Protocol::Step {
+            gamma,
+            duration,
+            gamma_after,
+            duration_after,
+        } => {
+            format!(
+                "step: Γ = {gamma} for {duration} s, then Γ = {gamma_after} for {duration_after} s"
+            )
         }
-        Protocol::Ramp { gamma_start, gamma_end, gamma_step, settle_max, measure } => format!(
+        Protocol::Ramp {
+            gamma_start,
+            gamma_end,
+            gamma_step,
+            settle_max,
+            measure,
+        } => format!(
             "ramp Γ = {gamma_start} → {gamma_end} in steps of {gamma_step} ({} levels); per level settle {}–{settle_max} s, measure {measure} s",
             levels.len(),
             s.steady.settle_min
@@ -136,7 +161,11 @@ pub fn report(scene: &Scene, path: &str) -> String {
         out,
         "  {} simulated s{} = {:.3e} steps = {:.3e} particle-steps ≈ {} on one core at {} ns/particle-step",
         duration,
-        if matches!(s.protocol, Protocol::Ramp { .. }) { " at most" } else { "" },
+        if matches!(s.protocol, Protocol::Ramp { .. }) {
+            " at most"
+        } else {
+            ""
+        },
         steps,
         particle_steps,
         human_time(seconds),

@@ -9,10 +9,10 @@
 
 use crate::boundary::{CircularWall, PeriodicBox, Side};
 use crate::contact::{
-    contact, cross, Clamped, Coefficients, ContactForce, CoulombViscous, Geometry, NoDamping, NoTangential,
-    NormalClamp, NormalDamping, TangentialForce, Unclamped, ViscousDamping,
+    Clamped, Coefficients, ContactForce, CoulombViscous, Geometry, NoDamping, NoTangential,
+    NormalClamp, NormalDamping, TangentialForce, Unclamped, ViscousDamping, contact, cross,
 };
-use crate::neighbors::{Grid, NeighborList, CHUNK, INDEX_MASK};
+use crate::neighbors::{CHUNK, Grid, INDEX_MASK, NeighborList};
 use crate::scene::{Boundary, Scene, Tangential};
 use rayon::prelude::*;
 use std::marker::PhantomData;
@@ -316,7 +316,10 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                 [state.vx.clone(), state.vy.clone(), state.vz.clone()],
                 [zeros(n), zeros(n), zeros(n)],
             ],
-            half_spin: [spin0.clone(), [zeros(spin_len), zeros(spin_len), zeros(spin_len)]],
+            half_spin: [
+                spin0.clone(),
+                [zeros(spin_len), zeros(spin_len), zeros(spin_len)],
+            ],
             cur: 0,
             vel: [state.vx.clone(), state.vy.clone(), state.vz.clone()],
             spin: spin0,
@@ -348,7 +351,12 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
 
     fn rebuild(&mut self) {
         let cutoff = self.diameter + self.skin;
-        self.list.build(&self.side, &self.pos[self.cur][0], &self.pos[self.cur][1], cutoff);
+        self.list.build(
+            &self.side,
+            &self.pos[self.cur][0],
+            &self.pos[self.cur][1],
+            cutoff,
+        );
     }
 
     /// Wraps periodic positions of buffer `b` (and of the other one) into the box and
@@ -370,7 +378,16 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
         let (_, order) = grid.sort(&cells);
         self.ids = order.iter().map(|&k| self.ids[k as usize]).collect();
         let [p0, p1] = &mut self.pos;
-        let live = [p0, p1, &mut self.half[b], &mut self.half_spin[b], &mut self.vel, &mut self.spin, &mut self.force, &mut self.torque];
+        let live = [
+            p0,
+            p1,
+            &mut self.half[b],
+            &mut self.half_spin[b],
+            &mut self.vel,
+            &mut self.spin,
+            &mut self.force,
+            &mut self.torque,
+        ];
         for group in live {
             for v in group.iter_mut() {
                 permute(v, &order);
@@ -389,13 +406,21 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
         let next = 1 - self.cur;
         for i in 0..self.n {
             for d in 0..3 {
-                let (x, vh) = kick_drift(self.pos[self.cur][d][i], self.vel[d][i], self.force[d][i] * inv_m, h, dt);
+                let (x, vh) = kick_drift(
+                    self.pos[self.cur][d][i],
+                    self.vel[d][i],
+                    self.force[d][i] * inv_m,
+                    h,
+                    dt,
+                );
                 self.pos[next][d][i] = x;
                 self.half[next][d][i] = vh;
             }
             if T::SPINS {
                 for d in 0..3 {
-                    self.half_spin[next][d][i] = self.spin[d][i] + h * self.torque[d][i] * inv_i;
+                    // Same expression as in the pass: α = τ/I first.
+                    let alpha = self.torque[d][i] * inv_i;
+                    self.half_spin[next][d][i] = self.spin[d][i] + h * alpha;
                 }
             }
         }
@@ -427,11 +452,31 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
         let [pos_a, pos_b] = &mut self.pos;
         let [half_a, half_b] = &mut self.half;
         let [hs_a, hs_b] = &mut self.half_spin;
-        let (pos_in, pos_out) = if cur == 0 { (&*pos_a, pos_b) } else { (&*pos_b, pos_a) };
-        let (half_in, half_out) = if cur == 0 { (&*half_a, half_b) } else { (&*half_b, half_a) };
-        let (hs_in, hs_out) = if cur == 0 { (&*hs_a, hs_b) } else { (&*hs_b, hs_a) };
+        let (pos_in, pos_out) = if cur == 0 {
+            (&*pos_a, pos_b)
+        } else {
+            (&*pos_b, pos_a)
+        };
+        let (half_in, half_out) = if cur == 0 {
+            (&*half_a, half_b)
+        } else {
+            (&*half_b, half_a)
+        };
+        let (hs_in, hs_out) = if cur == 0 {
+            (&*hs_a, hs_b)
+        } else {
+            (&*hs_b, hs_a)
+        };
         let mut ptr = [std::ptr::null_mut(); 21];
-        let groups = [&mut self.vel, &mut self.spin, &mut self.force, &mut self.torque, pos_out, half_out, hs_out];
+        let groups = [
+            &mut self.vel,
+            &mut self.spin,
+            &mut self.force,
+            &mut self.torque,
+            pos_out,
+            half_out,
+            hs_out,
+        ];
         for (g, group) in groups.into_iter().enumerate() {
             for (d, a) in group.iter_mut().enumerate() {
                 ptr[3 * g + d] = a.as_mut_ptr();
@@ -456,11 +501,20 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                 for i in lo..hi {
                     let (xi, yi, zi) = (px[i], py[i], pz[i]);
                     let vi = [hx[i], hy[i], hz[i]];
-                    let wi = if spins { [qx[i], qy[i], qz[i]] } else { [0.0; 3] };
+                    let wi = if spins {
+                        [qx[i], qy[i], qz[i]]
+                    } else {
+                        [0.0; 3]
+                    };
                     let mut f = [0.0, 0.0, gravity_force];
                     let mut tq = [0.0; 3];
                     let mut worst = 0.0f64;
-                    let add = |f: &mut [f64; 3], tq: &mut [f64; 3], c: ContactForce, n: [f64; 3], s: &mut ChunkStats, share: f64| {
+                    let add = |f: &mut [f64; 3],
+                               tq: &mut [f64; 3],
+                               c: ContactForce,
+                               n: [f64; 3],
+                               s: &mut ChunkStats,
+                               share: f64| {
                         for d in 0..3 {
                             f[d] += c.force[d];
                         }
@@ -478,7 +532,13 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                         let j = (entry & INDEX_MASK) as usize;
                         // SAFETY: the list was built from arrays of length n, so j < n,
                         // and image codes are < 9 (checked at build).
-                        let (xj, yj, zj) = unsafe { (*px.get_unchecked(j), *py.get_unchecked(j), *pz.get_unchecked(j)) };
+                        let (xj, yj, zj) = unsafe {
+                            (
+                                *px.get_unchecked(j),
+                                *py.get_unchecked(j),
+                                *pz.get_unchecked(j),
+                            )
+                        };
                         let (mut dx, mut dy) = (xi - xj, yi - yj);
                         if B::PERIODIC {
                             let shift = unsafe { shifts.get_unchecked((entry >> 28) as usize) };
@@ -494,7 +554,11 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                         let inv = 1.0 / d;
                         let normal = [dx * inv, dy * inv, dz * inv];
                         let spin_sum = if spins {
-                            [r * (wi[0] + qx[j]), r * (wi[1] + qy[j]), r * (wi[2] + qz[j])]
+                            [
+                                r * (wi[0] + qx[j]),
+                                r * (wi[1] + qy[j]),
+                                r * (wi[2] + qz[j]),
+                            ]
                         } else {
                             [0.0; 3]
                         };
@@ -506,18 +570,34 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                         };
                         worst = worst.max(g.overlap);
                         s.pair_visits += 1;
-                        add(&mut f, &mut tq, contact::<D, C, T>(&pair, &g), normal, &mut s, 0.5);
+                        add(
+                            &mut f,
+                            &mut tq,
+                            contact::<D, C, T>(&pair, &g),
+                            normal,
+                            &mut s,
+                            0.5,
+                        );
                     }
                     // Plates: both move with the drive; infinite-mass partners.
                     let below = r - (zi - plate_z);
                     let above = r - (plate_z + gap - zi);
                     if below > 0.0 || above > 0.0 {
-                        let spin_self = if spins { [r * wi[0], r * wi[1], r * wi[2]] } else { [0.0; 3] };
+                        let spin_self = if spins {
+                            [r * wi[0], r * wi[1], r * wi[2]]
+                        } else {
+                            [0.0; 3]
+                        };
                         let rel = [vi[0], vi[1], vi[2] - plate_v];
                         for (overlap, nz) in [(below, 1.0), (above, -1.0)] {
                             if overlap > 0.0 {
                                 let normal = [0.0, 0.0, nz];
-                                let g = Geometry { overlap, normal, relative_velocity: rel, spin_sum: spin_self };
+                                let g = Geometry {
+                                    overlap,
+                                    normal,
+                                    relative_velocity: rel,
+                                    spin_sum: spin_self,
+                                };
                                 let c = contact::<D, C, T>(&plates, &g);
                                 s.power_in += c.force[2] * plate_v;
                                 s.wall_contacts += 1;
@@ -528,12 +608,28 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                     }
                     if B::WALL {
                         if let Some((overlap, n2)) = side.wall_contact(xi, yi, r) {
-                            let spin_self = if spins { [r * wi[0], r * wi[1], r * wi[2]] } else { [0.0; 3] };
+                            let spin_self = if spins {
+                                [r * wi[0], r * wi[1], r * wi[2]]
+                            } else {
+                                [0.0; 3]
+                            };
                             let normal = [n2[0], n2[1], 0.0];
-                            let g = Geometry { overlap, normal, relative_velocity: vi, spin_sum: spin_self };
+                            let g = Geometry {
+                                overlap,
+                                normal,
+                                relative_velocity: vi,
+                                spin_sum: spin_self,
+                            };
                             s.wall_contacts += 1;
                             worst = worst.max(overlap);
-                            add(&mut f, &mut tq, contact::<D, C, T>(&wall, &g), normal, &mut s, 1.0);
+                            add(
+                                &mut f,
+                                &mut tq,
+                                contact::<D, C, T>(&wall, &g),
+                                normal,
+                                &mut s,
+                                1.0,
+                            );
                         }
                     }
                     s.max_overlap = s.max_overlap.max(worst);
@@ -635,11 +731,17 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                 format!("the integration diverged; {stiffer}"),
             ),
             Fault::BelowPlate(d) => (
-                format!("passed through the bottom plate (centre {:.4} σ below it)", -d / sigma),
+                format!(
+                    "passed through the bottom plate (centre {:.4} σ below it)",
+                    -d / sigma
+                ),
                 format!("the plate contact is too soft or dt too coarse for this drive; {stiffer}"),
             ),
             Fault::AbovePlate(d) => (
-                format!("passed through the top plate (centre {:.4} σ above it)", d / sigma),
+                format!(
+                    "passed through the top plate (centre {:.4} σ above it)",
+                    d / sigma
+                ),
                 format!("the plate contact is too soft or dt too coarse for this drive; {stiffer}"),
             ),
             Fault::OutsideWall(r) => (
@@ -652,10 +754,18 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                     o / sigma,
                     self.max_overlap / sigma
                 ),
-                format!("impacts are too hard for this spring; {stiffer}, or raise max_overlap_diameters if this is intended"),
+                format!(
+                    "impacts are too hard for this spring; {stiffer}, or raise max_overlap_diameters if this is intended"
+                ),
             ),
         };
-        Unstable { particle, step, time, what, hint }
+        Unstable {
+            particle,
+            step,
+            time,
+            what,
+            hint,
+        }
     }
 
     /// Copies memory-order arrays into id order.
@@ -669,7 +779,9 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
     }
 }
 
-impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Dynamics for Engine<D, C, T, B> {
+impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Dynamics
+    for Engine<D, C, T, B>
+{
     fn advance(&mut self, steps: u64) -> Result<(), Unstable> {
         for _ in 0..steps {
             self.pass(false)?;
@@ -762,8 +874,16 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Dynamics for
 
 /// The contact parts and boundary a scene resolves to, for `simulate check`.
 pub fn parts(scene: &Scene) -> [(&'static str, &'static str); 4] {
-    let damping = if damped(scene) { ViscousDamping::NAME } else { NoDamping::NAME };
-    let clamp = if scene.no_attraction { "clamped at zero" } else { "none" };
+    let damping = if damped(scene) {
+        ViscousDamping::NAME
+    } else {
+        NoDamping::NAME
+    };
+    let clamp = if scene.no_attraction {
+        "clamped at zero"
+    } else {
+        "none"
+    };
     let tangential = match scene.tangential {
         Tangential::None => NoTangential::NAME,
         Tangential::CoulombViscous => CoulombViscous::NAME,
@@ -772,7 +892,12 @@ pub fn parts(scene: &Scene) -> [(&'static str, &'static str); 4] {
         Boundary::Periodic { .. } => "periodic box (no side wall)",
         Boundary::Circular { .. } => "circular side wall",
     };
-    [("normal damping", damping), ("normal clamp", clamp), ("tangential", tangential), ("side", side)]
+    [
+        ("normal damping", damping),
+        ("normal clamp", clamp),
+        ("tangential", tangential),
+        ("side", side),
+    ]
 }
 
 fn damped(scene: &Scene) -> bool {
@@ -793,12 +918,16 @@ pub fn build(scene: &Scene, start: Start<'_>, gamma: f64) -> Result<Box<dyn Dyna
                     start,
                     gamma,
                 )?) as Box<dyn Dynamics>,
-                Boundary::Circular { diameter } => Box::new(Engine::<$d, $c, $t, CircularWall>::new(
-                    scene,
-                    CircularWall { radius: diameter / 2.0 },
-                    start,
-                    gamma,
-                )?),
+                Boundary::Circular { diameter } => {
+                    Box::new(Engine::<$d, $c, $t, CircularWall>::new(
+                        scene,
+                        CircularWall {
+                            radius: diameter / 2.0,
+                        },
+                        start,
+                        gamma,
+                    )?)
+                }
             }
         };
     }

@@ -9,7 +9,7 @@
 
 use crate::boundary::{CircularWall, PeriodicBox, Side};
 use crate::engine::State;
-use crate::neighbors::{NeighborList, INDEX_MASK};
+use crate::neighbors::{INDEX_MASK, NeighborList};
 use crate::scene::{Boundary, InitialKind, Scene};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -42,9 +42,13 @@ pub fn initial_state(scene: &Scene) -> Result<State, InitError> {
     let mut rng = ChaCha8Rng::seed_from_u64(scene.initial.seed);
     let (x, y, z) = match scene.boundary {
         Boundary::Periodic { lx, ly } => place(scene, &PeriodicBox::new(lx, ly), &mut rng)?,
-        Boundary::Circular { diameter } => {
-            place(scene, &CircularWall { radius: diameter / 2.0 }, &mut rng)?
-        }
+        Boundary::Circular { diameter } => place(
+            scene,
+            &CircularWall {
+                radius: diameter / 2.0,
+            },
+            &mut rng,
+        )?,
     };
     let n = scene.count;
     let normal = Normal::new(0.0, scene.initial.velocity_rms.max(f64::MIN_POSITIVE))
@@ -52,7 +56,11 @@ pub fn initial_state(scene: &Scene) -> Result<State, InitError> {
     let mut v: [Vec<f64>; 3] = std::array::from_fn(|_| Vec::with_capacity(n));
     for _ in 0..n {
         for c in &mut v {
-            c.push(if scene.initial.velocity_rms > 0.0 { normal.sample(&mut rng) } else { 0.0 });
+            c.push(if scene.initial.velocity_rms > 0.0 {
+                normal.sample(&mut rng)
+            } else {
+                0.0
+            });
         }
     }
     if n > 1 {
@@ -63,7 +71,11 @@ pub fn initial_state(scene: &Scene) -> Result<State, InitError> {
         }
     }
     let [vx, vy, vz] = v;
-    let spin = if scene.has_spins() { vec![0.0; n] } else { Vec::new() };
+    let spin = if scene.has_spins() {
+        vec![0.0; n]
+    } else {
+        Vec::new()
+    };
     Ok(State {
         x,
         y,
@@ -111,7 +123,11 @@ fn reach(scene: &Scene) -> Option<f64> {
 
 fn random(scene: &Scene, rng: &mut ChaCha8Rng, z_lo: f64, z_hi: f64) -> Positions {
     let n = scene.count;
-    let (mut x, mut y, mut z) = (Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n));
+    let (mut x, mut y, mut z) = (
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+    );
     for _ in 0..n {
         match (scene.boundary, reach(scene)) {
             (Boundary::Periodic { lx, ly }, _) => {
@@ -132,10 +148,20 @@ fn random(scene: &Scene, rng: &mut ChaCha8Rng, z_lo: f64, z_hi: f64) -> Position
 }
 
 /// Sites of a square (checkerboard heights) or triangular lattice.
-fn lattice(scene: &Scene, rng: &mut ChaCha8Rng, z_lo: f64, z_hi: f64, square: bool) -> Result<Positions, InitError> {
+fn lattice(
+    scene: &Scene,
+    rng: &mut ChaCha8Rng,
+    z_lo: f64,
+    z_hi: f64,
+    square: bool,
+) -> Result<Positions, InitError> {
     let n = scene.count;
     let sigma = scene.diameter;
-    let kind = if square { "square_bilayer" } else { "hexagonal" };
+    let kind = if square {
+        "square_bilayer"
+    } else {
+        "hexagonal"
+    };
     let fail = |reason: String| InitError::Lattice { kind, reason };
     let mut sites: Vec<(f64, f64, f64)> = Vec::new();
     match scene.boundary {
@@ -145,7 +171,10 @@ fn lattice(scene: &Scene, rng: &mut ChaCha8Rng, z_lo: f64, z_hi: f64, square: bo
                 let nx = even((n as f64 * lx / ly).sqrt());
                 (nx, even((n as f64 / nx as f64).ceil()).max(2))
             } else {
-                let nx = ((n as f64 * lx / (ly * 0.866_025_403_784_438_6)).sqrt().round() as usize).max(1);
+                let nx = ((n as f64 * lx / (ly * 0.866_025_403_784_438_6))
+                    .sqrt()
+                    .round() as usize)
+                    .max(1);
                 (nx, even((n as f64 / nx as f64).ceil()).max(2))
             };
             let (ax, ay) = (lx / nx as f64, ly / ny as f64);
@@ -153,17 +182,27 @@ fn lattice(scene: &Scene, rng: &mut ChaCha8Rng, z_lo: f64, z_hi: f64, square: bo
                 for ix in 0..nx {
                     if square {
                         let top = (ix + iy) % 2 == 1;
-                        sites.push(((ix as f64 + 0.5) * ax, (iy as f64 + 0.5) * ay, if top { z_hi } else { z_lo }));
+                        sites.push((
+                            (ix as f64 + 0.5) * ax,
+                            (iy as f64 + 0.5) * ay,
+                            if top { z_hi } else { z_lo },
+                        ));
                     } else {
                         let shift = if iy % 2 == 1 { 0.5 } else { 0.0 };
-                        sites.push((((ix as f64 + 0.25 + shift) * ax), (iy as f64 + 0.5) * ay, z_lo));
+                        sites.push((
+                            ((ix as f64 + 0.25 + shift) * ax),
+                            (iy as f64 + 0.5) * ay,
+                            z_lo,
+                        ));
                     }
                 }
             }
             let dz = z_hi - z_lo;
             let closest = if square {
                 let a = ax.min(ay);
-                ((a * a + dz * dz).sqrt()).min((ax * ax + ay * ay).sqrt()).min(2.0 * a)
+                ((a * a + dz * dz).sqrt())
+                    .min((ax * ax + ay * ay).sqrt())
+                    .min(2.0 * a)
             } else {
                 ax.min((ax * ax / 4.0 + ay * ay).sqrt())
             };
@@ -185,7 +224,11 @@ fn lattice(scene: &Scene, rng: &mut ChaCha8Rng, z_lo: f64, z_hi: f64, square: bo
             loop {
                 sites.clear();
                 let m = (reach / a).ceil() as i64 + 1;
-                let row = if square { a } else { a * 0.866_025_403_784_438_6 };
+                let row = if square {
+                    a
+                } else {
+                    a * 0.866_025_403_784_438_6
+                };
                 for iy in -m..=m {
                     for ix in -m..=m {
                         let (sx, sy, zz) = if square {
@@ -206,7 +249,11 @@ fn lattice(scene: &Scene, rng: &mut ChaCha8Rng, z_lo: f64, z_hi: f64, square: bo
                 a *= 0.99;
             }
             let dz = z_hi - z_lo;
-            let closest = if square { (a * a + dz * dz).sqrt().min(a * std::f64::consts::SQRT_2) } else { a };
+            let closest = if square {
+                (a * a + dz * dz).sqrt().min(a * std::f64::consts::SQRT_2)
+            } else {
+                a
+            };
             if closest < sigma * (1.0 - 1e-9) {
                 return Err(fail(format!(
                     "the lattice that fits {n} spheres in this cell has spacing {:.4} σ (neighbours {:.4} σ apart); lower container.packing_fraction",
@@ -253,7 +300,8 @@ fn relax<B: Side>(
         if sweep == 0 || {
             let mut m = 0.0f64;
             for i in 0..n {
-                let (dx, dy) = side.separation(x[i] - list.reference_x[i], y[i] - list.reference_y[i]);
+                let (dx, dy) =
+                    side.separation(x[i] - list.reference_x[i], y[i] - list.reference_y[i]);
                 m = m.max(dx * dx + dy * dy);
             }
             m > (skin / 2.0) * (skin / 2.0)

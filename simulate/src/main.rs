@@ -4,11 +4,15 @@ use clap::{Parser, Subcommand};
 use simulate::run::{RunOptions, RunSummary};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 #[derive(Parser)]
-#[command(name = "simulate", version, about = "Soft-sphere MD of a vibrated, confined layer of spheres")]
+#[command(
+    name = "simulate",
+    version,
+    about = "Soft-sphere MD of a vibrated, confined layer of spheres"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -53,7 +57,10 @@ enum Command {
     SceneDoc,
 }
 
-fn execute(args: &RunArgs, job: impl FnOnce(&RunOptions) -> Result<RunSummary, simulate::run::RunError> + Send) -> anyhow::Result<()> {
+fn execute(
+    args: &RunArgs,
+    job: impl FnOnce(&RunOptions) -> Result<RunSummary, simulate::run::RunError> + Send,
+) -> anyhow::Result<()> {
     let interrupt = Arc::new(AtomicBool::new(false));
     let flag = interrupt.clone();
     // SIGINT and SIGTERM finish the archive properly at the next drive-period end.
@@ -72,7 +79,11 @@ fn execute(args: &RunArgs, job: impl FnOnce(&RunOptions) -> Result<RunSummary, s
     if !args.quiet {
         eprintln!(
             "{} {} steps, {:.4} s simulated, {} frames, {:.1} s wall → {}",
-            if summary.interrupted { "interrupted after" } else { "finished:" },
+            if summary.interrupted {
+                "interrupted after"
+            } else {
+                "finished:"
+            },
             summary.steps,
             summary.time,
             summary.frames,
@@ -87,7 +98,12 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: anyhow::Result<()> = match cli.command {
         Command::Check { scene } => simulate::scene::Scene::from_file(&scene)
-            .map(|(s, _)| print!("{}", simulate::check::report(&s, &scene.display().to_string())))
+            .map(|(s, _)| {
+                print!(
+                    "{}",
+                    simulate::check::report(&s, &scene.display().to_string())
+                )
+            })
             .map_err(Into::into),
         Command::Run { scene, args } => {
             let out = args.output.clone();

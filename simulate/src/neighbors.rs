@@ -185,7 +185,11 @@ impl NeighborList {
         self.reference_y.clear();
         self.reference_y.extend_from_slice(y);
         // The force loop reads neighbors without bounds checks on the strength of this.
-        assert!(self.neighbors.iter().all(|&e| ((e & INDEX_MASK) as usize) < n && (e >> 28) < 9));
+        assert!(
+            self.neighbors
+                .iter()
+                .all(|&e| ((e & INDEX_MASK) as usize) < n && (e >> 28) < 9)
+        );
         self.cutoff = cutoff;
         self.shifts = side.shift_table();
         self.builds += 1;
@@ -212,7 +216,9 @@ mod tests {
     }
 
     fn lcg(seed: &mut u64) -> f64 {
-        *seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        *seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (*seed >> 11) as f64 / (1u64 << 53) as f64
     }
 
@@ -237,7 +243,11 @@ mod tests {
                 }
             }
             let wall = CircularWall { radius: l / 2.0 };
-            let (xc, yc): (Vec<f64>, Vec<f64>) = x.iter().zip(&y).map(|(a, b)| (a - l / 2.0, b - l * 0.4)).unzip();
+            let (xc, yc): (Vec<f64>, Vec<f64>) = x
+                .iter()
+                .zip(&y)
+                .map(|(a, b)| (a - l / 2.0, b - l * 0.4))
+                .unzip();
             list.build(&wall, &xc, &yc, 1.2);
             let want = brute(&wall, &xc, &yc, 1.2);
             for i in 0..n {

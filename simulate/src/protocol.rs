@@ -123,7 +123,14 @@ impl ProtocolState {
         let mut events = Vec::new();
         let elapsed = (step - self.phase_start) as f64 * scene.dt;
         match (scene.protocol.clone(), self.phase) {
-            (Protocol::Step { duration, gamma_after, .. }, Phase::Running) if step as f64 * scene.dt >= duration - 0.5 * scene.dt => {
+            (
+                Protocol::Step {
+                    duration,
+                    gamma_after,
+                    ..
+                },
+                Phase::Running,
+            ) if step as f64 * scene.dt >= duration - 0.5 * scene.dt => {
                 events.extend(self.close_window());
                 self.stage = 1;
                 self.phase = Phase::After;
@@ -143,33 +150,54 @@ impl ProtocolState {
                     });
                     events.push(Event {
                         kind: EventKind::MeasurementStarted,
-                        detail: format!("level {} (Γ = {}) until the end of the stage", self.stage, self.gamma),
+                        detail: format!(
+                            "level {} (Γ = {}) until the end of the stage",
+                            self.stage, self.gamma
+                        ),
                     });
                     self.measuring = true;
                 }
             }
-            (Protocol::Ramp { settle_max, measure, .. }, Phase::Settling) => {
+            (
+                Protocol::Ramp {
+                    settle_max,
+                    measure,
+                    ..
+                },
+                Phase::Settling,
+            ) => {
                 let steady = self.settle(scene, step, temperature);
                 let timed_out = elapsed >= settle_max - 0.5 * scene.dt;
                 if steady || timed_out {
                     let (kind, detail) = if steady {
-                        (EventKind::SteadyStateReached, format!("after {elapsed:.3} s at Γ = {}", self.gamma))
+                        (
+                            EventKind::SteadyStateReached,
+                            format!("after {elapsed:.3} s at Γ = {}", self.gamma),
+                        )
                     } else {
                         (
                             EventKind::SteadyStateNotReached,
-                            format!("no steady state within settle_max = {settle_max} s at Γ = {}; measuring anyway", self.gamma),
+                            format!(
+                                "no steady state within settle_max = {settle_max} s at Γ = {}; measuring anyway",
+                                self.gamma
+                            ),
                         )
                     };
                     events.push(Event { kind, detail });
                     events.push(Event {
                         kind: EventKind::MeasurementStarted,
-                        detail: format!("level {} (Γ = {}) for {measure} s", self.stage, self.gamma),
+                        detail: format!(
+                            "level {} (Γ = {}) for {measure} s",
+                            self.stage, self.gamma
+                        ),
                     });
                     self.phase = Phase::Measuring;
                     self.phase_start = step;
                 }
             }
-            (Protocol::Ramp { measure, .. }, Phase::Measuring) if elapsed >= measure - 0.5 * scene.dt => {
+            (Protocol::Ramp { measure, .. }, Phase::Measuring)
+                if elapsed >= measure - 0.5 * scene.dt =>
+            {
                 events.push(Event {
                     kind: EventKind::MeasurementEnded,
                     detail: format!("level {} (Γ = {}), {elapsed:.3} s", self.stage, self.gamma),
@@ -217,7 +245,9 @@ mod tests {
 
     #[test]
     fn steady_accepts_noise_and_refuses_a_trend() {
-        let noise: Vec<f64> = (0..50).map(|i| 1.0 + 0.01 * ((i * 7919 % 13) as f64 - 6.0)).collect();
+        let noise: Vec<f64> = (0..50)
+            .map(|i| 1.0 + 0.01 * ((i * 7919 % 13) as f64 - 6.0))
+            .collect();
         assert!(steady(&noise, 25, 2.0));
         let trend: Vec<f64> = (0..50).map(|i| 1.0 + 0.01 * i as f64).collect();
         assert!(!steady(&trend, 25, 2.0));

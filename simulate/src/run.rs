@@ -7,8 +7,8 @@
 //! are always written in the same order, so a run and its resumed continuation write
 //! the same messages.
 
-use crate::engine::{build, Dynamics, Loads, Snapshot, Start, State, Unstable};
-use crate::init::{initial_state, InitError};
+use crate::engine::{Dynamics, Loads, Snapshot, Start, State, Unstable, build};
+use crate::init::{InitError, initial_state};
 use crate::protocol::{Phase, ProtocolState};
 use crate::scene::{Precision, Scene, SceneError};
 use schemas::{
@@ -19,8 +19,8 @@ use std::f64::consts::TAU;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 #[derive(Debug, thiserror::Error)]
@@ -99,7 +99,11 @@ impl Clock {
     }
     /// Frame k ≥ 0: drive phase `frame_phase`, every `frame_every` periods.
     fn frame(&self, k: u64) -> u64 {
-        let first = if self.frame_phase >= self.phase0 { 0.0 } else { 1.0 };
+        let first = if self.frame_phase >= self.phase0 {
+            0.0
+        } else {
+            1.0
+        };
         let q = first + (k * self.frame_every) as f64;
         self.to_step((TAU * q + self.frame_phase - self.phase0) / self.omega)
     }
@@ -107,8 +111,16 @@ impl Clock {
         self.to_step(k as f64 * self.period / self.plate_per_period as f64)
     }
     /// First index ≥ `lo` whose step is ≥ `from`.
-    fn first_from(&self, f: impl Fn(&Self, u64) -> u64, lo: u64, from: u64, steps_per_index: f64) -> u64 {
-        let mut i = ((from as f64 / steps_per_index).floor() as u64).saturating_sub(2).max(lo);
+    fn first_from(
+        &self,
+        f: impl Fn(&Self, u64) -> u64,
+        lo: u64,
+        from: u64,
+        steps_per_index: f64,
+    ) -> u64 {
+        let mut i = ((from as f64 / steps_per_index).floor() as u64)
+            .saturating_sub(2)
+            .max(lo);
         while f(self, i) < from {
             i += 1;
         }
@@ -147,7 +159,13 @@ impl Recorder<'_> {
         }
     }
 
-    fn event(&mut self, e: &dyn Dynamics, stage: u32, kind: EventKind, detail: String) -> Result<(), RunError> {
+    fn event(
+        &mut self,
+        e: &dyn Dynamics,
+        stage: u32,
+        kind: EventKind,
+        detail: String,
+    ) -> Result<(), RunError> {
         let ev = ProtocolEvent {
             time: e.time(),
             step: e.step(),
@@ -244,7 +262,15 @@ pub fn diagnostics(scene: &Scene, e: &mut dyn Dynamics, wall_seconds: f64) -> Di
     let (mx, my, mz) = (mean(&st.vx), mean(&st.vy), mean(&st.vz));
     let sq = |v: &[f64], c: f64| v.iter().map(|x| (x - c) * (x - c)).sum::<f64>();
     let ke = |v: &[f64]| 0.5 * m * v.iter().map(|x| x * x).sum::<f64>();
-    let rot = 0.5 * scene.inertia * (st.wx.iter().chain(&st.wy).chain(&st.wz).map(|w| w * w).sum::<f64>());
+    let rot = 0.5
+        * scene.inertia
+        * (st
+            .wx
+            .iter()
+            .chain(&st.wy)
+            .chain(&st.wz)
+            .map(|w| w * w)
+            .sum::<f64>());
     Diagnostics {
         time: e.time(),
         step: e.step(),
@@ -262,7 +288,11 @@ pub fn diagnostics(scene: &Scene, e: &mut dyn Dynamics, wall_seconds: f64) -> Di
         energy_injected: totals.energy_injected,
         energy_dissipated: totals.energy_dissipated,
         wall_seconds,
-        particle_steps_per_second: if wall_seconds > 0.0 { totals.steps as f64 * n / wall_seconds } else { 0.0 },
+        particle_steps_per_second: if wall_seconds > 0.0 {
+            totals.steps as f64 * n / wall_seconds
+        } else {
+            0.0
+        },
     }
 }
 
@@ -273,7 +303,8 @@ fn metadata(scene: &Scene) -> RunMetadata {
         tool_version: env!("CARGO_PKG_VERSION").into(),
         seed: scene.initial.seed,
         start_time: humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string(),
-        units: "SI: m, s, kg, rad, N, J; Γ dimensionless; overlaps in σ where the field says so".into(),
+        units: "SI: m, s, kg, rad, N, J; Γ dimensionless; overlaps in σ where the field says so"
+            .into(),
         scene_json: serde_json::to_string_pretty(scene).expect("scene serializes"),
         frame_precision: match scene.output.precision {
             Precision::F32 => "f32".into(),
@@ -282,13 +313,22 @@ fn metadata(scene: &Scene) -> RunMetadata {
     }
 }
 
-fn open_output(path: &Path, options: &RunOptions, meta: &RunMetadata, scene_text: &str) -> Result<ArchiveWriter<BufWriter<File>>, RunError> {
+fn open_output(
+    path: &Path,
+    options: &RunOptions,
+    meta: &RunMetadata,
+    scene_text: &str,
+) -> Result<ArchiveWriter<BufWriter<File>>, RunError> {
     if path.exists() && !options.overwrite {
-        return Err(RunError::Exists { path: path.to_owned() });
+        return Err(RunError::Exists {
+            path: path.to_owned(),
+        });
     }
-    ArchiveWriter::create(path, &WriterOptions::new(), meta, scene_text).map_err(|source| RunError::Write {
-        path: path.to_owned(),
-        source,
+    ArchiveWriter::create(path, &WriterOptions::new(), meta, scene_text).map_err(|source| {
+        RunError::Write {
+            path: path.to_owned(),
+            source,
+        }
     })
 }
 
@@ -296,21 +336,44 @@ fn open_output(path: &Path, options: &RunOptions, meta: &RunMetadata, scene_text
 pub fn run(scene_path: &Path, out: &Path, options: &RunOptions) -> Result<RunSummary, RunError> {
     let (scene, text) = Scene::from_file(scene_path)?;
     let name = scene_path.display().to_string();
-    let state = initial_state(&scene).map_err(|source| RunError::Init { path: name.clone(), source })?;
+    let state = initial_state(&scene).map_err(|source| RunError::Init {
+        path: name.clone(),
+        source,
+    })?;
     let meta = metadata(&scene);
     let writer = open_output(out, options, &meta, &text)?;
-    let mut rec = Recorder { scene: &scene, writer, path: out.to_owned(), frames: 0 };
-    let engine = build(&scene, Start::Fresh { state: &state, step: 0 }, scene.protocol.initial_gamma());
+    let mut rec = Recorder {
+        scene: &scene,
+        writer,
+        path: out.to_owned(),
+        frames: 0,
+    };
+    let engine = build(
+        &scene,
+        Start::Fresh {
+            state: &state,
+            step: 0,
+        },
+        scene.protocol.initial_gamma(),
+    );
     let mut engine = match engine {
         Ok(e) => e,
-        Err(source) => return Err(RunError::Unstable { path: out.to_owned(), source }),
+        Err(source) => {
+            return Err(RunError::Unstable {
+                path: out.to_owned(),
+                source,
+            });
+        }
     };
     let protocol = ProtocolState::new(&scene);
     rec.event(
         engine.as_ref(),
         0,
         EventKind::RunStarted,
-        format!("scene {name}: N = {}, ρ = {:.4}, seed {}", scene.count, scene.packing_fraction, scene.initial.seed),
+        format!(
+            "scene {name}: N = {}, ρ = {:.4}, seed {}",
+            scene.count, scene.packing_fraction, scene.initial.seed
+        ),
     )?;
     drive(&scene, rec, engine.as_mut(), protocol, 0, options)
 }
@@ -328,9 +391,16 @@ pub struct ResumePoint {
 /// Finds the last checkpoint in an archive (streaming, constant memory).
 pub fn resume_point(path: &Path) -> Result<ResumePoint, RunError> {
     let reader = ArchiveReader::open(path)?;
-    let bad = |reason: String| RunError::Resume { path: path.to_owned(), reason };
+    let bad = |reason: String| RunError::Resume {
+        path: path.to_owned(),
+        reason,
+    };
     let meta = reader.run_metadata()?;
-    let scene: Scene = serde_json::from_str(&meta.scene_json).map_err(|e| bad(format!("its scene_json metadata does not describe a scene of this version: {e}")))?;
+    let scene: Scene = serde_json::from_str(&meta.scene_json).map_err(|e| {
+        bad(format!(
+            "its scene_json metadata does not describe a scene of this version: {e}"
+        ))
+    })?;
     let scene_text = reader.scene()?.unwrap_or_default();
     let mut last = None;
     let mut truncated = false;
@@ -346,22 +416,48 @@ pub fn resume_point(path: &Path) -> Result<ResumePoint, RunError> {
         }
     }
     let checkpoint = last.ok_or_else(|| bad("it holds no complete checkpoint".into()))?;
-    Ok(ResumePoint { scene, scene_text, checkpoint, truncated })
+    Ok(ResumePoint {
+        scene,
+        scene_text,
+        checkpoint,
+        truncated,
+    })
 }
 
 /// Continues the run of archive `from` from its last checkpoint into archive `out`.
 pub fn resume(from: &Path, out: &Path, options: &RunOptions) -> Result<RunSummary, RunError> {
     let point = resume_point(from)?;
     if point.truncated && !options.quiet {
-        eprintln!("warning: {} is truncated (its writer was killed); resuming from its last complete checkpoint, step {}", from.display(), point.checkpoint.step);
+        eprintln!(
+            "warning: {} is truncated (its writer was killed); resuming from its last complete checkpoint, step {}",
+            from.display(),
+            point.checkpoint.step
+        );
     }
     let scene = point.scene;
     let c = &point.checkpoint;
-    let bad = |reason: String| RunError::Resume { path: from.to_owned(), reason };
-    let protocol: ProtocolState = serde_json::from_str(&c.protocol_state).map_err(|e| bad(format!("its checkpoint's protocol state is unreadable: {e}")))?;
+    let bad = |reason: String| RunError::Resume {
+        path: from.to_owned(),
+        reason,
+    };
+    let protocol: ProtocolState = serde_json::from_str(&c.protocol_state).map_err(|e| {
+        bad(format!(
+            "its checkpoint's protocol state is unreadable: {e}"
+        ))
+    })?;
     let n = c.ids.len();
-    if c.position.len() != 3 * n || c.velocity.len() != 3 * n || c.force.len() != 3 * n || n != scene.count {
-        return Err(bad(format!("its checkpoint holds {n} ids but arrays of {} / {} / {} values for a scene of {} particles", c.position.len(), c.velocity.len(), c.force.len(), scene.count)));
+    if c.position.len() != 3 * n
+        || c.velocity.len() != 3 * n
+        || c.force.len() != 3 * n
+        || n != scene.count
+    {
+        return Err(bad(format!(
+            "its checkpoint holds {n} ids but arrays of {} / {} / {} values for a scene of {} particles",
+            c.position.len(),
+            c.velocity.len(),
+            c.force.len(),
+            scene.count
+        )));
     }
     let [x, y, z] = split3(&c.position);
     let [vx, vy, vz] = split3(&c.velocity);
@@ -371,23 +467,63 @@ pub fn resume(from: &Path, out: &Path, options: &RunOptions) -> Result<RunSummar
     let snapshot = Snapshot {
         step: c.step,
         ids: c.ids.clone(),
-        state: State { x, y, z, vx, vy, vz, wx, wy, wz },
-        loads: Loads { fx, fy, fz, tx, ty, tz },
+        state: State {
+            x,
+            y,
+            z,
+            vx,
+            vy,
+            vz,
+            wx,
+            wy,
+            wz,
+        },
+        loads: Loads {
+            fx,
+            fy,
+            fz,
+            tx,
+            ty,
+            tz,
+        },
     };
     let meta = metadata(&scene);
     let writer = open_output(out, options, &meta, &point.scene_text)?;
-    let mut rec = Recorder { scene: &scene, writer, path: out.to_owned(), frames: 0 };
-    let mut engine = build(&scene, Start::Resume(&snapshot), protocol.gamma).map_err(|source| RunError::Unstable { path: out.to_owned(), source })?;
+    let mut rec = Recorder {
+        scene: &scene,
+        writer,
+        path: out.to_owned(),
+        frames: 0,
+    };
+    let mut engine = build(&scene, Start::Resume(&snapshot), protocol.gamma).map_err(|source| {
+        RunError::Unstable {
+            path: out.to_owned(),
+            source,
+        }
+    })?;
     let stage = protocol.stage;
-    rec.event(engine.as_ref(), stage, EventKind::Resumed, format!("from {} at step {}", from.display(), c.step))?;
+    rec.event(
+        engine.as_ref(),
+        stage,
+        EventKind::Resumed,
+        format!("from {} at step {}", from.display(), c.step),
+    )?;
     drive(&scene, rec, engine.as_mut(), protocol, c.step + 1, options)
 }
 
 /// The run loop, from step `from` (inclusive) on.
-fn drive(scene: &Scene, mut rec: Recorder<'_>, e: &mut dyn Dynamics, mut protocol: ProtocolState, from: u64, options: &RunOptions) -> Result<RunSummary, RunError> {
+fn drive(
+    scene: &Scene,
+    mut rec: Recorder<'_>,
+    e: &mut dyn Dynamics,
+    mut protocol: ProtocolState,
+    from: u64,
+    options: &RunOptions,
+) -> Result<RunSummary, RunError> {
     let clock = Clock::new(scene);
     let spp = scene.steps_per_period();
-    let mut next_plate = clock.first_from(Clock::plate, 0, from, spp / clock.plate_per_period as f64);
+    let mut next_plate =
+        clock.first_from(Clock::plate, 0, from, spp / clock.plate_per_period as f64);
     let mut next_frame = clock.first_from(Clock::frame, 0, from, spp * clock.frame_every as f64);
     let mut next_period = clock.first_from(Clock::period_end, 1, from, spp);
     let started = Instant::now();
@@ -427,19 +563,29 @@ fn drive(scene: &Scene, mut rec: Recorder<'_>, e: &mut dyn Dynamics, mut protoco
             }
             let finished = protocol.is_done() || protocol.end_step(scene) == Some(step);
             if interrupted.is_none() {
-                if options.interrupt.as_ref().is_some_and(|f| f.load(Ordering::Relaxed)) {
+                if options
+                    .interrupt
+                    .as_ref()
+                    .is_some_and(|f| f.load(Ordering::Relaxed))
+                {
                     interrupted = Some("interrupted by a signal".to_string());
                 } else if stop_step.is_some_and(|s| step >= s) && !finished {
                     interrupted = Some("stopped by --stop-after".to_string());
                 }
             }
-            let due = (step - protocol.last_checkpoint) as f64 * scene.dt >= scene.output.checkpoint_every - 0.5 * scene.dt;
+            let due = (step - protocol.last_checkpoint) as f64 * scene.dt
+                >= scene.output.checkpoint_every - 0.5 * scene.dt;
             if due || finished || interrupted.is_some() {
                 protocol.last_checkpoint = step;
                 rec.checkpoint(e, &protocol)?;
             }
             rec.writer.flush().map_err(rec.err())?;
-            progress.update(e.time(), e.drive().gamma, &protocol, d.particle_steps_per_second);
+            progress.update(
+                e.time(),
+                e.drive().gamma,
+                &protocol,
+                d.particle_steps_per_second,
+            );
             if finished || interrupted.is_some() {
                 if finished {
                     if let Some(ev) = protocol.close_window() {
@@ -458,7 +604,10 @@ fn drive(scene: &Scene, mut rec: Recorder<'_>, e: &mut dyn Dynamics, mut protoco
             }
         }
         // Advance to the next instant that needs the recorder.
-        let mut target = clock.plate(next_plate).min(clock.frame(next_frame)).min(clock.period_end(next_period));
+        let mut target = clock
+            .plate(next_plate)
+            .min(clock.frame(next_frame))
+            .min(clock.period_end(next_period));
         if let Some(end) = protocol.end_step(scene) {
             target = target.min(end.max(step + 1));
         }
@@ -486,5 +635,8 @@ fn drive(scene: &Scene, mut rec: Recorder<'_>, e: &mut dyn Dynamics, mut protoco
 /// Writes the summary and footer; the file is complete only after this.
 fn finish(rec: Recorder<'_>) -> Result<(), RunError> {
     let path = rec.path;
-    rec.writer.finish().map(|_| ()).map_err(|source| RunError::Write { path, source })
+    rec.writer
+        .finish()
+        .map(|_| ())
+        .map_err(|source| RunError::Write { path, source })
 }

@@ -159,64 +159,412 @@ macro_rules! key {
 /// Every key a scene file may contain. `docs/scene.md` is generated from this table
 /// (`simulate scene-doc`) and a test keeps both in step with the parser.
 pub const KEYS: &[KeyDoc] = &[
-    key!("gravity", "m/s²", "9.81", "≥ 0", "gravitational acceleration, pointing down (−z)"),
-    key!("particles.count", "", "required", "1 … 10⁷", "number of spheres N"),
-    key!("particles.diameter", "m", "1.5875e-3", "> 0", "sphere diameter σ"),
-    key!("particles.density", "kg/m³", "7900", "> 0", "material density; m = ρ_s π σ³/6"),
-    key!("container.gap_diameters", "σ", "1.75", "1 < h ≤ 10", "plate-to-plate gap h in diameters"),
-    key!("container.side", "", "\"periodic\"", "\"periodic\", \"circular\"", "side boundary"),
-    key!("container.packing_fraction", "", "—", "0 < ρ ≤ ρ_max(h)", "ρ = N/N_max, N_max = A_p/((√3/2)σ²); fixes the box (periodic) or the cell diameter (circular)"),
-    key!("container.box_x", "m", "—", "≥ 2(σ+skin)", "periodic box side in x (with box_y, instead of packing_fraction)"),
-    key!("container.box_y", "m", "—", "≥ 2(σ+skin)", "periodic box side in y"),
-    key!("container.aspect", "", "1", "> 0", "L_y/L_x of a periodic box sized from packing_fraction"),
-    key!("container.cell_diameter", "m", "—", "> σ", "circular side wall diameter (instead of packing_fraction)"),
-    key!("drive.frequency", "Hz", "60", "> 0", "drive frequency ν; plates move as A sin(2πνt + φ)"),
-    key!("drive.phase", "rad", "0", "any finite", "drive phase φ at t = 0"),
-    key!("contact.stiffness", "N/m", "from contact_time", "> 0", "normal spring k_n (give this or contact_time)"),
-    key!("contact.contact_time", "s", "5e-4", "> 0", "duration t_c of a pair contact (damped); sets k_n"),
-    key!("contact.damping", "1/s", "200", "≥ 0, not overdamped", "normal damping γ_n (F = k_n δ − γ_n m_eff v_n); give this or restitution"),
-    key!("contact.restitution", "", "—", "0 < e ≤ 1", "pair restitution e; sets γ_n"),
-    key!("contact.tangential", "", "\"coulomb_viscous\"", "\"none\", \"coulomb_viscous\"", "tangential force: none, or F_t = −min(γ_t m_eff |v_t|, μ|F_n|) v̂_t"),
-    key!("contact.friction", "", "0.5", "≥ 0", "Coulomb coefficient μ"),
-    key!("contact.tangential_damping", "1/s", "damping/2", "≥ 0", "tangential viscous coefficient γ_t"),
-    key!("contact.no_attraction", "", "false", "true, false", "clamp the normal force at zero so a contact never pulls"),
-    key!("contact.plates.stiffness", "N/m", "pair k_n", "> 0", "plate contact spring"),
-    key!("contact.plates.contact_time", "s", "—", "> 0", "duration of a plate contact (m_eff = m); sets the plate k_n"),
-    key!("contact.plates.damping", "1/s", "pair γ_n", "≥ 0, not overdamped", "plate normal damping"),
-    key!("contact.plates.restitution", "", "—", "0 < e ≤ 1", "restitution of a plate collision (m_eff = m); sets the plate γ_n"),
-    key!("contact.plates.friction", "", "pair μ", "≥ 0", "plate Coulomb coefficient"),
-    key!("contact.plates.tangential_damping", "1/s", "pair γ_t", "≥ 0", "plate tangential viscous coefficient"),
-    key!("contact.side_wall.stiffness", "N/m", "pair k_n", "> 0", "side-wall contact spring (circular cell)"),
-    key!("contact.side_wall.contact_time", "s", "—", "> 0", "duration of a side-wall contact (m_eff = m)"),
-    key!("contact.side_wall.damping", "1/s", "pair γ_n", "≥ 0, not overdamped", "side-wall normal damping"),
-    key!("contact.side_wall.restitution", "", "—", "0 < e ≤ 1", "restitution of a side-wall collision"),
-    key!("contact.side_wall.friction", "", "pair μ", "≥ 0", "side-wall Coulomb coefficient"),
-    key!("contact.side_wall.tangential_damping", "1/s", "pair γ_t", "≥ 0", "side-wall tangential viscous coefficient"),
-    key!("integration.dt", "s", "from steps_per_contact", "> 0, ≥ 10 steps per contact", "time step (give this or steps_per_contact)"),
-    key!("integration.steps_per_contact", "", "50", "≥ 10", "dt = (shortest contact time)/steps_per_contact"),
-    key!("integration.skin_diameters", "σ", "0.2", "0 < skin ≤ 2", "Verlet-list skin; the list is rebuilt when a particle has moved skin/2 in x–y"),
-    key!("integration.max_overlap_diameters", "σ", "0.1", "0 < · ≤ 0.5", "a run stops with an error when any overlap exceeds this"),
-    key!("initial.kind", "", "\"random\"", "\"random\", \"square_bilayer\", \"hexagonal\"", "initial condition: random non-overlapping, or an ordered lattice with jitter"),
-    key!("initial.seed", "", "1", "0 … 2⁶³−1", "random seed of the initial condition"),
-    key!("initial.velocity_rms", "m/s", "0.02", "≥ 0", "rms of each initial velocity component (Gaussian)"),
-    key!("initial.jitter_diameters", "σ", "0.02", "0 ≤ · ≤ 0.2", "rms random displacement of an ordered start"),
-    key!("protocol.kind", "", "\"fixed\"", "\"fixed\", \"step\", \"ramp\"", "run protocol"),
-    key!("protocol.gamma", "", "required", "0 ≤ Γ ≤ 50", "Γ of a fixed run, first Γ of a step, start Γ of a ramp"),
-    key!("protocol.duration", "s", "required (fixed, step)", "> 0", "run length (fixed) or time before the step (step)"),
-    key!("protocol.gamma_after", "", "required (step)", "0 ≤ Γ ≤ 50", "Γ after the step"),
-    key!("protocol.duration_after", "s", "required (step)", "> 0", "time after the step"),
-    key!("protocol.gamma_end", "", "required (ramp)", "0 ≤ Γ ≤ 50", "last Γ level of a ramp"),
-    key!("protocol.gamma_step", "", "0.025", "> 0", "ramp increment ΔΓ (sign taken from gamma_end − gamma)"),
-    key!("protocol.settle_min", "s", "1", "≥ 0", "shortest wait for a steady state at each Γ (every protocol kind)"),
-    key!("protocol.settle_max", "s", "10", "≥ settle_min", "longest wait; reached without steady state, the event log says so"),
-    key!("protocol.measure", "s", "2", "> 0", "measurement window at each ramp level once steady"),
-    key!("protocol.steady_window_periods", "", "25", "2 … 10⁶", "drive periods per averaging window of the steady-state test (every protocol kind)"),
-    key!("protocol.steady_tolerance", "", "2", "> 0", "steady when two consecutive window means of T = T_xy + T_z differ by less than this many combined standard errors (every protocol kind)"),
-    key!("output.precision", "", "\"f32\"", "\"f32\", \"f64\"", "precision of particle frames"),
-    key!("output.frame_every_periods", "", "1", "1 … 10⁶", "one particle frame every this many drive periods"),
-    key!("output.frame_phase", "rad", "drive.phase", "0 ≤ · < 2π", "drive phase ωt+φ at which frames are taken"),
-    key!("output.plate_samples_per_period", "", "20", "4 … 10⁴", "plate-state samples per drive period"),
-    key!("output.checkpoint_every", "s", "5", "> 0", "simulated time between checkpoints"),
+    key!(
+        "gravity",
+        "m/s²",
+        "9.81",
+        "≥ 0",
+        "gravitational acceleration, pointing down (−z)"
+    ),
+    key!(
+        "particles.count",
+        "",
+        "required",
+        "1 … 10⁷",
+        "number of spheres N"
+    ),
+    key!(
+        "particles.diameter",
+        "m",
+        "1.5875e-3",
+        "> 0",
+        "sphere diameter σ"
+    ),
+    key!(
+        "particles.density",
+        "kg/m³",
+        "7900",
+        "> 0",
+        "material density; m = ρ_s π σ³/6"
+    ),
+    key!(
+        "container.gap_diameters",
+        "σ",
+        "1.75",
+        "1 < h ≤ 10",
+        "plate-to-plate gap h in diameters"
+    ),
+    key!(
+        "container.side",
+        "",
+        "\"periodic\"",
+        "\"periodic\", \"circular\"",
+        "side boundary"
+    ),
+    key!(
+        "container.packing_fraction",
+        "",
+        "—",
+        "0 < ρ ≤ ρ_max(h)",
+        "ρ = N/N_max, N_max = A_p/((√3/2)σ²); fixes the box (periodic) or the cell diameter (circular)"
+    ),
+    key!(
+        "container.box_x",
+        "m",
+        "—",
+        "≥ 2(σ+skin)",
+        "periodic box side in x (with box_y, instead of packing_fraction)"
+    ),
+    key!(
+        "container.box_y",
+        "m",
+        "—",
+        "≥ 2(σ+skin)",
+        "periodic box side in y"
+    ),
+    key!(
+        "container.aspect",
+        "",
+        "1",
+        "> 0",
+        "L_y/L_x of a periodic box sized from packing_fraction"
+    ),
+    key!(
+        "container.cell_diameter",
+        "m",
+        "—",
+        "> σ",
+        "circular side wall diameter (instead of packing_fraction)"
+    ),
+    key!(
+        "drive.frequency",
+        "Hz",
+        "60",
+        "> 0",
+        "drive frequency ν; plates move as A sin(2πνt + φ)"
+    ),
+    key!(
+        "drive.phase",
+        "rad",
+        "0",
+        "any finite",
+        "drive phase φ at t = 0"
+    ),
+    key!(
+        "contact.stiffness",
+        "N/m",
+        "from contact_time",
+        "> 0",
+        "normal spring k_n (give this or contact_time)"
+    ),
+    key!(
+        "contact.contact_time",
+        "s",
+        "5e-4",
+        "> 0",
+        "duration t_c of a pair contact (damped); sets k_n"
+    ),
+    key!(
+        "contact.damping",
+        "1/s",
+        "200",
+        "≥ 0, not overdamped",
+        "normal damping γ_n (F = k_n δ − γ_n m_eff v_n); give this or restitution"
+    ),
+    key!(
+        "contact.restitution",
+        "",
+        "—",
+        "0 < e ≤ 1",
+        "pair restitution e; sets γ_n"
+    ),
+    key!(
+        "contact.tangential",
+        "",
+        "\"coulomb_viscous\"",
+        "\"none\", \"coulomb_viscous\"",
+        "tangential force: none, or F_t = −min(γ_t m_eff |v_t|, μ|F_n|) v̂_t"
+    ),
+    key!(
+        "contact.friction",
+        "",
+        "0.5",
+        "≥ 0",
+        "Coulomb coefficient μ"
+    ),
+    key!(
+        "contact.tangential_damping",
+        "1/s",
+        "damping/2",
+        "≥ 0",
+        "tangential viscous coefficient γ_t"
+    ),
+    key!(
+        "contact.no_attraction",
+        "",
+        "false",
+        "true, false",
+        "clamp the normal force at zero so a contact never pulls"
+    ),
+    key!(
+        "contact.plates.stiffness",
+        "N/m",
+        "pair k_n",
+        "> 0",
+        "plate contact spring"
+    ),
+    key!(
+        "contact.plates.contact_time",
+        "s",
+        "—",
+        "> 0",
+        "duration of a plate contact (m_eff = m); sets the plate k_n"
+    ),
+    key!(
+        "contact.plates.damping",
+        "1/s",
+        "pair γ_n",
+        "≥ 0, not overdamped",
+        "plate normal damping"
+    ),
+    key!(
+        "contact.plates.restitution",
+        "",
+        "—",
+        "0 < e ≤ 1",
+        "restitution of a plate collision (m_eff = m); sets the plate γ_n"
+    ),
+    key!(
+        "contact.plates.friction",
+        "",
+        "pair μ",
+        "≥ 0",
+        "plate Coulomb coefficient"
+    ),
+    key!(
+        "contact.plates.tangential_damping",
+        "1/s",
+        "pair γ_t",
+        "≥ 0",
+        "plate tangential viscous coefficient"
+    ),
+    key!(
+        "contact.side_wall.stiffness",
+        "N/m",
+        "pair k_n",
+        "> 0",
+        "side-wall contact spring (circular cell)"
+    ),
+    key!(
+        "contact.side_wall.contact_time",
+        "s",
+        "—",
+        "> 0",
+        "duration of a side-wall contact (m_eff = m)"
+    ),
+    key!(
+        "contact.side_wall.damping",
+        "1/s",
+        "pair γ_n",
+        "≥ 0, not overdamped",
+        "side-wall normal damping"
+    ),
+    key!(
+        "contact.side_wall.restitution",
+        "",
+        "—",
+        "0 < e ≤ 1",
+        "restitution of a side-wall collision"
+    ),
+    key!(
+        "contact.side_wall.friction",
+        "",
+        "pair μ",
+        "≥ 0",
+        "side-wall Coulomb coefficient"
+    ),
+    key!(
+        "contact.side_wall.tangential_damping",
+        "1/s",
+        "pair γ_t",
+        "≥ 0",
+        "side-wall tangential viscous coefficient"
+    ),
+    key!(
+        "integration.dt",
+        "s",
+        "from steps_per_contact",
+        "> 0, ≥ 10 steps per contact",
+        "time step (give this or steps_per_contact)"
+    ),
+    key!(
+        "integration.steps_per_contact",
+        "",
+        "50",
+        "≥ 10",
+        "dt = (shortest contact time)/steps_per_contact"
+    ),
+    key!(
+        "integration.skin_diameters",
+        "σ",
+        "0.2",
+        "0 < skin ≤ 2",
+        "Verlet-list skin; the list is rebuilt when a particle has moved skin/2 in x–y"
+    ),
+    key!(
+        "integration.max_overlap_diameters",
+        "σ",
+        "0.1",
+        "0 < · ≤ 0.5",
+        "a run stops with an error when any overlap exceeds this"
+    ),
+    key!(
+        "initial.kind",
+        "",
+        "\"random\"",
+        "\"random\", \"square_bilayer\", \"hexagonal\"",
+        "initial condition: random non-overlapping, or an ordered lattice with jitter"
+    ),
+    key!(
+        "initial.seed",
+        "",
+        "1",
+        "0 … 2⁶³−1",
+        "random seed of the initial condition"
+    ),
+    key!(
+        "initial.velocity_rms",
+        "m/s",
+        "0.02",
+        "≥ 0",
+        "rms of each initial velocity component (Gaussian)"
+    ),
+    key!(
+        "initial.jitter_diameters",
+        "σ",
+        "0.02",
+        "0 ≤ · ≤ 0.2",
+        "rms random displacement of an ordered start"
+    ),
+    key!(
+        "protocol.kind",
+        "",
+        "\"fixed\"",
+        "\"fixed\", \"step\", \"ramp\"",
+        "run protocol"
+    ),
+    key!(
+        "protocol.gamma",
+        "",
+        "required",
+        "0 ≤ Γ ≤ 50",
+        "Γ of a fixed run, first Γ of a step, start Γ of a ramp"
+    ),
+    key!(
+        "protocol.duration",
+        "s",
+        "required (fixed, step)",
+        "> 0",
+        "run length (fixed) or time before the step (step)"
+    ),
+    key!(
+        "protocol.gamma_after",
+        "",
+        "required (step)",
+        "0 ≤ Γ ≤ 50",
+        "Γ after the step"
+    ),
+    key!(
+        "protocol.duration_after",
+        "s",
+        "required (step)",
+        "> 0",
+        "time after the step"
+    ),
+    key!(
+        "protocol.gamma_end",
+        "",
+        "required (ramp)",
+        "0 ≤ Γ ≤ 50",
+        "last Γ level of a ramp"
+    ),
+    key!(
+        "protocol.gamma_step",
+        "",
+        "0.025",
+        "> 0",
+        "ramp increment ΔΓ (sign taken from gamma_end − gamma)"
+    ),
+    key!(
+        "protocol.settle_min",
+        "s",
+        "1",
+        "≥ 0",
+        "shortest wait for a steady state at each Γ (every protocol kind)"
+    ),
+    key!(
+        "protocol.settle_max",
+        "s",
+        "10",
+        "≥ settle_min",
+        "longest wait; reached without steady state, the event log says so"
+    ),
+    key!(
+        "protocol.measure",
+        "s",
+        "2",
+        "> 0",
+        "measurement window at each ramp level once steady"
+    ),
+    key!(
+        "protocol.steady_window_periods",
+        "",
+        "25",
+        "2 … 10⁶",
+        "drive periods per averaging window of the steady-state test (every protocol kind)"
+    ),
+    key!(
+        "protocol.steady_tolerance",
+        "",
+        "2",
+        "> 0",
+        "steady when two consecutive window means of T = T_xy + T_z differ by less than this many combined standard errors (every protocol kind)"
+    ),
+    key!(
+        "output.precision",
+        "",
+        "\"f32\"",
+        "\"f32\", \"f64\"",
+        "precision of particle frames"
+    ),
+    key!(
+        "output.frame_every_periods",
+        "",
+        "1",
+        "1 … 10⁶",
+        "one particle frame every this many drive periods"
+    ),
+    key!(
+        "output.frame_phase",
+        "rad",
+        "drive.phase",
+        "0 ≤ · < 2π",
+        "drive phase ωt+φ at which frames are taken"
+    ),
+    key!(
+        "output.plate_samples_per_period",
+        "",
+        "20",
+        "4 … 10⁴",
+        "plate-state samples per drive period"
+    ),
+    key!(
+        "output.checkpoint_every",
+        "s",
+        "5",
+        "> 0",
+        "simulated time between checkpoints"
+    ),
 ];
 
 // ------------------------------------------------------------------ errors
@@ -245,7 +593,10 @@ pub enum SceneError {
     #[error("scene file {path} is not a valid scene: {message}")]
     Parse { path: String, message: String },
     #[error("scene file {path} has {} invalid value(s):\n{}", problems.len(), problems.iter().map(|p| format!("  - {p}")).collect::<Vec<_>>().join("\n"))]
-    Invalid { path: String, problems: Vec<Problem> },
+    Invalid {
+        path: String,
+        problems: Vec<Problem>,
+    },
 }
 
 impl SceneError {
@@ -588,7 +939,13 @@ impl Check {
         }
     }
 
-    fn opt(&mut self, key: &str, v: Option<f64>, ok: impl Fn(f64) -> bool, allowed: &str) -> Option<f64> {
+    fn opt(
+        &mut self,
+        key: &str,
+        v: Option<f64>,
+        ok: impl Fn(f64) -> bool,
+        allowed: &str,
+    ) -> Option<f64> {
         match v {
             Some(x) if !(x.is_finite() && ok(x)) => {
                 self.fail(key, x, allowed);
@@ -598,7 +955,13 @@ impl Check {
         }
     }
 
-    fn required(&mut self, key: &str, v: Option<f64>, ok: impl Fn(f64) -> bool, allowed: &str) -> f64 {
+    fn required(
+        &mut self,
+        key: &str,
+        v: Option<f64>,
+        ok: impl Fn(f64) -> bool,
+        allowed: &str,
+    ) -> f64 {
         match v {
             None => {
                 self.fail(key, "(missing)", format!("required; {allowed}"));
@@ -619,14 +982,27 @@ impl Check {
         }
     }
 
-    fn choice<'a>(&mut self, key: &str, v: &Option<String>, default: &'a str, allowed: &[&'a str]) -> &'a str {
+    fn choice<'a>(
+        &mut self,
+        key: &str,
+        v: &Option<String>,
+        default: &'a str,
+        allowed: &[&'a str],
+    ) -> &'a str {
         match v {
             None => default,
             Some(s) => match allowed.iter().find(|a| **a == s.as_str()) {
                 Some(a) => a,
                 None => {
-                    let list = allowed.iter().map(|a| format!("\"{a}\"")).collect::<Vec<_>>();
-                    self.fail(key, format!("\"{s}\""), format!("one of {}", list.join(", ")));
+                    let list = allowed
+                        .iter()
+                        .map(|a| format!("\"{a}\""))
+                        .collect::<Vec<_>>();
+                    self.fail(
+                        key,
+                        format!("\"{s}\""),
+                        format!("one of {}", list.join(", ")),
+                    );
                     default
                 }
             },
@@ -635,7 +1011,11 @@ impl Check {
 
     fn exclusive(&mut self, a: (&str, bool), b: (&str, bool)) {
         if a.1 && b.1 {
-            self.fail(a.0, "(set)", format!("give either {} or {}, not both", a.0, b.0));
+            self.fail(
+                a.0,
+                "(set)",
+                format!("give either {} or {}, not both", a.0, b.0),
+            );
         }
     }
 }
@@ -670,7 +1050,10 @@ fn contact_law(
     let t_key = format!("{prefix}.contact_time");
     let g_key = format!("{prefix}.damping");
     let e_key = format!("{prefix}.restitution");
-    c.exclusive((&k_key, stiffness.is_some()), (&t_key, contact_time.is_some()));
+    c.exclusive(
+        (&k_key, stiffness.is_some()),
+        (&t_key, contact_time.is_some()),
+    );
     c.exclusive((&g_key, damping.is_some()), (&e_key, restitution.is_some()));
     let stiffness = c.opt(&k_key, stiffness, |x| x > 0.0, "> 0 N/m");
     let mut contact_time = c.opt(&t_key, contact_time, |x| x > 0.0, "> 0 s");
@@ -748,31 +1131,75 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
     let p = &raw.particles;
     let count = match p.count {
         None => {
-            c.fail("particles.count", "(missing)", "required; an integer from 1 to 10000000");
+            c.fail(
+                "particles.count",
+                "(missing)",
+                "required; an integer from 1 to 10000000",
+            );
             1
         }
         Some(_) => c.int("particles.count", p.count, 1, 1, 10_000_000),
     } as usize;
-    let diameter = c.num("particles.diameter", p.diameter, 1.5875e-3, |x| x > 0.0, "> 0 m");
-    let material_density = c.num("particles.density", p.density, 7900.0, |x| x > 0.0, "> 0 kg/m³");
+    let diameter = c.num(
+        "particles.diameter",
+        p.diameter,
+        1.5875e-3,
+        |x| x > 0.0,
+        "> 0 m",
+    );
+    let material_density = c.num(
+        "particles.density",
+        p.density,
+        7900.0,
+        |x| x > 0.0,
+        "> 0 kg/m³",
+    );
     let mass = material_density * PI / 6.0 * diameter.powi(3);
     let inertia = mass * diameter * diameter / 10.0;
 
     // Integration knobs needed by the geometry checks.
     let i = &raw.integration;
-    let skin_d = c.num("integration.skin_diameters", i.skin_diameters, 0.2, |x| x > 0.0 && x <= 2.0, "0 < skin ≤ 2 diameters");
+    let skin_d = c.num(
+        "integration.skin_diameters",
+        i.skin_diameters,
+        0.2,
+        |x| x > 0.0 && x <= 2.0,
+        "0 < skin ≤ 2 diameters",
+    );
     let skin = skin_d * diameter;
     let max_overlap = diameter
-        * c.num("integration.max_overlap_diameters", i.max_overlap_diameters, 0.1, |x| x > 0.0 && x <= 0.5, "0 < max overlap ≤ 0.5 diameters");
+        * c.num(
+            "integration.max_overlap_diameters",
+            i.max_overlap_diameters,
+            0.1,
+            |x| x > 0.0 && x <= 0.5,
+            "0 < max overlap ≤ 0.5 diameters",
+        );
 
     // Container.
     let k = &raw.container;
-    let gap_d = c.num("container.gap_diameters", k.gap_diameters, 1.75, |x| x > 1.0 && x <= 10.0, "1 < h/σ ≤ 10 (the gap must hold a sphere)");
+    let gap_d = c.num(
+        "container.gap_diameters",
+        k.gap_diameters,
+        1.75,
+        |x| x > 1.0 && x <= 10.0,
+        "1 < h/σ ≤ 10 (the gap must hold a sphere)",
+    );
     let gap = gap_d * diameter;
-    let side = c.choice("container.side", &k.side, "periodic", &["periodic", "circular"]);
+    let side = c.choice(
+        "container.side",
+        &k.side,
+        "periodic",
+        &["periodic", "circular"],
+    );
     let rho_max = max_packing_fraction(gap_d);
     let rho_allowed = format!("0 < ρ ≤ {rho_max:.4} (densest packing a {gap_d} σ gap holds)");
-    let rho = c.opt("container.packing_fraction", k.packing_fraction, |x| x > 0.0 && x <= rho_max, &rho_allowed);
+    let rho = c.opt(
+        "container.packing_fraction",
+        k.packing_fraction,
+        |x| x > 0.0 && x <= rho_max,
+        &rho_allowed,
+    );
     let hex = HEX_AREA_FACTOR * diameter * diameter;
     let (boundary, plate_area) = match side {
         "periodic" => {
@@ -780,11 +1207,16 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
                 c.fail("container.cell_diameter", d, "only for side = \"circular\"");
             }
             let min_side = 2.0 * (diameter + skin);
-            let box_allowed = format!("≥ 2(σ + skin) = {min_side:.6e} m, so minimum-image distances are unique");
+            let box_allowed =
+                format!("≥ 2(σ + skin) = {min_side:.6e} m, so minimum-image distances are unique");
             let aspect = c.num("container.aspect", k.aspect, 1.0, |x| x > 0.0, "> 0");
             let (lx, ly) = match (rho, k.box_x, k.box_y, k.packing_fraction.is_some()) {
                 (_, Some(_), Some(_), true) => {
-                    c.fail("container.packing_fraction", k.packing_fraction.unwrap_or(0.0), "give packing_fraction or box_x and box_y, not both");
+                    c.fail(
+                        "container.packing_fraction",
+                        k.packing_fraction.unwrap_or(0.0),
+                        "give packing_fraction or box_x and box_y, not both",
+                    );
                     (f64::NAN, f64::NAN)
                 }
                 (Some(r), None, None, _) => {
@@ -794,18 +1226,34 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
                 }
                 (None, Some(x), Some(y), false) => (x, y),
                 (None, None, None, false) => {
-                    c.fail("container.packing_fraction", "(missing)", "give packing_fraction, or box_x and box_y");
+                    c.fail(
+                        "container.packing_fraction",
+                        "(missing)",
+                        "give packing_fraction, or box_x and box_y",
+                    );
                     (f64::NAN, f64::NAN)
                 }
                 (_, x, y, _) if x.is_some() != y.is_some() => {
-                    c.fail(if x.is_some() { "container.box_y" } else { "container.box_x" }, "(missing)", "box_x and box_y go together");
+                    c.fail(
+                        if x.is_some() {
+                            "container.box_y"
+                        } else {
+                            "container.box_x"
+                        },
+                        "(missing)",
+                        "box_x and box_y go together",
+                    );
                     (f64::NAN, f64::NAN)
                 }
                 _ => (f64::NAN, f64::NAN),
             };
             for (key, v) in [("container.box_x", lx), ("container.box_y", ly)] {
                 if v.is_finite() && v < min_side {
-                    c.fail(key, format!("{v:.6e} m ({:.3} σ)", v / diameter), format!("{box_allowed}; raise N or lower packing_fraction"));
+                    c.fail(
+                        key,
+                        format!("{v:.6e} m ({:.3} σ)", v / diameter),
+                        format!("{box_allowed}; raise N or lower packing_fraction"),
+                    );
                 }
                 if !v.is_finite() && rho.is_none() && k.box_x.is_some() && k.box_y.is_some() {
                     c.fail(key, v, "finite > 0 m");
@@ -814,25 +1262,41 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
             (Boundary::Periodic { lx, ly }, lx * ly)
         }
         _ => {
-            for (key, v) in [("container.box_x", k.box_x), ("container.box_y", k.box_y), ("container.aspect", k.aspect)] {
+            for (key, v) in [
+                ("container.box_x", k.box_x),
+                ("container.box_y", k.box_y),
+                ("container.aspect", k.aspect),
+            ] {
                 if let Some(v) = v {
                     c.fail(key, v, "only for side = \"periodic\"");
                 }
             }
             let d = match (rho, k.cell_diameter) {
                 (Some(_), Some(_)) => {
-                    c.fail("container.cell_diameter", k.cell_diameter.unwrap_or(0.0), "give packing_fraction or cell_diameter, not both");
+                    c.fail(
+                        "container.cell_diameter",
+                        k.cell_diameter.unwrap_or(0.0),
+                        "give packing_fraction or cell_diameter, not both",
+                    );
                     f64::NAN
                 }
                 (Some(r), None) => (4.0 * count as f64 * hex / (r * PI)).sqrt(),
                 (None, Some(d)) if d.is_finite() && d > diameter => d,
                 (None, Some(d)) => {
-                    c.fail("container.cell_diameter", d, format!("> σ = {diameter:e} m (the cell must hold one sphere)"));
+                    c.fail(
+                        "container.cell_diameter",
+                        d,
+                        format!("> σ = {diameter:e} m (the cell must hold one sphere)"),
+                    );
                     f64::NAN
                 }
                 (None, None) => {
                     if k.packing_fraction.is_none() {
-                        c.fail("container.cell_diameter", "(missing)", "give cell_diameter or packing_fraction");
+                        c.fail(
+                            "container.cell_diameter",
+                            "(missing)",
+                            "give cell_diameter or packing_fraction",
+                        );
                     }
                     f64::NAN
                 }
@@ -851,19 +1315,45 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
     }
 
     // Drive.
-    let frequency = c.num("drive.frequency", raw.drive.frequency, 60.0, |x| x > 0.0, "> 0 Hz");
-    let phase = c.num("drive.phase", raw.drive.phase, 0.0, |_| true, "any finite angle in rad");
+    let frequency = c.num(
+        "drive.frequency",
+        raw.drive.frequency,
+        60.0,
+        |x| x > 0.0,
+        "> 0 Hz",
+    );
+    let phase = c.num(
+        "drive.phase",
+        raw.drive.phase,
+        0.0,
+        |_| true,
+        "any finite angle in rad",
+    );
     let omega = 2.0 * PI * frequency;
 
     // Contacts.
     let ct = &raw.contact;
-    let tangential = c.choice("contact.tangential", &ct.tangential, "coulomb_viscous", &["none", "coulomb_viscous"]);
+    let tangential = c.choice(
+        "contact.tangential",
+        &ct.tangential,
+        "coulomb_viscous",
+        &["none", "coulomb_viscous"],
+    );
     let mut friction = c.num("contact.friction", ct.friction, 0.5, |x| x >= 0.0, "≥ 0");
     let no_attraction = ct.no_attraction.unwrap_or(false);
     let pair_gamma_guess = ct.damping.filter(|x| x.is_finite()).unwrap_or(200.0);
-    let mut tangential_damping = c.num("contact.tangential_damping", ct.tangential_damping, pair_gamma_guess / 2.0, |x| x >= 0.0, "≥ 0 1/s");
+    let mut tangential_damping = c.num(
+        "contact.tangential_damping",
+        ct.tangential_damping,
+        pair_gamma_guess / 2.0,
+        |x| x >= 0.0,
+        "≥ 0 1/s",
+    );
     if tangential == "none" {
-        for (key, v) in [("contact.friction", ct.friction), ("contact.tangential_damping", ct.tangential_damping)] {
+        for (key, v) in [
+            ("contact.friction", ct.friction),
+            ("contact.tangential_damping", ct.tangential_damping),
+        ] {
             if let Some(v) = v {
                 c.fail(key, v, "only with tangential = \"coulomb_viscous\"");
             }
@@ -871,21 +1361,62 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
         friction = 0.0;
         tangential_damping = 0.0;
     }
-    let mut pair = contact_law(&mut c, "contact", mass / 2.0, ct.stiffness, ct.contact_time, ct.damping, ct.restitution, None, friction, tangential_damping);
+    let mut pair = contact_law(
+        &mut c,
+        "contact",
+        mass / 2.0,
+        ct.stiffness,
+        ct.contact_time,
+        ct.damping,
+        ct.restitution,
+        None,
+        friction,
+        tangential_damping,
+    );
     if ct.tangential_damping.is_none() && tangential != "none" {
         pair.tangential_damping = pair.damping / 2.0;
     }
     let wall = |c: &mut Check, prefix: &str, w: &RawWallContact| {
-        let mut law = contact_law(c, prefix, mass, w.stiffness, w.contact_time, w.damping, w.restitution, Some(&pair), 0.0, 0.0);
+        let mut law = contact_law(
+            c,
+            prefix,
+            mass,
+            w.stiffness,
+            w.contact_time,
+            w.damping,
+            w.restitution,
+            Some(&pair),
+            0.0,
+            0.0,
+        );
         if tangential == "none" {
-            for (key, v) in [("friction", w.friction), ("tangential_damping", w.tangential_damping)] {
+            for (key, v) in [
+                ("friction", w.friction),
+                ("tangential_damping", w.tangential_damping),
+            ] {
                 if let Some(v) = v {
-                    c.fail(&format!("{prefix}.{key}"), v, "only with contact.tangential = \"coulomb_viscous\"");
+                    c.fail(
+                        &format!("{prefix}.{key}"),
+                        v,
+                        "only with contact.tangential = \"coulomb_viscous\"",
+                    );
                 }
             }
         } else {
-            law.friction = c.num(&format!("{prefix}.friction"), w.friction, pair.friction, |x| x >= 0.0, "≥ 0");
-            law.tangential_damping = c.num(&format!("{prefix}.tangential_damping"), w.tangential_damping, pair.tangential_damping, |x| x >= 0.0, "≥ 0 1/s");
+            law.friction = c.num(
+                &format!("{prefix}.friction"),
+                w.friction,
+                pair.friction,
+                |x| x >= 0.0,
+                "≥ 0",
+            );
+            law.tangential_damping = c.num(
+                &format!("{prefix}.tangential_damping"),
+                w.tangential_damping,
+                pair.tangential_damping,
+                |x| x >= 0.0,
+                "≥ 0 1/s",
+            );
         }
         law
     };
@@ -894,11 +1425,22 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
         Boundary::Circular { .. } => Some(wall(&mut c, "contact.side_wall", &ct.side_wall)),
         Boundary::Periodic { .. } => {
             let w = &ct.side_wall;
-            let any = [w.stiffness, w.contact_time, w.damping, w.restitution, w.friction, w.tangential_damping]
-                .iter()
-                .any(Option::is_some);
+            let any = [
+                w.stiffness,
+                w.contact_time,
+                w.damping,
+                w.restitution,
+                w.friction,
+                w.tangential_damping,
+            ]
+            .iter()
+            .any(Option::is_some);
             if any {
-                c.fail("contact.side_wall", "(set)", "only for container.side = \"circular\"");
+                c.fail(
+                    "contact.side_wall",
+                    "(set)",
+                    "only for container.side = \"circular\"",
+                );
             }
             None
         }
@@ -914,11 +1456,21 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
     };
 
     // Time step.
-    let shortest = [Some(pair.contact_time), Some(plates.contact_time), side_wall.map(|w| w.contact_time)]
-        .into_iter()
-        .flatten()
-        .fold(f64::INFINITY, f64::min);
-    c.exclusive(("integration.dt", i.dt.is_some()), ("integration.steps_per_contact", i.steps_per_contact.is_some()));
+    let shortest = [
+        Some(pair.contact_time),
+        Some(plates.contact_time),
+        side_wall.map(|w| w.contact_time),
+    ]
+    .into_iter()
+    .flatten()
+    .fold(f64::INFINITY, f64::min);
+    c.exclusive(
+        ("integration.dt", i.dt.is_some()),
+        (
+            "integration.steps_per_contact",
+            i.steps_per_contact.is_some(),
+        ),
+    );
     let spc_allowed = format!("≥ {MIN_STEPS_PER_CONTACT} steps per contact");
     let dt = match (i.dt, i.steps_per_contact) {
         (Some(dt), _) => {
@@ -937,7 +1489,13 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
             dt
         }
         (None, spc) => {
-            let n = c.num("integration.steps_per_contact", spc, 50.0, |x| x >= MIN_STEPS_PER_CONTACT, &spc_allowed);
+            let n = c.num(
+                "integration.steps_per_contact",
+                spc,
+                50.0,
+                |x| x >= MIN_STEPS_PER_CONTACT,
+                &spc_allowed,
+            );
             shortest / n
         }
     };
@@ -945,7 +1503,12 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
 
     // Initial condition.
     let ini = &raw.initial;
-    let kind = match c.choice("initial.kind", &ini.kind, "random", &["random", "square_bilayer", "hexagonal"]) {
+    let kind = match c.choice(
+        "initial.kind",
+        &ini.kind,
+        "random",
+        &["random", "square_bilayer", "hexagonal"],
+    ) {
         "square_bilayer" => InitialKind::SquareBilayer,
         "hexagonal" => InitialKind::Hexagonal,
         _ => InitialKind::Random,
@@ -953,22 +1516,48 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
     let initial = Initial {
         kind,
         seed: c.int("initial.seed", ini.seed, 1, 0, i64::MAX) as u64,
-        velocity_rms: c.num("initial.velocity_rms", ini.velocity_rms, 0.02, |x| x >= 0.0, "≥ 0 m/s"),
-        jitter: diameter * c.num("initial.jitter_diameters", ini.jitter_diameters, 0.02, |x| (0.0..=0.2).contains(&x), "0 ≤ jitter ≤ 0.2 diameters"),
+        velocity_rms: c.num(
+            "initial.velocity_rms",
+            ini.velocity_rms,
+            0.02,
+            |x| x >= 0.0,
+            "≥ 0 m/s",
+        ),
+        jitter: diameter
+            * c.num(
+                "initial.jitter_diameters",
+                ini.jitter_diameters,
+                0.02,
+                |x| (0.0..=0.2).contains(&x),
+                "0 ≤ jitter ≤ 0.2 diameters",
+            ),
     };
     if kind == InitialKind::Hexagonal && packing_fraction > 1.0 {
-        c.fail("initial.kind", "\"hexagonal\"", format!("a hexagonal monolayer holds ρ ≤ 1, this scene has ρ = {packing_fraction:.4}"));
+        c.fail(
+            "initial.kind",
+            "\"hexagonal\"",
+            format!("a hexagonal monolayer holds ρ ≤ 1, this scene has ρ = {packing_fraction:.4}"),
+        );
     }
 
     // Protocol.
     let pr = &raw.protocol;
     let gamma_ok = |x: f64| (0.0..=50.0).contains(&x);
     let gamma_allowed = "0 ≤ Γ ≤ 50";
-    let pkind = c.choice("protocol.kind", &pr.kind, "fixed", &["fixed", "step", "ramp"]);
+    let pkind = c.choice(
+        "protocol.kind",
+        &pr.kind,
+        "fixed",
+        &["fixed", "step", "ramp"],
+    );
     let not_for = |c: &mut Check, keys: &[(&str, Option<f64>)]| {
         for (key, v) in keys {
             if let Some(v) = v {
-                c.fail(&format!("protocol.{key}"), v, format!("not used by protocol.kind = \"{pkind}\""));
+                c.fail(
+                    &format!("protocol.{key}"),
+                    v,
+                    format!("not used by protocol.kind = \"{pkind}\""),
+                );
             }
         }
     };
@@ -979,11 +1568,32 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
         ("measure", pr.measure),
     ];
     let steady = Steady {
-        settle_min: c.num("protocol.settle_min", pr.settle_min, 1.0, |x| x >= 0.0, "≥ 0 s"),
-        window_periods: c.int("protocol.steady_window_periods", pr.steady_window_periods, 25, 2, 1_000_000) as u32,
-        tolerance: c.num("protocol.steady_tolerance", pr.steady_tolerance, 2.0, |x| x > 0.0, "> 0 standard errors"),
+        settle_min: c.num(
+            "protocol.settle_min",
+            pr.settle_min,
+            1.0,
+            |x| x >= 0.0,
+            "≥ 0 s",
+        ),
+        window_periods: c.int(
+            "protocol.steady_window_periods",
+            pr.steady_window_periods,
+            25,
+            2,
+            1_000_000,
+        ) as u32,
+        tolerance: c.num(
+            "protocol.steady_tolerance",
+            pr.steady_tolerance,
+            2.0,
+            |x| x > 0.0,
+            "> 0 standard errors",
+        ),
     };
-    let step_keys = [("gamma_after", pr.gamma_after), ("duration_after", pr.duration_after)];
+    let step_keys = [
+        ("gamma_after", pr.gamma_after),
+        ("duration_after", pr.duration_after),
+    ];
     let gamma = c.required("protocol.gamma", pr.gamma, gamma_ok, gamma_allowed);
     let protocol = match pkind {
         "fixed" | "step" => {
@@ -996,8 +1606,18 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
                 Protocol::Step {
                     gamma,
                     duration,
-                    gamma_after: c.required("protocol.gamma_after", pr.gamma_after, gamma_ok, gamma_allowed),
-                    duration_after: c.required("protocol.duration_after", pr.duration_after, |x| x > 0.0, "> 0 s"),
+                    gamma_after: c.required(
+                        "protocol.gamma_after",
+                        pr.gamma_after,
+                        gamma_ok,
+                        gamma_allowed,
+                    ),
+                    duration_after: c.required(
+                        "protocol.duration_after",
+                        pr.duration_after,
+                        |x| x > 0.0,
+                        "> 0 s",
+                    ),
                 }
             }
         }
@@ -1005,11 +1625,23 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
             not_for(&mut c, &[("duration", pr.duration)]);
             not_for(&mut c, &step_keys);
             let settle_min = steady.settle_min;
-            let settle_max = c.num("protocol.settle_max", pr.settle_max, 10.0f64.max(settle_min), |x| x >= settle_min, "≥ settle_min s");
+            let settle_max = c.num(
+                "protocol.settle_max",
+                pr.settle_max,
+                10.0f64.max(settle_min),
+                |x| x >= settle_min,
+                "≥ settle_min s",
+            );
             Protocol::Ramp {
                 gamma_start: gamma,
                 gamma_end: c.required("protocol.gamma_end", pr.gamma_end, gamma_ok, gamma_allowed),
-                gamma_step: c.num("protocol.gamma_step", pr.gamma_step, 0.025, |x| x > 0.0, "> 0"),
+                gamma_step: c.num(
+                    "protocol.gamma_step",
+                    pr.gamma_step,
+                    0.025,
+                    |x| x > 0.0,
+                    "> 0",
+                ),
                 settle_max,
                 measure: c.num("protocol.measure", pr.measure, 2.0, |x| x > 0.0, "> 0 s"),
             }
@@ -1023,10 +1655,34 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
             "f64" => Precision::F64,
             _ => Precision::F32,
         },
-        frame_every_periods: c.int("output.frame_every_periods", o.frame_every_periods, 1, 1, 1_000_000) as u32,
-        frame_phase: c.num("output.frame_phase", o.frame_phase, phase.rem_euclid(2.0 * PI), |x| (0.0..2.0 * PI).contains(&x), "0 ≤ phase < 2π rad"),
-        plate_samples_per_period: c.int("output.plate_samples_per_period", o.plate_samples_per_period, 20, 4, 10_000) as u32,
-        checkpoint_every: c.num("output.checkpoint_every", o.checkpoint_every, 5.0, |x| x > 0.0, "> 0 s"),
+        frame_every_periods: c.int(
+            "output.frame_every_periods",
+            o.frame_every_periods,
+            1,
+            1,
+            1_000_000,
+        ) as u32,
+        frame_phase: c.num(
+            "output.frame_phase",
+            o.frame_phase,
+            phase.rem_euclid(2.0 * PI),
+            |x| (0.0..2.0 * PI).contains(&x),
+            "0 ≤ phase < 2π rad",
+        ),
+        plate_samples_per_period: c.int(
+            "output.plate_samples_per_period",
+            o.plate_samples_per_period,
+            20,
+            4,
+            10_000,
+        ) as u32,
+        checkpoint_every: c.num(
+            "output.checkpoint_every",
+            o.checkpoint_every,
+            5.0,
+            |x| x > 0.0,
+            "> 0 s",
+        ),
     };
 
     if !c.problems.is_empty() {

@@ -1,0 +1,140 @@
+//! The `simulate` binary as a user meets it: exit codes and messages on bad input, and a
+//! run killed with SIGKILL leaves an archive whose complete chunks read back and from
+//! which `resume` continues exactly as the uninterrupted run did.
+
+use schemas::{ArchiveReader, Message, ReadError};
+use std::path::PathBuf;
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_simulate");
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("vlayer-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+fn frames(path: &PathBuf) -> (Vec<schemas::ParticleFrame64>, bool) {
+    let reader = ArchiveReader::open(path).unwrap();
+    let mut out = Vec::new();
+    let mut truncated = false;
+    for m in reader.messages().unwrap() {
+        match m {
+            Ok(Message::Frame64(f)) => out.push(f),
+            Ok(_) => {}
+            Err(ReadError::Truncated { .. }) => truncated = true,
+            Err(e) => panic!("{e}"),
+        }
+    }
+    (out, truncated)
+}
+
+#[test]
+fn bad_scene_exits_nonzero_naming_file_and_key() {
+    let scene = scratch("bad.toml");
+    std::fs::write(
+        &scene,
+        "[particles]\ncount = 10\ncolor = 3\n[protocol]\ngamma = 1\nduration = 1\n",
+    )
+    .unwrap();
+    let out = Command::new(BIN).arg("check").arg(&scene).output().unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("bad.toml") && err.contains("color"), "{err}");
+    let out = Command::new(BIN)
+        .args(["run", "/nonexistent/scene.toml", "-o"])
+        .arg(scratch("x.mcap"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/scene.toml"));
+}
+
+#[test]
+fn sigkilled_run_is_readable_and_resumes_exactly() {
+    let scene = scratch("kill.toml");
+    std::fs::write(
+        &scene,
+        r#"
+[particles]
+count = 1000
+[container]
+packing_fraction = 0.85
+[contact]
+friction = 0.5
+[protocol]
+gamma = 2.0
+duration = 1.5
+[output]
+precision = "f64"
+checkpoint_every = 0.05
+"#,
+    )
+    .unwrap();
+    let (full, killed, resumed) = (
+        scratch("full.mcap"),
+        scratch("killed.mcap"),
+        scratch("resumed.mcap"),
+    );
+    let ok = Command::new(BIN)
+        .args(["run", "-q", "--overwrite", "-o"])
+        .arg(&full)
+        .arg(&scene)
+        .status()
+        .unwrap();
+    assert!(ok.success());
+    let (all, _) = frames(&full);
+
+    let mut child = Command::new(BIN)
+        .args(["run", "-q", "--overwrite", "-o"])
+        .arg(&killed)
+        .arg(&scene)
+        .spawn()
+        .unwrap();
+    // Kill it once a few hundred kB (several checkpoints) are on disk, mid-run.
+    let t0 = Instant::now();
+    while std::fs::metadata(&killed).map(|m| m.len()).unwrap_or(0) < 600_000 {
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "run produced too little output"
+        );
+        if child.try_wait().unwrap().is_some() {
+            panic!("run finished before it could be killed; make the scene longer");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let (head, truncated) = frames(&killed);
+    assert!(truncated, "a killed run's archive must read as truncated");
+    assert!(!head.is_empty() && head.len() < all.len());
+    assert_eq!(
+        head[..],
+        all[..head.len()],
+        "frames before the kill differ from the full run"
+    );
+
+    let out = Command::new(BIN)
+        .args(["resume", "-q", "--overwrite", "-o"])
+        .arg(&resumed)
+        .arg(&killed)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (tail, truncated) = frames(&resumed);
+    assert!(!truncated && !tail.is_empty());
+    let start = all
+        .iter()
+        .position(|f| f.step == tail[0].step)
+        .expect("resumed frames are on the full run's schedule");
+    assert_eq!(
+        tail[..],
+        all[start..],
+        "resumed frames differ from the uninterrupted run"
+    );
+}

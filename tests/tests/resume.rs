@@ -1,0 +1,193 @@
+//! Archive round trips through `simulate::run`: a run of 2T and a run stopped at T and
+//! resumed for T write identical particle frames, plate samples, events and diagnostics
+//! (all but the wall-clock fields) from T on; frames decode to the engine's state.
+
+use schemas::{ArchiveReader, Diagnostics, Message};
+use simulate::run::{RunOptions, resume, run};
+use std::path::{Path, PathBuf};
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("vlayer-resume-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+const SCENE: &str = r#"
+[particles]
+count = 300
+[container]
+packing_fraction = 0.85
+[contact]
+contact_time = 5.0e-4
+damping = 200.0
+friction = 0.5
+[initial]
+seed = 11
+[protocol]
+kind = "step"
+gamma = 2.2
+duration = 0.2
+gamma_after = 2.5
+duration_after = 0.2
+settle_min = 0.05
+steady_window_periods = 3
+[output]
+precision = "f64"
+checkpoint_every = 0.05
+"#;
+
+/// Every message of an archive, with wall-clock diagnostics fields zeroed.
+fn messages(path: &Path) -> Vec<Message> {
+    let reader = ArchiveReader::open(path).unwrap();
+    reader
+        .messages()
+        .unwrap()
+        .map(|m| match m.unwrap() {
+            Message::Diagnostics(d) => Message::Diagnostics(Diagnostics {
+                wall_seconds: 0.0,
+                particle_steps_per_second: 0.0,
+                ..d
+            }),
+            other => other,
+        })
+        .collect()
+}
+
+#[test]
+fn stopped_and_resumed_run_writes_what_the_uninterrupted_run_wrote() {
+    let scene = scratch("scene.toml");
+    std::fs::write(&scene, SCENE).unwrap();
+    let quiet = RunOptions {
+        quiet: true,
+        overwrite: true,
+        ..Default::default()
+    };
+    let (full, first, second) = (
+        scratch("full.mcap"),
+        scratch("first.mcap"),
+        scratch("second.mcap"),
+    );
+    let a = run(&scene, &full, &quiet).unwrap();
+    assert!(!a.interrupted && a.frames > 20);
+    let stop = RunOptions {
+        stop_after: Some(0.15),
+        ..quiet.clone()
+    };
+    let b = run(&scene, &first, &stop).unwrap();
+    assert!(b.interrupted && b.time < a.time);
+    resume(&first, &second, &quiet).unwrap();
+
+    let all = messages(&full);
+    let resumed = messages(&second);
+    let t_stop = b.time;
+    // The continuation starts with its `resumed` event, then repeats the full run's
+    // messages after the stop, exactly.
+    assert!(
+        matches!(&resumed[0], Message::Event(e) if e.kind == schemas::EventKind::Resumed.code())
+    );
+    let after: Vec<&Message> = all.iter().filter(|m| m.time() > t_stop).collect();
+    let continued: Vec<&Message> = resumed[1..].iter().collect();
+    assert_eq!(
+        after.len(),
+        continued.len(),
+        "message counts after t = {t_stop}"
+    );
+    let frames = after
+        .iter()
+        .filter(|m| matches!(m, Message::Frame64(_)))
+        .count();
+    assert!(frames >= 10, "only {frames} frames compared");
+    for (k, (x, y)) in after.iter().zip(&continued).enumerate() {
+        assert!(
+            x == y,
+            "message {k} after the stop differs: {}",
+            describe(x, y)
+        );
+    }
+    // The stopped file holds exactly the full run's messages up to the stop, then its
+    // interruption event.
+    let head = messages(&first);
+    let before: Vec<&Message> = all.iter().filter(|m| m.time() <= t_stop).collect();
+    for (x, y) in before.iter().zip(&head) {
+        if !matches!(x, Message::Event(_) | Message::Checkpoint(_)) {
+            assert_eq!(*x, y);
+        }
+    }
+    assert!(head.iter().any(
+        |m| matches!(m, Message::Event(e) if e.kind == schemas::EventKind::RunInterrupted.code())
+    ));
+}
+
+#[test]
+fn existing_output_is_not_overwritten_without_asking() {
+    let scene = scratch("scene-exists.toml");
+    std::fs::write(&scene, SCENE).unwrap();
+    let out = scratch("exists.mcap");
+    std::fs::write(&out, b"precious").unwrap();
+    let err = run(
+        &scene,
+        &out,
+        &RunOptions {
+            quiet: true,
+            ..Default::default()
+        },
+    )
+    .unwrap_err();
+    assert!(err.to_string().contains("already exists"), "{err}");
+    assert_eq!(std::fs::read(&out).unwrap(), b"precious");
+}
+
+#[test]
+fn unwritable_output_gets_a_clear_error() {
+    let scene = scratch("scene-unwritable.toml");
+    std::fs::write(&scene, SCENE).unwrap();
+    let out = Path::new("/nonexistent-dir/run.mcap");
+    let err = run(
+        &scene,
+        out,
+        &RunOptions {
+            quiet: true,
+            ..Default::default()
+        },
+    )
+    .unwrap_err();
+    let text = err.to_string();
+    assert!(text.contains("/nonexistent-dir/run.mcap"), "{text}");
+    if Path::new("/dev/full").exists() {
+        let err = run(
+            &scene,
+            Path::new("/dev/full"),
+            &RunOptions {
+                quiet: true,
+                overwrite: true,
+                ..Default::default()
+            },
+        )
+        .unwrap_err();
+        let text = format!("{err}");
+        assert!(text.contains("/dev/full"), "{text}");
+    }
+}
+
+/// Where two messages differ, briefly.
+fn describe(x: &Message, y: &Message) -> String {
+    match (x, y) {
+        (Message::Frame64(a), Message::Frame64(b)) => {
+            let worst = |p: &[f64], q: &[f64]| {
+                p.iter()
+                    .zip(q)
+                    .map(|(u, v)| (u - v).abs())
+                    .fold(0.0, f64::max)
+            };
+            format!(
+                "frame t = {} vs {}: max |Δposition| {:e}, |Δvelocity| {:e}, |Δspin| {:e}",
+                a.time,
+                b.time,
+                worst(&a.position, &b.position),
+                worst(&a.velocity, &b.velocity),
+                worst(&a.spin, &b.spin)
+            )
+        }
+        _ => format!("{:?} vs {:?}", x.kind(), y.kind()),
+    }
+}
