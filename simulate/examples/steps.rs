@@ -14,6 +14,9 @@ fn main() {
         std::fs::read_to_string("data/scenes/steel.toml").expect("run from the workspace root");
     let mut raw: RawScene = toml::from_str(&text).unwrap();
     raw.particles.count = Some(n as i64);
+    if let Some(skin) = std::env::var("SKIN").ok().and_then(|v| v.parse().ok()) {
+        raw.integration.skin_diameters = Some(skin);
+    }
     if !friction {
         raw.contact.tangential = Some("none".into());
         raw.contact.friction = None;

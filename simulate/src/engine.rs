@@ -226,6 +226,9 @@ pub struct Snapshot {
     pub loads: Loads,
 }
 
+/// The contact parts an engine is compiled for (no data).
+type Parts<D, C, T> = PhantomData<fn() -> (D, C, T)>;
+
 /// The integrator for one combination of contact parts and side boundary.
 pub struct Engine<D, C, T, B> {
     n: usize,
@@ -258,7 +261,7 @@ pub struct Engine<D, C, T, B> {
     list: NeighborList,
     stats: StepStats,
     totals: Totals,
-    _parts: PhantomData<fn() -> (D, C, T)>,
+    _parts: Parts<D, C, T>,
 }
 
 #[inline(always)]
@@ -606,31 +609,31 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                             }
                         }
                     }
-                    if B::WALL {
-                        if let Some((overlap, n2)) = side.wall_contact(xi, yi, r) {
-                            let spin_self = if spins {
-                                [r * wi[0], r * wi[1], r * wi[2]]
-                            } else {
-                                [0.0; 3]
-                            };
-                            let normal = [n2[0], n2[1], 0.0];
-                            let g = Geometry {
-                                overlap,
-                                normal,
-                                relative_velocity: vi,
-                                spin_sum: spin_self,
-                            };
-                            s.wall_contacts += 1;
-                            worst = worst.max(overlap);
-                            add(
-                                &mut f,
-                                &mut tq,
-                                contact::<D, C, T>(&wall, &g),
-                                normal,
-                                &mut s,
-                                1.0,
-                            );
-                        }
+                    if B::WALL
+                        && let Some((overlap, n2)) = side.wall_contact(xi, yi, r)
+                    {
+                        let spin_self = if spins {
+                            [r * wi[0], r * wi[1], r * wi[2]]
+                        } else {
+                            [0.0; 3]
+                        };
+                        let normal = [n2[0], n2[1], 0.0];
+                        let g = Geometry {
+                            overlap,
+                            normal,
+                            relative_velocity: vi,
+                            spin_sum: spin_self,
+                        };
+                        s.wall_contacts += 1;
+                        worst = worst.max(overlap);
+                        add(
+                            &mut f,
+                            &mut tq,
+                            contact::<D, C, T>(&wall, &g),
+                            normal,
+                            &mut s,
+                            1.0,
+                        );
                     }
                     s.max_overlap = s.max_overlap.max(worst);
 
@@ -668,9 +671,9 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                     if !healthy && s.fault.is_none() {
                         let fault = if !(xn.iter().chain(f.iter()).all(|v| v.is_finite())) {
                             Fault::NotFinite
-                        } else if !(zi > plate_z) {
+                        } else if zi <= plate_z {
                             Fault::BelowPlate(zi - plate_z)
-                        } else if !(zi < plate_z + gap) {
+                        } else if zi >= plate_z + gap {
                             Fault::AbovePlate(zi - plate_z - gap)
                         } else if worst > max_overlap {
                             Fault::Overlap(worst)
@@ -714,7 +717,7 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
         self.totals.max_overlap = self.totals.max_overlap.max(stats.max_overlap);
         self.cur = next;
         let half_skin = 0.5 * self.skin;
-        if !prime && self.step % REORDER_EVERY == 0 {
+        if !prime && self.step.is_multiple_of(REORDER_EVERY) {
             self.reorder(next);
         } else if max_disp2 > half_skin * half_skin || !max_disp2.is_finite() {
             self.rebuild();

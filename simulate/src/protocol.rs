@@ -142,21 +142,21 @@ impl ProtocolState {
                     detail: format!("sudden step to Γ = {gamma_after}"),
                 });
             }
-            (Protocol::Fixed { .. } | Protocol::Step { .. }, Phase::Running | Phase::After) => {
-                if !self.measuring && self.settle(scene, step, temperature) {
-                    events.push(Event {
-                        kind: EventKind::SteadyStateReached,
-                        detail: format!("after {elapsed:.3} s at Γ = {}", self.gamma),
-                    });
-                    events.push(Event {
-                        kind: EventKind::MeasurementStarted,
-                        detail: format!(
-                            "level {} (Γ = {}) until the end of the stage",
-                            self.stage, self.gamma
-                        ),
-                    });
-                    self.measuring = true;
-                }
+            (Protocol::Fixed { .. } | Protocol::Step { .. }, Phase::Running | Phase::After)
+                if !self.measuring && self.settle(scene, step, temperature) =>
+            {
+                events.push(Event {
+                    kind: EventKind::SteadyStateReached,
+                    detail: format!("after {elapsed:.3} s at Γ = {}", self.gamma),
+                });
+                events.push(Event {
+                    kind: EventKind::MeasurementStarted,
+                    detail: format!(
+                        "level {} (Γ = {}) until the end of the stage",
+                        self.stage, self.gamma
+                    ),
+                });
+                self.measuring = true;
             }
             (
                 Protocol::Ramp {

@@ -90,12 +90,12 @@ impl Clock {
             plate_per_period: scene.output.plate_samples_per_period as u64,
         }
     }
-    fn to_step(&self, t: f64) -> u64 {
+    fn step_at(&self, t: f64) -> u64 {
         (t / self.dt).round().max(0.0) as u64
     }
     /// End of drive period p ≥ 1: the p-th time the drive phase reaches a multiple of 2π.
     fn period_end(&self, p: u64) -> u64 {
-        self.to_step((TAU * p as f64 - self.phase0) / self.omega)
+        self.step_at((TAU * p as f64 - self.phase0) / self.omega)
     }
     /// Frame k ≥ 0: drive phase `frame_phase`, every `frame_every` periods.
     fn frame(&self, k: u64) -> u64 {
@@ -105,10 +105,10 @@ impl Clock {
             1.0
         };
         let q = first + (k * self.frame_every) as f64;
-        self.to_step((TAU * q + self.frame_phase - self.phase0) / self.omega)
+        self.step_at((TAU * q + self.frame_phase - self.phase0) / self.omega)
     }
     fn plate(&self, k: u64) -> u64 {
-        self.to_step(k as f64 * self.period / self.plate_per_period as f64)
+        self.step_at(k as f64 * self.period / self.plate_per_period as f64)
     }
     /// First index ≥ `lo` whose step is ≥ `from`.
     fn first_from(
@@ -529,7 +529,7 @@ fn drive(
     let started = Instant::now();
     let mut period_started = Instant::now();
     let mut progress = crate::progress::Progress::new(scene, options.quiet);
-    let stop_step = options.stop_after.map(|t| clock.to_step(t));
+    let stop_step = options.stop_after.map(|t| clock.step_at(t));
     let mut interrupted = None;
     loop {
         let step = e.step();
@@ -587,10 +587,8 @@ fn drive(
                 d.particle_steps_per_second,
             );
             if finished || interrupted.is_some() {
-                if finished {
-                    if let Some(ev) = protocol.close_window() {
-                        rec.event(e, protocol.stage, ev.kind, ev.detail)?;
-                    }
+                if let Some(ev) = protocol.close_window().filter(|_| finished) {
+                    rec.event(e, protocol.stage, ev.kind, ev.detail)?;
                 }
                 let (kind, detail) = match &interrupted {
                     Some(why) => (EventKind::RunInterrupted, why.clone()),

@@ -660,7 +660,7 @@ impl ContactLaw {
 pub fn spring_dashpot(stiffness: f64, damping: f64, effective_mass: f64) -> Option<(f64, f64)> {
     let omega0_sq = stiffness / effective_mass;
     let omega_d_sq = omega0_sq - damping * damping / 4.0;
-    if !(omega_d_sq > 0.0) {
+    if omega_d_sq.is_nan() || omega_d_sq <= 0.0 {
         return None;
     }
     let t_c = PI / omega_d_sq.sqrt();
@@ -1129,6 +1129,9 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
 
     // Particles.
     let p = &raw.particles;
+    // Checks that depend on N are skipped when N itself is missing or invalid, so the
+    // report names only what is wrong in the file.
+    let count_known = p.count.is_some_and(|n| (1..=10_000_000).contains(&n));
     let count = match p.count {
         None => {
             c.fail(
@@ -1248,7 +1251,7 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
                 _ => (f64::NAN, f64::NAN),
             };
             for (key, v) in [("container.box_x", lx), ("container.box_y", ly)] {
-                if v.is_finite() && v < min_side {
+                if v.is_finite() && v < min_side && (count_known || rho.is_none()) {
                     c.fail(
                         key,
                         format!("{v:.6e} m ({:.3} σ)", v / diameter),
@@ -1306,7 +1309,7 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
     };
     let n_max = plate_area / hex;
     let packing_fraction = count as f64 / n_max;
-    if packing_fraction.is_finite() && packing_fraction > rho_max && rho.is_none() {
+    if count_known && packing_fraction.is_finite() && packing_fraction > rho_max && rho.is_none() {
         c.fail(
             "container",
             format!("ρ = N/N_max = {packing_fraction:.4}"),

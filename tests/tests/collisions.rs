@@ -55,7 +55,10 @@ fn pair_collision(steps_per_contact: f64, offset: f64) -> ((f64, f64), (f64, f64
     let (t_out, _) = crossing(&t, &d, SIGMA, k + 1).expect("spheres separated");
     let st = e.state();
     let restitution = (st.vx[1] - st.vx[0]) / (2.0 * u);
-    ((restitution, t_out - t_in), (s.pair.restitution, s.pair.contact_time))
+    (
+        (restitution, t_out - t_in),
+        (s.pair.restitution, s.pair.contact_time),
+    )
 }
 
 fn wall_collision(steps_per_contact: f64, offset: f64) -> ((f64, f64), (f64, f64)) {
@@ -78,7 +81,10 @@ fn wall_collision(steps_per_contact: f64, offset: f64) -> ((f64, f64), (f64, f64
     let (t_in, k) = crossing(&t, &z, r, 1).expect("sphere reached the plate");
     let (t_out, _) = crossing(&t, &z, r, k + 1).expect("sphere left the plate");
     let restitution = e.state().vz[0] / u;
-    ((restitution, t_out - t_in), (s.plates.restitution, s.plates.contact_time))
+    (
+        (restitution, t_out - t_in),
+        (s.plates.restitution, s.plates.contact_time),
+    )
 }
 
 type Collision = fn(f64, f64) -> ((f64, f64), (f64, f64));
@@ -111,7 +117,11 @@ fn convergence(name: &str, collide: Collision) -> Vec<Row> {
         println!(
             "{name}: {spc:>5} steps/contact  restitution error: worst {worst_e:.2e}, mean over phases {mean_e:+.2e}   contact-time error: worst {worst_t:.2e}"
         );
-        rows.push(Row { steps_per_contact: spc, worst_e, worst_t });
+        rows.push(Row {
+            steps_per_contact: spc,
+            worst_e,
+            worst_t,
+        });
     }
     for w in rows.windows(2) {
         println!(
@@ -128,13 +138,29 @@ fn convergence(name: &str, collide: Collision) -> Vec<Row> {
 fn check(rows: &[Row]) {
     // Tolerance of the issue: 0.5 % at 50 steps per contact, for every phase.
     let at50 = rows.iter().find(|r| r.steps_per_contact == 50.0).unwrap();
-    assert!(at50.worst_e < 5e-3, "restitution error {:.3e} ≥ 0.5 % at 50 steps/contact", at50.worst_e);
-    assert!(at50.worst_t < 5e-3, "contact-time error {:.3e} ≥ 0.5 % at 50 steps/contact", at50.worst_t);
+    assert!(
+        at50.worst_e < 5e-3,
+        "restitution error {:.3e} ≥ 0.5 % at 50 steps/contact",
+        at50.worst_e
+    );
+    assert!(
+        at50.worst_t < 5e-3,
+        "contact-time error {:.3e} ≥ 0.5 % at 50 steps/contact",
+        at50.worst_t
+    );
     // First order: each halving of dt shrinks the worst errors at least 1.5×, and the
     // four halvings from 25 to 400 steps per contact at least 10×.
     for w in rows.windows(2) {
-        assert!(w[1].worst_e < w[0].worst_e / 1.5, "restitution error did not converge at {} steps/contact", w[1].steps_per_contact);
-        assert!(w[1].worst_t < w[0].worst_t / 1.5, "contact-time error did not converge at {} steps/contact", w[1].steps_per_contact);
+        assert!(
+            w[1].worst_e < w[0].worst_e / 1.5,
+            "restitution error did not converge at {} steps/contact",
+            w[1].steps_per_contact
+        );
+        assert!(
+            w[1].worst_t < w[0].worst_t / 1.5,
+            "contact-time error did not converge at {} steps/contact",
+            w[1].steps_per_contact
+        );
     }
     let (first, last) = (&rows[0], &rows[rows.len() - 1]);
     assert!(last.worst_e < first.worst_e / 10.0 && last.worst_t < first.worst_t / 10.0);
@@ -154,4 +180,3 @@ fn wall_collision_matches_spring_dashpot_with_full_mass() {
     let ((e_pair, tc_pair), _) = pair_collision(50.0, 0.0);
     assert!(tc_wall > 1.3 * tc_pair && e_wall < e_pair);
 }
-
