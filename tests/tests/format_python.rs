@@ -286,3 +286,40 @@ fn python_reads_the_archive_from_its_documentation() {
         }
     }
 }
+
+/// The same reading, on a file written by `simulate` itself: the first frame Python
+/// decodes from the layout text is the first frame `simulate` wrote.
+#[test]
+fn python_reads_a_simulate_run() {
+    if !python_ready() {
+        return;
+    }
+    let scene = temp_path("quick.toml");
+    std::fs::copy(tests::workspace().join("data/scenes/quick.toml"), &scene).unwrap();
+    let path = temp_path("quick.mcap");
+    let options = simulate::run::RunOptions {
+        quiet: true,
+        overwrite: true,
+        stop_after: Some(0.05),
+        ..Default::default()
+    };
+    simulate::run::run(&scene, &path, &options).unwrap();
+    let first = schemas::ArchiveReader::open(&path)
+        .unwrap()
+        .messages()
+        .unwrap()
+        .map(Result::unwrap)
+        .find(|m| matches!(m, Message::Frame32(_)))
+        .expect("the run wrote a frame");
+    let out = run_script(&path);
+    std::fs::remove_file(&path).ok();
+    assert_eq!(out["scene"], std::fs::read_to_string(&scene).unwrap());
+    let particles = &out["particles"];
+    match &first {
+        Message::Frame32(f) => {
+            assert_eq!(f.ids.len(), 200);
+            check_frame(&particles["frame"], &particles["frame_bits"], f);
+        }
+        _ => unreachable!(),
+    }
+}
