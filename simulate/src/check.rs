@@ -6,9 +6,10 @@ use crate::engine;
 use crate::scene::{Boundary, ContactLaw, Protocol, Scene};
 use std::fmt::Write;
 
-/// Single-thread cost of the engine, ns per particle-step, measured on the reference
-/// scene (N = 2000, friction on) in BENCHMARKS.md. Used only for the cost estimate.
-pub const NS_PER_PARTICLE_STEP: f64 = 12.0;
+/// Single-thread cost of the engine, ns per particle-step: the median measured on the
+/// reference scene (N = 2000, friction on) in BENCHMARKS.md (`bench/engine_vs_lammps.sh`,
+/// 2026-12-13). Used only for the cost estimate.
+pub const NS_PER_PARTICLE_STEP: f64 = 48.0;
 
 fn law(out: &mut String, name: &str, l: &ContactLaw, dt: f64) {
     let _ = writeln!(

@@ -12,7 +12,7 @@ use crate::boundary::Side;
 use rayon::prelude::*;
 
 /// Particles per parallel task; fixed so results never depend on the thread count.
-pub const CHUNK: usize = 256;
+pub const CHUNK: usize = 64;
 
 /// A grid of square-ish cells at least `cutoff` wide over the container's plane.
 #[derive(Debug, Clone, Copy)]
@@ -47,10 +47,13 @@ impl Grid {
     #[inline]
     pub fn cell_of(&self, x: f64, y: f64) -> usize {
         // Between wraps a periodic position may lie a little outside the box.
-        let (x, y) = if self.periodic {
+        let (w, h) = (self.cell_w * self.nx as f64, self.cell_h * self.ny as f64);
+        let (x, y) = if self.periodic
+            && !((self.x0..self.x0 + w).contains(&x) && (self.y0..self.y0 + h).contains(&y))
+        {
             (
-                self.x0 + (x - self.x0).rem_euclid(self.cell_w * self.nx as f64),
-                self.y0 + (y - self.y0).rem_euclid(self.cell_h * self.ny as f64),
+                self.x0 + (x - self.x0).rem_euclid(w),
+                self.y0 + (y - self.y0).rem_euclid(h),
             )
         } else {
             (x, y)
@@ -117,10 +120,12 @@ impl NeighborList {
         let (nx, ny, periodic) = (grid.nx, grid.ny, grid.periodic);
         let cells: Vec<usize> = (0..n).map(|i| grid.cell_of(x[i], y[i])).collect();
         let (start, members) = grid.sort(&cells);
-        // The 3×3 stencil of each cell, without repeats when the grid is narrow.
-        let stencil = |c: usize| -> Vec<usize> {
+        // The 3×3 stencil of each cell, without repeats when the grid is narrow; a fixed
+        // array, so the build allocates nothing per particle.
+        let stencil = |c: usize| -> ([usize; 9], usize) {
             let (cx, cy) = ((c % nx) as isize, (c / nx) as isize);
-            let mut out = Vec::with_capacity(9);
+            let mut out = [0usize; 9];
+            let mut len = 0;
             for dy in -1..=1isize {
                 for dx in -1..=1isize {
                     let (mut ix, mut iy) = (cx + dx, cy + dy);
@@ -131,12 +136,13 @@ impl NeighborList {
                         continue;
                     }
                     let cell = iy as usize * nx + ix as usize;
-                    if !out.contains(&cell) {
-                        out.push(cell);
+                    if !out[..len].contains(&cell) {
+                        out[len] = cell;
+                        len += 1;
                     }
                 }
             }
-            out
+            (out, len)
         };
         let cut2 = cutoff * cutoff;
         let lists: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(CHUNK))
@@ -149,7 +155,8 @@ impl NeighborList {
                 let mut mine = Vec::with_capacity(16);
                 for i in lo..hi {
                     mine.clear();
-                    for cell in stencil(cells[i]) {
+                    let (cells_near, len) = stencil(cells[i]);
+                    for &cell in &cells_near[..len] {
                         for &j in &members[start[cell] as usize..start[cell + 1] as usize] {
                             if j as usize == i {
                                 continue;
