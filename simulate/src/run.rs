@@ -143,6 +143,27 @@ fn split3(v: &[f64]) -> [Vec<f64>; 3] {
     std::array::from_fn(|d| v.iter().skip(d).step_by(3).copied().collect())
 }
 
+/// A particle frame of the engine's current state, in id order, at precision `T`.
+fn particle_frame<T: Copy>(
+    e: &dyn Dynamics,
+    st: &State,
+    conv: impl Fn(f64) -> T + Copy,
+) -> ParticleFrame<T> {
+    let drive = e.drive();
+    let t = e.time();
+    ParticleFrame {
+        time: t,
+        step: e.step(),
+        drive_phase: (drive.omega * t + drive.phase).rem_euclid(TAU),
+        gamma: drive.gamma,
+        plate_z: drive.at(t).0,
+        ids: (0..st.len() as u32).collect(),
+        position: interleave(&st.x, &st.y, &st.z, conv),
+        velocity: interleave(&st.vx, &st.vy, &st.vz, conv),
+        spin: interleave(&st.wx, &st.wy, &st.wz, conv),
+    }
+}
+
 /// The recorder's side of a run.
 struct Recorder<'a> {
     scene: &'a Scene,
@@ -194,40 +215,11 @@ impl Recorder<'_> {
 
     fn frame(&mut self, e: &dyn Dynamics) -> Result<(), RunError> {
         let st = e.state();
-        let drive = e.drive();
-        let t = e.time();
-        let ids: Vec<u32> = (0..st.len() as u32).collect();
-        let phase = (drive.omega * t + drive.phase).rem_euclid(TAU);
-        let plate_z = drive.at(t).0;
         let r = match self.scene.output.precision {
-            Precision::F32 => {
-                let c = |x: f64| x as f32;
-                self.writer.write_frame32(&ParticleFrame {
-                    time: t,
-                    step: e.step(),
-                    drive_phase: phase,
-                    gamma: drive.gamma,
-                    plate_z,
-                    ids,
-                    position: interleave(&st.x, &st.y, &st.z, c),
-                    velocity: interleave(&st.vx, &st.vy, &st.vz, c),
-                    spin: interleave(&st.wx, &st.wy, &st.wz, c),
-                })
-            }
-            Precision::F64 => {
-                let c = |x: f64| x;
-                self.writer.write_frame64(&ParticleFrame {
-                    time: t,
-                    step: e.step(),
-                    drive_phase: phase,
-                    gamma: drive.gamma,
-                    plate_z,
-                    ids,
-                    position: interleave(&st.x, &st.y, &st.z, c),
-                    velocity: interleave(&st.vx, &st.vy, &st.vz, c),
-                    spin: interleave(&st.wx, &st.wy, &st.wz, c),
-                })
-            }
+            Precision::F32 => self
+                .writer
+                .write_frame32(&particle_frame(e, &st, |x| x as f32)),
+            Precision::F64 => self.writer.write_frame64(&particle_frame(e, &st, |x| x)),
         };
         self.frames += 1;
         r.map_err(self.err())
