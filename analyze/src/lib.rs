@@ -37,7 +37,7 @@ pub use order::BondOrder;
 pub use phase::{
     AnalyzedFrame, Cluster, FrameStructure, FrameSummary, Phase, PhaseParams, analyze_frame,
 };
-pub use pipeline::{FrameRow, FrameSelection, RunAnalysis, RunOptions, analyze_run};
+pub use pipeline::{Analyses, FrameRow, FrameSelection, RunAnalysis, RunOptions, analyze_run};
 pub use profile::{EdgeProfile, ProfileParams, ProfileTable};
 pub use ramp::{LevelSummary, MeanSe};
 pub use read::{RunFrames, RunGeometry, StampedFrame};

@@ -3,9 +3,11 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use analyze::report::{ExportOptions, ReportOptions, export_particles, write_report};
+use analyze::report::{BOTH_FORMATS, ExportOptions, ReportOptions, export_particles, write_report};
 use analyze::table::TableFormat;
-use analyze::{FrameSelection, NeighborRule, PhaseParams, ProfileParams, RunOptions, analyze_run};
+use analyze::{
+    Analyses, FrameSelection, NeighborRule, PhaseParams, ProfileParams, RunOptions, analyze_run,
+};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
 #[derive(Parser)]
@@ -34,8 +36,17 @@ enum Command {
         /// Output directory.
         #[arg(long, short)]
         out: PathBuf,
-        #[arg(long, value_enum, default_value_t = Format::Parquet)]
+        /// Table formats: each table is written as Parquet and CSV (same columns) unless
+        /// restricted to one.
+        #[arg(long, value_enum, default_value_t = Format::Both)]
         format: Format,
+        /// Run only these analyses (comma-separated), and write only their tables and
+        /// figures.
+        #[arg(long, value_enum, value_delimiter = ',', conflicts_with = "skip")]
+        only: Vec<Analysis>,
+        /// Run every analysis but these (comma-separated).
+        #[arg(long, value_enum, value_delimiter = ',')]
+        skip: Vec<Analysis>,
         /// Skip the figures.
         #[arg(long)]
         no_plots: bool,
@@ -52,12 +63,6 @@ enum Command {
         /// Output file, `.parquet` or `.csv`.
         #[arg(long, short)]
         out: PathBuf,
-        /// First time to export, s.
-        #[arg(long, default_value_t = f64::NEG_INFINITY, allow_negative_numbers = true)]
-        from: f64,
-        /// Last time to export, s.
-        #[arg(long, default_value_t = f64::INFINITY, allow_negative_numbers = true)]
-        to: f64,
         #[command(flatten)]
         analysis: AnalysisArgs,
     },
@@ -65,8 +70,45 @@ enum Command {
 
 #[derive(Clone, Copy, ValueEnum)]
 enum Format {
+    Both,
     Parquet,
     Csv,
+}
+
+/// The analyses of `analyze run`, named as their tables.
+#[derive(Clone, Copy, ValueEnum)]
+enum Analysis {
+    /// Per-frame table and A_c/A_p against time.
+    Frames,
+    /// Temperature profile across the crystal edge.
+    Profile,
+    /// Lindemann ratios per measurement window.
+    Lindemann,
+    /// Per-Γ-level means, A_c/A_p against Γ, nucleation and melting Γ.
+    Ramp,
+}
+
+impl Analysis {
+    fn name(self) -> &'static str {
+        match self {
+            Self::Frames => "frames",
+            Self::Profile => "profile",
+            Self::Lindemann => "lindemann",
+            Self::Ramp => "ramp",
+        }
+    }
+}
+
+fn chosen_analyses(only: &[Analysis], skip: &[Analysis]) -> Analyses {
+    let (mut chosen, list, on) = if only.is_empty() {
+        (Analyses::ALL, skip, false)
+    } else {
+        (Analyses::NONE, only, true)
+    };
+    for a in list {
+        chosen = chosen.with(a.name(), on).expect("a known analysis");
+    }
+    chosen
 }
 
 /// Options of the per-frame analysis; defaults are the library's documented ones.
@@ -78,6 +120,13 @@ struct AnalysisArgs {
     /// Analyse every n-th selected frame.
     #[arg(long, default_value_t = 1)]
     every: usize,
+    /// Start of the time window, simulated s (inclusive), applied before any other
+    /// frame selection.
+    #[arg(long, default_value_t = f64::NEG_INFINITY, allow_negative_numbers = true)]
+    from: f64,
+    /// End of the time window, simulated s (inclusive).
+    #[arg(long, default_value_t = f64::INFINITY, allow_negative_numbers = true)]
+    to: f64,
     /// Neighbours for ψ₄, layers, coherence, clusters: nearest:K, ball:R (R in σ), voronoi, voronoi-weighted.
     #[arg(long, default_value = "voronoi-weighted")]
     square_rule: String,
@@ -136,6 +185,8 @@ impl AnalysisArgs {
                 FrameSelection::Measured
             },
             every: self.every,
+            from: self.from,
+            to: self.to,
             ..RunOptions::default()
         })
     }
@@ -168,11 +219,16 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             files,
             out,
             format,
+            only,
+            skip,
             no_plots,
             transition_threshold,
             analysis,
         } => {
-            let options = analysis.options(&files)?;
+            let options = RunOptions {
+                analyses: chosen_analyses(&only, &skip),
+                ..analysis.options(&files)?
+            };
             let mut count = 0usize;
             let result = analyze_run(&files, &options, |row| {
                 count += 1;
@@ -189,9 +245,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 eprintln!("warning: {w}");
             }
             let report = ReportOptions {
-                format: match format {
-                    Format::Parquet => TableFormat::Parquet,
-                    Format::Csv => TableFormat::Csv,
+                formats: match format {
+                    Format::Both => BOTH_FORMATS,
+                    Format::Parquet => &[TableFormat::Parquet],
+                    Format::Csv => &[TableFormat::Csv],
                 },
                 plots: !no_plots,
                 transition_threshold,
@@ -209,16 +266,14 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Export {
             files,
             out,
-            from,
-            to,
             analysis,
         } => {
             let options = analysis.options(&files)?;
             let export = ExportOptions {
                 selection: options.selection,
                 every: options.every,
-                from,
-                to,
+                from: options.from,
+                to: options.to,
             };
             let n = export_particles(&files, &options, &export, &out)?;
             eprintln!("{n} frames exported to {}", out.display());

@@ -20,6 +20,75 @@ pub enum FrameSelection {
     All,
 }
 
+/// Which analyses a run computes (and which tables and figures it writes).
+///
+/// Every analysed frame is always analysed (phases, A_c/A_p, temperatures): the other
+/// analyses are accumulators over those frames, and a disabled one is not accumulated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Analyses {
+    /// The `frames` table (one row per analysed frame) and A_c/A_p against time.
+    pub frames: bool,
+    /// Edge profiles: the `profile` table and the temperature-profile figure.
+    pub profile: bool,
+    /// Lindemann ratios per window: the `lindemann` table.
+    pub lindemann: bool,
+    /// Per-level means: the `ramp` table, A_c/A_p against Γ, the transition points.
+    pub ramp: bool,
+}
+
+impl Analyses {
+    /// All analyses (the default).
+    pub const ALL: Self = Self {
+        frames: true,
+        profile: true,
+        lindemann: true,
+        ramp: true,
+    };
+    /// No analysis; enable some with [`Analyses::with`].
+    pub const NONE: Self = Self {
+        frames: false,
+        profile: false,
+        lindemann: false,
+        ramp: false,
+    };
+    /// The analysis names, in table order.
+    pub const NAMES: [&'static str; 4] = ["frames", "profile", "lindemann", "ramp"];
+
+    /// These analyses with `name` switched to `on`; `None` for an unknown name.
+    pub fn with(mut self, name: &str, on: bool) -> Option<Self> {
+        match name {
+            "frames" => self.frames = on,
+            "profile" => self.profile = on,
+            "lindemann" => self.lindemann = on,
+            "ramp" => self.ramp = on,
+            _ => return None,
+        }
+        Some(self)
+    }
+
+    /// Whether the analysis `name` is enabled (`false` for unknown names).
+    pub fn has(&self, name: &str) -> bool {
+        match name {
+            "frames" => self.frames,
+            "profile" => self.profile,
+            "lindemann" => self.lindemann,
+            "ramp" => self.ramp,
+            _ => false,
+        }
+    }
+
+    /// The enabled analyses' names, in table order.
+    pub fn names(&self) -> Vec<&'static str> {
+        Self::NAMES.into_iter().filter(|n| self.has(n)).collect()
+    }
+}
+
+impl Default for Analyses {
+    fn default() -> Self {
+        Self::ALL
+    }
+}
+
 /// Options of a run analysis.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RunOptions {
@@ -30,6 +99,12 @@ pub struct RunOptions {
     pub selection: FrameSelection,
     /// Analyse every `every`-th selected frame. Default 1.
     pub every: usize,
+    /// Time window, simulated seconds, inclusive: frames outside it are dropped before
+    /// any other selection (measurement windows, stride). Default −∞..∞.
+    pub from: f64,
+    pub to: f64,
+    /// Which analyses to run. Default all.
+    pub analyses: Analyses,
 }
 
 impl Default for RunOptions {
@@ -40,6 +115,9 @@ impl Default for RunOptions {
             lindemann: LindemannParams::default(),
             selection: FrameSelection::Measured,
             every: 1,
+            from: f64::NEG_INFINITY,
+            to: f64::INFINITY,
+            analyses: Analyses::ALL,
         }
     }
 }
@@ -96,6 +174,14 @@ pub fn analyze_run(
     let mut rows = Vec::new();
     let mut levels = Vec::new();
     let mut profiles = Vec::new();
+    if options.from.is_nan() || options.to.is_nan() || options.from > options.to {
+        return Err(Error::InvalidParameter {
+            name: "from/to",
+            value: options.from,
+            allowed: "from ≤ to",
+        });
+    }
+    let analyses = options.analyses;
     let mut pooled = EdgeProfile::new(options.profile)?;
     let mut current: Option<LevelAccumulator> = None;
     let mut largest: Option<AnalyzedFrame> = None;
@@ -114,6 +200,10 @@ pub fn analyze_run(
     for stamped in frames.by_ref() {
         let stamped = stamped?;
         read += 1;
+        let t = stamped.frame.time;
+        if t < options.from || t > options.to {
+            continue;
+        }
         if options.selection == FrameSelection::Measured && !stamped.measuring {
             continue;
         }
@@ -134,13 +224,15 @@ pub fn analyze_run(
                 levels.len(),
                 stamped.stage,
                 gamma,
-                options.profile,
-                options.lindemann,
+                analyses.profile.then_some(options.profile),
+                analyses.lindemann.then_some(options.lindemann),
             )?);
         }
         let level = current.as_mut().expect("set above");
         level.accumulate(&analyzed);
-        pooled.accumulate(&analyzed);
+        if analyses.profile {
+            pooled.accumulate(&analyzed);
+        }
         let row = FrameRow {
             time: analyzed.frame.time,
             step: analyzed.frame.step,
@@ -170,6 +262,9 @@ pub fn analyze_run(
                 (0, _) => "the files hold no particle frame",
                 (_, FrameSelection::Measured) => {
                     "no frame lies in a measurement window (the protocol wrote no MeasurementStarted event); analyse all frames instead"
+                }
+                _ if options.from > f64::NEG_INFINITY || options.to < f64::INFINITY => {
+                    "no frame was selected in the --from/--to time window"
                 }
                 _ => "no frame was selected",
             },

@@ -1,5 +1,6 @@
 //! Figures of a run analysis, PNG or SVG by the file extension: the square phase across
-//! the Γ levels, the edge profile, and a snapshot of one frame coloured by phase.
+//! the Γ levels and against time, the edge profile, and a snapshot of one frame
+//! coloured by phase.
 //!
 //! plotters is built without system font libraries, so text uses the bundled DejaVu
 //! Sans (`assets/DejaVuSans.ttf`, Bitstream Vera licence, see the file next to it),
@@ -14,6 +15,7 @@ use plotters::style::FontStyle;
 
 use crate::error::{Error, Result};
 use crate::phase::{AnalyzedFrame, Phase};
+use crate::pipeline::FrameRow;
 use crate::profile::ProfileTable;
 use crate::ramp::LevelSummary;
 
@@ -144,6 +146,86 @@ impl Figure for LevelsFigure<'_> {
                 se.is_finite()
                     .then(|| PathElement::new(vec![(l.gamma, m - se), (l.gamma, m + se)], color))
             }))?;
+        }
+        chart
+            .configure_series_labels()
+            .label_font((FONT, 15))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperLeft)
+            .draw()?;
+        Ok(())
+    }
+}
+
+/// One quantity of a frame row.
+type FrameValue = dyn Fn(&FrameRow) -> f64;
+
+struct FramesFigure<'a>(&'a [FrameRow]);
+
+impl Figure for FramesFigure<'_> {
+    fn size(&self) -> (u32, u32) {
+        (900, 600)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
+        root.fill(&WHITE)?;
+        let rows = self.0;
+        let x = range(rows.iter().map(|r| r.time), (0.0, 1.0));
+        let top = rows
+            .iter()
+            .flat_map(|r| {
+                [
+                    r.summary.square_area_fraction,
+                    r.summary.square_fraction,
+                    r.summary.hexagonal_fraction,
+                ]
+            })
+            .filter(|v| v.is_finite())
+            .fold(0.05, f64::max);
+        let mut chart = ChartBuilder::on(root)
+            .caption("Square phase against time", (FONT, 24))
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(60)
+            .build_cartesian_2d(x, 0.0..1.1 * top)?;
+        chart
+            .configure_mesh()
+            .x_desc("t / s")
+            .y_desc("fraction")
+            .label_style((FONT, 15))
+            .draw()?;
+        let series: [(&str, RGBColor, &FrameValue); 3] = [
+            ("A_c / A_p", RGBColor(200, 30, 30), &|r| {
+                r.summary.square_area_fraction
+            }),
+            ("square fraction", RGBColor(30, 60, 200), &|r| {
+                r.summary.square_fraction
+            }),
+            ("hexagonal fraction", RGBColor(20, 140, 60), &|r| {
+                r.summary.hexagonal_fraction
+            }),
+        ];
+        for (name, color, get) in series {
+            // A line per level, so that the gaps between measurement windows stay gaps.
+            let mut start = 0;
+            while start < rows.len() {
+                let level = rows[start].level;
+                let end = start
+                    + rows[start..]
+                        .iter()
+                        .take_while(|r| r.level == level)
+                        .count();
+                let points: Vec<(f64, f64)> =
+                    rows[start..end].iter().map(|r| (r.time, get(r))).collect();
+                let drawn = chart.draw_series(LineSeries::new(points, color.stroke_width(2)))?;
+                if start == 0 {
+                    drawn.label(name).legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                    });
+                }
+                start = end;
+            }
         }
         chart
             .configure_series_labels()
@@ -314,6 +396,12 @@ impl Figure for SnapshotFigure<'_> {
 /// A_c/A_p, square and hexagonal fractions against Γ, with standard-error bars.
 pub fn plot_levels(levels: &[LevelSummary], path: &Path) -> Result<()> {
     render(&LevelsFigure(levels), path)
+}
+
+/// A_c/A_p, square and hexagonal fractions of every analysed frame against time, one
+/// line per level.
+pub fn plot_frames(rows: &[FrameRow], path: &Path) -> Result<()> {
+    render(&FramesFigure(rows), path)
 }
 
 /// Temperatures (top), local density and |ψ₄| (bottom) across the crystal edge.

@@ -83,16 +83,22 @@ pub struct LevelAccumulator {
     times: Vec<f64>,
     summaries: Vec<FrameSummary>,
     lindemann: std::result::Result<Lindemann, String>,
-    profile: EdgeProfile,
+    profile: Option<EdgeProfile>,
 }
 
+/// The Lindemann note of a level whose Lindemann analysis was not chosen.
+pub const LINDEMANN_NOT_CHOSEN: &str = "lindemann analysis not chosen";
+
 impl LevelAccumulator {
+    /// A level accumulator; `None` for the profile or the Lindemann options skips that
+    /// accumulation (the level then has no profile, and [`LINDEMANN_NOT_CHOSEN`] as its
+    /// Lindemann note).
     pub fn new(
         level: usize,
         stage: Option<u32>,
         gamma: f64,
-        profile: ProfileParams,
-        lindemann: LindemannParams,
+        profile: Option<ProfileParams>,
+        lindemann: Option<LindemannParams>,
     ) -> Result<Self> {
         Ok(Self {
             level,
@@ -100,8 +106,11 @@ impl LevelAccumulator {
             gamma,
             times: Vec::new(),
             summaries: Vec::new(),
-            lindemann: Ok(Lindemann::new(lindemann)?),
-            profile: EdgeProfile::new(profile)?,
+            lindemann: match lindemann {
+                Some(p) => Ok(Lindemann::new(p)?),
+                None => Err(LINDEMANN_NOT_CHOSEN.to_owned()),
+            },
+            profile: profile.map(EdgeProfile::new).transpose()?,
         })
     }
 
@@ -113,7 +122,9 @@ impl LevelAccumulator {
     pub fn accumulate(&mut self, analyzed: &AnalyzedFrame) {
         self.times.push(analyzed.frame.time);
         self.summaries.push(analyzed.structure.summary);
-        self.profile.accumulate(analyzed);
+        if let Some(p) = &mut self.profile {
+            p.accumulate(analyzed);
+        }
         if let Ok(l) = &mut self.lindemann
             && let Err(e) = l.accumulate(analyzed)
         {
@@ -163,10 +174,10 @@ impl LevelAccumulator {
                 .lindemann
                 .and_then(|l| l.finish().map_err(|e| e.to_string())),
         };
-        let profile = match self.profile.finish() {
-            Ok(p) => Some(p),
-            Err(Error::NoFrames { .. }) => None,
-            Err(e) => return Err(e),
+        let profile = match self.profile.map(EdgeProfile::finish) {
+            Some(Ok(p)) => Some(p),
+            None | Some(Err(Error::NoFrames { .. })) => None,
+            Some(Err(e)) => return Err(e),
         };
         Ok((summary, profile))
     }

@@ -9,19 +9,23 @@ use serde_json::json;
 use crate::error::{Error, Result};
 use crate::phase::analyze_frame;
 use crate::pipeline::{FrameSelection, RunAnalysis, RunOptions};
-use crate::plot::{plot_levels, plot_profile, plot_snapshot};
+use crate::plot::{plot_frames, plot_levels, plot_profile, plot_snapshot};
 use crate::ramp::transition_gammas;
 use crate::read::RunFrames;
 use crate::table::{
-    TableFormat, TableStream, frames_table, levels_table, particles_table, profiles_table,
-    write_table,
+    TableFormat, TableStream, frames_table, lindemann_table, particles_table, profile_table,
+    ramp_table, write_table,
 };
 
-/// What [`write_report`] writes besides the tables.
+/// Both table formats, the default of [`ReportOptions::formats`].
+pub const BOTH_FORMATS: &[TableFormat] = &[TableFormat::Parquet, TableFormat::Csv];
+
+/// How [`write_report`] writes its tables, and what it writes besides them.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReportOptions {
-    pub format: TableFormat,
-    /// Whether to draw the figures (PNG).
+    /// Each table is written once per format, same columns. Default both.
+    pub formats: &'static [TableFormat],
+    /// Whether to draw the figures (each as PNG and SVG).
     pub plots: bool,
     /// A_c/A_p above which a level counts as crystalline for the transition points.
     pub transition_threshold: f64,
@@ -30,7 +34,7 @@ pub struct ReportOptions {
 impl Default for ReportOptions {
     fn default() -> Self {
         Self {
-            format: TableFormat::Parquet,
+            formats: BOTH_FORMATS,
             plots: true,
             transition_threshold: 0.05,
         }
@@ -42,6 +46,12 @@ fn options_json(o: &RunOptions) -> serde_json::Value {
     json!({
         "selection": match o.selection { FrameSelection::Measured => "measured", FrameSelection::All => "all" },
         "every": o.every,
+        // Inclusive, simulated seconds; null for an open end.
+        "window": {
+            "from": o.from.is_finite().then_some(o.from),
+            "to": o.to.is_finite().then_some(o.to),
+        },
+        "analyses": o.analyses.names(),
         "phase": {
             "square_neighbors": p.square_neighbors.label(),
             "hexagonal_neighbors": p.hexagonal_neighbors.label(),
@@ -58,9 +68,11 @@ fn options_json(o: &RunOptions) -> serde_json::Value {
     })
 }
 
-/// Writes `frames`, `levels`, `profiles` tables, `analysis.json` and (optionally)
-/// `levels.png`, `profile.png`, `snapshot.png` into `dir` (created if needed). Returns
-/// the files written.
+/// Writes into `dir` (created if needed), for the chosen analyses
+/// ([`RunOptions::analyses`]), the tables `frames`, `profile`, `lindemann`, `ramp` in
+/// every format of `report.formats`, `analysis.json`, and (optionally) the figures,
+/// each as PNG and SVG: `area_vs_time` (frames), `area_vs_gamma` (ramp), `profile`
+/// (profile) and `snapshot`. Returns the files written.
 pub fn write_report(
     analysis: &RunAnalysis,
     inputs: &[PathBuf],
@@ -72,19 +84,40 @@ pub fn write_report(
         path: dir.to_owned(),
         source,
     })?;
-    let ext = report.format.extension();
+    if report.formats.is_empty() {
+        return Err(Error::OutputFormat {
+            path: dir.to_owned(),
+            allowed: "at least one table format",
+        });
+    }
+    let chosen = options.analyses;
     let mut written = Vec::new();
     let mut table = |name: &str, mut df: polars::prelude::DataFrame| -> Result<()> {
-        let path = dir.join(format!("{name}.{ext}"));
-        write_table(&mut df, &path)?;
-        written.push(path);
+        for format in report.formats {
+            let path = dir.join(format!("{name}.{}", format.extension()));
+            write_table(&mut df, &path)?;
+            written.push(path);
+        }
         Ok(())
     };
-    table("frames", frames_table(&analysis.rows, &options.phase)?)?;
-    table("levels", levels_table(&analysis.levels, &options.phase)?)?;
-    table("profiles", profiles_table(&analysis.profiles)?)?;
+    if chosen.frames {
+        table("frames", frames_table(&analysis.rows, &options.phase)?)?;
+    }
+    if chosen.profile {
+        table("profile", profile_table(&analysis.profiles)?)?;
+    }
+    if chosen.lindemann {
+        table("lindemann", lindemann_table(&analysis.levels)?)?;
+    }
+    if chosen.ramp {
+        table("ramp", ramp_table(&analysis.levels, &options.phase)?)?;
+    }
 
-    let (nucleation, melting) = transition_gammas(&analysis.levels, report.transition_threshold);
+    let (nucleation, melting) = if chosen.ramp {
+        transition_gammas(&analysis.levels, report.transition_threshold)
+    } else {
+        (None, None)
+    };
     let g = analysis.geometry;
     let record = json!({
         "tool": "analyze",
@@ -96,7 +129,12 @@ pub fn write_report(
         "frames_analysed": analysis.rows.len(),
         "repeated_frames_skipped": analysis.repeated_frames,
         "levels": analysis.levels.len(),
+        "table_formats": report.formats.iter().map(|f| f.extension()).collect::<Vec<_>>(),
         "transition_threshold_area_fraction": report.transition_threshold,
+        "transition_criterion": format!(
+            "square phase present at a level when its mean A_c/A_p ≥ {}; nucleation Γ: first level where present; melting Γ: first level after the last one where present (null if still present at the end)",
+            report.transition_threshold
+        ),
         "nucleation_gamma": nucleation,
         "melting_gamma": melting,
         "warnings": analysis.warnings,
@@ -110,18 +148,27 @@ pub fn write_report(
     written.push(path);
 
     if report.plots {
-        let path = dir.join("levels.png");
-        plot_levels(&analysis.levels, &path)?;
-        written.push(path);
-        if let Some(p) = &analysis.pooled_profile {
-            let path = dir.join("profile.png");
-            plot_profile(p, "Edge profile, all analysed frames", &path)?;
-            written.push(path);
-        }
-        if let Some(a) = &analysis.largest_crystal {
-            let path = dir.join("snapshot.png");
-            plot_snapshot(a, &path)?;
-            written.push(path);
+        for ext in ["png", "svg"] {
+            if chosen.frames {
+                let path = dir.join(format!("area_vs_time.{ext}"));
+                plot_frames(&analysis.rows, &path)?;
+                written.push(path);
+            }
+            if chosen.ramp {
+                let path = dir.join(format!("area_vs_gamma.{ext}"));
+                plot_levels(&analysis.levels, &path)?;
+                written.push(path);
+            }
+            if let Some(p) = analysis.pooled_profile.as_ref().filter(|_| chosen.profile) {
+                let path = dir.join(format!("profile.{ext}"));
+                plot_profile(p, "Edge profile, all analysed frames", &path)?;
+                written.push(path);
+            }
+            if let Some(a) = &analysis.largest_crystal {
+                let path = dir.join(format!("snapshot.{ext}"));
+                plot_snapshot(a, &path)?;
+                written.push(path);
+            }
         }
     }
     Ok(written)

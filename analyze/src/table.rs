@@ -1,9 +1,10 @@
 //! The analysis results as polars tables, and writing them as CSV or Parquet (chosen
 //! by the file extension).
 //!
-//! Tables: per frame ([`frames_table`]), per Γ level ([`levels_table`]), edge profiles
-//! ([`profiles_table`], long format with a `level` column) and per particle of one
-//! frame ([`particles_table`]). Units are those of the run (SI); distances in the
+//! Tables, named as in the issue: `frames` ([`frames_table`], per frame), `profile`
+//! ([`profile_table`], edge profiles in long format with a `level` column), `lindemann`
+//! ([`lindemann_table`], per measurement window) and `ramp` ([`ramp_table`], per Γ
+//! level); and per particle of one frame ([`particles_table`]). Units are those of the run (SI); distances in the
 //! profile are in σ. Missing values (a group without particles, an empty bin) are nulls.
 //! The neighbour rules are columns of the frame and level tables, so every row says how
 //! its ψ_k were computed.
@@ -147,8 +148,10 @@ pub fn frames_table(rows: &[FrameRow], params: &PhaseParams) -> Result<DataFrame
 /// A level's mean of one quantity, if it has one.
 type LevelMean = dyn Fn(&LevelSummary) -> Option<MeanSe>;
 
-/// One row per Γ level; every mean `x` comes with `x_se`, its standard error.
-pub fn levels_table(levels: &[LevelSummary], params: &PhaseParams) -> Result<DataFrame> {
+/// The ramp summary, one row per Γ level (steady-state frames of a measurement window
+/// by default): fractions, A_c/A_p and temperatures; every mean `x` comes with `x_se`,
+/// its standard error. The Lindemann ratios are in [`lindemann_table`].
+pub fn ramp_table(levels: &[LevelSummary], params: &PhaseParams) -> Result<DataFrame> {
     let mut columns = vec![
         col_u64("level", levels.iter().map(|l| l.level as u64).collect()),
         col_opt_u32("stage", levels.iter().map(|l| l.stage).collect()),
@@ -191,24 +194,7 @@ pub fn levels_table(levels: &[LevelSummary], params: &PhaseParams) -> Result<Dat
                 .collect(),
         ));
     }
-    let lind = |g: &dyn Fn(&crate::LindemannResult) -> f64| {
-        levels
-            .iter()
-            .map(|l| l.lindemann.as_ref().ok().map(g))
-            .collect::<Vec<_>>()
-    };
     columns.extend([
-        col_opt("lindemann_classic", lind(&|r| r.classic)),
-        col_opt("lindemann_relative", lind(&|r| r.relative)),
-        col_opt("lattice_spacing", lind(&|r| r.lattice_spacing)),
-        col_opt("lindemann_particles", lind(&|r| r.particles as f64)),
-        col_str(
-            "lindemann_note",
-            levels
-                .iter()
-                .map(|l| l.lindemann.as_ref().err().cloned().unwrap_or_default())
-                .collect(),
-        ),
         col_str(
             "square_rule",
             vec![params.square_neighbors.label(); levels.len()],
@@ -218,11 +204,63 @@ pub fn levels_table(levels: &[LevelSummary], params: &PhaseParams) -> Result<Dat
             vec![params.hexagonal_neighbors.label(); levels.len()],
         ),
     ]);
-    build("levels", columns)
+    build("ramp", columns)
+}
+
+/// One row per measurement window (Γ level): the classic Lindemann ratio (about the
+/// time-averaged sites, the crystal's drift removed) and the relative one γ_L, the
+/// lattice spacing a used, and the particles that stayed crystalline in every frame of
+/// the window. Levels without ratios have nulls and say why in `lindemann_note`.
+pub fn lindemann_table(levels: &[LevelSummary]) -> Result<DataFrame> {
+    let lind = |g: &dyn Fn(&crate::LindemannResult) -> f64| {
+        levels
+            .iter()
+            .map(|l| l.lindemann.as_ref().ok().map(g))
+            .collect::<Vec<_>>()
+    };
+    let count = |name: &str, g: &dyn Fn(&crate::LindemannResult) -> usize| -> Column {
+        Series::new(
+            name.into(),
+            levels
+                .iter()
+                .map(|l| l.lindemann.as_ref().ok().map(|r| g(r) as u64))
+                .collect::<Vec<_>>(),
+        )
+        .into()
+    };
+    build(
+        "lindemann",
+        vec![
+            col_u64("level", levels.iter().map(|l| l.level as u64).collect()),
+            col_opt_u32("stage", levels.iter().map(|l| l.stage).collect()),
+            col("gamma", levels.iter().map(|l| l.gamma).collect::<Vec<_>>()),
+            col_u64("frames", levels.iter().map(|l| l.frames as u64).collect()),
+            col(
+                "time_start",
+                levels.iter().map(|l| l.time_start).collect::<Vec<_>>(),
+            ),
+            col(
+                "time_end",
+                levels.iter().map(|l| l.time_end).collect::<Vec<_>>(),
+            ),
+            col_opt("lindemann_classic", lind(&|r| r.classic)),
+            col_opt("lindemann_relative", lind(&|r| r.relative)),
+            col_opt("lattice_spacing", lind(&|r| r.lattice_spacing)),
+            count("crystalline_particles", &|r| r.particles),
+            count("bonds", &|r| r.bonds),
+            col_str(
+                "lindemann_note",
+                levels
+                    .iter()
+                    .map(|l| l.lindemann.as_ref().err().cloned().unwrap_or_default())
+                    .collect(),
+            ),
+        ],
+    )
 }
 
 /// Edge profiles of several levels, one row per (level, bin).
-pub fn profiles_table(profiles: &[(usize, f64, ProfileTable)]) -> Result<DataFrame> {
+pub fn profile_table(profiles: &[(usize, f64, ProfileTable)]) -> Result<DataFrame> {
     let mut level = Vec::new();
     let mut gamma = Vec::new();
     let (mut d, mut n, mut txy, mut tz, mut rho, mut psi4) =
@@ -241,7 +279,7 @@ pub fn profiles_table(profiles: &[(usize, f64, ProfileTable)]) -> Result<DataFra
         }
     }
     build(
-        "profiles",
+        "profile",
         vec![
             col_u64("level", level),
             col("gamma", gamma),

@@ -340,8 +340,12 @@ fn reports_and_exports_round_trip_through_csv_and_parquet() {
     let result = analyze_run(std::slice::from_ref(&file), &options, |_| {}).unwrap();
     for format in [TableFormat::Csv, TableFormat::Parquet] {
         let out = dir.join(format.extension());
+        let formats: &'static [TableFormat] = match format {
+            TableFormat::Csv => &[TableFormat::Csv],
+            TableFormat::Parquet => &[TableFormat::Parquet],
+        };
         let report = ReportOptions {
-            format,
+            formats,
             plots: format == TableFormat::Csv,
             transition_threshold: 0.05,
         };
@@ -389,13 +393,20 @@ fn reports_and_exports_round_trip_through_csv_and_parquet() {
             PhaseParams::default().psi4_min
         );
         if report.plots {
-            for name in ["levels.png", "profile.png", "snapshot.png"] {
-                let bytes = std::fs::read(out.join(name)).unwrap();
+            for name in ["area_vs_time", "area_vs_gamma", "profile", "snapshot"] {
+                let bytes = std::fs::read(out.join(format!("{name}.png"))).unwrap();
                 assert!(
                     bytes.len() > 1000 && bytes.starts_with(b"\x89PNG"),
                     "{name}"
                 );
+                let svg = std::fs::read_to_string(out.join(format!("{name}.svg"))).unwrap();
+                assert!(svg.contains("<svg"), "{name}");
             }
+            assert!(
+                std::fs::read_to_string(out.join("area_vs_time.svg"))
+                    .unwrap()
+                    .contains("A_c / A_p")
+            );
         }
     }
     // SVG figures carry their text (the bundled font is only needed for PNG).
@@ -474,8 +485,12 @@ fn the_command_line_runs_info_run_and_export() {
         "{}",
         String::from_utf8_lossy(&run.stderr)
     );
-    let levels = read_csv(&out.join("levels.csv"));
+    let levels = read_csv(&out.join("ramp.csv"));
     assert_eq!(levels.height(), 2);
+    assert!(
+        !out.join("ramp.parquet").exists(),
+        "--format csv writes CSV only"
+    );
     assert_eq!(
         levels.column("square_rule").unwrap().str().unwrap().get(0),
         Some("nearest:4")
@@ -499,5 +514,295 @@ fn the_command_line_runs_info_run_and_export() {
         "{}",
         String::from_utf8_lossy(&export.stderr)
     );
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+fn read_parquet(path: &Path) -> DataFrame {
+    ParquetReader::new(std::fs::File::open(path).unwrap())
+        .finish()
+        .unwrap()
+}
+
+fn column_names(df: &DataFrame) -> Vec<String> {
+    df.get_column_names()
+        .iter()
+        .map(|n| n.to_string())
+        .collect()
+}
+
+#[test]
+fn a_report_writes_the_issue_tables_in_both_formats_with_the_same_columns() {
+    let dir = scratch("both");
+    let file = dir.join("run.mcap");
+    write_fixture(&file, &ramp_steps(), true, 1 << 20);
+    let options = RunOptions::default();
+    let result = analyze_run(std::slice::from_ref(&file), &options, |_| {}).unwrap();
+    let report = ReportOptions {
+        plots: false,
+        ..ReportOptions::default()
+    };
+    let out = dir.join("out");
+    let written = write_report(
+        &result,
+        std::slice::from_ref(&file),
+        &options,
+        &report,
+        &out,
+    )
+    .unwrap();
+    for name in ["frames", "profile", "lindemann", "ramp"] {
+        let (csv, parquet) = (
+            out.join(format!("{name}.csv")),
+            out.join(format!("{name}.parquet")),
+        );
+        assert!(
+            written.contains(&csv) && written.contains(&parquet),
+            "{name}"
+        );
+        let (csv, parquet) = (read_csv(&csv), read_parquet(&parquet));
+        assert_eq!(column_names(&csv), column_names(&parquet), "{name}");
+        assert_eq!(csv.height(), parquet.height(), "{name}");
+        assert!(csv.height() > 0, "{name}");
+    }
+    for old in ["levels.csv", "levels.parquet", "profiles.csv"] {
+        assert!(!out.join(old).exists(), "{old}");
+    }
+    // The Lindemann table: one row per measurement window, both ratios, a and |S|.
+    let lindemann = read_parquet(&out.join("lindemann.parquet"));
+    assert_eq!(lindemann.height(), 2);
+    for (k, level) in result.levels.iter().enumerate() {
+        let l = level.lindemann.as_ref().unwrap();
+        let get = |c: &str| lindemann.column(c).unwrap().f64().unwrap().get(k).unwrap();
+        assert_eq!(get("lindemann_classic"), l.classic);
+        assert_eq!(get("lindemann_relative"), l.relative);
+        assert_eq!(get("lattice_spacing"), l.lattice_spacing);
+        let particles = lindemann
+            .column("crystalline_particles")
+            .unwrap()
+            .u64()
+            .unwrap()
+            .get(k)
+            .unwrap();
+        assert_eq!(particles as usize, l.particles);
+        assert!(particles >= 100);
+    }
+    // The ramp table: means and standard errors per level, no Lindemann columns.
+    let ramp = read_parquet(&out.join("ramp.parquet"));
+    let names = column_names(&ramp);
+    for c in [
+        "gamma",
+        "square_area_fraction",
+        "square_area_fraction_se",
+        "t_xy_all",
+        "t_z_liquid_se",
+        "square_fraction",
+        "liquid_fraction_se",
+    ] {
+        assert!(names.iter().any(|n| n == c), "{c} in {names:?}");
+    }
+    assert!(!names.iter().any(|n| n.starts_with("lindemann")));
+    let record: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("analysis.json")).unwrap()).unwrap();
+    assert_eq!(
+        record["table_formats"],
+        serde_json::json!(["parquet", "csv"])
+    );
+    assert_eq!(
+        record["options"]["analyses"],
+        serde_json::json!(["frames", "profile", "lindemann", "ramp"])
+    );
+    assert_eq!(
+        record["options"]["window"],
+        serde_json::json!({"from": null, "to": null})
+    );
+    assert!(
+        record["transition_criterion"]
+            .as_str()
+            .unwrap()
+            .contains("A_c/A_p ≥ 0.05")
+    );
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn the_time_window_selects_frames_before_the_measurement_and_stride_selections() {
+    let dir = scratch("window");
+    let file = dir.join("run.mcap");
+    let steps = ramp_steps();
+    write_fixture(&file, &steps, true, 1 << 20);
+    let all = RunOptions {
+        selection: FrameSelection::All,
+        ..RunOptions::default()
+    };
+    // Frames 3..=9 (inclusive at both ends, times k/60).
+    let (from, to) = (steps[3].time, steps[9].time);
+    let windowed = RunOptions { from, to, ..all };
+    let r = analyze_run(std::slice::from_ref(&file), &windowed, |_| {}).unwrap();
+    let times: Vec<f64> = r.rows.iter().map(|r| r.time).collect();
+    let expected: Vec<f64> = steps[3..=9].iter().map(|s| s.time).collect();
+    assert_eq!(times, expected);
+    assert_eq!(
+        r.frames_read, 14,
+        "every frame is read, the window drops them"
+    );
+    // Stride counts from the first frame in the window.
+    let strided = analyze_run(
+        std::slice::from_ref(&file),
+        &RunOptions {
+            every: 3,
+            ..windowed
+        },
+        |_| {},
+    )
+    .unwrap();
+    let times: Vec<f64> = strided.rows.iter().map(|r| r.time).collect();
+    assert_eq!(times, vec![steps[3].time, steps[6].time, steps[9].time]);
+    // With measurement windows: measured frames are 2..=5 and 9..=12.
+    let measured = analyze_run(
+        std::slice::from_ref(&file),
+        &RunOptions {
+            selection: FrameSelection::Measured,
+            ..windowed
+        },
+        |_| {},
+    )
+    .unwrap();
+    let times: Vec<f64> = measured.rows.iter().map(|r| r.time).collect();
+    assert_eq!(
+        times,
+        vec![steps[3].time, steps[4].time, steps[5].time, steps[9].time]
+    );
+    // An empty window is named; a reversed one refused.
+    let empty = RunOptions {
+        from: 100.0,
+        to: 200.0,
+        ..all
+    };
+    let err = analyze_run(std::slice::from_ref(&file), &empty, |_| {}).unwrap_err();
+    assert!(err.to_string().contains("time window"), "{err}");
+    let reversed = RunOptions {
+        from: 1.0,
+        to: 0.0,
+        ..all
+    };
+    assert!(analyze_run(std::slice::from_ref(&file), &reversed, |_| {}).is_err());
+    // The CLI takes --from/--to and records the window.
+    let out = dir.join("out");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_analyze"))
+        .args(["run", "--all-frames", "--no-plots", "--format", "csv"])
+        .arg("--from")
+        .arg(from.to_string())
+        .arg("--to")
+        .arg(to.to_string())
+        .arg("-o")
+        .arg(&out)
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert_eq!(read_csv(&out.join("frames.csv")).height(), 7);
+    let record: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("analysis.json")).unwrap()).unwrap();
+    assert_eq!(record["options"]["window"]["from"], from);
+    assert_eq!(record["options"]["window"]["to"], to);
+    assert_eq!(record["frames_analysed"], 7);
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn chosen_analyses_skip_their_work_tables_and_figures() {
+    let dir = scratch("choice");
+    let file = dir.join("run.mcap");
+    write_fixture(&file, &ramp_steps(), true, 1 << 20);
+    let options = RunOptions {
+        analyses: analyze::Analyses::NONE.with("ramp", true).unwrap(),
+        ..RunOptions::default()
+    };
+    let result = analyze_run(std::slice::from_ref(&file), &options, |_| {}).unwrap();
+    // Skipped accumulators did no work.
+    assert!(result.profiles.is_empty() && result.pooled_profile.is_none());
+    assert!(result.levels.iter().all(|l| {
+        l.lindemann.as_ref().err().map(String::as_str) == Some(analyze::ramp::LINDEMANN_NOT_CHOSEN)
+    }));
+    assert_eq!(result.levels.len(), 2);
+    let out = dir.join("out");
+    write_report(
+        &result,
+        std::slice::from_ref(&file),
+        &options,
+        &ReportOptions::default(),
+        &out,
+    )
+    .unwrap();
+    let mut files: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    files.sort();
+    assert_eq!(
+        files,
+        [
+            "analysis.json",
+            "area_vs_gamma.png",
+            "area_vs_gamma.svg",
+            "ramp.csv",
+            "ramp.parquet",
+            "snapshot.png",
+            "snapshot.svg",
+        ]
+    );
+    let record: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("analysis.json")).unwrap()).unwrap();
+    assert_eq!(record["options"]["analyses"], serde_json::json!(["ramp"]));
+    assert_eq!(record["nucleation_gamma"], 2.0);
+
+    // The CLI: --skip and --only, which exclude each other.
+    let bin = env!("CARGO_BIN_EXE_analyze");
+    let skip_out = dir.join("skip");
+    let run = std::process::Command::new(bin)
+        .args(["run", "--no-plots", "--skip", "lindemann,profile", "-o"])
+        .arg(&skip_out)
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    for (name, present) in [
+        ("frames", true),
+        ("ramp", true),
+        ("lindemann", false),
+        ("profile", false),
+    ] {
+        for ext in ["csv", "parquet"] {
+            assert_eq!(
+                skip_out.join(format!("{name}.{ext}")).exists(),
+                present,
+                "{name}.{ext}"
+            );
+        }
+    }
+    let only_out = dir.join("only");
+    let run = std::process::Command::new(bin)
+        .args(["run", "--no-plots", "--only", "lindemann", "-o"])
+        .arg(&only_out)
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(run.status.success());
+    assert!(only_out.join("lindemann.csv").exists() && !only_out.join("frames.csv").exists());
+    let both = std::process::Command::new(bin)
+        .args(["run", "--only", "ramp", "--skip", "frames", "-o"])
+        .arg(&only_out)
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(!both.status.success());
     std::fs::remove_dir_all(dir).unwrap();
 }
