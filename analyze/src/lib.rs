@@ -13,6 +13,7 @@
 pub mod box2d;
 mod cells;
 pub mod error;
+pub mod extxyz;
 pub mod frame;
 pub mod lindemann;
 pub mod neighbors;

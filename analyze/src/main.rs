@@ -3,7 +3,9 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use analyze::report::{BOTH_FORMATS, ExportOptions, ReportOptions, export_particles, write_report};
+use analyze::report::{
+    BOTH_FORMATS, ExportFormat, ExportOptions, ReportOptions, export_particles, write_report,
+};
 use analyze::table::TableFormat;
 use analyze::{
     Analyses, FrameSelection, NeighborRule, PhaseParams, ProfileParams, RunOptions, analyze_run,
@@ -56,13 +58,19 @@ enum Command {
         #[command(flatten)]
         analysis: AnalysisArgs,
     },
-    /// Write per-particle tables (positions, velocities, phase, ψ₄, ψ₆, …) of selected frames.
+    /// Write the particles (positions, velocities, phase, ψ₄, ψ₆, layer, cluster, …) of
+    /// selected frames, streaming frame by frame: a Parquet or CSV table, or extended
+    /// XYZ (one block per frame) for OVITO and ASE.
     Export {
         #[arg(required = true)]
         files: Vec<PathBuf>,
-        /// Output file, `.parquet` or `.csv`.
+        /// Output file.
         #[arg(long, short)]
         out: PathBuf,
+        /// Output format [default: from the extension of --out: .parquet, .csv,
+        /// .xyz or .extxyz].
+        #[arg(long, value_enum)]
+        format: Option<ExportFormatArg>,
         #[command(flatten)]
         analysis: AnalysisArgs,
     },
@@ -73,6 +81,24 @@ enum Format {
     Both,
     Parquet,
     Csv,
+}
+
+/// Formats of `analyze export`.
+#[derive(Clone, Copy, ValueEnum)]
+enum ExportFormatArg {
+    Parquet,
+    Csv,
+    Extxyz,
+}
+
+impl From<ExportFormatArg> for ExportFormat {
+    fn from(f: ExportFormatArg) -> Self {
+        match f {
+            ExportFormatArg::Parquet => Self::Table(TableFormat::Parquet),
+            ExportFormatArg::Csv => Self::Table(TableFormat::Csv),
+            ExportFormatArg::Extxyz => Self::Extxyz,
+        }
+    }
 }
 
 /// The analyses of `analyze run`, named as their tables.
@@ -266,10 +292,12 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Export {
             files,
             out,
+            format,
             analysis,
         } => {
             let options = analysis.options(&files)?;
             let export = ExportOptions {
+                format: format.map(ExportFormat::from),
                 selection: options.selection,
                 every: options.every,
                 from: options.from,

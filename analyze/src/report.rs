@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use serde_json::json;
 
 use crate::error::{Error, Result};
+use crate::extxyz::ExtxyzWriter;
 use crate::phase::analyze_frame;
 use crate::pipeline::{FrameSelection, RunAnalysis, RunOptions};
 use crate::plot::{plot_frames, plot_levels, plot_profile, plot_snapshot};
@@ -174,9 +175,40 @@ pub fn write_report(
     Ok(written)
 }
 
-/// Which frames [`export_particles`] writes.
+/// File format of [`export_particles`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ExportFormat {
+    /// One table, a row per particle and frame ([`particles_table`]'s columns).
+    Table(TableFormat),
+    /// Extended XYZ, a block per frame ([`crate::extxyz`]), for OVITO and ASE.
+    Extxyz,
+}
+
+impl ExportFormat {
+    /// The format of a file name: `.parquet`, `.csv`, `.xyz` or `.extxyz`.
+    pub fn of_path(path: &Path) -> Result<Self> {
+        match path.extension().and_then(|e| e.to_str()) {
+            Some("xyz" | "extxyz") => Ok(Self::Extxyz),
+            Some("csv") => Ok(Self::Table(TableFormat::Csv)),
+            Some("parquet") => Ok(Self::Table(TableFormat::Parquet)),
+            _ => Err(Error::OutputFormat {
+                path: path.to_owned(),
+                allowed: "`.parquet`, `.csv`, `.xyz`, `.extxyz` (or give the format)",
+            }),
+        }
+    }
+}
+
+enum Sink {
+    Table(TableStream),
+    Extxyz(ExtxyzWriter),
+}
+
+/// Which frames [`export_particles`] writes, and how.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ExportOptions {
+    /// File format; `None`: from the output file's extension ([`ExportFormat::of_path`]).
+    pub format: Option<ExportFormat>,
     pub selection: FrameSelection,
     /// Every n-th selected frame.
     pub every: usize,
@@ -185,9 +217,11 @@ pub struct ExportOptions {
     pub to: f64,
 }
 
-/// Writes one row per particle and exported frame (positions, velocities, phase, ψ₄,
-/// ψ₆, coherences, layer, Voronoi area, cluster, edge distance) to `out`, streaming
-/// frame by frame. Returns the number of frames written.
+/// Writes the particles of every exported frame to `out`, streaming frame by frame
+/// (each frame is written as soon as it is analysed): as a table, one row per particle
+/// and frame (positions, velocities, phase, ψ₄, ψ₆, coherences, layer, Voronoi area,
+/// cluster, edge distance), or as extended XYZ, one block per frame. Returns the number
+/// of frames written.
 pub fn export_particles(
     paths: &[PathBuf],
     options: &RunOptions,
@@ -201,7 +235,14 @@ pub fn export_particles(
             allowed: "≥ 1",
         });
     }
-    let mut stream = TableStream::new(out)?;
+    let format = match export.format {
+        Some(f) => f,
+        None => ExportFormat::of_path(out)?,
+    };
+    let mut sink = match format {
+        ExportFormat::Table(f) => Sink::Table(TableStream::with_format(out, f)),
+        ExportFormat::Extxyz => Sink::Extxyz(ExtxyzWriter::new(out)),
+    };
     let (mut selected, mut written) = (0u64, 0u64);
     for stamped in RunFrames::open(paths)? {
         let stamped = stamped?;
@@ -217,10 +258,16 @@ pub fn export_particles(
             continue;
         }
         let analyzed = analyze_frame(stamped.frame, &options.phase)?;
-        stream.write(&particles_table(&analyzed)?)?;
+        match &mut sink {
+            Sink::Table(t) => t.write(&particles_table(&analyzed)?)?,
+            Sink::Extxyz(x) => x.write(&analyzed)?,
+        }
         written += 1;
     }
-    stream.finish()?;
+    match sink {
+        Sink::Table(t) => t.finish()?,
+        Sink::Extxyz(x) => x.finish()?,
+    };
     if written == 0 {
         return Err(Error::NoFrames {
             accumulator: "export",

@@ -388,12 +388,17 @@ pub struct TableStream {
 impl TableStream {
     /// Prepares to write `path`; the file is created with the first batch.
     pub fn new(path: &Path) -> Result<Self> {
-        Ok(Self {
-            format: TableFormat::of_path(path)?,
+        Ok(Self::with_format(path, TableFormat::of_path(path)?))
+    }
+
+    /// Prepares to write `path` in `format`, whatever its extension.
+    pub fn with_format(path: &Path, format: TableFormat) -> Self {
+        Self {
+            format,
             path: path.to_owned(),
             writer: None,
             rows: 0,
-        })
+        }
     }
 
     pub fn write(&mut self, df: &DataFrame) -> Result<()> {

@@ -5,7 +5,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use analyze::report::{ExportOptions, ReportOptions, export_particles, write_report};
+use analyze::report::{ExportFormat, ExportOptions, ReportOptions, export_particles, write_report};
 use analyze::table::TableFormat;
 use analyze::{Error, FrameSelection, PhaseParams, RunOptions, analyze_frame, analyze_run};
 use common::*;
@@ -420,6 +420,7 @@ fn reports_and_exports_round_trip_through_csv_and_parquet() {
 
     let particles = dir.join("particles.parquet");
     let export = ExportOptions {
+        format: None,
         selection: FrameSelection::Measured,
         every: 2,
         from: 0.0,
@@ -513,6 +514,29 @@ fn the_command_line_runs_info_run_and_export() {
         export.status.success(),
         "{}",
         String::from_utf8_lossy(&export.stderr)
+    );
+    // As in the README: `analyze export RUN.mcap --format extxyz -o RUN.xyz`.
+    let xyz = dir.join("p.frames");
+    let export = std::process::Command::new(bin)
+        .arg("export")
+        .arg(&file)
+        .args(["--format", "extxyz", "--every", "4", "-o"])
+        .arg(&xyz)
+        .output()
+        .unwrap();
+    assert!(
+        export.status.success(),
+        "{}",
+        String::from_utf8_lossy(&export.stderr)
+    );
+    let text = std::fs::read_to_string(&xyz).unwrap();
+    let mut lines = text.lines();
+    let n: usize = lines.next().unwrap().parse().unwrap();
+    assert!(lines.next().unwrap().contains("pbc=\"T T F\""));
+    assert_eq!(
+        text.lines().count(),
+        2 * (n + 2),
+        "8 measured frames, every 4th"
     );
     std::fs::remove_dir_all(dir).unwrap();
 }
@@ -804,5 +828,139 @@ fn chosen_analyses_skip_their_work_tables_and_figures() {
         .output()
         .unwrap();
     assert!(!both.status.success());
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+/// The `key=value` pairs of an extended-XYZ comment line (values may be double-quoted).
+fn extxyz_header(line: &str) -> std::collections::HashMap<String, String> {
+    let mut pairs = std::collections::HashMap::new();
+    let mut rest = line.trim();
+    while !rest.is_empty() {
+        let eq = rest.find('=').expect("key=value");
+        let key = rest[..eq].to_owned();
+        rest = &rest[eq + 1..];
+        let value = if let Some(quoted) = rest.strip_prefix('"') {
+            let end = quoted.find('"').expect("closing quote");
+            rest = &quoted[end + 1..];
+            quoted[..end].to_owned()
+        } else {
+            let end = rest.find(' ').unwrap_or(rest.len());
+            let v = rest[..end].to_owned();
+            rest = &rest[end..];
+            v
+        };
+        assert!(pairs.insert(key, value).is_none(), "repeated key");
+        rest = rest.trim_start();
+    }
+    pairs
+}
+
+#[test]
+fn extxyz_export_reads_back_with_the_parquet_values() {
+    let dir = scratch("extxyz");
+    let file = dir.join("run.mcap");
+    write_fixture(&file, &ramp_steps(), true, 1 << 20);
+    let options = RunOptions::default();
+    let export = |format: Option<ExportFormat>, out: &Path| {
+        let export = ExportOptions {
+            format,
+            selection: FrameSelection::Measured,
+            every: 3,
+            from: 0.0,
+            to: f64::INFINITY,
+        };
+        export_particles(std::slice::from_ref(&file), &options, &export, out).unwrap()
+    };
+    let xyz = dir.join("p.xyz");
+    let parquet = dir.join("p.parquet");
+    let csv = dir.join("p.out");
+    assert_eq!(export(None, &xyz), 3);
+    assert_eq!(export(None, &parquet), 3);
+    assert_eq!(
+        export(Some(ExportFormat::Table(TableFormat::Csv)), &csv),
+        3,
+        "--format overrides the extension"
+    );
+    let table = read_parquet(&parquet);
+    assert_eq!(read_csv(&csv).height(), table.height());
+    let f = |name: &str| table.column(name).unwrap().f64().unwrap().clone();
+    let u = |name: &str| table.column(name).unwrap().u64().unwrap().clone();
+    let (time, gamma, step, id) = (f("time"), f("gamma"), u("step"), u("id"));
+    let reals = [
+        "x", "y", "z", "vx", "vy", "vz", "psi4_abs", "psi4_arg", "psi6_abs",
+    ]
+    .map(f);
+    let layer = table.column("layer").unwrap().i32().unwrap().clone();
+    let phase = table.column("phase").unwrap().str().unwrap().clone();
+    let cluster = table.column("cluster").unwrap().u32().unwrap().clone();
+
+    let text = std::fs::read_to_string(&xyz).unwrap();
+    let mut lines = text.lines();
+    let (mut row, mut frames) = (0usize, 0usize);
+    while let Some(count) = lines.next() {
+        let n: usize = count.trim().parse().unwrap();
+        let header = extxyz_header(lines.next().unwrap());
+        assert_eq!(
+            header["Properties"],
+            "id:I:1:pos:R:3:velo:R:3:psi4_abs:R:1:psi4_arg:R:1:psi6_abs:R:1:layer:I:1:phase:S:1:cluster:I:1"
+        );
+        assert_eq!(header["pbc"], "T T F");
+        assert_eq!(header["units"], "m");
+        let lattice: Vec<f64> = header["Lattice"]
+            .split(' ')
+            .map(|v| v.parse().unwrap())
+            .collect();
+        let side = SIDE * SIGMA_M;
+        assert_eq!(lattice.len(), 9);
+        assert!((lattice[0] - side).abs() < 1e-12 && (lattice[4] - side).abs() < 1e-12);
+        assert!((lattice[8] - GAP * SIGMA_M).abs() < 1e-12);
+        assert_eq!(lattice.iter().filter(|&&v| v == 0.0).count(), 6);
+        let origin: Vec<f64> = header["Origin"]
+            .split(' ')
+            .map(|v| v.parse().unwrap())
+            .collect();
+        assert_eq!(origin, [0.0, 0.0, 0.0]);
+        assert_eq!(
+            header["Time"].parse::<f64>().unwrap(),
+            time.get(row).unwrap()
+        );
+        assert_eq!(
+            header["Gamma"].parse::<f64>().unwrap(),
+            gamma.get(row).unwrap()
+        );
+        assert_eq!(
+            header["Step"].parse::<u64>().unwrap(),
+            step.get(row).unwrap()
+        );
+        for _ in 0..n {
+            let cols: Vec<&str> = lines.next().unwrap().split_whitespace().collect();
+            assert_eq!(cols.len(), 13);
+            assert_eq!(cols[0].parse::<u64>().unwrap(), id.get(row).unwrap());
+            for (k, r) in reals.iter().enumerate() {
+                assert_eq!(cols[1 + k].parse::<f64>().unwrap(), r.get(row).unwrap());
+            }
+            assert_eq!(cols[10].parse::<i32>().unwrap(), layer.get(row).unwrap());
+            assert_eq!(Some(cols[11]), phase.get(row));
+            assert_eq!(
+                cols[12].parse::<i64>().unwrap(),
+                cluster.get(row).map_or(-1, i64::from)
+            );
+            row += 1;
+        }
+        frames += 1;
+    }
+    assert_eq!((frames, row), (3, table.height()));
+    assert!(
+        cluster.null_count() < table.height(),
+        "the fixture has a square cluster"
+    );
+    assert!(matches!(
+        ExportFormat::of_path(&dir.join("p.txt")),
+        Err(Error::OutputFormat { .. })
+    ));
+    assert_eq!(
+        ExportFormat::of_path(&dir.join("p.extxyz")).unwrap(),
+        ExportFormat::Extxyz
+    );
     std::fs::remove_dir_all(dir).unwrap();
 }
