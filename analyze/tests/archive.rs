@@ -964,3 +964,44 @@ fn extxyz_export_reads_back_with_the_parquet_values() {
     );
     std::fs::remove_dir_all(dir).unwrap();
 }
+
+#[test]
+fn extxyz_of_a_circular_plate_has_a_bounding_lattice_and_no_periodicity() {
+    let dir = scratch("extxyz-disk");
+    let path = dir.join("disk.xyz");
+    let mut f = frame(
+        analyze::PlaneBox::disk(20.0).unwrap(),
+        square_patch(8, 0.75, [-3.0, -3.0]),
+    );
+    f.plate_z = 0.25;
+    for p in &mut f.positions {
+        p[2] += 0.25;
+    }
+    let n = f.len();
+    let analyzed = analyze_frame(f, &PhaseParams::default()).unwrap();
+    let mut w = analyze::extxyz::ExtxyzWriter::new(&path);
+    w.write(&analyzed).unwrap();
+    w.write(&analyzed).unwrap();
+    assert_eq!(w.finish().unwrap(), 2);
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert_eq!(text.lines().count(), 2 * (n + 2));
+    let header = extxyz_header(text.lines().nth(1).unwrap());
+    assert_eq!(header["pbc"], "F F F");
+    assert_eq!(header["Lattice"], "20.0 0.0 0.0 0.0 20.0 0.0 0.0 0.0 1.75");
+    assert_eq!(header["Origin"], "-10.0 -10.0 0.25");
+    assert_eq!(header["Step"], "0");
+    assert!(
+        text.lines()
+            .skip(2)
+            .take(n)
+            .all(|l| l.split_whitespace().count() == analyze::extxyz::COLUMNS)
+    );
+    // A writer that saw no frame leaves no file.
+    let empty = dir.join("empty.xyz");
+    assert_eq!(
+        analyze::extxyz::ExtxyzWriter::new(&empty).finish().unwrap(),
+        0
+    );
+    assert!(!empty.exists());
+    std::fs::remove_dir_all(dir).unwrap();
+}
