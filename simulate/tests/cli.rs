@@ -138,3 +138,59 @@ checkpoint_every = 0.05
         "resumed frames differ from the uninterrupted run"
     );
 }
+
+#[test]
+fn sigterm_finishes_the_archive_with_an_interrupted_event() {
+    let scene = scratch("term.toml");
+    std::fs::write(
+        &scene,
+        "[particles]\ncount = 1000\n[container]\npacking_fraction = 0.85\n[protocol]\ngamma = 2.0\nduration = 30.0\n",
+    )
+    .unwrap();
+    let out = scratch("term.mcap");
+    let mut child = Command::new(BIN)
+        .args(["run", "-q", "--overwrite", "-o"])
+        .arg(&out)
+        .arg(&scene)
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    while std::fs::metadata(&out).map(|m| m.len()).unwrap_or(0) < 200_000 {
+        assert!(t0.elapsed() < Duration::from_secs(120));
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let status = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let exit = child.wait().unwrap();
+    assert!(
+        exit.success(),
+        "an interrupted run exits cleanly, got {exit}"
+    );
+    let reader = ArchiveReader::open(&out).unwrap();
+    assert!(
+        reader.summary().unwrap().is_finished_cleanly(),
+        "SIGTERM must leave a finished file"
+    );
+    let events: Vec<u8> = reader
+        .messages()
+        .unwrap()
+        .filter_map(|m| match m.unwrap() {
+            Message::Event(e) => Some(e.kind),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(
+        events.last(),
+        Some(&schemas::EventKind::RunInterrupted.code())
+    );
+    assert!(
+        reader
+            .messages()
+            .unwrap()
+            .any(|m| matches!(m, Ok(Message::Checkpoint(_)))),
+        "a checkpoint to resume from"
+    );
+}
