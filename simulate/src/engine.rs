@@ -337,7 +337,7 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
             None => {
                 // Sort in memory, then forces at x_n with v_n and the first kick and drift.
                 e.reorder(0);
-                e.pass(true)?;
+                e.pass(true, true)?;
             }
             Some(l) => {
                 e.force = [l.fx.clone(), l.fy.clone(), l.fz.clone()];
@@ -432,8 +432,10 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
 
     /// One parallel pass: forces at the evaluation point, completion of the step,
     /// prediction of the next. With `prime`, the evaluation velocities are taken as the
-    /// full-step velocities (the very first step of a fresh start).
-    fn pass(&mut self, prime: bool) -> Result<(), Unstable> {
+    /// full-step velocities (the very first step of a fresh start). Only an `observed`
+    /// pass stores the full-step velocities, spins, forces and torques, which the next
+    /// steps never read: they are for frames, diagnostics and checkpoints.
+    fn pass(&mut self, prime: bool, observed: bool) -> Result<(), Unstable> {
         let n = self.n;
         let cur = self.cur;
         let next = 1 - cur;
@@ -501,6 +503,23 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                 let mut s = ChunkStats::default();
                 let lo = chunk * CHUNK;
                 let hi = (lo + CHUNK).min(n);
+                // Lets the compiler drop the bounds checks of every i-indexed load below.
+                assert!(
+                    [
+                        px.len(),
+                        py.len(),
+                        pz.len(),
+                        hx.len(),
+                        hy.len(),
+                        hz.len(),
+                        rx.len(),
+                        ry.len()
+                    ]
+                    .iter()
+                    .all(|&l| l >= hi)
+                );
+                assert!(!spins || [qx.len(), qy.len(), qz.len()].iter().all(|&l| l >= hi));
+                assert!(list.offsets.len() > hi);
                 for i in lo..hi {
                     let (xi, yi, zi) = (px[i], py[i], pz[i]);
                     let vi = [hx[i], hy[i], hz[i]];
@@ -644,8 +663,10 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                         let v = if prime { vi[d] } else { vi[d] + h * a };
                         let (x, vh) = kick_drift([xi, yi, zi][d], v, a, h, dt);
                         xn[d] = x;
-                        out.set(VX + d, i, v);
-                        out.set(FX + d, i, f[d]);
+                        if observed {
+                            out.set(VX + d, i, v);
+                            out.set(FX + d, i, f[d]);
+                        }
                         out.set(PX + d, i, x);
                         out.set(HX + d, i, vh);
                     }
@@ -653,8 +674,10 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                         for d in 0..3 {
                             let alpha = tq[d] * inv_i;
                             let w = if prime { wi[d] } else { wi[d] + h * alpha };
-                            out.set(WX + d, i, w);
-                            out.set(TX + d, i, tq[d]);
+                            if observed {
+                                out.set(WX + d, i, w);
+                                out.set(TX + d, i, tq[d]);
+                            }
                             out.set(QX + d, i, w + h * alpha);
                         }
                     }
@@ -786,8 +809,10 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Dynamics
     for Engine<D, C, T, B>
 {
     fn advance(&mut self, steps: u64) -> Result<(), Unstable> {
-        for _ in 0..steps {
-            self.pass(false)?;
+        // Full-step velocities and forces are stored only where the state can be
+        // looked at: after the last step of each call.
+        for k in 0..steps {
+            self.pass(false, k + 1 == steps)?;
         }
         Ok(())
     }
