@@ -152,20 +152,7 @@ type LevelMean = dyn Fn(&LevelSummary) -> Option<MeanSe>;
 /// by default): fractions, A_c/A_p and temperatures; every mean `x` comes with `x_se`,
 /// its standard error. The Lindemann ratios are in [`lindemann_table`].
 pub fn ramp_table(levels: &[LevelSummary], params: &PhaseParams) -> Result<DataFrame> {
-    let mut columns = vec![
-        col_u64("level", levels.iter().map(|l| l.level as u64).collect()),
-        col_opt_u32("stage", levels.iter().map(|l| l.stage).collect()),
-        col("gamma", levels.iter().map(|l| l.gamma).collect::<Vec<_>>()),
-        col_u64("frames", levels.iter().map(|l| l.frames as u64).collect()),
-        col(
-            "time_start",
-            levels.iter().map(|l| l.time_start).collect::<Vec<_>>(),
-        ),
-        col(
-            "time_end",
-            levels.iter().map(|l| l.time_end).collect::<Vec<_>>(),
-        ),
-    ];
+    let mut columns = level_columns(levels);
     let means: [(&str, &LevelMean); 11] = [
         ("square_fraction", &|l| Some(l.square_fraction)),
         ("hexagonal_fraction", &|l| Some(l.hexagonal_fraction)),
@@ -228,35 +215,40 @@ pub fn lindemann_table(levels: &[LevelSummary]) -> Result<DataFrame> {
         )
         .into()
     };
-    build(
-        "lindemann",
-        vec![
-            col_u64("level", levels.iter().map(|l| l.level as u64).collect()),
-            col_opt_u32("stage", levels.iter().map(|l| l.stage).collect()),
-            col("gamma", levels.iter().map(|l| l.gamma).collect::<Vec<_>>()),
-            col_u64("frames", levels.iter().map(|l| l.frames as u64).collect()),
-            col(
-                "time_start",
-                levels.iter().map(|l| l.time_start).collect::<Vec<_>>(),
-            ),
-            col(
-                "time_end",
-                levels.iter().map(|l| l.time_end).collect::<Vec<_>>(),
-            ),
-            col_opt("lindemann_classic", lind(&|r| r.classic)),
-            col_opt("lindemann_relative", lind(&|r| r.relative)),
-            col_opt("lattice_spacing", lind(&|r| r.lattice_spacing)),
-            count("crystalline_particles", &|r| r.particles),
-            count("bonds", &|r| r.bonds),
-            col_str(
-                "lindemann_note",
-                levels
-                    .iter()
-                    .map(|l| l.lindemann.as_ref().err().cloned().unwrap_or_default())
-                    .collect(),
-            ),
-        ],
-    )
+    let mut columns = level_columns(levels);
+    columns.extend([
+        col_opt("lindemann_classic", lind(&|r| r.classic)),
+        col_opt("lindemann_relative", lind(&|r| r.relative)),
+        col_opt("lattice_spacing", lind(&|r| r.lattice_spacing)),
+        count("crystalline_particles", &|r| r.particles),
+        count("bonds", &|r| r.bonds),
+        col_str(
+            "lindemann_note",
+            levels
+                .iter()
+                .map(|l| l.lindemann.as_ref().err().cloned().unwrap_or_default())
+                .collect(),
+        ),
+    ]);
+    build("lindemann", columns)
+}
+
+/// The columns that identify a level: index, stage, Γ, frames and time span.
+fn level_columns(levels: &[LevelSummary]) -> Vec<Column> {
+    vec![
+        col_u64("level", levels.iter().map(|l| l.level as u64).collect()),
+        col_opt_u32("stage", levels.iter().map(|l| l.stage).collect()),
+        col("gamma", levels.iter().map(|l| l.gamma).collect::<Vec<_>>()),
+        col_u64("frames", levels.iter().map(|l| l.frames as u64).collect()),
+        col(
+            "time_start",
+            levels.iter().map(|l| l.time_start).collect::<Vec<_>>(),
+        ),
+        col(
+            "time_end",
+            levels.iter().map(|l| l.time_end).collect::<Vec<_>>(),
+        ),
+    ]
 }
 
 /// Edge profiles of several levels, one row per (level, bin).
