@@ -795,8 +795,7 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
     }
 
     /// Copies memory-order arrays into id order.
-    fn by_id(&self, v: &[f64], wrap_x: Option<&[f64]>) -> Vec<f64> {
-        let _ = wrap_x;
+    fn by_id(&self, v: &[f64]) -> Vec<f64> {
         let mut out = vec![0.0; v.len()];
         for (slot, &id) in self.ids.iter().enumerate().take(v.len()) {
             out[id as usize] = v[slot];
@@ -839,15 +838,15 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Dynamics
             y[i] = wy;
         }
         State {
-            x: self.by_id(&x, None),
-            y: self.by_id(&y, None),
-            z: self.by_id(&p[2], None),
-            vx: self.by_id(&self.vel[0], None),
-            vy: self.by_id(&self.vel[1], None),
-            vz: self.by_id(&self.vel[2], None),
-            wx: self.by_id(&self.spin[0], None),
-            wy: self.by_id(&self.spin[1], None),
-            wz: self.by_id(&self.spin[2], None),
+            x: self.by_id(&x),
+            y: self.by_id(&y),
+            z: self.by_id(&p[2]),
+            vx: self.by_id(&self.vel[0]),
+            vy: self.by_id(&self.vel[1]),
+            vz: self.by_id(&self.vel[2]),
+            wx: self.by_id(&self.spin[0]),
+            wy: self.by_id(&self.spin[1]),
+            wz: self.by_id(&self.spin[2]),
         }
     }
     fn snapshot(&self) -> Snapshot {
@@ -878,12 +877,12 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Dynamics
     }
     fn loads(&self) -> Loads {
         Loads {
-            fx: self.by_id(&self.force[0], None),
-            fy: self.by_id(&self.force[1], None),
-            fz: self.by_id(&self.force[2], None),
-            tx: self.by_id(&self.torque[0], None),
-            ty: self.by_id(&self.torque[1], None),
-            tz: self.by_id(&self.torque[2], None),
+            fx: self.by_id(&self.force[0]),
+            fy: self.by_id(&self.force[1]),
+            fz: self.by_id(&self.force[2]),
+            tx: self.by_id(&self.torque[0]),
+            ty: self.by_id(&self.torque[1]),
+            tz: self.by_id(&self.torque[2]),
         }
     }
     fn last_stats(&self) -> StepStats {
