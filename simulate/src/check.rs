@@ -2,6 +2,7 @@
 //! a run — masses, contact laws with their durations and restitutions, drive, time
 //! step, box, and an estimate of the run's cost.
 
+use crate::collision::{self, Partner};
 use crate::engine;
 use crate::scene::{Boundary, ContactLaw, Protocol, Scene};
 use std::fmt::Write;
@@ -122,6 +123,7 @@ pub fn report(scene: &Scene, path: &str) -> String {
         s.skin / sigma,
         s.max_overlap / sigma
     );
+    collisions(&mut out, s);
     let _ = writeln!(out, "protocol");
     let desc = match &s.protocol {
         Protocol::Fixed { gamma, duration } => format!("fixed Γ = {gamma} for {duration} s"),
@@ -173,6 +175,36 @@ pub fn report(scene: &Scene, path: &str) -> String {
         NS_PER_PARTICLE_STEP
     );
     out
+}
+
+/// Touch phases per isolated collision measured by `check`.
+pub const CHECK_PHASES: usize = 16;
+
+/// The restitution this scene's dt gives in isolated collisions, against the analytic.
+fn collisions(out: &mut String, s: &Scene) {
+    let _ = writeln!(
+        out,
+        "  restitution at this dt (isolated collisions over {CHECK_PHASES} phases of the first touch within a step):"
+    );
+    for partner in [Partner::Pair, Partner::Plate] {
+        match collision::sweep(s, partner, CHECK_PHASES) {
+            Ok(r) => {
+                let _ = writeln!(
+                    out,
+                    "    {:<5} measured e = {:.5} … {:.5} (analytic {:.5}): mean error {:+.3} %, worst {:.3} %",
+                    partner.name(),
+                    r.min_restitution,
+                    r.max_restitution,
+                    r.analytic_restitution,
+                    100.0 * r.mean_restitution_error(),
+                    100.0 * r.worst_restitution_error
+                );
+            }
+            Err(e) => {
+                let _ = writeln!(out, "    {:<5} collision failed: {e}", partner.name());
+            }
+        }
+    }
 }
 
 fn human_time(seconds: f64) -> String {

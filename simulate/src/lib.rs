@@ -3,6 +3,7 @@
 
 pub mod boundary;
 pub mod check;
+pub mod collision;
 pub mod contact;
 pub mod engine;
 pub mod init;

@@ -49,15 +49,3 @@ pub fn blank_state(scene: &Scene) -> State {
         wz: spins,
     }
 }
-
-/// Time at which a sampled quantity crosses `level`, by linear interpolation between
-/// the two samples that straddle it, searching from index `from`.
-pub fn crossing(times: &[f64], values: &[f64], level: f64, from: usize) -> Option<(f64, usize)> {
-    (from.max(1)..values.len()).find_map(|k| {
-        let (a, b) = (values[k - 1] - level, values[k] - level);
-        (a == 0.0 || a.signum() != b.signum()).then(|| {
-            let f = a / (a - b);
-            (times[k - 1] + f * (times[k] - times[k - 1]), k)
-        })
-    })
-}

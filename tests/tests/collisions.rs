@@ -2,18 +2,17 @@
 //! restitution and contact duration of a head-on pair collision and of a wall
 //! collision, at 50 steps per contact and as dt shrinks.
 
-use tests::{blank_state, crossing, engine, scene};
+use simulate::collision::{Partner, collide, sweep};
+use tests::scene;
 
 const SIGMA: f64 = 1.5875e-3;
-/// Time of first touch, s: two pair contact times.
-const TOUCH: f64 = 1.0e-3;
 
-fn scene_text(count: usize, steps_per_contact: f64) -> String {
+fn scene_text(steps_per_contact: f64) -> String {
     format!(
         r#"
 gravity = 0.0
 [particles]
-count = {count}
+count = 2
 [container]
 box_x = {l}
 box_y = {l}
@@ -31,71 +30,8 @@ duration = 1.0
     )
 }
 
-/// Measured (restitution, contact time) and analytic (restitution, contact time).
-fn pair_collision(steps_per_contact: f64, offset: f64) -> ((f64, f64), (f64, f64)) {
-    let s = scene(&scene_text(2, steps_per_contact));
-    let mut st = blank_state(&s);
-    let (mid, z, u) = (10.0 * SIGMA, 0.875 * SIGMA, 0.05);
-    // The spheres touch at t = TOUCH + offset·dt.
-    let gap = 2.0 * u * (TOUCH + offset * s.dt);
-    st.x = vec![mid - (SIGMA + gap) / 2.0, mid + (SIGMA + gap) / 2.0];
-    st.y = vec![mid, mid];
-    st.z = vec![z, z];
-    st.vx = vec![u, -u];
-    let mut e = engine(&s, &st);
-    let (mut t, mut d) = (vec![0.0], vec![SIGMA + gap]);
-    let steps = (0.01 / s.dt) as u64;
-    for _ in 0..steps {
-        e.advance(1).unwrap();
-        let st = e.state();
-        t.push(e.time());
-        d.push(st.x[1] - st.x[0]);
-    }
-    let (t_in, k) = crossing(&t, &d, SIGMA, 1).expect("spheres met");
-    let (t_out, _) = crossing(&t, &d, SIGMA, k + 1).expect("spheres separated");
-    let st = e.state();
-    let restitution = (st.vx[1] - st.vx[0]) / (2.0 * u);
-    (
-        (restitution, t_out - t_in),
-        (s.pair.restitution, s.pair.contact_time),
-    )
-}
-
-fn wall_collision(steps_per_contact: f64, offset: f64) -> ((f64, f64), (f64, f64)) {
-    let s = scene(&scene_text(1, steps_per_contact));
-    let mut st = blank_state(&s);
-    let u = 0.05;
-    st.x = vec![10.0 * SIGMA];
-    st.y = vec![10.0 * SIGMA];
-    let z0 = SIGMA / 2.0 + u * (TOUCH + offset * s.dt);
-    st.z = vec![z0];
-    st.vz = vec![-u];
-    let mut e = engine(&s, &st);
-    let (mut t, mut z) = (vec![0.0], vec![z0]);
-    for _ in 0..(0.01 / s.dt) as u64 {
-        e.advance(1).unwrap();
-        t.push(e.time());
-        z.push(e.state().z[0]);
-    }
-    let r = SIGMA / 2.0;
-    let (t_in, k) = crossing(&t, &z, r, 1).expect("sphere reached the plate");
-    let (t_out, _) = crossing(&t, &z, r, k + 1).expect("sphere left the plate");
-    let restitution = e.state().vz[0] / u;
-    (
-        (restitution, t_out - t_in),
-        (s.plates.restitution, s.plates.contact_time),
-    )
-}
-
-type Collision = fn(f64, f64) -> ((f64, f64), (f64, f64));
-
-/// Where a contact starts and ends within a time step moves the discrete result: the
-/// dashpot force jumps from −γ_n m_eff v_n to zero when the overlap closes, so the last
-/// step of a contact changes the rebound speed by up to about γ_n dt depending on that
-/// phase. The errors are therefore measured over OFFSETS evenly spread sub-step phases
-/// of the first touch (cell centres, so that no contact ends exactly on a step, where
-/// round-off alone decides on which side of the jump the last step falls), and the
-/// worst case over the phases is what must converge.
+/// Phases of the first touch within a step over which the worst error is taken (see
+/// `simulate::collision`).
 const OFFSETS: usize = 32;
 
 struct Row {
@@ -104,16 +40,13 @@ struct Row {
     worst_t: f64,
 }
 
-fn convergence(name: &str, collide: Collision) -> Vec<Row> {
+fn convergence(partner: Partner) -> Vec<Row> {
+    let name = partner.name();
     let mut rows = Vec::new();
     for spc in [25.0, 50.0, 100.0, 200.0, 400.0] {
-        let (mut worst_e, mut worst_t, mut mean_e) = (0.0f64, 0.0f64, 0.0);
-        for k in 0..OFFSETS {
-            let ((e, tc), (e0, tc0)) = collide(spc, (k as f64 + 0.5) / OFFSETS as f64);
-            worst_e = worst_e.max(((e - e0) / e0).abs());
-            worst_t = worst_t.max(((tc - tc0) / tc0).abs());
-            mean_e += (e - e0) / e0 / OFFSETS as f64;
-        }
+        let r = sweep(&scene(&scene_text(spc)), partner, OFFSETS).unwrap();
+        let (worst_e, worst_t) = (r.worst_restitution_error, r.worst_contact_time_error);
+        let mean_e = r.mean_restitution_error();
         println!(
             "{name}: {spc:>5} steps/contact  restitution error: worst {worst_e:.2e}, mean over phases {mean_e:+.2e}   contact-time error: worst {worst_t:.2e}"
         );
@@ -168,15 +101,16 @@ fn check(rows: &[Row]) {
 
 #[test]
 fn pair_collision_matches_spring_dashpot_and_converges() {
-    check(&convergence("pair", pair_collision));
+    check(&convergence(Partner::Pair));
 }
 
 #[test]
 fn wall_collision_matches_spring_dashpot_with_full_mass() {
-    let rows = convergence("wall", wall_collision);
+    let rows = convergence(Partner::Plate);
     check(&rows);
     // A wall contact is longer and more dissipative than a pair contact.
-    let ((e_wall, tc_wall), _) = wall_collision(50.0, 0.0);
-    let ((e_pair, tc_pair), _) = pair_collision(50.0, 0.0);
-    assert!(tc_wall > 1.3 * tc_pair && e_wall < e_pair);
+    let s = scene(&scene_text(50.0));
+    let wall = collide(&s, Partner::Plate, 0.5).unwrap();
+    let pair = collide(&s, Partner::Pair, 0.5).unwrap();
+    assert!(wall.contact_time > 1.3 * pair.contact_time && wall.restitution < pair.restitution);
 }
