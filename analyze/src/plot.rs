@@ -414,3 +414,132 @@ pub fn plot_profile(profile: &ProfileTable, title: &str, path: &Path) -> Result<
 pub fn plot_snapshot(analyzed: &AnalyzedFrame, path: &Path) -> Result<()> {
     render(&SnapshotFigure(analyzed), path)
 }
+
+/// One line of a log–log figure: points (x, y) with optional ± bars on y; points with
+/// y ≤ 0 or non-finite are left out (on a log axis they have no place).
+#[derive(Debug, Clone)]
+pub struct LogSeries {
+    pub label: String,
+    pub points: Vec<(f64, f64)>,
+    /// Half-width of the bar at each point (same order as `points`), or empty.
+    pub bars: Vec<f64>,
+    /// Dashed line (a reference slope or a noise floor) instead of a solid one.
+    pub dashed: bool,
+}
+
+struct LogLogFigure<'a> {
+    title: &'a str,
+    x_desc: &'a str,
+    y_desc: &'a str,
+    series: &'a [LogSeries],
+}
+
+const PALETTE: [RGBColor; 8] = [
+    RGBColor(200, 30, 30),
+    RGBColor(30, 60, 200),
+    RGBColor(20, 140, 60),
+    RGBColor(230, 140, 0),
+    RGBColor(130, 40, 170),
+    RGBColor(0, 150, 170),
+    RGBColor(120, 120, 120),
+    RGBColor(0, 0, 0),
+];
+
+fn log_range(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite() && *v > 0.0)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+    if lo.is_finite() {
+        (lo / 1.5)..(hi * 1.5)
+    } else {
+        1e-6..1.0
+    }
+}
+
+impl Figure for LogLogFigure<'_> {
+    fn size(&self) -> (u32, u32) {
+        (900, 620)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
+        root.fill(&WHITE)?;
+        let ok = |&(x, y): &(f64, f64)| x.is_finite() && y.is_finite() && x > 0.0 && y > 0.0;
+        let xs = log_range(
+            self.series
+                .iter()
+                .flat_map(|s| s.points.iter().map(|p| p.0)),
+        );
+        let ys = log_range(
+            self.series
+                .iter()
+                .flat_map(|s| s.points.iter().filter(|p| ok(p)).map(|p| p.1)),
+        );
+        let mut chart = ChartBuilder::on(root)
+            .caption(self.title, (FONT, 22))
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(70)
+            .build_cartesian_2d(xs.log_scale(), ys.clone().log_scale())?;
+        chart
+            .configure_mesh()
+            .x_desc(self.x_desc)
+            .y_desc(self.y_desc)
+            .label_style((FONT, 15))
+            .y_label_formatter(&|v| format!("{v:.0e}"))
+            .x_label_formatter(&|v| format!("{v:.3}"))
+            .draw()?;
+        for (k, s) in self.series.iter().enumerate() {
+            let color = PALETTE[k % PALETTE.len()];
+            let points: Vec<(f64, f64)> = s.points.iter().copied().filter(ok).collect();
+            let style = color.stroke_width(2);
+            if s.dashed {
+                chart
+                    .draw_series(DashedLineSeries::new(points.clone(), 8, 5, style))?
+                    .label(s.label.as_str())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+            } else {
+                chart
+                    .draw_series(LineSeries::new(points.clone(), style))?
+                    .label(s.label.as_str())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+                chart.draw_series(points.iter().map(|&p| Circle::new(p, 4, color.filled())))?;
+            }
+            let (lo_y, hi_y) = (ys.start, ys.end);
+            let bars = s.points.iter().zip(&s.bars).filter(|(p, _)| ok(p));
+            chart.draw_series(bars.map(|(&(x, y), &b)| {
+                let lo = (y - b).max(lo_y);
+                let hi = (y + b).min(hi_y);
+                PathElement::new(vec![(x, lo), (x, hi)], color.stroke_width(1))
+            }))?;
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font((FONT, 14))
+            .position(SeriesLabelPosition::LowerLeft)
+            .draw()?;
+        Ok(())
+    }
+}
+
+/// A log–log figure of several lines (error against cost, error against dt).
+pub fn plot_loglog(
+    title: &str,
+    x_desc: &str,
+    y_desc: &str,
+    series: &[LogSeries],
+    path: &Path,
+) -> Result<()> {
+    render(
+        &LogLogFigure {
+            title,
+            x_desc,
+            y_desc,
+            series,
+        },
+        path,
+    )
+}

@@ -124,6 +124,7 @@ pub fn report(scene: &Scene, path: &str) -> String {
         s.max_overlap / sigma
     );
     collisions(&mut out, s);
+    measured_accuracy(&mut out, s);
     let _ = writeln!(out, "protocol");
     let desc = match &s.protocol {
         Protocol::Fixed { gamma, duration } => format!("fixed Γ = {gamma} for {duration} s"),
@@ -204,6 +205,126 @@ fn collisions(out: &mut String, s: &Scene) {
                 let _ = writeln!(out, "    {:<5} collision failed: {e}", partner.name());
             }
         }
+    }
+}
+
+/// The speed-against-error table of `analyze accuracy` (docs/accuracy.md), as committed.
+const ACCURACY_CSV: &str = include_str!("../../docs/accuracy/accuracy.csv");
+
+/// A row of [`ACCURACY_CSV`]: (scene, sweep, steps per contact, contact time, cost,
+/// observable, relative error, its uncertainty, significant).
+struct AccuracyRow<'a> {
+    scene: &'a str,
+    sweep: &'a str,
+    steps_per_contact: f64,
+    contact_time: f64,
+    cost: f64,
+    observable: &'a str,
+    value: f64,
+    relative_error: f64,
+    relative_uncertainty: f64,
+    significant: bool,
+}
+
+fn accuracy_rows() -> Vec<AccuracyRow<'static>> {
+    let mut lines = ACCURACY_CSV.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name);
+    let cols = [
+        "scene",
+        "sweep",
+        "steps_per_contact",
+        "contact_time_s",
+        "wall_s_per_simulated_s",
+        "observable",
+        "value",
+        "relative_error",
+        "relative_uncertainty",
+        "significant",
+    ]
+    .map(col);
+    let Some(c) = cols.into_iter().collect::<Option<Vec<usize>>>() else {
+        return Vec::new();
+    };
+    lines
+        .filter_map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            let num = |k: usize| f.get(c[k])?.parse::<f64>().ok();
+            Some(AccuracyRow {
+                scene: f.get(c[0])?,
+                sweep: f.get(c[1])?,
+                steps_per_contact: num(2)?,
+                contact_time: num(3)?,
+                cost: num(4)?,
+                observable: f.get(c[5])?,
+                value: num(6)?,
+                relative_error: num(7)?,
+                relative_uncertainty: num(8)?,
+                significant: *f.get(c[9])? == "true",
+            })
+        })
+        .collect()
+}
+
+/// Where the scene's steps per contact and contact time sit on the measured table of the
+/// reference scene: the nearest measured setting of each sweep and its errors.
+fn measured_accuracy(out: &mut String, s: &Scene) {
+    let rows = accuracy_rows();
+    let reference: Vec<&AccuracyRow> = rows.iter().filter(|r| r.scene == "reference").collect();
+    if reference.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        out,
+        "  measured on the reference scene (docs/accuracy.md, errors against its finest / stiffest setting; cost at N = 2000, 2 threads):"
+    );
+    for (sweep, key, here, unit) in [
+        (
+            "steps_per_contact",
+            (|r: &AccuracyRow| r.steps_per_contact) as fn(&AccuracyRow) -> f64,
+            s.steps_per_contact,
+            "steps/contact",
+        ),
+        (
+            "contact_time",
+            |r| r.contact_time * 1e3,
+            s.pair.contact_time * 1e3,
+            "ms contact",
+        ),
+    ] {
+        let of_sweep: Vec<&&AccuracyRow> = reference.iter().filter(|r| r.sweep == sweep).collect();
+        let Some(nearest) = of_sweep
+            .iter()
+            .map(|r| key(r))
+            .min_by(|a, b| (a / here).ln().abs().total_cmp(&(b / here).ln().abs()))
+        else {
+            continue;
+        };
+        let at: Vec<&&&AccuracyRow> = of_sweep.iter().filter(|r| key(r) == nearest).collect();
+        let cells: Vec<String> = ["t_xy", "t_z", "area_fraction"]
+            .iter()
+            .filter_map(|name| {
+                let r = at.iter().find(|r| r.observable == *name)?;
+                Some(format!(
+                    "{name} {:+.1} % ± {:.1} %{}",
+                    100.0 * r.relative_error,
+                    100.0 * r.relative_uncertainty,
+                    if r.significant { "" } else { " (noise)" }
+                ))
+            })
+            .collect();
+        let energy = at
+            .iter()
+            .find(|r| r.observable == "energy_residual")
+            .map_or(String::new(), |r| {
+                format!("   energy residual {:.1e}", r.value)
+            });
+        let cost = at.first().map_or(f64::NAN, |r| r.cost);
+        let _ = writeln!(
+            out,
+            "    nearest measured {nearest} {unit} (this scene: {here:.3}): {}{energy}   cost {cost:.0} s per simulated s",
+            cells.join("   ")
+        );
     }
 }
 

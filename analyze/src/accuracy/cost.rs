@@ -1,0 +1,58 @@
+//! Cost growth: engine wall time per simulated second and resident memory per particle
+//! against N, at the scene's density and time step.
+
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use simulate::engine::{Start, build};
+use simulate::scene::Scene;
+
+/// One N of the cost table.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CostRow {
+    pub count: usize,
+    pub steps: u64,
+    pub ns_per_particle_step: f64,
+    pub wall_per_simulated_second: f64,
+    /// Resident memory the engine added (state, neighbor list, cells), bytes per particle.
+    pub bytes_per_particle: f64,
+}
+
+/// Resident set size of this process, bytes (Linux `/proc/self/statm`); None elsewhere.
+pub fn resident_bytes() -> Option<f64> {
+    let statm = std::fs::read_to_string("/proc/self/statm").ok()?;
+    let pages: f64 = statm.split_whitespace().nth(1)?.parse().ok()?;
+    // The page size of every Linux platform this runs on; statm counts pages.
+    Some(pages * 4096.0)
+}
+
+/// Times `steps` steps (after `warm` untimed ones) of `scene` from its initial condition.
+pub fn measure(scene: &Scene, warm: u64, steps: u64) -> Result<CostRow> {
+    let before = resident_bytes();
+    let st = simulate::init::initial_state(scene).context("initial condition")?;
+    let mut e = build(
+        scene,
+        Start::Fresh {
+            state: &st,
+            step: 0,
+        },
+        scene.protocol.initial_gamma(),
+    )?;
+    drop(st);
+    e.advance(warm)?;
+    let after = resident_bytes();
+    let t0 = Instant::now();
+    e.advance(steps)?;
+    let wall = t0.elapsed().as_secs_f64();
+    let n = scene.count as f64;
+    Ok(CostRow {
+        count: scene.count,
+        steps,
+        ns_per_particle_step: wall * 1e9 / (steps as f64 * n),
+        wall_per_simulated_second: wall / (steps as f64 * scene.dt),
+        bytes_per_particle: match (before, after) {
+            (Some(b), Some(a)) => (a - b) / n,
+            _ => f64::NAN,
+        },
+    })
+}
