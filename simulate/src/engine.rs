@@ -270,6 +270,11 @@ fn kick_drift(x: f64, v: f64, a: f64, half_dt: f64, dt: f64) -> (f64, f64) {
     (x + dt * vh, vh)
 }
 
+#[inline(always)]
+fn part(v: &[f64], lo: usize, hi: usize) -> &[f64] {
+    &v[lo..hi]
+}
+
 fn permute(v: &mut Vec<f64>, order: &[u32]) {
     if !v.is_empty() {
         *v = order.iter().map(|&k| v[k as usize]).collect();
@@ -337,7 +342,7 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
             None => {
                 // Sort in memory, then forces at x_n with v_n and the first kick and drift.
                 e.reorder(0);
-                e.pass(true, true)?;
+                e.pass::<true, true>()?;
             }
             Some(l) => {
                 e.force = [l.fx.clone(), l.fy.clone(), l.fz.clone()];
@@ -431,17 +436,17 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
     }
 
     /// One parallel pass: forces at the evaluation point, completion of the step,
-    /// prediction of the next. With `prime`, the evaluation velocities are taken as the
-    /// full-step velocities (the very first step of a fresh start). Only an `observed`
+    /// prediction of the next. With `PRIME`, the evaluation velocities are taken as the
+    /// full-step velocities (the very first step of a fresh start). Only an `OBSERVED`
     /// pass stores the full-step velocities, spins, forces and torques, which the next
     /// steps never read: they are for frames, diagnostics and checkpoints.
-    fn pass(&mut self, prime: bool, observed: bool) -> Result<(), Unstable> {
+    fn pass<const PRIME: bool, const OBSERVED: bool>(&mut self) -> Result<(), Unstable> {
         let n = self.n;
         let cur = self.cur;
         let next = 1 - cur;
         assert!(self.pos[cur].iter().all(|a| a.len() == n) && self.list.offsets.len() == n + 1);
         // Time of the evaluation point.
-        let eval_step = if prime { self.step } else { self.step + 1 };
+        let eval_step = if PRIME { self.step } else { self.step + 1 };
         let t = eval_step as f64 * self.dt;
         let (plate_z, plate_v, _) = self.drive.at(t);
         let (h, dt) = (0.5 * self.dt, self.dt);
@@ -488,43 +493,44 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
             }
         }
         let out = &Out { ptr };
-        let [px, py, pz] = pos_in;
-        let [hx, hy, hz] = half_in;
-        let [qx, qy, qz] = hs_in;
+        // Plain slices and scalars, captured by value: the loop then keeps the data
+        // pointers and constants in registers or stack slots instead of reloading them
+        // through references after every store of the pass.
+        let [px, py, pz] = pos_in.each_ref().map(|v| v.as_slice());
+        let [hx, hy, hz] = half_in.each_ref().map(|v| v.as_slice());
+        let [qx, qy, qz] = hs_in.each_ref().map(|v| v.as_slice());
         let list = &self.list;
         let shifts = list.shifts;
-        let (rx, ry) = (&list.reference_x, &list.reference_y);
+        let (offsets, neighbors) = (list.offsets.as_slice(), list.neighbors.as_slice());
+        let (rx, ry) = (list.reference_x.as_slice(), list.reference_y.as_slice());
 
         let chunks: Vec<ChunkStats> = (0..n.div_ceil(CHUNK))
             .into_par_iter()
-            .map(|chunk| {
+            .map(move |chunk| {
                 // A local copy: stores through these cannot alias the pointers themselves.
                 let out = Out { ptr: out.ptr() };
                 let mut s = ChunkStats::default();
                 let lo = chunk * CHUNK;
                 let hi = (lo + CHUNK).min(n);
-                // Lets the compiler drop the bounds checks of every i-indexed load below.
-                assert!(
-                    [
-                        px.len(),
-                        py.len(),
-                        pz.len(),
-                        hx.len(),
-                        hy.len(),
-                        hz.len(),
-                        rx.len(),
-                        ry.len()
-                    ]
-                    .iter()
-                    .all(|&l| l >= hi)
-                );
-                assert!(!spins || [qx.len(), qy.len(), qz.len()].iter().all(|&l| l >= hi));
-                assert!(list.offsets.len() > hi);
-                for i in lo..hi {
-                    let (xi, yi, zi) = (px[i], py[i], pz[i]);
-                    let vi = [hx[i], hy[i], hz[i]];
+                // Chunk-local views, all of length hi − lo, so that the loads indexed by
+                // the particle's place k in the chunk need no bounds checks.
+                let m = hi - lo;
+                let own = |v| part(v, lo, hi);
+                let (xs, ys, zs) = (own(px), own(py), own(pz));
+                let (vxs, vys, vzs) = (own(hx), own(hy), own(hz));
+                let (rxs, rys) = (own(rx), own(ry));
+                let (wxs, wys, wzs) = if spins {
+                    (own(qx), own(qy), own(qz))
+                } else {
+                    (xs, ys, zs)
+                };
+                let starts = &offsets[lo..=hi];
+                for k in 0..m {
+                    let i = lo + k;
+                    let (xi, yi, zi) = (xs[k], ys[k], zs[k]);
+                    let vi = [vxs[k], vys[k], vzs[k]];
                     let wi = if spins {
-                        [qx[i], qy[i], qz[i]]
+                        [wxs[k], wys[k], wzs[k]]
                     } else {
                         [0.0; 3]
                     };
@@ -550,7 +556,7 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                         s.dissipation += share * c.dissipation;
                         s.elastic += share * c.elastic_energy;
                     };
-                    for &entry in list.of(i) {
+                    for &entry in &neighbors[starts[k] as usize..starts[k + 1] as usize] {
                         let j = (entry & INDEX_MASK) as usize;
                         // SAFETY: the list was built from arrays of length n, so j < n,
                         // and image codes are < 9 (checked at build).
@@ -590,7 +596,9 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                             relative_velocity: [vi[0] - hx[j], vi[1] - hy[j], vi[2] - hz[j]],
                             spin_sum,
                         };
-                        worst = worst.max(g.overlap);
+                        if g.overlap > worst {
+                            worst = g.overlap;
+                        }
                         s.pair_visits += 1;
                         add(
                             &mut f,
@@ -623,7 +631,9 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                                 let c = contact::<D, C, T>(&plates, &g);
                                 s.power_in += c.force[2] * plate_v;
                                 s.wall_contacts += 1;
-                                worst = worst.max(overlap);
+                                if overlap > worst {
+                                    worst = overlap;
+                                }
                                 add(&mut f, &mut tq, c, normal, &mut s, 1.0);
                             }
                         }
@@ -644,7 +654,9 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                             spin_sum: spin_self,
                         };
                         s.wall_contacts += 1;
-                        worst = worst.max(overlap);
+                        if overlap > worst {
+                            worst = overlap;
+                        }
                         add(
                             &mut f,
                             &mut tq,
@@ -654,16 +666,21 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                             1.0,
                         );
                     }
-                    s.max_overlap = s.max_overlap.max(worst);
+                    // Plain comparisons instead of f64::max (whose NaN handling costs
+                    // instructions): `worst` is never NaN, and a NaN disp2 is ignored
+                    // either way (and caught by the health test below).
+                    if worst > s.max_overlap {
+                        s.max_overlap = worst;
+                    }
 
                     // Complete this step and predict the next.
                     let mut xn = [0.0; 3];
                     for d in 0..3 {
                         let a = f[d] * inv_m;
-                        let v = if prime { vi[d] } else { vi[d] + h * a };
+                        let v = if PRIME { vi[d] } else { vi[d] + h * a };
                         let (x, vh) = kick_drift([xi, yi, zi][d], v, a, h, dt);
                         xn[d] = x;
-                        if observed {
+                        if OBSERVED {
                             out.set(VX + d, i, v);
                             out.set(FX + d, i, f[d]);
                         }
@@ -673,17 +690,19 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                     if spins {
                         for d in 0..3 {
                             let alpha = tq[d] * inv_i;
-                            let w = if prime { wi[d] } else { wi[d] + h * alpha };
-                            if observed {
+                            let w = if PRIME { wi[d] } else { wi[d] + h * alpha };
+                            if OBSERVED {
                                 out.set(WX + d, i, w);
                                 out.set(TX + d, i, tq[d]);
                             }
                             out.set(QX + d, i, w + h * alpha);
                         }
                     }
-                    let (ddx, ddy) = (xn[0] - rx[i], xn[1] - ry[i]);
+                    let (ddx, ddy) = (xn[0] - rxs[k], xn[1] - rys[k]);
                     let disp2 = ddx * ddx + ddy * ddy;
-                    s.max_disp2 = s.max_disp2.max(disp2);
+                    if disp2 > s.max_disp2 {
+                        s.max_disp2 = disp2;
+                    }
 
                     // One cheap test per particle; NaNs fail every comparison.
                     let healthy = zi > plate_z
@@ -731,7 +750,7 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
             return Err(self.unstable(self.ids[i] as usize, eval_step, t, f));
         }
         self.stats = stats;
-        if !prime {
+        if !PRIME {
             self.step += 1;
         }
         self.totals.steps += 1;
@@ -740,7 +759,7 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
         self.totals.max_overlap = self.totals.max_overlap.max(stats.max_overlap);
         self.cur = next;
         let half_skin = 0.5 * self.skin;
-        if !prime && self.step.is_multiple_of(REORDER_EVERY) {
+        if !PRIME && self.step.is_multiple_of(REORDER_EVERY) {
             self.reorder(next);
         } else if max_disp2 > half_skin * half_skin || !max_disp2.is_finite() {
             self.rebuild();
@@ -811,7 +830,11 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Dynamics
         // Full-step velocities and forces are stored only where the state can be
         // looked at: after the last step of each call.
         for k in 0..steps {
-            self.pass(false, k + 1 == steps)?;
+            if k + 1 == steps {
+                self.pass::<false, true>()?;
+            } else {
+                self.pass::<false, false>()?;
+            }
         }
         Ok(())
     }
