@@ -3,8 +3,7 @@
 
 use std::time::Instant;
 
-use anyhow::{Context, Result};
-use simulate::engine::{Start, build};
+use anyhow::Result;
 use simulate::scene::Scene;
 
 /// One N of the cost table.
@@ -29,16 +28,7 @@ pub fn resident_bytes() -> Option<f64> {
 /// Times `steps` steps (after `warm` untimed ones) of `scene` from its initial condition.
 pub fn measure(scene: &Scene, warm: u64, steps: u64) -> Result<CostRow> {
     let before = resident_bytes();
-    let st = simulate::init::initial_state(scene).context("initial condition")?;
-    let mut e = build(
-        scene,
-        Start::Fresh {
-            state: &st,
-            step: 0,
-        },
-        scene.protocol.initial_gamma(),
-    )?;
-    drop(st);
+    let mut e = super::measure::from_initial_condition(scene)?;
     e.advance(warm)?;
     let after = resident_bytes();
     let t0 = Instant::now();

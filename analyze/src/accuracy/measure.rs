@@ -17,31 +17,65 @@ use crate::phase::{PhaseParams, analyze_frame};
 /// Phases of the first touch over which isolated collisions are measured.
 pub const COLLISION_PHASES: usize = 32;
 
-/// Mean of window means and its standard error.
+/// A steady-state mean and its standard error.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Estimate {
     pub mean: f64,
-    /// Standard deviation of the window means over √windows (NaN with one window).
+    /// The larger of the two estimates below: the standard deviation of the window
+    /// means over √windows, and σ √(2τ/n) from the integrated autocorrelation time τ of
+    /// the per-period series (NaN with one window).
     pub se: f64,
     pub windows: usize,
+    /// Integrated autocorrelation time of the per-period series, periods (NaN when the
+    /// estimate is made of window values only).
+    pub tau: f64,
+}
+
+/// Integrated autocorrelation time τ = ½ + Σ ρ(t), summed up to the first lag M with
+/// M ≥ 5 τ(M) (Sokal's automatic window), in samples.
+pub fn autocorrelation_time(x: &[f64]) -> f64 {
+    let n = x.len();
+    let m = mean(x);
+    let c0 = x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / n as f64;
+    if n < 4 || c0 <= 0.0 {
+        return 0.5;
+    }
+    let mut tau = 0.5;
+    for lag in 1..n / 2 {
+        let c = (0..n - lag)
+            .map(|i| (x[i] - m) * (x[i + lag] - m))
+            .sum::<f64>()
+            / n as f64;
+        tau += c / c0;
+        if lag as f64 >= 5.0 * tau {
+            break;
+        }
+    }
+    tau.max(0.5)
 }
 
 impl Estimate {
-    /// Splits `values` (one per period, in time order) into `windows` contiguous windows
-    /// of equal length (the first `len % windows` values dropped) and combines the window
-    /// values given by `window`.
-    pub fn of_windows(
-        values: &[f64],
-        windows: usize,
-        window: impl Fn(&[f64]) -> f64,
-    ) -> Option<Self> {
+    /// Mean of `values` (one per period, in time order), with its error from `windows`
+    /// contiguous windows of equal length (the first `len % windows` values dropped) and
+    /// from the autocorrelation time, whichever is larger.
+    pub fn of_series(values: &[f64], windows: usize) -> Option<Self> {
         let w = values.len() / windows.max(1);
         if w == 0 {
             return None;
         }
-        let skip = values.len() - w * windows;
-        let means: Vec<f64> = values[skip..].chunks_exact(w).map(window).collect();
-        Some(Self::of_samples(&means))
+        let kept = &values[values.len() - w * windows..];
+        let means: Vec<f64> = kept.chunks_exact(w).map(mean).collect();
+        let by_windows = Self::of_samples(&means);
+        let n = kept.len() as f64;
+        let m = mean(kept);
+        let var = kept.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1.0);
+        let tau = autocorrelation_time(kept);
+        let by_tau = (2.0 * tau * var / n).sqrt();
+        Some(Self {
+            se: by_windows.se.max(by_tau),
+            tau,
+            ..by_windows
+        })
     }
 
     /// Mean and standard error of independent samples.
@@ -53,6 +87,7 @@ impl Estimate {
             mean,
             se: (var / n).sqrt(),
             windows: samples.len(),
+            tau: f64::NAN,
         }
     }
 }
@@ -115,17 +150,19 @@ pub struct SettingMeasurement {
 /// The engine's state after `periods` drive periods of `scene` from its own initial
 /// condition.
 pub fn prepare(scene: &Scene, periods: u64) -> Result<State> {
-    let st = simulate::init::initial_state(scene).context("initial condition")?;
-    let mut e = build(
-        scene,
-        Start::Fresh {
-            state: &st,
-            step: 0,
-        },
-        scene.protocol.initial_gamma(),
-    )?;
+    let mut e = from_initial_condition(scene)?;
     advance_periods(scene, e.as_mut(), periods, |_, _| Ok(()))?;
     Ok(e.state())
+}
+
+/// An engine at step 0 from the scene's own initial condition, at its first Γ.
+pub fn from_initial_condition(scene: &Scene) -> Result<Box<dyn Dynamics>> {
+    let st = simulate::init::initial_state(scene).context("initial condition")?;
+    let start = Start::Fresh {
+        state: &st,
+        step: 0,
+    };
+    Ok(build(scene, start, scene.protocol.initial_gamma())?)
 }
 
 /// The step at which period `p` (counted from step 0) ends.
@@ -277,7 +314,7 @@ pub fn measure(scene: &Scene, start: &State, schedule: &Schedule) -> Result<Sett
         p.mean_area = mean(&area);
     }
     let k = schedule.windows;
-    let est = |v: &[f64]| Estimate::of_windows(v, k, mean);
+    let est = |v: &[f64]| Estimate::of_series(v, k);
     let no_windows = || anyhow::anyhow!("fewer measured periods than windows ({k})");
     // The residual of a window is Σ|r|/Σ injected over its periods, not the mean of the
     // per-period ratios.

@@ -174,6 +174,7 @@ pub struct ConvergenceRow {
 #[derive(Debug, Clone, PartialEq)]
 pub struct AccuracyReport {
     pub quick: bool,
+    pub plan: Plan,
     pub threads: usize,
     pub scenes: Vec<SceneReport>,
     pub convergence: Vec<ConvergenceRow>,
@@ -361,6 +362,7 @@ pub fn run(
     }
     Ok(AccuracyReport {
         quick: false,
+        plan: plan.clone(),
         threads: rayon::current_num_threads(),
         scenes,
         convergence,

@@ -73,13 +73,14 @@ fn restitution_estimate(r: &simulate::collision::Sweep) -> Estimate {
         mean: r.mean_restitution,
         se: 0.0,
         windows: r.phases,
+        tau: f64::NAN,
     }
 }
 
 /// The tidy CSV of every scene, setting and observable.
 pub fn tidy_csv(report: &AccuracyReport) -> String {
     let mut out = String::from(
-        "scene,sweep,steps_per_contact,contact_time_s,dt_s,wall_s_per_simulated_s,observable,value,se,windows,reference_value,reference_se,relative_error,relative_uncertainty,significant,analytic,worst_relative_error_vs_analytic\n",
+        "scene,sweep,steps_per_contact,contact_time_s,dt_s,wall_s_per_simulated_s,observable,value,se,windows,autocorrelation_periods,reference_value,reference_se,relative_error,relative_uncertainty,significant,analytic,worst_relative_error_vs_analytic\n",
     );
     for scene in &report.scenes {
         for knob in [Knob::StepsPerContact, Knob::ContactTime] {
@@ -110,7 +111,7 @@ pub fn tidy_csv(report: &AccuracyReport) -> String {
                     let rel = RelativeError::of(v, rv);
                     let _ = writeln!(
                         out,
-                        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                         scene.name,
                         knob.name(),
                         s.steps_per_contact,
@@ -121,6 +122,7 @@ pub fn tidy_csv(report: &AccuracyReport) -> String {
                         v.mean,
                         v.se,
                         v.windows,
+                        v.tau,
                         rv.mean,
                         rv.se,
                         rel.error,
@@ -289,18 +291,27 @@ pub fn markdown(report: &AccuracyReport, command: &str) -> String {
     );
     let s0 = &report.scenes[0];
     let sch = &s0.settings[0].measurement;
+    let plan = &report.plan;
     let _ = writeln!(
         out,
-        "Every setting starts from one state, prepared at the scene's own setting from its initial condition; \
-         it then runs at its own setting before the measurement, which is split into {} windows of \
-         equal length (one value per drive period, at the period's end). Errors are relative to the \
-         reference setting of the sweep (the finest, or the stiffest), ± the combined standard error \
-         of the window means; \"(noise)\" marks a difference within {SIGNIFICANCE} combined standard errors. \
-         Restitution errors are against the analytic spring-dashpot value, worst over {} phases of the \
-         first touch within a step. Energy residual: Σ|injected − dissipated − ΔE| / Σ injected over \
-         the periods of a window (E kinetic + rotational + gravitational + elastic). Cost: engine wall \
-         time per simulated second (stepping only).\n",
-        sch.t_xy.windows, sch.pair.phases
+        "Every setting of a scene starts from one state, prepared for {} drive periods at the scene's own \
+         setting from its initial condition; it then runs {} periods at its own setting, and the next {} \
+         periods are measured (one value per period, at the period's end), split into {} windows of equal \
+         length. The standard error of a mean is the larger of the spread of the window means over √{} and \
+         σ √(2τ/n) from the integrated autocorrelation time τ of the per-period series (listed below the \
+         tables). Errors are relative to the reference setting of the sweep (the finest, or the stiffest), \
+         ± the combined standard error; \"(noise)\" marks a difference within {SIGNIFICANCE} combined standard \
+         errors. Restitution errors are against the analytic spring-dashpot value, worst over {} phases of \
+         the first touch within a step (no statistical error: a collision is deterministic). Energy \
+         residual: Σ|injected − dissipated − ΔE| / Σ injected over the periods of a window (E kinetic + \
+         rotational + gravitational + elastic), ± its window spread. Cost: engine wall time per simulated \
+         second (stepping only, not the analysis), on a shared machine: read ratios, not absolute figures.\n",
+        plan.prepare_periods,
+        plan.schedule.settle_periods,
+        plan.schedule.measure_periods,
+        sch.t_xy.windows,
+        sch.t_xy.windows,
+        sch.pair.phases
     );
     for scene in &report.scenes {
         let _ = writeln!(
@@ -335,6 +346,16 @@ pub fn markdown(report: &AccuracyReport, command: &str) -> String {
                     f.reason
                 );
             }
+            let taus: Vec<String> = observables(scene.reference(knob))
+                .into_iter()
+                .filter(|(_, e)| e.tau.is_finite())
+                .map(|(name, e)| format!("{name} {:.1}", e.tau))
+                .collect();
+            let _ = writeln!(
+                out,
+                "\nAutocorrelation times at the reference setting, periods: {}.",
+                taus.join(", ")
+            );
             let _ = writeln!(
                 out,
                 "\n![error against cost](error_vs_cost_{}_{}.png)\n",
