@@ -457,7 +457,6 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
         let (pair, plates, wall) = (self.pair, self.plates, self.wall);
         let side = self.side;
         let (gap, max_overlap) = (self.gap, self.max_overlap);
-        let spins = T::SPINS;
 
         let [pos_a, pos_b] = &mut self.pos;
         let [half_a, half_b] = &mut self.half;
@@ -502,6 +501,7 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
         let list = &self.list;
         let shifts = list.shifts;
         let (offsets, neighbors) = (list.offsets.as_slice(), list.neighbors.as_slice());
+        assert!(offsets[n] as usize == neighbors.len());
         let (rx, ry) = (list.reference_x.as_slice(), list.reference_y.as_slice());
 
         let chunks: Vec<ChunkStats> = (0..n.div_ceil(CHUNK))
@@ -519,7 +519,7 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                 let (xs, ys, zs) = (own(px), own(py), own(pz));
                 let (vxs, vys, vzs) = (own(hx), own(hy), own(hz));
                 let (rxs, rys) = (own(rx), own(ry));
-                let (wxs, wys, wzs) = if spins {
+                let (wxs, wys, wzs) = if T::SPINS {
                     (own(qx), own(qy), own(qz))
                 } else {
                     (xs, ys, zs)
@@ -529,7 +529,7 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                     let i = lo + k;
                     let (xi, yi, zi) = (xs[k], ys[k], zs[k]);
                     let vi = [vxs[k], vys[k], vzs[k]];
-                    let wi = if spins {
+                    let wi = if T::SPINS {
                         [wxs[k], wys[k], wzs[k]]
                     } else {
                         [0.0; 3]
@@ -546,7 +546,7 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                         for d in 0..3 {
                             f[d] += c.force[d];
                         }
-                        if spins {
+                        if T::SPINS {
                             // Torque about the centre: (−R n) × F_t = R F_t × n.
                             let t = cross(c.tangential, n);
                             for d in 0..3 {
@@ -556,7 +556,12 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                         s.dissipation += share * c.dissipation;
                         s.elastic += share * c.elastic_energy;
                     };
-                    for &entry in &neighbors[starts[k] as usize..starts[k + 1] as usize] {
+                    // SAFETY: offsets increase (checked at build) and end at
+                    // neighbors.len() (checked above).
+                    let mine = unsafe {
+                        neighbors.get_unchecked(starts[k] as usize..starts[k + 1] as usize)
+                    };
+                    for &entry in mine {
                         let j = (entry & INDEX_MASK) as usize;
                         // SAFETY: the list was built from arrays of length n, so j < n,
                         // and image codes are < 9 (checked at build).
@@ -581,7 +586,7 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                         let d = d2.sqrt();
                         let inv = 1.0 / d;
                         let normal = [dx * inv, dy * inv, dz * inv];
-                        let spin_sum = if spins {
+                        let spin_sum = if T::SPINS {
                             [
                                 r * (wi[0] + qx[j]),
                                 r * (wi[1] + qy[j]),
@@ -613,7 +618,7 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                     let below = r - (zi - plate_z);
                     let above = r - (plate_z + gap - zi);
                     if below > 0.0 || above > 0.0 {
-                        let spin_self = if spins {
+                        let spin_self = if T::SPINS {
                             [r * wi[0], r * wi[1], r * wi[2]]
                         } else {
                             [0.0; 3]
@@ -641,7 +646,7 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                     if B::WALL
                         && let Some((overlap, n2)) = side.wall_contact(xi, yi, r)
                     {
-                        let spin_self = if spins {
+                        let spin_self = if T::SPINS {
                             [r * wi[0], r * wi[1], r * wi[2]]
                         } else {
                             [0.0; 3]
@@ -687,7 +692,7 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                         out.set(PX + d, i, x);
                         out.set(HX + d, i, vh);
                     }
-                    if spins {
+                    if T::SPINS {
                         for d in 0..3 {
                             let alpha = tq[d] * inv_i;
                             let w = if PRIME { wi[d] } else { wi[d] + h * alpha };

@@ -196,6 +196,7 @@ impl NeighborList {
             self.neighbors
                 .iter()
                 .all(|&e| ((e & INDEX_MASK) as usize) < n && (e >> 28) < 9)
+                && self.offsets.windows(2).all(|w| w[0] <= w[1])
         );
         self.cutoff = cutoff;
         self.shifts = side.shift_table();
