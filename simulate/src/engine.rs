@@ -172,9 +172,11 @@ pub trait Dynamics: Send {
     fn neighbor_entries(&self) -> usize;
 }
 
-/// Raw output pointers written by disjoint index ranges of one pass.
+/// Raw output pointers written by disjoint index ranges of one pass: the observed
+/// outputs (SoA) and the predicted state (AoS).
 struct Out {
-    ptr: [*mut f64; 21],
+    ptr: [*mut f64; 12],
+    next: [*mut V3; 3],
 }
 // SAFETY: every task of a pass writes only the indices of its own chunk, the chunks are
 // disjoint, and the arrays outlive the pass and are not otherwise accessed during it.
@@ -183,13 +185,21 @@ unsafe impl Send for Out {}
 
 impl Out {
     #[inline(always)]
-    fn ptr(&self) -> [*mut f64; 21] {
-        self.ptr
+    fn copy(&self) -> Out {
+        Out {
+            ptr: self.ptr,
+            next: self.next,
+        }
     }
     #[inline(always)]
     fn set(&self, array: usize, i: usize, value: f64) {
         // SAFETY: see the `Sync` impl; `i` is in bounds for every non-empty array.
         unsafe { *self.ptr[array].add(i) = value }
+    }
+    #[inline(always)]
+    fn set3(&self, array: usize, i: usize, value: V3) {
+        // SAFETY: as for `set`.
+        unsafe { *self.next[array].add(i) = value }
     }
 }
 
@@ -198,9 +208,25 @@ const VX: usize = 0; // full-step velocity (3)
 const WX: usize = 3; // full-step spin (3)
 const FX: usize = 6; // force (3)
 const TX: usize = 9; // torque (3)
-const PX: usize = 12; // predicted position (3)
-const HX: usize = 15; // predicted half-step velocity (3)
-const QX: usize = 18; // predicted half-step spin (3)
+// Predicted-state slots.
+const P: usize = 0; // position
+const H: usize = 1; // half-step velocity
+const Q: usize = 2; // half-step spin
+
+/// One particle's 3-vector, stored together so that one base pointer reaches all three.
+type V3 = [f64; 3];
+
+fn interleave(x: &[f64], y: &[f64], z: &[f64]) -> Vec<V3> {
+    x.iter()
+        .zip(y)
+        .zip(z)
+        .map(|((&a, &b), &c)| [a, b, c])
+        .collect()
+}
+
+fn column(v: &[V3], d: usize) -> Vec<f64> {
+    v.iter().map(|p| p[d]).collect()
+}
 
 /// Steps between wrapping periodic positions back into the box and re-sorting the
 /// particles in memory by cell (for cache locality). A fixed schedule, so that the
@@ -248,10 +274,11 @@ pub struct Engine<D, C, T, B> {
     step: u64,
     /// Particle id of each memory slot.
     ids: Vec<u32>,
-    /// Double buffers of (positions, half-step velocities, half-step spins).
-    pos: [[Vec<f64>; 3]; 2],
-    half: [[Vec<f64>; 3]; 2],
-    half_spin: [[Vec<f64>; 3]; 2],
+    /// Double buffers of (positions, half-step velocities, half-step spins), each
+    /// particle's three components together (empty spins without spins).
+    pos: [Vec<V3>; 2],
+    half: [Vec<V3>; 2],
+    half_spin: [Vec<V3>; 2],
     /// Index of the buffer holding the next evaluation point x_{n+1}.
     cur: usize,
     vel: [Vec<f64>; 3],
@@ -270,12 +297,7 @@ fn kick_drift(x: f64, v: f64, a: f64, half_dt: f64, dt: f64) -> (f64, f64) {
     (x + dt * vh, vh)
 }
 
-#[inline(always)]
-fn part(v: &[f64], lo: usize, hi: usize) -> &[f64] {
-    &v[lo..hi]
-}
-
-fn permute(v: &mut Vec<f64>, order: &[u32]) {
+fn permute<X: Copy>(v: &mut Vec<X>, order: &[u32]) {
     if !v.is_empty() {
         *v = order.iter().map(|&k| v[k as usize]).collect();
     }
@@ -316,17 +338,14 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
             drive: Drive::new(scene, gamma),
             step,
             ids,
-            pos: [
-                [state.x.clone(), state.y.clone(), state.z.clone()],
-                [zeros(n), zeros(n), zeros(n)],
-            ],
+            pos: [interleave(&state.x, &state.y, &state.z), vec![[0.0; 3]; n]],
             half: [
-                [state.vx.clone(), state.vy.clone(), state.vz.clone()],
-                [zeros(n), zeros(n), zeros(n)],
+                interleave(&state.vx, &state.vy, &state.vz),
+                vec![[0.0; 3]; n],
             ],
             half_spin: [
-                spin0.clone(),
-                [zeros(spin_len), zeros(spin_len), zeros(spin_len)],
+                interleave(&spin0[0], &spin0[1], &spin0[2]),
+                vec![[0.0; 3]; spin_len],
             ],
             cur: 0,
             vel: [state.vx.clone(), state.vy.clone(), state.vz.clone()],
@@ -359,12 +378,9 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
 
     fn rebuild(&mut self) {
         let cutoff = self.diameter + self.skin;
-        self.list.build(
-            &self.side,
-            &self.pos[self.cur][0],
-            &self.pos[self.cur][1],
-            cutoff,
-        );
+        let p = &self.pos[self.cur];
+        self.list
+            .build(&self.side, &column(p, 0), &column(p, 1), cutoff);
     }
 
     /// Wraps periodic positions of buffer `b` (and of the other one) into the box and
@@ -372,25 +388,25 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
     fn reorder(&mut self, b: usize) {
         let grid = Grid::new(&self.side, self.diameter + self.skin);
         for buffer in &mut self.pos {
-            if B::PERIODIC && !buffer[0].is_empty() {
-                for i in 0..self.n {
-                    let (x, y) = self.side.wrap(buffer[0][i], buffer[1][i]);
-                    buffer[0][i] = x;
-                    buffer[1][i] = y;
+            if B::PERIODIC {
+                for p in buffer.iter_mut() {
+                    let (x, y) = self.side.wrap(p[0], p[1]);
+                    p[0] = x;
+                    p[1] = y;
                 }
             }
         }
-        let cells: Vec<usize> = (0..self.n)
-            .map(|i| grid.cell_of(self.pos[b][0][i], self.pos[b][1][i]))
+        let cells: Vec<usize> = self.pos[b]
+            .iter()
+            .map(|p| grid.cell_of(p[0], p[1]))
             .collect();
         let (_, order) = grid.sort(&cells);
         self.ids = order.iter().map(|&k| self.ids[k as usize]).collect();
         let [p0, p1] = &mut self.pos;
+        for v in [p0, p1, &mut self.half[b], &mut self.half_spin[b]] {
+            permute(v, &order);
+        }
         let live = [
-            p0,
-            p1,
-            &mut self.half[b],
-            &mut self.half_spin[b],
             &mut self.vel,
             &mut self.spin,
             &mut self.force,
@@ -415,20 +431,20 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
         for i in 0..self.n {
             for d in 0..3 {
                 let (x, vh) = kick_drift(
-                    self.pos[self.cur][d][i],
+                    self.pos[self.cur][i][d],
                     self.vel[d][i],
                     self.force[d][i] * inv_m,
                     h,
                     dt,
                 );
-                self.pos[next][d][i] = x;
-                self.half[next][d][i] = vh;
+                self.pos[next][i][d] = x;
+                self.half[next][i][d] = vh;
             }
             if T::SPINS {
                 for d in 0..3 {
                     // Same expression as in the pass: α = τ/I first.
                     let alpha = self.torque[d][i] * inv_i;
-                    self.half_spin[next][d][i] = self.spin[d][i] + h * alpha;
+                    self.half_spin[next][i][d] = self.spin[d][i] + h * alpha;
                 }
             }
         }
@@ -444,7 +460,12 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
         let n = self.n;
         let cur = self.cur;
         let next = 1 - cur;
-        assert!(self.pos[cur].iter().all(|a| a.len() == n) && self.list.offsets.len() == n + 1);
+        assert!(
+            self.pos[cur].len() == n
+                && self.half[cur].len() == n
+                && self.half_spin[cur].len() == if T::SPINS { n } else { 0 }
+                && self.list.offsets.len() == n + 1
+        );
         // Time of the evaluation point.
         let eval_step = if PRIME { self.step } else { self.step + 1 };
         let t = eval_step as f64 * self.dt;
@@ -476,28 +497,27 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
         } else {
             (&*hs_b, hs_a)
         };
-        let mut ptr = [std::ptr::null_mut(); 21];
+        let mut ptr = [std::ptr::null_mut(); 12];
         let groups = [
             &mut self.vel,
             &mut self.spin,
             &mut self.force,
             &mut self.torque,
-            pos_out,
-            half_out,
-            hs_out,
         ];
         for (g, group) in groups.into_iter().enumerate() {
             for (d, a) in group.iter_mut().enumerate() {
                 ptr[3 * g + d] = a.as_mut_ptr();
             }
         }
-        let out = &Out { ptr };
+        let next_ptr = [pos_out, half_out, hs_out].map(|v| v.as_mut_ptr());
+        let out = &Out {
+            ptr,
+            next: next_ptr,
+        };
         // Plain slices and scalars, captured by value: the loop then keeps the data
         // pointers and constants in registers or stack slots instead of reloading them
         // through references after every store of the pass.
-        let [px, py, pz] = pos_in.each_ref().map(|v| v.as_slice());
-        let [hx, hy, hz] = half_in.each_ref().map(|v| v.as_slice());
-        let [qx, qy, qz] = hs_in.each_ref().map(|v| v.as_slice());
+        let (pin, hin, qin) = (pos_in.as_slice(), half_in.as_slice(), hs_in.as_slice());
         let list = &self.list;
         let shifts = list.shifts;
         let (offsets, neighbors) = (list.offsets.as_slice(), list.neighbors.as_slice());
@@ -508,32 +528,22 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
             .into_par_iter()
             .map(move |chunk| {
                 // A local copy: stores through these cannot alias the pointers themselves.
-                let out = Out { ptr: out.ptr() };
+                let out = out.copy();
                 let mut s = ChunkStats::default();
                 let lo = chunk * CHUNK;
                 let hi = (lo + CHUNK).min(n);
                 // Chunk-local views, all of length hi − lo, so that the loads indexed by
                 // the particle's place k in the chunk need no bounds checks.
                 let m = hi - lo;
-                let own = |v| part(v, lo, hi);
-                let (xs, ys, zs) = (own(px), own(py), own(pz));
-                let (vxs, vys, vzs) = (own(hx), own(hy), own(hz));
-                let (rxs, rys) = (own(rx), own(ry));
-                let (wxs, wys, wzs) = if T::SPINS {
-                    (own(qx), own(qy), own(qz))
-                } else {
-                    (xs, ys, zs)
-                };
+                let (ps, vs) = (&pin[lo..hi], &hin[lo..hi]);
+                let (rxs, rys) = (&rx[lo..hi], &ry[lo..hi]);
+                let ws = if T::SPINS { &qin[lo..hi] } else { ps };
                 let starts = &offsets[lo..=hi];
                 for k in 0..m {
                     let i = lo + k;
-                    let (xi, yi, zi) = (xs[k], ys[k], zs[k]);
-                    let vi = [vxs[k], vys[k], vzs[k]];
-                    let wi = if T::SPINS {
-                        [wxs[k], wys[k], wzs[k]]
-                    } else {
-                        [0.0; 3]
-                    };
+                    let [xi, yi, zi] = ps[k];
+                    let vi = vs[k];
+                    let wi = if T::SPINS { ws[k] } else { [0.0; 3] };
                     let mut f = [0.0, 0.0, gravity_force];
                     let mut tq = [0.0; 3];
                     let mut worst = 0.0f64;
@@ -565,13 +575,7 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                         let j = (entry & INDEX_MASK) as usize;
                         // SAFETY: the list was built from arrays of length n, so j < n,
                         // and image codes are < 9 (checked at build).
-                        let (xj, yj, zj) = unsafe {
-                            (
-                                *px.get_unchecked(j),
-                                *py.get_unchecked(j),
-                                *pz.get_unchecked(j),
-                            )
-                        };
+                        let [xj, yj, zj] = unsafe { *pin.get_unchecked(j) };
                         let (mut dx, mut dy) = (xi - xj, yi - yj);
                         if B::PERIODIC {
                             let shift = unsafe { shifts.get_unchecked((entry >> 28) as usize) };
@@ -587,10 +591,11 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                         let inv = 1.0 / d;
                         let normal = [dx * inv, dy * inv, dz * inv];
                         let spin_sum = if T::SPINS {
+                            let wj = qin[j];
                             [
-                                r * (wi[0] + qx[j]),
-                                r * (wi[1] + qy[j]),
-                                r * (wi[2] + qz[j]),
+                                r * (wi[0] + wj[0]),
+                                r * (wi[1] + wj[1]),
+                                r * (wi[2] + wj[2]),
                             ]
                         } else {
                             [0.0; 3]
@@ -598,7 +603,10 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                         let g = Geometry {
                             overlap: sigma - d,
                             normal,
-                            relative_velocity: [vi[0] - hx[j], vi[1] - hy[j], vi[2] - hz[j]],
+                            relative_velocity: {
+                                let vj = hin[j];
+                                [vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]]
+                            },
                             spin_sum,
                         };
                         if g.overlap > worst {
@@ -680,19 +688,22 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
 
                     // Complete this step and predict the next.
                     let mut xn = [0.0; 3];
+                    let mut vn = [0.0; 3];
                     for d in 0..3 {
                         let a = f[d] * inv_m;
                         let v = if PRIME { vi[d] } else { vi[d] + h * a };
                         let (x, vh) = kick_drift([xi, yi, zi][d], v, a, h, dt);
                         xn[d] = x;
+                        vn[d] = vh;
                         if OBSERVED {
                             out.set(VX + d, i, v);
                             out.set(FX + d, i, f[d]);
                         }
-                        out.set(PX + d, i, x);
-                        out.set(HX + d, i, vh);
                     }
+                    out.set3(P, i, xn);
+                    out.set3(H, i, vn);
                     if T::SPINS {
+                        let mut wn = [0.0; 3];
                         for d in 0..3 {
                             let alpha = tq[d] * inv_i;
                             let w = if PRIME { wi[d] } else { wi[d] + h * alpha };
@@ -700,8 +711,9 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                                 out.set(WX + d, i, w);
                                 out.set(TX + d, i, tq[d]);
                             }
-                            out.set(QX + d, i, w + h * alpha);
+                            wn[d] = w + h * alpha;
                         }
+                        out.set3(Q, i, wn);
                     }
                     let (ddx, ddy) = (xn[0] - rxs[k], xn[1] - rys[k]);
                     let disp2 = ddx * ddx + ddy * ddy;
@@ -859,7 +871,7 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Dynamics
         // The current step's positions are in the buffer the last pass read from;
         // frames show periodic positions wrapped into the box.
         let p = &self.pos[1 - self.cur];
-        let (mut x, mut y) = (p[0].clone(), p[1].clone());
+        let (mut x, mut y) = (column(p, 0), column(p, 1));
         for i in 0..self.n {
             let (wx, wy) = self.side.wrap(x[i], y[i]);
             x[i] = wx;
@@ -868,7 +880,7 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Dynamics
         State {
             x: self.by_id(&x),
             y: self.by_id(&y),
-            z: self.by_id(&p[2]),
+            z: self.by_id(&column(p, 2)),
             vx: self.by_id(&self.vel[0]),
             vy: self.by_id(&self.vel[1]),
             vz: self.by_id(&self.vel[2]),
@@ -883,9 +895,9 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Dynamics
             step: self.step,
             ids: self.ids.clone(),
             state: State {
-                x: p[0].clone(),
-                y: p[1].clone(),
-                z: p[2].clone(),
+                x: column(p, 0),
+                y: column(p, 1),
+                z: column(p, 2),
                 vx: self.vel[0].clone(),
                 vy: self.vel[1].clone(),
                 vz: self.vel[2].clone(),
