@@ -13,6 +13,10 @@ use analyze::{
 };
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
+/// Counts heap bytes for the accuracy report's memory per particle.
+#[global_allocator]
+static ALLOCATOR: accuracy::alloc::Counting = accuracy::alloc::Counting;
+
 #[derive(Parser)]
 #[command(
     name = "analyze",

@@ -1,4 +1,4 @@
-//! Cost growth: engine wall time per simulated second and resident memory per particle
+//! Cost growth: engine wall time per simulated second and heap memory per particle
 //! against N, at the scene's density and time step.
 
 use std::time::Instant;
@@ -13,24 +13,17 @@ pub struct CostRow {
     pub steps: u64,
     pub ns_per_particle_step: f64,
     pub wall_per_simulated_second: f64,
-    /// Resident memory the engine added (state, neighbor list, cells), bytes per particle.
+    /// Heap memory the engine holds while stepping (state, neighbor list, cells), bytes
+    /// per particle (NaN when the counting allocator is not installed).
     pub bytes_per_particle: f64,
-}
-
-/// Resident set size of this process, bytes (Linux `/proc/self/statm`); None elsewhere.
-pub fn resident_bytes() -> Option<f64> {
-    let statm = std::fs::read_to_string("/proc/self/statm").ok()?;
-    let pages: f64 = statm.split_whitespace().nth(1)?.parse().ok()?;
-    // The page size of every Linux platform this runs on; statm counts pages.
-    Some(pages * 4096.0)
 }
 
 /// Times `steps` steps (after `warm` untimed ones) of `scene` from its initial condition.
 pub fn measure(scene: &Scene, warm: u64, steps: u64) -> Result<CostRow> {
-    let before = resident_bytes();
+    let before = super::alloc::live_bytes();
     let mut e = super::measure::from_initial_condition(scene)?;
     e.advance(warm)?;
-    let after = resident_bytes();
+    let after = super::alloc::live_bytes();
     let t0 = Instant::now();
     e.advance(steps)?;
     let wall = t0.elapsed().as_secs_f64();
@@ -41,7 +34,7 @@ pub fn measure(scene: &Scene, warm: u64, steps: u64) -> Result<CostRow> {
         ns_per_particle_step: wall * 1e9 / (steps as f64 * n),
         wall_per_simulated_second: wall / (steps as f64 * scene.dt),
         bytes_per_particle: match (before, after) {
-            (Some(b), Some(a)) => (a - b) / n,
+            (Some(b), Some(a)) => (a as f64 - b as f64) / n,
             _ => f64::NAN,
         },
     })

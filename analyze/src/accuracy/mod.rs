@@ -10,6 +10,7 @@
 //! library; runs are driven in memory, no archive is written) and `analyze` for the
 //! structure of the frames. `simulate` does not depend on `analyze`.
 
+pub mod alloc;
 pub mod cost;
 pub mod measure;
 pub mod output;

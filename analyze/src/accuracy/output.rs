@@ -423,12 +423,12 @@ pub fn markdown(report: &AccuracyReport, command: &str) -> String {
     let _ = writeln!(out, "## Cost against N\n");
     let _ = writeln!(
         out,
-        "The reference scene's density and time step, N varied (box scaled); {} threads, from the initial condition after 100 warm-up steps.\n",
+        "The reference scene's density and time step, N varied (box scaled); {} threads, from the initial condition after 100 warm-up steps. Memory: the heap the engine holds after the warm-up (state, neighbor list, cells), counted by the allocator.\n",
         report.threads
     );
     let _ = writeln!(
         out,
-        "| N | steps timed | ns per particle-step | s per simulated s | s per simulated s per 1000 particles | resident bytes per particle |"
+        "| N | steps timed | ns per particle-step | s per simulated s | s per simulated s per 1000 particles | engine heap bytes per particle |"
     );
     let _ = writeln!(out, "|---:|---:|---:|---:|---:|---:|");
     for c in &report.cost {
