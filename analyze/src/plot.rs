@@ -492,7 +492,8 @@ impl Figure for LogLogFigure<'_> {
             .draw()?;
         for (k, s) in self.series.iter().enumerate() {
             let color = PALETTE[k % PALETTE.len()];
-            let points: Vec<(f64, f64)> = s.points.iter().copied().filter(ok).collect();
+            let mut points: Vec<(f64, f64)> = s.points.iter().copied().filter(ok).collect();
+            points.sort_by(|a, b| a.0.total_cmp(&b.0));
             let style = color.stroke_width(2);
             if s.dashed {
                 chart

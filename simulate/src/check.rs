@@ -305,6 +305,9 @@ fn measured_accuracy(out: &mut String, s: &Scene) {
             .iter()
             .filter_map(|name| {
                 let r = at.iter().find(|r| r.observable == *name)?;
+                if r.relative_error == 0.0 {
+                    return Some(format!("{name}: the sweep's reference"));
+                }
                 Some(format!(
                     "{name} {:+.1} % ± {:.1} %{}",
                     100.0 * r.relative_error,
