@@ -428,6 +428,7 @@ pub struct LogSeries {
 }
 
 struct LogLogFigure<'a> {
+    legend: SeriesLabelPosition,
     title: &'a str,
     x_desc: &'a str,
     y_desc: &'a str,
@@ -487,8 +488,9 @@ impl Figure for LogLogFigure<'_> {
             .x_desc(self.x_desc)
             .y_desc(self.y_desc)
             .label_style((FONT, 15))
+            .x_labels(8)
             .y_label_formatter(&|v| format!("{v:.0e}"))
-            .x_label_formatter(&|v| format!("{v:.3}"))
+            .x_label_formatter(&|v| short_number(*v))
             .draw()?;
         for (k, s) in self.series.iter().enumerate() {
             let color = PALETTE[k % PALETTE.len()];
@@ -520,14 +522,27 @@ impl Figure for LogLogFigure<'_> {
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .label_font((FONT, 14))
-            .position(SeriesLabelPosition::LowerLeft)
+            .position(self.legend.clone())
             .draw()?;
         Ok(())
     }
 }
 
+/// A tick label on a log axis: plain for 1 … 10⁵, otherwise as a power of ten.
+fn short_number(v: f64) -> String {
+    if (1.0..1e5).contains(&v) {
+        format!("{v:.0}")
+    } else {
+        format!("{v:.0e}")
+    }
+}
+
+/// Where the legend of a log–log figure goes (the corner the lines leave empty).
+pub use plotters::chart::SeriesLabelPosition as LegendCorner;
+
 /// A log–log figure of several lines (error against cost, error against dt).
 pub fn plot_loglog(
+    legend: LegendCorner,
     title: &str,
     x_desc: &str,
     y_desc: &str,
@@ -536,6 +551,7 @@ pub fn plot_loglog(
 ) -> Result<()> {
     render(
         &LogLogFigure {
+            legend,
             title,
             x_desc,
             y_desc,

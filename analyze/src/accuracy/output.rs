@@ -10,7 +10,7 @@ use anyhow::{Context, Result};
 
 use super::measure::Estimate;
 use super::{AccuracyReport, Knob, SceneReport, SettingResult};
-use crate::plot::{LogSeries, plot_loglog};
+use crate::plot::{LegendCorner, LogSeries, plot_loglog};
 
 /// How many combined standard errors a difference must exceed to count as real.
 pub const SIGNIFICANCE: f64 = 2.0;
@@ -493,6 +493,7 @@ fn error_figure(scene: &SceneReport, knob: Knob, path: &Path) -> Result<()> {
         )
     }));
     plot_loglog(
+        LegendCorner::UpperRight,
         &format!("{} scene, sweep of {}", scene.name, knob.name()),
         "wall-clock s per simulated s",
         "relative error",
@@ -548,6 +549,7 @@ fn convergence_figure(report: &AccuracyReport, path: &Path) -> Result<()> {
         });
     }
     plot_loglog(
+        LegendCorner::UpperLeft,
         "Restitution error of an isolated contact",
         "dt / t_c (1 / steps per contact)",
         "|relative error in e|",
@@ -578,6 +580,7 @@ fn cost_figure(report: &AccuracyReport, path: &Path) -> Result<()> {
         });
     }
     plot_loglog(
+        LegendCorner::UpperLeft,
         "Engine cost against N (reference density and dt)",
         "N",
         "wall-clock s per simulated s",
