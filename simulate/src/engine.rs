@@ -537,6 +537,7 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                 let m = hi - lo;
                 let (ps, vs) = (&pin[lo..hi], &hin[lo..hi]);
                 let (rxs, rys) = (&rx[lo..hi], &ry[lo..hi]);
+                let crossing = &list.crosses[lo..hi];
                 let ws = if T::SPINS { &qin[lo..hi] } else { ps };
                 let starts = &offsets[lo..=hi];
                 for k in 0..m {
@@ -571,13 +572,17 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                     let mine = unsafe {
                         neighbors.get_unchecked(starts[k] as usize..starts[k + 1] as usize)
                     };
+                    // Rows without periodic images skip adding the zero shift (x + 0.0
+                    // is x for every x but −0.0, which no difference of positions is
+                    // unless a position is −0.0, which the engine never produces).
+                    let crosses = B::PERIODIC && crossing[k];
                     for &entry in mine {
                         let j = (entry & INDEX_MASK) as usize;
                         // SAFETY: the list was built from arrays of length n, so j < n,
                         // and image codes are < 9 (checked at build).
                         let [xj, yj, zj] = unsafe { *pin.get_unchecked(j) };
                         let (mut dx, mut dy) = (xi - xj, yi - yj);
-                        if B::PERIODIC {
+                        if crosses {
                             let shift = unsafe { shifts.get_unchecked((entry >> 28) as usize) };
                             dx += shift[0];
                             dy += shift[1];

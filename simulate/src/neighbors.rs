@@ -85,6 +85,8 @@ impl Grid {
 
 /// Bits of a list entry holding the neighbor's index; the top four hold its image code.
 pub const INDEX_MASK: u32 = (1 << 28) - 1;
+/// The image code of a neighbor seen directly (no periodic shift).
+pub const NO_SHIFT: u32 = 4;
 /// Largest particle count a list can index.
 pub const MAX_PARTICLES: usize = INDEX_MASK as usize;
 
@@ -98,6 +100,8 @@ pub struct NeighborList {
     pub offsets: Vec<u32>,
     pub neighbors: Vec<u32>,
     pub shifts: [[f64; 2]; 9],
+    /// Whether particle i has a neighbor seen through a periodic image (code ≠ 4).
+    pub crosses: Vec<bool>,
     /// Positions at the last build, for the displacement test.
     pub reference_x: Vec<f64>,
     pub reference_y: Vec<f64>,
@@ -145,12 +149,13 @@ impl NeighborList {
             (out, len)
         };
         let cut2 = cutoff * cutoff;
-        let lists: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(CHUNK))
+        let lists: Vec<(Vec<u32>, Vec<u32>, Vec<bool>)> = (0..n.div_ceil(CHUNK))
             .into_par_iter()
             .map(|chunk| {
                 let lo = chunk * CHUNK;
                 let hi = (lo + CHUNK).min(n);
                 let mut counts = Vec::with_capacity(hi - lo);
+                let mut crosses = Vec::with_capacity(hi - lo);
                 let mut list = Vec::with_capacity((hi - lo) * 8);
                 let mut mine = Vec::with_capacity(16);
                 for i in lo..hi {
@@ -170,17 +175,20 @@ impl NeighborList {
                     }
                     mine.sort_unstable_by_key(|e| e & INDEX_MASK);
                     counts.push(mine.len() as u32);
+                    crosses.push(mine.iter().any(|&e| e >> 28 != NO_SHIFT));
                     list.extend_from_slice(&mine);
                 }
-                (counts, list)
+                (counts, list, crosses)
             })
             .collect();
         self.offsets.clear();
         self.offsets.reserve(n + 1);
         self.offsets.push(0);
         self.neighbors.clear();
+        self.crosses.clear();
         let mut total = 0u32;
-        for (counts, list) in lists {
+        for (counts, list, crosses) in lists {
+            self.crosses.extend_from_slice(&crosses);
             for c in counts {
                 total += c;
                 self.offsets.push(total);
@@ -249,6 +257,12 @@ mod tests {
                     let direct = side.separation(x[i] - x[j], y[i] - y[j]);
                     assert_eq!((x[i] - x[j] + s[0], y[i] - y[j] + s[1]), direct);
                 }
+                // Rows flagged as not crossing have only zero shifts.
+                let shifted = list
+                    .of(i)
+                    .iter()
+                    .any(|&e| list.shifts[(e >> 28) as usize] != [0.0; 2]);
+                assert_eq!(list.crosses[i], shifted, "periodic L={l} particle {i}");
             }
             let wall = CircularWall { radius: l / 2.0 };
             let (xc, yc): (Vec<f64>, Vec<f64>) = x
