@@ -2,7 +2,7 @@
 //! circular wall; friction, damping and the no-attraction clamp on and off) on 1 and 2
 //! threads, for checking that a change to the engine leaves every trajectory
 //! bit-identical: run it before and after the change and compare the output.
-//! `fingerprint [STEPS]` (default 6000), from the workspace root.
+//! `fingerprint [STEPS]` (default 6000: STEPS/100 calls of uneven length, ≈ 0.9 STEPS steps).
 
 use simulate::engine::{Dynamics, Start, build};
 use simulate::init::initial_state;

@@ -9,8 +9,8 @@ use std::fmt::Write;
 
 /// Single-thread cost of the engine, ns per particle-step: the median measured on the
 /// reference scene (N = 2000, friction on) in BENCHMARKS.md (`bench/engine_vs_lammps.sh`,
-/// 2026-12-13). Used only for the cost estimate.
-pub const NS_PER_PARTICLE_STEP: f64 = 48.0;
+/// 2026-12-13, engine of `847844a`: 27.7 ns). Used only for the cost estimate.
+pub const NS_PER_PARTICLE_STEP: f64 = 28.0;
 
 fn law(out: &mut String, name: &str, l: &ContactLaw, dt: f64) {
     let _ = writeln!(
