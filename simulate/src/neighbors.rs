@@ -58,8 +58,10 @@ impl Grid {
         } else {
             (x, y)
         };
-        let cx = (((x - self.x0) / self.cell_w).floor() as isize).clamp(0, self.nx as isize - 1);
-        let cy = (((y - self.y0) / self.cell_h).floor() as isize).clamp(0, self.ny as isize - 1);
+        // Truncation instead of floor (a library call on baseline x86-64): the two differ
+        // only below 0, where the clamp maps both to cell 0.
+        let cx = (((x - self.x0) / self.cell_w) as isize).clamp(0, self.nx as isize - 1);
+        let cy = (((y - self.y0) / self.cell_h) as isize).clamp(0, self.ny as isize - 1);
         cy as usize * self.nx + cx as usize
     }
 
@@ -124,30 +126,28 @@ impl NeighborList {
         let (nx, ny, periodic) = (grid.nx, grid.ny, grid.periodic);
         let cells: Vec<usize> = (0..n).map(|i| grid.cell_of(x[i], y[i])).collect();
         let (start, members) = grid.sort(&cells);
-        // The 3×3 stencil of each cell, without repeats when the grid is narrow; a fixed
-        // array, so the build allocates nothing per particle.
-        let stencil = |c: usize| -> ([usize; 9], usize) {
-            let (cx, cy) = ((c % nx) as isize, (c / nx) as isize);
-            let mut out = [0usize; 9];
-            let mut len = 0;
-            for dy in -1..=1isize {
-                for dx in -1..=1isize {
-                    let (mut ix, mut iy) = (cx + dx, cy + dy);
-                    if periodic {
-                        ix = ix.rem_euclid(nx as isize);
-                        iy = iy.rem_euclid(ny as isize);
-                    } else if ix < 0 || iy < 0 || ix >= nx as isize || iy >= ny as isize {
-                        continue;
-                    }
-                    let cell = iy as usize * nx + ix as usize;
-                    if !out[..len].contains(&cell) {
-                        out[len] = cell;
-                        len += 1;
-                    }
+        // The neighbor columns and rows of each column and row (itself and the two
+        // beside it, wrapped when periodic, without repeats when the grid is narrow): a
+        // cell's 3×3 stencil is their product, with no division per particle.
+        let near = |c: usize, len: usize| -> ([usize; 3], usize) {
+            let mut out = [0usize; 3];
+            let mut k = 0;
+            for d in [-1isize, 0, 1] {
+                let mut v = c as isize + d;
+                if periodic {
+                    v = v.rem_euclid(len as isize);
+                } else if v < 0 || v >= len as isize {
+                    continue;
+                }
+                if !out[..k].contains(&(v as usize)) {
+                    out[k] = v as usize;
+                    k += 1;
                 }
             }
-            (out, len)
+            (out, k)
         };
+        let columns: Vec<([usize; 3], usize)> = (0..nx).map(|c| near(c, nx)).collect();
+        let rows: Vec<([usize; 3], usize)> = (0..ny).map(|c| near(c, ny)).collect();
         let cut2 = cutoff * cutoff;
         let lists: Vec<(Vec<u32>, Vec<u32>, Vec<bool>)> = (0..n.div_ceil(CHUNK))
             .into_par_iter()
@@ -157,19 +157,29 @@ impl NeighborList {
                 let mut counts = Vec::with_capacity(hi - lo);
                 let mut crosses = Vec::with_capacity(hi - lo);
                 let mut list = Vec::with_capacity((hi - lo) * 8);
-                let mut mine = Vec::with_capacity(16);
+                let mut mine: Vec<u32> = Vec::with_capacity(64);
                 for i in lo..hi {
                     mine.clear();
-                    let (cells_near, len) = stencil(cells[i]);
-                    for &cell in &cells_near[..len] {
-                        for &j in &members[start[cell] as usize..start[cell + 1] as usize] {
-                            if j as usize == i {
-                                continue;
-                            }
-                            let (dx, dy, code) =
-                                side.image(x[i] - x[j as usize], y[i] - y[j as usize]);
-                            if dx * dx + dy * dy < cut2 {
-                                mine.push(j | code << 28);
+                    let (xi, yi) = (x[i], y[i]);
+                    let (cols, nc) = &columns[cells[i] % nx];
+                    let (rws, nr) = &rows[cells[i] / nx];
+                    for &row in &rws[..*nr] {
+                        for &col in &cols[..*nc] {
+                            let cell = row * nx + col;
+                            let cands = &members[start[cell] as usize..start[cell + 1] as usize];
+                            mine.reserve(cands.len());
+                            for &j in cands {
+                                let (dx, dy, code) =
+                                    side.image(xi - x[j as usize], yi - y[j as usize]);
+                                // Without a branch on the outcome, which is close to a coin
+                                // toss: always write the entry, keep it only if it is a
+                                // neighbor.
+                                let keep = (dx * dx + dy * dy < cut2) & (j as usize != i);
+                                let len = mine.len();
+                                mine.spare_capacity_mut()[0].write(j | code << 28);
+                                // SAFETY: capacity was reserved for every candidate of
+                                // this cell, and the slot at `len` was just written.
+                                unsafe { mine.set_len(len + keep as usize) };
                             }
                         }
                     }
