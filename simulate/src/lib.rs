@@ -3,6 +3,7 @@
 
 pub mod boundary;
 pub mod check;
+pub mod cli;
 pub mod collision;
 pub mod contact;
 pub mod engine;

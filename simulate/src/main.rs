@@ -24,7 +24,7 @@ struct RunArgs {
     #[arg(short, long)]
     output: PathBuf,
     /// Worker threads (default: all cores). Results do not depend on it.
-    #[arg(long)]
+    #[arg(long, value_parser = simulate::cli::thread_count)]
     threads: Option<usize>,
     /// No progress display.
     #[arg(short, long)]

@@ -49,6 +49,20 @@ fn bad_scene_exits_nonzero_naming_file_and_key() {
         .unwrap();
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/scene.toml"));
+    // Zero threads is refused (rayon alone would read it as "all cores").
+    let out = Command::new(BIN)
+        .args(["run", "data/scenes/quick.toml", "--threads", "0", "-o"])
+        .arg(scratch("zero.mcap"))
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--threads") && err.contains("at least 1"),
+        "{err}"
+    );
+    assert!(!scratch("zero.mcap").exists());
 }
 
 #[test]
