@@ -68,6 +68,3 @@ fn main() {
         }
     }
 }
-
-#[allow(dead_code)]
-fn probe() {}

@@ -1,16 +1,65 @@
 //! `simulate check`: the resolved scene as a physicist reads it before spending hours on
 //! a run — masses, contact laws with their durations and restitutions, drive, time
-//! step, box, and an estimate of the run's cost.
+//! step, box, and an estimate of the run's cost, timed on this machine.
 
 use crate::collision::{self, Partner};
-use crate::engine;
+use crate::engine::{self, Start};
+use crate::init::initial_state;
 use crate::scene::{Boundary, ContactLaw, Protocol, Scene};
 use std::fmt::Write;
 
-/// Single-thread cost of the engine, ns per particle-step: the median measured on the
-/// reference scene (N = 2000, friction on) in BENCHMARKS.md (`bench/engine_vs_lammps.sh`,
-/// 2026-12-13, engine of `847844a`: 27.7 ns). Used only for the cost estimate.
-pub const NS_PER_PARTICLE_STEP: f64 = 28.0;
+/// Wall time `check` spends timing the scene's engine for its cost estimate, s.
+pub const TIMING_SECONDS: f64 = 0.5;
+
+/// The engine's cost on this machine: ns per particle-step over the first steps of the
+/// scene from its initial condition, on the global rayon pool (what `run` uses without
+/// `--threads`), after untimed steps for a fifth of the budget.
+#[derive(Debug, Clone, Copy)]
+pub struct Timing {
+    pub ns_per_particle_step: f64,
+    pub steps: u64,
+    pub seconds: f64,
+    pub threads: usize,
+}
+
+/// Times the scene's engine for about `budget` seconds of wall time (at least 50 steps)
+/// after warming it up for a fifth of that, inside a pool of the default size as `run`
+/// does (stepping from outside a pool hands every step to a worker and back).
+pub fn time_engine(scene: &Scene, budget: f64) -> Result<Timing, String> {
+    rayon::ThreadPoolBuilder::new()
+        .build()
+        .map_err(|e| format!("no thread pool: {e}"))?
+        .install(|| time_in_pool(scene, budget))
+}
+
+fn time_in_pool(scene: &Scene, budget: f64) -> Result<Timing, String> {
+    let state = initial_state(scene).map_err(|e| format!("the initial condition failed: {e}"))?;
+    let start = Start::Fresh {
+        state: &state,
+        step: 0,
+    };
+    let mut e =
+        engine::build(scene, start, scene.protocol.initial_gamma()).map_err(|e| e.to_string())?;
+    let batch = (200_000 / scene.count.max(1)).clamp(1, 1000) as u64;
+    // Untimed first: the thread pool and the caches warm up.
+    let (mut steps, t0) = (0u64, std::time::Instant::now());
+    while steps < 20 || t0.elapsed().as_secs_f64() < 0.2 * budget {
+        e.advance(batch).map_err(|e| e.to_string())?;
+        steps += batch;
+    }
+    let (mut steps, t0) = (0u64, std::time::Instant::now());
+    while steps < 50 || t0.elapsed().as_secs_f64() < budget {
+        e.advance(batch).map_err(|e| e.to_string())?;
+        steps += batch;
+    }
+    let seconds = t0.elapsed().as_secs_f64();
+    Ok(Timing {
+        ns_per_particle_step: seconds * 1e9 / (steps as f64 * scene.count as f64),
+        steps,
+        seconds,
+        threads: rayon::current_num_threads(),
+    })
+}
 
 fn law(out: &mut String, name: &str, l: &ContactLaw, dt: f64) {
     let _ = writeln!(
@@ -27,8 +76,9 @@ fn law(out: &mut String, name: &str, l: &ContactLaw, dt: f64) {
     );
 }
 
-/// The report printed by `simulate check`.
-pub fn report(scene: &Scene, path: &str) -> String {
+/// The report printed by `simulate check`, or why the scene cannot run (its initial
+/// condition cannot be made, or the engine stops within the timed steps).
+pub fn report(scene: &Scene, path: &str) -> Result<String, String> {
     let s = scene;
     let sigma = s.diameter;
     let mut out = String::new();
@@ -159,11 +209,12 @@ pub fn report(scene: &Scene, path: &str) -> String {
     let duration = s.protocol.max_duration();
     let steps = (duration / s.dt).ceil();
     let particle_steps = steps * s.count as f64;
-    let seconds = particle_steps * NS_PER_PARTICLE_STEP * 1e-9;
+    let timing = time_engine(s, TIMING_SECONDS).map_err(|e| format!("scene {path}: {e}"))?;
+    let seconds = particle_steps * timing.ns_per_particle_step * 1e-9;
     let _ = writeln!(out, "cost");
     let _ = writeln!(
         out,
-        "  {} simulated s{} = {:.3e} steps = {:.3e} particle-steps ≈ {} on one core at {} ns/particle-step",
+        "  {} simulated s{} = {:.3e} steps = {:.3e} particle-steps ≈ {} here at {:.1} ns/particle-step",
         duration,
         if matches!(s.protocol, Protocol::Ramp { .. }) {
             " at most"
@@ -173,9 +224,18 @@ pub fn report(scene: &Scene, path: &str) -> String {
         steps,
         particle_steps,
         human_time(seconds),
-        NS_PER_PARTICLE_STEP
+        timing.ns_per_particle_step,
     );
-    out
+    let _ = writeln!(
+        out,
+        "  timed on this machine: {} steps of this scene from its initial condition in {:.2} s on {} thread{} \
+         (the first steps: the cost drifts as the layer settles, and with the machine's load)",
+        timing.steps,
+        timing.seconds,
+        timing.threads,
+        if timing.threads == 1 { "" } else { "s" }
+    );
+    Ok(out)
 }
 
 /// Touch phases per isolated collision measured by `check`.

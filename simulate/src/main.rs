@@ -98,13 +98,13 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: anyhow::Result<()> = match cli.command {
         Command::Check { scene } => simulate::scene::Scene::from_file(&scene)
-            .map(|(s, _)| {
-                print!(
-                    "{}",
-                    simulate::check::report(&s, &scene.display().to_string())
-                )
-            })
-            .map_err(Into::into),
+            .map_err(anyhow::Error::from)
+            .and_then(|(s, _)| {
+                let report = simulate::check::report(&s, &scene.display().to_string())
+                    .map_err(anyhow::Error::msg)?;
+                print!("{report}");
+                Ok(())
+            }),
         Command::Run { scene, args } => {
             let out = args.output.clone();
             execute(&args, |o| simulate::run::run(&scene, &out, o))

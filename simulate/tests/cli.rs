@@ -15,6 +15,17 @@ fn scratch(name: &str) -> PathBuf {
     dir.join(name)
 }
 
+/// Runs `cmd`, which must succeed.
+fn succeed(cmd: &mut Command) -> std::process::Output {
+    let out = cmd.output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
 fn frames(path: &PathBuf) -> (Vec<schemas::ParticleFrame64>, bool) {
     let reader = ArchiveReader::open(path).unwrap();
     let mut out = Vec::new();
@@ -129,16 +140,11 @@ checkpoint_every = 0.05
         "frames before the kill differ from the full run"
     );
 
-    let out = Command::new(BIN)
-        .args(["resume", "-q", "--overwrite", "-o"])
-        .arg(&resumed)
-        .arg(&killed)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    succeed(
+        Command::new(BIN)
+            .args(["resume", "-q", "--overwrite", "-o"])
+            .arg(&resumed)
+            .arg(&killed),
     );
     let (tail, truncated) = frames(&resumed);
     assert!(!truncated && !tail.is_empty());
@@ -206,5 +212,63 @@ fn sigterm_finishes_the_archive_with_an_interrupted_event() {
             .unwrap()
             .any(|m| matches!(m, Ok(Message::Checkpoint(_)))),
         "a checkpoint to resume from"
+    );
+}
+
+#[test]
+fn check_refuses_a_scene_whose_initial_condition_cannot_be_made() {
+    // Valid keys and values, but no hexagonal lattice fits this many spheres in the box:
+    // `run` could not start, so `check` must not call the scene valid.
+    let scene = scratch("hexagonal-too-dense.toml");
+    std::fs::write(
+        &scene,
+        "[particles]\ncount = 300\n[container]\npacking_fraction = 0.95\n\
+         [initial]\nkind = \"hexagonal\"\n[protocol]\ngamma = 2\nduration = 1\n",
+    )
+    .unwrap();
+    let out = Command::new(BIN).arg("check").arg(&scene).output().unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("hexagonal-too-dense.toml") && err.contains("initial.kind = \"hexagonal\""),
+        "{err}"
+    );
+}
+
+/// The number after `key` in `text` (up to the next space).
+fn number_after(text: &str, key: &str) -> f64 {
+    let rest = &text[text
+        .find(key)
+        .unwrap_or_else(|| panic!("no {key:?} in {text}"))
+        + key.len()..];
+    rest.split_whitespace().next().unwrap().parse().unwrap()
+}
+
+#[test]
+fn check_estimates_the_cost_from_a_timing_of_the_scene_here() {
+    let out = succeed(
+        Command::new(BIN)
+            .args(["check", "data/scenes/quick.toml"])
+            .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/..")),
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    let n = number_after(&text, "N = ");
+    let ns = number_after(&text, " here at ");
+    let steps = number_after(&text, "timed on this machine: ");
+    let seconds = number_after(&text, "from its initial condition in ");
+    // The rate is the timed steps' (printed to 3 digits for the time: 1 % tolerance).
+    let rate = seconds * 1e9 / (steps * n);
+    assert!(
+        ns > 0.0 && (ns - rate).abs() <= 0.01 * rate + 0.05,
+        "{ns} vs {rate}\n{text}"
+    );
+    // And the estimate is the run's particle-steps at that rate.
+    let cost = &text[text.find("\ncost\n").expect("a cost section")..];
+    let particle_steps = number_after(cost, " steps = ");
+    let estimate = number_after(&text, "particle-steps ≈ ");
+    let expect = particle_steps * ns * 1e-9;
+    assert!(
+        (estimate - expect).abs() <= 0.06 + 0.01 * expect,
+        "{estimate} vs {expect}\n{text}"
     );
 }
