@@ -75,12 +75,13 @@ by = {}
 for r in rows:
     by.setdefault((int(r["N"]), r["config"]), {})[int(r["round"])] = float(r["ns"])
 configs = ["lammps1", "lammps2", "friction1", "friction2", "frictionless1", "frictionless2"]
-print("\nmedian ns per particle-step over rounds (all rounds in brackets)")
+print("\nmedian ns per particle-step over rounds, its particle-steps per second, and all rounds")
 for n in sorted({k[0] for k in by}):
     print(f"N = {n}")
     for c in configs:
         v = by[(n, c)]
-        print(f"  {c:14s} {statistics.median(v.values()):8.2f}  ({', '.join(f'{x:.1f}' for x in v.values())})")
+        med = statistics.median(v.values())
+        print(f"  {c:14s} {med:8.2f} ns  {1e3 / med:6.2f} M/s  ({', '.join(f'{x:.1f}' for x in v.values())})")
     def ratio(a, b):
         return statistics.median(by[(n, a)][k] / by[(n, b)][k] for k in by[(n, a)])
     print(f"  LAMMPS 1 rank / engine 1 thread (friction), median of per-round ratios: {ratio('lammps1', 'friction1'):.2f}")
