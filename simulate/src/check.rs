@@ -12,8 +12,8 @@ use std::fmt::Write;
 pub const TIMING_SECONDS: f64 = 0.5;
 
 /// The engine's cost on this machine: ns per particle-step over the first steps of the
-/// scene from its initial condition, on the global rayon pool (what `run` uses without
-/// `--threads`), after untimed steps for a fifth of the budget.
+/// scene from its initial condition, in a pool of the default size (what `run` uses
+/// without `--threads`), after untimed steps for a fifth of the budget.
 #[derive(Debug, Clone, Copy)]
 pub struct Timing {
     pub ns_per_particle_step: f64,
