@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Engine throughput against LAMMPS on the reference scene, side by side in one sitting.
 # Needs a release build (cargo build --release -p simulate --examples) and Debian's
-# `lammps` package (apt-get install -y lammps). Prints ns per particle-step.
+# `lammps` package (apt-get install -y lammps). Prints ns per particle-step (and
+# particle-steps per second).
 #
 # Shared machines are noisy, so the runs are alternated: each round runs every
 # configuration once (LAMMPS on 1 and 2 ranks, the engine on 1 and 2 threads with and

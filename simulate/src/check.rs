@@ -41,18 +41,18 @@ fn time_in_pool(scene: &Scene, budget: f64) -> Result<Timing, String> {
     let mut e =
         engine::build(scene, start, scene.protocol.initial_gamma()).map_err(|e| e.to_string())?;
     let batch = (200_000 / scene.count.max(1)).clamp(1, 1000) as u64;
+    // Steps in batches until both `min_steps` and `seconds` are reached.
+    let mut run_for = |min_steps: u64, seconds: f64| -> Result<(u64, f64), String> {
+        let (mut steps, t0) = (0u64, std::time::Instant::now());
+        while steps < min_steps || t0.elapsed().as_secs_f64() < seconds {
+            e.advance(batch).map_err(|e| e.to_string())?;
+            steps += batch;
+        }
+        Ok((steps, t0.elapsed().as_secs_f64()))
+    };
     // Untimed first: the thread pool and the caches warm up.
-    let (mut steps, t0) = (0u64, std::time::Instant::now());
-    while steps < 20 || t0.elapsed().as_secs_f64() < 0.2 * budget {
-        e.advance(batch).map_err(|e| e.to_string())?;
-        steps += batch;
-    }
-    let (mut steps, t0) = (0u64, std::time::Instant::now());
-    while steps < 50 || t0.elapsed().as_secs_f64() < budget {
-        e.advance(batch).map_err(|e| e.to_string())?;
-        steps += batch;
-    }
-    let seconds = t0.elapsed().as_secs_f64();
+    run_for(20, 0.2 * budget)?;
+    let (steps, seconds) = run_for(50, budget)?;
     Ok(Timing {
         ns_per_particle_step: seconds * 1e9 / (steps as f64 * scene.count as f64),
         steps,
