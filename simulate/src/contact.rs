@@ -77,12 +77,14 @@ impl TangentialForce for CoulombViscous {
     const NAME: &'static str = "coulomb_viscous";
     #[inline(always)]
     fn force(c_t: f64, mu: f64, f_n: f64, v_t: [f64; 3]) -> [f64; 3] {
-        let speed = (v_t[0] * v_t[0] + v_t[1] * v_t[1] + v_t[2] * v_t[2]).sqrt();
-        if speed == 0.0 {
-            return [0.0; 3];
+        let speed2 = v_t[0] * v_t[0] + v_t[1] * v_t[1] + v_t[2] * v_t[2];
+        let cap = mu * f_n.abs();
+        // Viscous while γ_t m_eff |v_t| ≤ μ |F_n| (compared squared: no root or
+        // division on this, the common, path).
+        if c_t * c_t * speed2 <= cap * cap {
+            return [-c_t * v_t[0], -c_t * v_t[1], -c_t * v_t[2]];
         }
-        let magnitude = (c_t * speed).min(mu * f_n.abs());
-        let s = -magnitude / speed;
+        let s = -cap / speed2.sqrt();
         [s * v_t[0], s * v_t[1], s * v_t[2]]
     }
 }
@@ -187,5 +189,41 @@ pub fn contact<D: NormalDamping, C: NormalClamp, T: TangentialForce>(
         tangential,
         dissipation,
         elastic_energy: 0.5 * elastic * g.overlap,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The kernel (viscous branch decided on squares, without a root) against the
+        /// textbook form F_t = −min(c_t |v_t|, μ |F_n|) v_t/|v_t|: equal to 1e-14
+        /// relative in both regimes (a few roundings apart; the regimes meet
+        /// continuously, so the branch choice at equality does not matter), and never
+        /// above the Coulomb cap.
+        #[test]
+        fn coulomb_viscous_matches_the_textbook_form(
+            v in prop::array::uniform3(-2.0f64..2.0),
+            c_t in 0.0f64..1e-2,
+            mu in 0.0f64..1.0,
+            f_n in -10.0f64..10.0,
+        ) {
+            let got = CoulombViscous::force(c_t, mu, f_n, v);
+            let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            let want = if speed == 0.0 {
+                [0.0; 3]
+            } else {
+                let s = -(c_t * speed).min(mu * f_n.abs()) / speed;
+                [s * v[0], s * v[1], s * v[2]]
+            };
+            let norm = |a: [f64; 3]| (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+            let diff = norm([got[0] - want[0], got[1] - want[1], got[2] - want[2]]);
+            prop_assert!(diff <= 1e-14 * norm(want) + 1e-300, "{got:?} vs {want:?}");
+            prop_assert!(norm(got) <= mu * f_n.abs() * (1.0 + 1e-14) + 1e-300);
+            // Opposes the slip.
+            prop_assert!(got[0] * v[0] + got[1] * v[1] + got[2] * v[2] <= 0.0);
+        }
     }
 }
