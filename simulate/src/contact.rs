@@ -77,7 +77,7 @@ impl TangentialForce for CoulombViscous {
     const NAME: &'static str = "coulomb_viscous";
     #[inline(always)]
     fn force(c_t: f64, mu: f64, f_n: f64, v_t: [f64; 3]) -> [f64; 3] {
-        let speed2 = v_t[0] * v_t[0] + v_t[1] * v_t[1] + v_t[2] * v_t[2];
+        let speed2 = dot(v_t, v_t);
         let cap = mu * f_n.abs();
         // Viscous while γ_t m_eff |v_t| ≤ μ |F_n| (compared squared: no root or
         // division on this, the common, path).
@@ -211,19 +211,19 @@ mod tests {
             f_n in -10.0f64..10.0,
         ) {
             let got = CoulombViscous::force(c_t, mu, f_n, v);
-            let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            let speed = dot(v, v).sqrt();
             let want = if speed == 0.0 {
                 [0.0; 3]
             } else {
                 let s = -(c_t * speed).min(mu * f_n.abs()) / speed;
                 [s * v[0], s * v[1], s * v[2]]
             };
-            let norm = |a: [f64; 3]| (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+            let norm = |a: [f64; 3]| dot(a, a).sqrt();
             let diff = norm([got[0] - want[0], got[1] - want[1], got[2] - want[2]]);
             prop_assert!(diff <= 1e-14 * norm(want) + 1e-300, "{got:?} vs {want:?}");
             prop_assert!(norm(got) <= mu * f_n.abs() * (1.0 + 1e-14) + 1e-300);
             // Opposes the slip.
-            prop_assert!(got[0] * v[0] + got[1] * v[1] + got[2] * v[2] <= 0.0);
+            prop_assert!(dot(got, v) <= 0.0);
         }
     }
 }
