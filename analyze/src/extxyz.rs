@@ -25,7 +25,7 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use crate::box2d::PlaneBox;
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, create_file};
 use crate::phase::AnalyzedFrame;
 
 /// The `Properties` value: the per-particle columns, in order.
@@ -57,10 +57,7 @@ impl ExtxyzWriter {
     /// Appends one frame block.
     pub fn write(&mut self, a: &AnalyzedFrame) -> Result<()> {
         if self.out.is_none() {
-            let file = File::create(&self.path).map_err(|source| Error::Io {
-                path: self.path.clone(),
-                source,
-            })?;
+            let file = create_file(&self.path)?;
             self.out = Some(BufWriter::new(file));
         }
         let (f, s) = (&a.frame, &a.structure);

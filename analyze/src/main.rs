@@ -247,7 +247,7 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", simulate::cli::error_message(&e));
             ExitCode::FAILURE
         }
     }

@@ -16,7 +16,7 @@ use polars::io::csv::write::BatchedWriter as CsvBatched;
 use polars::io::parquet::write::BatchedWriter as ParquetBatched;
 use polars::prelude::*;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, create_file};
 use crate::phase::{AnalyzedFrame, PhaseParams};
 use crate::pipeline::FrameRow;
 use crate::profile::ProfileTable;
@@ -349,10 +349,7 @@ pub fn particles_table(a: &AnalyzedFrame) -> Result<DataFrame> {
 /// Writes a whole table to `path` (format from the extension).
 pub fn write_table(df: &mut DataFrame, path: &Path) -> Result<()> {
     let format = TableFormat::of_path(path)?;
-    let file = File::create(path).map_err(|source| Error::Io {
-        path: path.to_owned(),
-        source,
-    })?;
+    let file = create_file(path)?;
     let name = path.display().to_string();
     match format {
         TableFormat::Csv => CsvWriter::new(file).finish(df).map_err(table_err(name)),
@@ -396,10 +393,7 @@ impl TableStream {
     pub fn write(&mut self, df: &DataFrame) -> Result<()> {
         let err = table_err(self.path.display().to_string());
         if self.writer.is_none() {
-            let file = File::create(&self.path).map_err(|source| Error::Io {
-                path: self.path.clone(),
-                source,
-            })?;
+            let file = create_file(&self.path)?;
             let schema = df.schema().as_ref().clone();
             self.writer = Some(match self.format {
                 TableFormat::Csv => Batched::Csv(

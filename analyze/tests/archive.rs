@@ -504,9 +504,12 @@ fn the_command_line_runs_info_run_and_export() {
         .unwrap();
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("not a neighbour rule"));
+    // Into a directory that does not exist yet: it is made.
+    let table = dir.join("not-yet").join("p.csv");
+    let _ = std::fs::remove_dir_all(dir.join("not-yet"));
     let export = std::process::Command::new(bin)
         .args(["export", "--all-frames", "--from", "0.05", "-o"])
-        .arg(dir.join("p.csv"))
+        .arg(&table)
         .arg(&file)
         .output()
         .unwrap();
@@ -515,6 +518,7 @@ fn the_command_line_runs_info_run_and_export() {
         "{}",
         String::from_utf8_lossy(&export.stderr)
     );
+    assert!(read_csv(&table).height() > 0);
     // As in the README: `analyze export RUN.mcap --format extxyz -o RUN.xyz`.
     let xyz = dir.join("p.frames");
     let export = std::process::Command::new(bin)

@@ -10,9 +10,64 @@ pub fn thread_count(s: &str) -> Result<usize, String> {
     }
 }
 
+/// What a command prints for an error: its message, then each cause whose text the
+/// message does not already hold, joined by ": ". This code's errors mostly quote their
+/// source in their own message, so that they read whole on their own; printing anyhow's
+/// chain (`{:#}`) as well said the same thing two or three times.
+pub fn error_message(e: &anyhow::Error) -> String {
+    let mut text = String::new();
+    for cause in e.chain() {
+        let t = cause.to_string();
+        if text.is_empty() {
+            text = t;
+        } else if !text.contains(&t) {
+            text.push_str(": ");
+            text.push_str(&t);
+        }
+    }
+    text
+}
+
+/// Makes the directory that is to hold the output file `path` if it is missing (a fresh
+/// checkout has no `out/`). The error names the directory.
+pub fn make_parent_dir(path: &std::path::Path) -> std::io::Result<()> {
+    let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) else {
+        return Ok(());
+    };
+    let why = if dir.exists() && !dir.is_dir() {
+        // create_dir_all would say only "File exists".
+        std::io::Error::other("a file of that name is in the way")
+    } else {
+        match std::fs::create_dir_all(dir) {
+            Ok(()) => return Ok(()),
+            Err(e) => e,
+        }
+    };
+    Err(std::io::Error::new(
+        why.kind(),
+        format!("cannot create the directory {}: {why}", dir.display()),
+    ))
+}
+
 #[cfg(test)]
 mod tests {
-    use super::thread_count;
+    use super::{error_message, thread_count};
+
+    #[test]
+    fn error_message_names_each_cause_once() {
+        let io = std::io::Error::new(std::io::ErrorKind::NotFound, "no such file");
+        // A cause the message quotes is not repeated...
+        #[derive(Debug, thiserror::Error)]
+        #[error("cannot open x: {source}")]
+        struct Quoting {
+            source: std::io::Error,
+        }
+        let e = anyhow::Error::from(Quoting { source: io });
+        assert_eq!(error_message(&e), "cannot open x: no such file");
+        // ...and one added as context is.
+        let e = anyhow::anyhow!("no such file").context("reading y");
+        assert_eq!(error_message(&e), "reading y: no such file");
+    }
 
     #[test]
     fn threads_must_be_a_positive_whole_number() {

@@ -121,7 +121,7 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", simulate::cli::error_message(&e));
             ExitCode::FAILURE
         }
     }

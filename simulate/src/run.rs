@@ -35,6 +35,11 @@ pub enum RunError {
     Write { path: PathBuf, source: WriteError },
     #[error("output {} already exists; choose another name or pass --overwrite", path.display())]
     Exists { path: PathBuf },
+    #[error("output {}: {source}", path.display())]
+    Directory {
+        path: PathBuf,
+        source: std::io::Error,
+    },
     #[error(transparent)]
     Read(#[from] ReadError),
     #[error("cannot resume from {}: {reason}", path.display())]
@@ -316,6 +321,10 @@ fn open_output(
             path: path.to_owned(),
         });
     }
+    crate::cli::make_parent_dir(path).map_err(|source| RunError::Directory {
+        path: path.to_owned(),
+        source,
+    })?;
     ArchiveWriter::create(path, &WriterOptions::new(), meta, scene_text).map_err(|source| {
         RunError::Write {
             path: path.to_owned(),

@@ -77,6 +77,54 @@ fn bad_scene_exits_nonzero_naming_file_and_key() {
 }
 
 #[test]
+fn run_makes_a_missing_output_directory_and_says_why_it_cannot() {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
+    // A fresh checkout has no out/: the README's first command writes out/quick.mcap.
+    let dir = scratch("made");
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = dir.join("deeper").join("q.mcap");
+    succeed(
+        Command::new(BIN)
+            .args([
+                "run",
+                "data/scenes/quick.toml",
+                "--quiet",
+                "--stop-after",
+                "0.05",
+                "-o",
+            ])
+            .arg(&out)
+            .current_dir(root),
+    );
+    let reader = ArchiveReader::open(&out).unwrap();
+    let read = reader
+        .messages()
+        .unwrap()
+        .map(|m| m.map(|_| ()))
+        .collect::<Result<Vec<_>, _>>();
+    assert!(!read.unwrap().is_empty());
+    // A directory that cannot be made (a file is in the way): a non-zero exit and one
+    // message that names the output, the directory and the cause, each once.
+    let file = scratch("plain-file");
+    std::fs::write(&file, "not a directory").unwrap();
+    let out = Command::new(BIN)
+        .args(["run", "data/scenes/quick.toml", "--quiet", "-o"])
+        .arg(file.join("q.mcap"))
+        .current_dir(root)
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("cannot create the directory"), "{err}");
+    assert_eq!(err.matches("q.mcap").count(), 1, "{err}");
+    assert_eq!(
+        err.matches("a file of that name is in the way").count(),
+        1,
+        "{err}"
+    );
+}
+
+#[test]
 fn sigkilled_run_is_readable_and_resumes_exactly() {
     let scene = scratch("kill.toml");
     std::fs::write(

@@ -141,10 +141,13 @@ fn existing_output_is_not_overwritten_without_asking() {
 fn unwritable_output_gets_a_clear_error() {
     let scene = scratch("scene-unwritable.toml");
     std::fs::write(&scene, SCENE).unwrap();
-    let out = Path::new("/nonexistent-dir/run.mcap");
+    // A missing directory would be made, so the output goes under a plain file.
+    let file = scratch("plain-file");
+    std::fs::write(&file, b"not a directory").unwrap();
+    let out = file.join("run.mcap");
     let err = run(
         &scene,
-        out,
+        &out,
         &RunOptions {
             quiet: true,
             ..Default::default()
@@ -152,7 +155,10 @@ fn unwritable_output_gets_a_clear_error() {
     )
     .unwrap_err();
     let text = err.to_string();
-    assert!(text.contains("/nonexistent-dir/run.mcap"), "{text}");
+    assert!(
+        text.contains(&*out.to_string_lossy()) && text.contains("in the way"),
+        "{text}"
+    );
     if Path::new("/dev/full").exists() {
         let err = run(
             &scene,
