@@ -81,7 +81,7 @@ pub fn write_report(
     report: &ReportOptions,
     dir: &Path,
 ) -> Result<Vec<PathBuf>> {
-    std::fs::create_dir_all(dir).map_err(|source| Error::Io {
+    simulate::cli::make_dir(dir).map_err(|source| Error::Io {
         path: dir.to_owned(),
         source,
     })?;

@@ -504,6 +504,18 @@ fn the_command_line_runs_info_run_and_export() {
         .unwrap();
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("not a neighbour rule"));
+    // An output directory that cannot be made because a file has its name.
+    let plain = dir.join("plain-file");
+    std::fs::write(&plain, "not a directory").unwrap();
+    let bad = std::process::Command::new(bin)
+        .args(["run", "--no-plots", "-o"])
+        .arg(&plain)
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(err.contains("a file of that name is in the way"), "{err}");
     // Into a directory that does not exist yet: it is made.
     let table = dir.join("not-yet").join("p.csv");
     let _ = std::fs::remove_dir_all(dir.join("not-yet"));

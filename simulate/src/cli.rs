@@ -31,9 +31,15 @@ pub fn error_message(e: &anyhow::Error) -> String {
 /// Makes the directory that is to hold the output file `path` if it is missing (a fresh
 /// checkout has no `out/`). The error names the directory.
 pub fn make_parent_dir(path: &std::path::Path) -> std::io::Result<()> {
-    let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) else {
-        return Ok(());
-    };
+    match path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        Some(dir) => make_dir(dir),
+        None => Ok(()),
+    }
+}
+
+/// Makes the output directory `dir` and its parents if they are missing. The error names
+/// the directory, and says so when a plain file of that name is in the way.
+pub fn make_dir(dir: &std::path::Path) -> std::io::Result<()> {
     let why = if dir.exists() && !dir.is_dir() {
         // create_dir_all would say only "File exists".
         std::io::Error::other("a file of that name is in the way")
