@@ -15,8 +15,7 @@ cd "$(dirname "$0")/.."
 rounds=${1:-5}
 shift || true
 sizes=${*:-2000 6000 20000}
-deck=$(dirname "$0")/../../shared/anchors/lammps/in.vibrated_layer
-[ -f "$deck" ] || deck=../shared/anchors/lammps/in.vibrated_layer
+deck=bench/lammps/in.vibrated_layer
 steps_bin=target/release/examples/steps
 [ -x "$steps_bin" ] || { echo "build first: cargo build --release -p simulate --examples" >&2; exit 1; }
 work=$(mktemp -d)
