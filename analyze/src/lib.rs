@@ -10,7 +10,6 @@
 //! one thread; sums across particles are taken afterwards in index order, so results do
 //! not depend on the number of threads.
 
-pub mod accuracy;
 pub mod box2d;
 mod cells;
 pub mod error;

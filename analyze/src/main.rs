@@ -3,7 +3,6 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use analyze::accuracy;
 use analyze::report::{
     BOTH_FORMATS, ExportFormat, ExportOptions, ReportOptions, export_particles, write_report,
 };
@@ -12,10 +11,6 @@ use analyze::{
     Analyses, FrameSelection, NeighborRule, PhaseParams, ProfileParams, RunOptions, analyze_run,
 };
 use clap::{Args, Parser, Subcommand, ValueEnum};
-
-/// Counts heap bytes for the accuracy report's memory per particle.
-#[global_allocator]
-static ALLOCATOR: accuracy::alloc::Counting = accuracy::alloc::Counting;
 
 #[derive(Parser)]
 #[command(
@@ -78,25 +73,6 @@ enum Command {
         format: Option<ExportFormatArg>,
         #[command(flatten)]
         analysis: AnalysisArgs,
-    },
-    /// Speed against error: sweep steps per contact and contact time for a scene and a
-    /// dilute gas scene, and write the error of each observable against cost, the
-    /// contact's convergence order, f32 against f64 frames and cost against N
-    /// (`report.md`, CSV tables, PNG figures).
-    Accuracy {
-        /// The scene to sweep.
-        #[arg(default_value = "data/scenes/steel.toml")]
-        scene: PathBuf,
-        /// The dilute gas scene.
-        #[arg(long, default_value = "data/scenes/gas.toml")]
-        gas: PathBuf,
-        /// Small and short: checks the machinery in a minute (N = 300 and 100, 3
-        /// settings per sweep), not for conclusions.
-        #[arg(long)]
-        quick: bool,
-        /// Output directory.
-        #[arg(long, short, default_value = "out/accuracy")]
-        out: PathBuf,
     },
 }
 
@@ -254,37 +230,6 @@ fn main() -> ExitCode {
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
-    if let Command::Accuracy {
-        scene,
-        gas,
-        quick,
-        out,
-    } = &cli.command
-    {
-        // The engine must step inside the pool (a step handed to a worker from outside
-        // costs more than the step).
-        let mut pool = rayon::ThreadPoolBuilder::new();
-        if let Some(n) = cli.threads {
-            pool = pool.num_threads(n);
-        }
-        let plan = if *quick {
-            accuracy::Plan::quick()
-        } else {
-            accuracy::Plan::full()
-        };
-        // The program by its name, not the path it was started from.
-        let command = std::iter::once("analyze".to_owned())
-            .chain(std::env::args().skip(1))
-            .collect::<Vec<_>>()
-            .join(" ");
-        let mut report = pool
-            .build()?
-            .install(|| accuracy::run(scene, gas, &plan, |m| eprintln!("{m}")))?;
-        report.quick = *quick;
-        accuracy::output::write(&report, out, &command)?;
-        println!("{}", out.join("report.md").display());
-        return Ok(());
-    }
     if let Some(n) = cli.threads {
         rayon::ThreadPoolBuilder::new()
             .num_threads(n)
@@ -344,7 +289,6 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 println!("{}", p.display());
             }
         }
-        Command::Accuracy { .. } => unreachable!("handled above"),
         Command::Export {
             files,
             out,

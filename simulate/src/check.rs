@@ -268,7 +268,7 @@ fn collisions(out: &mut String, s: &Scene) {
     }
 }
 
-/// The speed-against-error table of `analyze accuracy` (docs/accuracy.md), as committed.
+/// The speed-against-error table of `studies accuracy` (docs/accuracy.md), as committed.
 const ACCURACY_CSV: &str = include_str!("../../docs/accuracy/accuracy.csv");
 
 /// A row of [`ACCURACY_CSV`]: (scene, sweep, steps per contact, contact time, cost,

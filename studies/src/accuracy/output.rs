@@ -10,7 +10,7 @@ use anyhow::{Context, Result};
 
 use super::measure::Estimate;
 use super::{AccuracyReport, Knob, SceneReport, SettingResult};
-use crate::plot::{LegendCorner, LogSeries, plot_loglog};
+use analyze::plot::{LegendCorner, LogSeries, plot_loglog};
 
 /// How many combined standard errors a difference must exceed to count as real.
 pub const SIGNIFICANCE: f64 = 2.0;

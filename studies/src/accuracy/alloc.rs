@@ -1,6 +1,6 @@
 //! A counting wrapper around the system allocator, so that the accuracy report can
 //! state the engine's heap memory per particle exactly (resident-set readings miss
-//! memory the allocator reuses). The `analyze` binary registers it as its global
+//! memory the allocator reuses). The `studies` binary registers it as its global
 //! allocator; without that, [`live_bytes`] is `None`.
 
 use std::alloc::{GlobalAlloc, Layout, System};

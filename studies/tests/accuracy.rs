@@ -1,4 +1,4 @@
-//! `analyze accuracy --quick` end to end: the command runs from the workspace root on the
+//! `studies accuracy --quick` end to end: the command runs from the workspace root on the
 //! example scenes, writes its report, and what it measured obeys what must hold whatever
 //! the machine: the finest setting is its own reference, the contact error converges at
 //! first order, a change of contact time at fixed restitution and steps per contact
@@ -46,7 +46,7 @@ fn num(row: &HashMap<String, String>, key: &str) -> f64 {
 #[test]
 fn quick_accuracy_report_is_complete_and_consistent() {
     let out = std::env::temp_dir().join(format!("vlayer-accuracy-{}", std::process::id()));
-    let status = Command::new(env!("CARGO_BIN_EXE_analyze"))
+    let status = Command::new(env!("CARGO_BIN_EXE_studies"))
         .current_dir(workspace())
         .args(["accuracy", "--quick", "-o"])
         .arg(&out)

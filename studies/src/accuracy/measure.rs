@@ -9,10 +9,10 @@ use simulate::engine::{Dynamics, Start, State, build};
 use simulate::run::diagnostics;
 use simulate::scene::{Boundary, Scene};
 
-use crate::box2d::PlaneBox;
-use crate::frame::Frame;
-use crate::lindemann::{Lindemann, LindemannParams, LindemannResult};
-use crate::phase::{PhaseParams, analyze_frame};
+use analyze::box2d::PlaneBox;
+use analyze::frame::Frame;
+use analyze::lindemann::{Lindemann, LindemannParams, LindemannResult};
+use analyze::phase::{PhaseParams, analyze_frame};
 
 /// Phases of the first touch over which isolated collisions are measured.
 pub const COLLISION_PHASES: usize = 32;

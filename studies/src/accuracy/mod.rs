@@ -1,4 +1,4 @@
-//! `analyze accuracy`: speed against error. For a scene (default the reference scene)
+//! `studies accuracy`: speed against error. For a scene (default the reference scene)
 //! and a dilute gas scene, sweep the steps per contact at fixed stiffness and the
 //! contact time (stiffness) at fixed restitution and steps per contact, and measure for
 //! every setting its cost and the error, against the stiffest and finest setting, of
@@ -6,9 +6,9 @@
 //! square-phase area fraction and the energy budget. Also: the integrator's convergence
 //! order for a contact, f32 against f64 frames, and cost against N.
 //!
-//! It lives in `analyze` because it needs both crates: `simulate` for the engine (as a
+//! It lives in `studies` because it needs both crates: `simulate` for the engine (as a
 //! library; runs are driven in memory, no archive is written) and `analyze` for the
-//! structure of the frames. `simulate` does not depend on `analyze`.
+//! structure of the frames. Neither of those depends on the other.
 
 pub mod alloc;
 pub mod cost;
@@ -171,7 +171,7 @@ pub struct ConvergenceRow {
     pub wall: collision::Sweep,
 }
 
-/// Everything `analyze accuracy` measured.
+/// Everything `studies accuracy` measured.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AccuracyReport {
     pub quick: bool,

@@ -1,0 +1,91 @@
+//! `studies`: command line of the engine studies (argument parsing only).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use studies::accuracy;
+
+/// Counts heap bytes for the accuracy report's memory per particle.
+#[global_allocator]
+static ALLOCATOR: accuracy::alloc::Counting = accuracy::alloc::Counting;
+
+#[derive(Parser)]
+#[command(
+    name = "studies",
+    version,
+    about = "Studies of the vibrated-layer engine: speed against error"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long, global = true, value_parser = simulate::cli::thread_count)]
+    threads: Option<usize>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Speed against error: sweep steps per contact and contact time for a scene and a
+    /// dilute gas scene, and write the error of each observable against cost, the
+    /// contact's convergence order, f32 against f64 frames and cost against N
+    /// (`report.md`, CSV tables, PNG figures).
+    Accuracy {
+        /// The scene to sweep.
+        #[arg(default_value = "data/scenes/steel.toml")]
+        scene: PathBuf,
+        /// The dilute gas scene.
+        #[arg(long, default_value = "data/scenes/gas.toml")]
+        gas: PathBuf,
+        /// Small and short: checks the machinery in a minute (N = 300 and 100, 3
+        /// settings per sweep), not for conclusions.
+        #[arg(long)]
+        quick: bool,
+        /// Output directory.
+        #[arg(long, short, default_value = "out/accuracy")]
+        out: PathBuf,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {}", simulate::cli::error_message(&e));
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    let Command::Accuracy {
+        scene,
+        gas,
+        quick,
+        out,
+    } = cli.command;
+    // The engine must step inside the pool (a step handed to a worker from outside
+    // costs more than the step).
+    let mut pool = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = cli.threads {
+        pool = pool.num_threads(n);
+    }
+    let plan = if quick {
+        accuracy::Plan::quick()
+    } else {
+        accuracy::Plan::full()
+    };
+    // The program by its name, not the path it was started from.
+    let command = std::iter::once("studies".to_owned())
+        .chain(std::env::args().skip(1))
+        .collect::<Vec<_>>()
+        .join(" ");
+    let mut report = pool
+        .build()?
+        .install(|| accuracy::run(&scene, &gas, &plan, |m| eprintln!("{m}")))?;
+    report.quick = quick;
+    accuracy::output::write(&report, &out, &command)?;
+    println!("{}", out.join("report.md").display());
+    Ok(())
+}
