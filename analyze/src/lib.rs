@@ -1,6 +1,6 @@
 //! Analysis of vibrated-layer runs: per-frame structure (neighbours, bond order,
 //! phases, square-phase area) and accumulators over frames (edge profiles, Lindemann
-//! ratios). The physics is specified in `PHYSICS.md` §5 of the project.
+//! ratios). The physics is specified in `docs/physics.md` §5.
 //!
 //! Data flow: a [`Frame`] (plain in-memory snapshot) → [`analyze_frame`] →
 //! [`AnalyzedFrame`] (frame + [`FrameStructure`]) → accumulators

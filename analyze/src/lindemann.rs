@@ -1,4 +1,4 @@
-//! Lindemann ratios of the crystal over a window of frames (PHYSICS.md §5), for the
+//! Lindemann ratios of the crystal over a window of frames (docs/physics.md §5), for the
 //! particles that kept one phase (square by default) in every frame of the window.
 //!
 //! Positions are unwrapped across periodic boundaries frame to frame (a particle moves

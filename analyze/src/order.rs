@@ -4,7 +4,7 @@
 //! the plate plane and the neighbours and weights come from a [`NeighborList`]
 //! (w_ij = 1 for nearest-k, ball and plain Voronoi, the facet length for weighted
 //! Voronoi; Mickel et al., J. Chem. Phys. 138, 044501 (2013)). With unit weights this is
-//! the (1/n_i) Σ_j exp(i k θ_ij) of PHYSICS.md §5.
+//! the (1/n_i) Σ_j exp(i k θ_ij) of docs/physics.md §5.
 //!
 //! |ψ_k| ∈ [0, 1] is invariant under rotations of the configuration; arg ψ_k turns by
 //! k·α under a rotation by α, so only phase *differences* between particles are

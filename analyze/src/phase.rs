@@ -1,4 +1,4 @@
-//! The phase of every particle in one frame (PHYSICS.md §5), the clusters of the square
+//! The phase of every particle in one frame (docs/physics.md §5), the clusters of the square
 //! phase and the area it covers.
 //!
 //! A particle is **square-crystal** when all three hold:
@@ -15,7 +15,7 @@
 //!
 //! Otherwise it is **hexagonal** when |ψ₆| ≥ [`PhaseParams::psi6_min`], the weighted
 //! fraction of bonds within its own layer is ≥ [`PhaseParams::same_layer_min`], and its
-//! ψ₆ coherence c₆ is ≥ [`PhaseParams::hexagonal_coherence_min`] (PHYSICS.md asks only
+//! ψ₆ coherence c₆ is ≥ [`PhaseParams::hexagonal_coherence_min`] (the usual definition asks only
 //! for the first two; the third applies the same local-coherence idea to the
 //! hexagonal crystal so a dense single-layer liquid is not called crystal). Every
 //! other particle is **liquid**.

@@ -1,5 +1,5 @@
 //! Granular temperature of a group of particles, per component, about the group's
-//! mean velocity (PHYSICS.md §5):
+//! mean velocity (docs/physics.md §5):
 //!
 //! T_xy = m ⟨(v_x − v̄_x)² + (v_y − v̄_y)²⟩ / 2,   T_z = m ⟨(v_z − v̄_z)²⟩,
 //!

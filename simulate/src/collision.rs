@@ -1,6 +1,6 @@
 //! Isolated collisions with a scene's contact laws and time step: a head-on pair
 //! collision and a sphere hitting a static plate, with no gravity, measured from the
-//! trajectory and compared with the analytic linear spring-dashpot (PHYSICS.md §2).
+//! trajectory and compared with the analytic linear spring-dashpot (docs/physics.md §2).
 //!
 //! Where a contact starts and ends within a time step moves the discrete result: the
 //! dashpot force jumps from −γ_n m_eff v_n to zero when the overlap closes, so the last

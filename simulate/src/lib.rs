@@ -1,5 +1,5 @@
 //! `simulate`: soft-sphere molecular dynamics of a vibrated layer of spheres confined
-//! between two plates (see `shared/PHYSICS.md`): scene → engine → protocol → archive.
+//! between two plates (see `docs/physics.md`): scene → engine → protocol → archive.
 
 pub mod boundary;
 pub mod check;

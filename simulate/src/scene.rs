@@ -1058,13 +1058,13 @@ fn contact_law(
     let stiffness = c.opt(&k_key, stiffness, |x| x > 0.0, "> 0 N/m");
     let mut contact_time = c.opt(&t_key, contact_time, |x| x > 0.0, "> 0 s");
     if fallback.is_none() && stiffness.is_none() && contact_time.is_none() {
-        // The steel calibration of PHYSICS.md §2: a 0.5 ms pair contact.
+        // The steel calibration of docs/physics.md §2: a 0.5 ms pair contact.
         contact_time = Some(5e-4);
     }
     let damping = c.opt(&g_key, damping, |x| x >= 0.0, "≥ 0 1/s");
     let restitution = c.opt(&e_key, restitution, |x| x > 0.0 && x <= 1.0, "0 < e ≤ 1");
 
-    // Default contact time and damping are the steel calibration (PHYSICS.md §2).
+    // Default contact time and damping are the steel calibration (docs/physics.md §2).
     let (default_k, default_gamma) = match fallback {
         Some(f) => (f.stiffness, f.damping),
         None => (f64::NAN, 200.0),

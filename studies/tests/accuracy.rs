@@ -76,7 +76,7 @@ fn quick_accuracy_report_is_complete_and_consistent() {
     assert!(report.contains("## f32 frames against f64 frames"));
     assert!(report.contains("## Cost against N"));
 
-    // The contact converges at first order (PHYSICS.md §6): fitted order within 0.8–1.3
+    // The contact converges at first order (docs/physics.md §6): fitted order within 0.8–1.3
     // and every refinement lowers the worst error.
     let conv = csv(&out.join("convergence.csv"));
     for partner in ["pair", "wall"] {

@@ -1,4 +1,4 @@
-//! Isolated collisions against the analytic linear spring-dashpot (PHYSICS.md §2, §6):
+//! Isolated collisions against the analytic linear spring-dashpot (docs/physics.md §2, §6):
 //! restitution and contact duration of a head-on pair collision and of a wall
 //! collision, at 50 steps per contact and as dt shrinks.
 

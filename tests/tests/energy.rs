@@ -1,4 +1,4 @@
-//! The elastic limit (PHYSICS.md §6): with no damping, no friction, no gravity and
+//! The elastic limit (docs/physics.md §6): with no damping, no friction, no gravity and
 //! static plates, velocity Verlet keeps the total energy of a dense periodic gas in a
 //! bounded band with no drift, and conserves the horizontal momentum to round-off
 //! (pair forces are exactly antisymmetric and the plates push only along z).

@@ -1,4 +1,4 @@
-//! Sliding into rolling (PHYSICS.md §6): a sphere launched sliding without spin on a
+//! Sliding into rolling (docs/physics.md §6): a sphere launched sliding without spin on a
 //! fixed plate is slowed and spun up by friction until its contact point stops slipping,
 //! and then rolls at 5/7 of its launch speed whatever the friction law — the angular
 //! momentum about the contact point, m v R + I ω with I = m σ²/10, is not changed by a

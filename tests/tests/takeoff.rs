@@ -1,4 +1,4 @@
-//! Take-off from a vibrating plate (PHYSICS.md §6): a sphere resting on the bottom
+//! Take-off from a vibrating plate (docs/physics.md §6): a sphere resting on the bottom
 //! plate leaves it when the plate's acceleration first drops below −g, at drive phase
 //! sin(ωt + φ) = 1/Γ; with Γ < 1 it never leaves.
 //!
