@@ -271,6 +271,22 @@ impl RunFrames {
     }
 }
 
+impl RunFrames {
+    /// Done with the current file: say which of its channels were skipped because a
+    /// newer build wrote message types this one does not know.
+    fn close_file(&mut self) {
+        let Some(done) = self.current.take() else {
+            return;
+        };
+        for (topic, schema) in done.skipped_channels() {
+            self.warnings.push(format!(
+                "{}: channel {topic} (schema `{schema}`) is of a message type this build does not know, and was skipped; a newer vlayer wrote it",
+                self.paths[self.next_file - 1].display()
+            ));
+        }
+    }
+}
+
 impl Iterator for RunFrames {
     type Item = Result<StampedFrame>;
 
@@ -295,7 +311,7 @@ impl Iterator for RunFrames {
                 continue;
             };
             match messages.next() {
-                None => self.current = None,
+                None => self.close_file(),
                 Some(Err(ReadError::Truncated {
                     path,
                     complete_messages,
@@ -305,7 +321,7 @@ impl Iterator for RunFrames {
                         "{} is truncated (its writer was killed?); its {complete_messages} messages in complete chunks were used",
                         path.display()
                     ));
-                    self.current = None;
+                    self.close_file();
                 }
                 Some(Err(e)) => {
                     self.fused = true;

@@ -61,6 +61,19 @@ message encoding `bincode2-fixint-le`)
   /diagnostics  vlayer.Diagnostics/v1: energies, temperatures, contacts, overlap per period
   /checkpoint   vlayer.Checkpoint/v1: full f64 state for resuming the run
 
+WHAT A READER NEEDS
+  To analyse the run: the `run` metadata (scene_json holds the geometry: diameter,
+  mass, gap, boundary) and /particles. /events marks the measurement windows: a
+  window opens with a measurement_started event and closes with measurement_ended (or
+  the run's end); each event carries the protocol stage (Gamma level) it belongs to,
+  and gamma_changed / run_started / resumed events start a stage. /plate and
+  /diagnostics are for reference; /checkpoint is needed only to resume the run. The
+  run's final state is its last event: run_finished, run_interrupted, or none at all
+  when the writer was killed.
+  A reader skips, and says it skipped, channels whose schema names a message type it
+  does not know (a newer writer may add channels); it refuses a known message type in
+  a schema version it does not know.
+
 Every message's log_time is its simulated time in nanoseconds. Messages are stored in
 chunks (zstd-compressed unless the writer was told otherwise) that are closed
 regularly, so a file whose writer was killed still holds every message of its complete

@@ -237,9 +237,10 @@ impl ArchiveReader {
         self.len
     }
 
-    /// Streams every message in file order. Refuses, as the first item, any schema this
-    /// build does not know (unknown type or version) and any foreign encoding or
-    /// profile. After the first error the iterator ends.
+    /// Streams every message in file order. Channels of a message type this build does
+    /// not know are skipped (see [`Messages::skipped_channels`]); a known type in a
+    /// version this build does not know, and any foreign encoding or profile, are
+    /// refused as the first item. After the first error the iterator ends.
     pub fn messages(&self) -> Result<Messages, ReadError> {
         Ok(Messages {
             scanner: Scanner::open(&self.path, &self.options, true)?,
@@ -453,6 +454,13 @@ impl Messages {
     /// Bytes of the file read so far.
     pub fn bytes_read(&self) -> u64 {
         self.scanner.fed
+    }
+
+    /// The channels seen so far whose schema this build does not know, as (topic, schema
+    /// name): their messages are skipped. A reader should say so (a newer build wrote the
+    /// file, and what it added is not read here).
+    pub fn skipped_channels(&self) -> Vec<(String, String)> {
+        self.links.skipped.values().cloned().collect()
     }
 }
 
@@ -734,6 +742,11 @@ impl Scanner {
 struct Links {
     schemas: HashMap<u16, SchemaKind>,
     channels: HashMap<u16, (String, SchemaKind)>,
+    /// Schemas of message types this build does not know (a newer writer's channels):
+    /// id → name. Their channels are skipped, not refused.
+    unknown_schemas: HashMap<u16, String>,
+    /// Channels skipped because of an unknown schema: id → (topic, schema name).
+    skipped: BTreeMap<u16, (String, String)>,
     /// The summary section repeats schemas and channels; nothing new comes after the
     /// data end record.
     past_data_end: bool,
@@ -757,6 +770,23 @@ impl Links {
                 if header.id == 0 {
                     return Err(corrupt(path, offset, McapError::InvalidSchemaId));
                 }
+                let kind = match SchemaKind::from_name(&header.name) {
+                    Ok(kind) => kind,
+                    // A message type this build does not know, from a newer writer: its
+                    // channels are skipped (and reported), so that adding a channel
+                    // does not lock older builds out of newer files. A known type in an
+                    // unknown version is refused: its data cannot be read as we know it.
+                    Err(SchemaNameError::Unknown { .. } | SchemaNameError::Unversioned { .. }) => {
+                        self.unknown_schemas.insert(header.id, header.name);
+                        return Ok(None);
+                    }
+                    Err(source) => {
+                        return Err(ReadError::Schema {
+                            path: path.to_owned(),
+                            source,
+                        });
+                    }
+                };
                 if header.encoding != SCHEMA_ENCODING {
                     return Err(ReadError::Encoding {
                         path: path.to_owned(),
@@ -766,11 +796,6 @@ impl Links {
                         found: header.encoding,
                     });
                 }
-                let kind =
-                    SchemaKind::from_name(&header.name).map_err(|source| ReadError::Schema {
-                        path: path.to_owned(),
-                        source,
-                    })?;
                 if self
                     .schemas
                     .insert(header.id, kind)
@@ -787,6 +812,11 @@ impl Links {
                         path: path.to_owned(),
                         channel: channel.topic,
                     });
+                }
+                if let Some(schema) = self.unknown_schemas.get(&channel.schema_id) {
+                    self.skipped
+                        .insert(channel.id, (channel.topic, schema.clone()));
+                    return Ok(None);
                 }
                 let Some(&kind) = self.schemas.get(&channel.schema_id) else {
                     let err = McapError::UnknownSchema(channel.topic, channel.schema_id);
@@ -818,6 +848,9 @@ impl Links {
                 Ok(None)
             }
             Record::Message { header, data } => {
+                if self.skipped.contains_key(&header.channel_id) {
+                    return Ok(None);
+                }
                 let Some((topic, kind)) = self.channels.get(&header.channel_id) else {
                     let err = McapError::UnknownChannel(header.sequence, header.channel_id);
                     return Err(corrupt(path, offset, err));

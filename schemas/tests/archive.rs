@@ -579,25 +579,71 @@ fn unknown_schema_version_is_refused_listing_known_versions() {
     );
 }
 
+/// A file with our plate channel and a channel of a message type this build does not
+/// know (as a newer writer might add), each with one message.
+fn with_unknown_channel(unknown_schema: &str) -> Vec<u8> {
+    let mut writer = mcap::WriteOptions::new()
+        .profile(PROFILE)
+        .create(Cursor::new(Vec::new()))
+        .unwrap();
+    let unknown = writer
+        .add_schema(unknown_schema, "application/x-future", b"layout")
+        .unwrap();
+    let future = writer
+        .add_channel(unknown, "/future", "future-encoding", &BTreeMap::new())
+        .unwrap();
+    let plate_schema = writer
+        .add_schema(SCHEMA_PLATE, SCHEMA_ENCODING, b"layout")
+        .unwrap();
+    let plate = writer
+        .add_channel(
+            plate_schema,
+            CHANNEL_PLATE,
+            MESSAGE_ENCODING,
+            &BTreeMap::new(),
+        )
+        .unwrap();
+    let header = |channel_id, t: u64| mcap::records::MessageHeader {
+        channel_id,
+        sequence: 0,
+        log_time: t,
+        publish_time: t,
+    };
+    writer
+        .write_to_known_channel(&header(future, 500_000_000), b"not ours to read")
+        .unwrap();
+    let sample = PlateSample {
+        time: 1.0,
+        step: 10,
+        position: 0.0,
+        velocity: 0.0,
+        acceleration: 0.0,
+        gamma: 1.0,
+    };
+    writer
+        .write_to_known_channel(&header(plate, 1_000_000_000), &encode(&sample).unwrap())
+        .unwrap();
+    writer.finish().unwrap();
+    writer.into_inner().into_inner()
+}
+
 #[test]
-fn unknown_schema_name_is_refused() {
-    let bytes = handmade(
-        PROFILE,
-        "vlayer.Spaceship/v1",
-        SCHEMA_ENCODING,
-        MESSAGE_ENCODING,
-    );
-    let err = first_item(&bytes).unwrap_err();
-    assert!(
-        matches!(
-            &err,
-            ReadError::Schema {
-                source: SchemaNameError::Unknown { .. },
-                ..
-            }
-        ),
-        "{err:?}"
-    );
+fn channels_of_unknown_message_types_are_skipped_and_reported() {
+    for schema in ["vlayer.Spaceship/v1", "vendor.Extra"] {
+        let dir = TempDir::new();
+        let path = dir.file("newer.mcap", &with_unknown_channel(schema));
+        let reader = ArchiveReader::open(&path).unwrap();
+        let mut messages = reader.messages().unwrap();
+        let read: Vec<Message> = messages.by_ref().map(|m| m.unwrap()).collect();
+        assert!(
+            matches!(read.as_slice(), [Message::Plate(p)] if p.step == 10),
+            "{read:?}"
+        );
+        assert_eq!(
+            messages.skipped_channels(),
+            vec![("/future".to_owned(), schema.to_owned())]
+        );
+    }
 }
 
 #[test]
