@@ -1,84 +1,13 @@
 //! [`Message`]: one decoded message of any archive type, tagged by its schema.
 
-use crate::codec::{CodecError, decode, encode};
-use crate::layout::SchemaKind;
+use crate::channels::ChannelMessage;
 use crate::messages::{
-    Checkpoint, Diagnostics, EventKind, ParticleFrame, ParticleFrame32, ParticleFrame64,
-    PlateSample, ProtocolEvent,
+    Checkpoint, Diagnostics, EventKind, ParticleFrame, ParticleFrame64, PlateSample, ProtocolEvent,
 };
 
-/// One message read from (or to be written to) an archive.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Message {
-    Frame32(ParticleFrame32),
-    Frame64(ParticleFrame64),
-    Plate(PlateSample),
-    Event(ProtocolEvent),
-    Diagnostics(Diagnostics),
-    Checkpoint(Checkpoint),
-}
+pub use crate::channels::Message;
 
 impl Message {
-    /// The schema of this message.
-    pub fn kind(&self) -> SchemaKind {
-        match self {
-            Message::Frame32(_) => SchemaKind::ParticleFrame32,
-            Message::Frame64(_) => SchemaKind::ParticleFrame64,
-            Message::Plate(_) => SchemaKind::PlateSample,
-            Message::Event(_) => SchemaKind::ProtocolEvent,
-            Message::Diagnostics(_) => SchemaKind::Diagnostics,
-            Message::Checkpoint(_) => SchemaKind::Checkpoint,
-        }
-    }
-
-    /// Simulated time of the message, s.
-    pub fn time(&self) -> f64 {
-        match self {
-            Message::Frame32(m) => m.time,
-            Message::Frame64(m) => m.time,
-            Message::Plate(m) => m.time,
-            Message::Event(m) => m.time,
-            Message::Diagnostics(m) => m.time,
-            Message::Checkpoint(m) => m.time,
-        }
-    }
-
-    /// Integration step of the message.
-    pub fn step(&self) -> u64 {
-        match self {
-            Message::Frame32(m) => m.step,
-            Message::Frame64(m) => m.step,
-            Message::Plate(m) => m.step,
-            Message::Event(m) => m.step,
-            Message::Diagnostics(m) => m.step,
-            Message::Checkpoint(m) => m.step,
-        }
-    }
-
-    /// Decodes the data of a message whose schema is `kind`.
-    pub fn decode(kind: SchemaKind, bytes: &[u8]) -> Result<Self, CodecError> {
-        Ok(match kind {
-            SchemaKind::ParticleFrame32 => Message::Frame32(decode(bytes)?),
-            SchemaKind::ParticleFrame64 => Message::Frame64(decode(bytes)?),
-            SchemaKind::PlateSample => Message::Plate(decode(bytes)?),
-            SchemaKind::ProtocolEvent => Message::Event(decode(bytes)?),
-            SchemaKind::Diagnostics => Message::Diagnostics(decode(bytes)?),
-            SchemaKind::Checkpoint => Message::Checkpoint(decode(bytes)?),
-        })
-    }
-
-    /// Encodes the message as it is stored in the archive.
-    pub fn encode(&self) -> Result<Vec<u8>, CodecError> {
-        match self {
-            Message::Frame32(m) => encode(m),
-            Message::Frame64(m) => encode(m),
-            Message::Plate(m) => encode(m),
-            Message::Event(m) => encode(m),
-            Message::Diagnostics(m) => encode(m),
-            Message::Checkpoint(m) => encode(m),
-        }
-    }
-
     /// The particle frame in double precision, whatever precision it was stored in
     /// (f32 → f64 is exact); `None` for other messages.
     pub fn into_frame64(self) -> Option<ParticleFrame64> {
@@ -185,14 +114,16 @@ impl Checkpoint {
     }
 }
 
-impl Message {
-    /// Checks the array lengths of frames and checkpoints; other messages have none.
-    pub fn check_shape(&self) -> Result<(), ShapeError> {
-        match self {
-            Message::Frame32(frame) => frame.check_shape(),
-            Message::Frame64(frame) => frame.check_shape(),
-            Message::Checkpoint(checkpoint) => checkpoint.check_shape(),
-            Message::Plate(_) | Message::Event(_) | Message::Diagnostics(_) => Ok(()),
-        }
+impl<T> ChannelMessage for ParticleFrame<T> {
+    fn check_shape(&self) -> Result<(), ShapeError> {
+        ParticleFrame::check_shape(self)
     }
 }
+impl ChannelMessage for Checkpoint {
+    fn check_shape(&self) -> Result<(), ShapeError> {
+        Checkpoint::check_shape(self)
+    }
+}
+impl ChannelMessage for PlateSample {}
+impl ChannelMessage for ProtocolEvent {}
+impl ChannelMessage for Diagnostics {}

@@ -6,69 +6,11 @@
 //! from it. Tests check each statement of offsets against the real encoder, and the
 //! Python interop test runs the numpy recipe it contains.
 
-use crate::messages::{
-    CHANNEL_CHECKPOINT, CHANNEL_DIAGNOSTICS, CHANNEL_EVENTS, CHANNEL_PARTICLES, CHANNEL_PLATE,
-    SCHEMA_CHECKPOINT, SCHEMA_DIAGNOSTICS, SCHEMA_EVENT, SCHEMA_PARTICLES_F32,
-    SCHEMA_PARTICLES_F64, SCHEMA_PLATE,
-};
 use crate::{FORMAT_VERSION, KNOWN_VERSIONS};
 
-/// One message type of the archive, identified by its versioned schema name.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum SchemaKind {
-    ParticleFrame32,
-    ParticleFrame64,
-    PlateSample,
-    ProtocolEvent,
-    Diagnostics,
-    Checkpoint,
-}
+pub use crate::channels::SchemaKind;
 
 impl SchemaKind {
-    pub const ALL: [SchemaKind; 6] = [
-        SchemaKind::ParticleFrame32,
-        SchemaKind::ParticleFrame64,
-        SchemaKind::PlateSample,
-        SchemaKind::ProtocolEvent,
-        SchemaKind::Diagnostics,
-        SchemaKind::Checkpoint,
-    ];
-
-    /// The versioned schema name, e.g. `vlayer.PlateSample/v1`.
-    pub fn name(self) -> &'static str {
-        match self {
-            SchemaKind::ParticleFrame32 => SCHEMA_PARTICLES_F32,
-            SchemaKind::ParticleFrame64 => SCHEMA_PARTICLES_F64,
-            SchemaKind::PlateSample => SCHEMA_PLATE,
-            SchemaKind::ProtocolEvent => SCHEMA_EVENT,
-            SchemaKind::Diagnostics => SCHEMA_DIAGNOSTICS,
-            SchemaKind::Checkpoint => SCHEMA_CHECKPOINT,
-        }
-    }
-
-    /// The channel (MCAP topic) this message type is written on.
-    pub fn channel(self) -> &'static str {
-        match self {
-            SchemaKind::ParticleFrame32 | SchemaKind::ParticleFrame64 => CHANNEL_PARTICLES,
-            SchemaKind::PlateSample => CHANNEL_PLATE,
-            SchemaKind::ProtocolEvent => CHANNEL_EVENTS,
-            SchemaKind::Diagnostics => CHANNEL_DIAGNOSTICS,
-            SchemaKind::Checkpoint => CHANNEL_CHECKPOINT,
-        }
-    }
-
-    /// The layout description stored in the schema record.
-    pub fn text(self) -> &'static str {
-        match self {
-            SchemaKind::ParticleFrame32 => TEXT_PARTICLES_F32,
-            SchemaKind::ParticleFrame64 => TEXT_PARTICLES_F64,
-            SchemaKind::PlateSample => TEXT_PLATE,
-            SchemaKind::ProtocolEvent => TEXT_EVENT,
-            SchemaKind::Diagnostics => TEXT_DIAGNOSTICS,
-            SchemaKind::Checkpoint => TEXT_CHECKPOINT,
-        }
-    }
-
     /// Looks a schema name up, refusing unknown message types and unknown versions.
     pub fn from_name(name: &str) -> Result<Self, SchemaNameError> {
         if let Some(kind) = Self::ALL.into_iter().find(|kind| kind.name() == name) {
@@ -262,12 +204,12 @@ END PYTHON
     };
 }
 
-const TEXT_PARTICLES_F32: &str =
+pub(crate) const TEXT_PARTICLES_F32: &str =
     particle_frame_text!("vlayer.ParticleFrame32/v1", "f32", "4", "<f4");
-const TEXT_PARTICLES_F64: &str =
+pub(crate) const TEXT_PARTICLES_F64: &str =
     particle_frame_text!("vlayer.ParticleFrame64/v1", "f64", "8", "<f8");
 
-const TEXT_PLATE: &str = concat!(
+pub(crate) const TEXT_PLATE: &str = concat!(
     "vlayer.PlateSample/v1 -- state of the vibrating plates at one instant
 Channel /plate: sampled several times per drive period, finely enough to resolve the
 sine. Both plates move together; the top plate sits at position + gap, the gap being
@@ -297,7 +239,7 @@ END PYTHON
 "
 );
 
-const TEXT_EVENT: &str = concat!(
+pub(crate) const TEXT_EVENT: &str = concat!(
     "vlayer.ProtocolEvent/v1 -- one event of the run protocol
 Channel /events: written when something happens to the run as a whole (start, a
 change of the commanded Gamma, steady state, measurement windows, end).
@@ -332,7 +274,7 @@ A code outside this table is not defined by version v1.
 "
 );
 
-const TEXT_DIAGNOSTICS: &str = concat!(
+pub(crate) const TEXT_DIAGNOSTICS: &str = concat!(
     "vlayer.Diagnostics/v1 -- run diagnostics over one drive period
 Channel /diagnostics: one message at the end of every drive period. Energies and
 temperatures are in joules. The last two fields measure the computer, not the
@@ -386,7 +328,7 @@ END PYTHON
 "
 );
 
-const TEXT_CHECKPOINT: &str = concat!(
+pub(crate) const TEXT_CHECKPOINT: &str = concat!(
     "vlayer.Checkpoint/v1 -- the complete state needed to resume a run bit for bit
 Channel /checkpoint: written every so often and at the end of a run. All particle
 values are f64 so that a resumed run continues exactly as the original would have.

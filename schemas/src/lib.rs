@@ -15,6 +15,7 @@
 //! [`check_schema_name`] refuses versions this build does not know.
 
 pub mod any_message;
+pub mod channels;
 pub mod codec;
 pub mod layout;
 pub mod messages;
@@ -23,6 +24,7 @@ pub mod read;
 pub mod write;
 
 pub use any_message::{Message, ShapeError};
+pub use channels::ChannelMessage;
 pub use codec::{CodecError, MESSAGE_ENCODING, SCHEMA_ENCODING, decode, encode};
 pub use layout::{SchemaKind, SchemaNameError, check_schema_name, known_versions, schema_text};
 pub use messages::*;

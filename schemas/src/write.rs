@@ -189,7 +189,7 @@ pub struct ArchiveWriter<W: Write + Seek> {
     chunk_size: u64,
     /// Indexed by the position of the kind in [`SchemaKind::ALL`]; `None` for the
     /// particle-frame schema of the precision this run does not use.
-    streams: [Option<Stream>; 6],
+    streams: [Option<Stream>; SchemaKind::COUNT],
 }
 
 impl ArchiveWriter<BufWriter<File>> {
@@ -214,13 +214,6 @@ fn mcap_err(action: impl Into<String>) -> impl FnOnce(McapError) -> WriteError {
         action: action.into(),
         source,
     }
-}
-
-fn index_of(kind: SchemaKind) -> usize {
-    SchemaKind::ALL
-        .iter()
-        .position(|k| *k == kind)
-        .expect("SchemaKind::ALL lists every kind")
 }
 
 /// Room in a chunk for the schema and channel records and the record headers.
@@ -289,7 +282,7 @@ impl<W: Write + Seek> ArchiveWriter<W> {
             FramePrecision::F32 => SchemaKind::ParticleFrame64,
             FramePrecision::F64 => SchemaKind::ParticleFrame32,
         };
-        let mut streams = [None; 6];
+        let mut streams = [None; SchemaKind::COUNT];
         for (slot, kind) in streams.iter_mut().zip(SchemaKind::ALL) {
             if kind == unused_frame_kind {
                 continue;
@@ -344,7 +337,7 @@ impl<W: Write + Seek> ArchiveWriter<W> {
             });
         }
         let log_time = log_time(kind, time)?;
-        let stream = self.streams[index_of(kind)]
+        let stream = self.streams[kind.index()]
             .as_mut()
             .expect("the constructor registers every kind but the unused frame precision");
         let header = MessageHeader {
