@@ -14,7 +14,7 @@ static ALLOCATOR: accuracy::alloc::Counting = accuracy::alloc::Counting;
 #[command(
     name = "studies",
     version,
-    about = "Studies of the vibrated-layer engine: speed against error"
+    about = "Studies of the vibrated-layer engine: speed against error, model ingredients"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -45,6 +45,24 @@ enum Command {
         #[arg(long, short, default_value = "out/accuracy")]
         out: PathBuf,
     },
+    /// The model-ingredient study (docs/model-study.md): every row of a plan, each a
+    /// change of the reference scene, run as a step protocol for several seeds; writes
+    /// `table.md` and `runs.csv` into the output directory after every row. Re-running
+    /// the same command skips the runs already complete.
+    Model {
+        /// The study plan.
+        #[arg(default_value = "data/studies/model-study.toml")]
+        plan: PathBuf,
+        /// Only these rows (by name, repeatable).
+        #[arg(long)]
+        row: Vec<String>,
+        /// Output directory (one sub-directory per row and seed).
+        #[arg(long, short, default_value = "out/model-study")]
+        out: PathBuf,
+        /// Only validate the plan and print each row's cost.
+        #[arg(long)]
+        check: bool,
+    },
 }
 
 fn main() -> ExitCode {
@@ -59,18 +77,36 @@ fn main() -> ExitCode {
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
-    let Command::Accuracy {
-        scene,
-        gas,
-        quick,
-        out,
-    } = cli.command;
     // The engine must step inside the pool (a step handed to a worker from outside
     // costs more than the step).
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(n) = cli.threads {
         pool = pool.num_threads(n);
     }
+    let pool = pool.build()?;
+    let (scene, gas, quick, out) = match cli.command {
+        Command::Accuracy {
+            scene,
+            gas,
+            quick,
+            out,
+        } => (scene, gas, quick, out),
+        Command::Model {
+            plan,
+            row,
+            check: true,
+            ..
+        } => {
+            print!("{}", studies::model::check(&plan, &row)?);
+            return Ok(());
+        }
+        Command::Model { plan, row, out, .. } => {
+            std::fs::create_dir_all(&out)?;
+            pool.install(|| studies::model::study(&plan, &row, &out, &|m| eprintln!("{m}")))?;
+            println!("{}", out.join("table.md").display());
+            return Ok(());
+        }
+    };
     let plan = if quick {
         accuracy::Plan::quick()
     } else {
@@ -81,9 +117,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         .chain(std::env::args().skip(1))
         .collect::<Vec<_>>()
         .join(" ");
-    let mut report = pool
-        .build()?
-        .install(|| accuracy::run(&scene, &gas, &plan, |m| eprintln!("{m}")))?;
+    let mut report = pool.install(|| accuracy::run(&scene, &gas, &plan, |m| eprintln!("{m}")))?;
     report.quick = quick;
     accuracy::output::write(&report, &out, &command)?;
     println!("{}", out.join("report.md").display());

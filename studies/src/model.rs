@@ -1,0 +1,441 @@
+//! `studies model`: the model-ingredient study of docs/model-study.md. Each row changes
+//! one ingredient of the reference scene (or a pair of them); every row runs the same
+//! step protocol for several seeds, and the row reports the square fraction and A_c/A_p
+//! at the end of the first stage and 3 s and 8 s after the step, the liquid and crystal
+//! temperatures, and the verdicts of the study's definitions:
+//!
+//! - **coexistence**: a crystallite of at least [`COEXISTENCE_MIN_CLUSTER`] particles in
+//!   every frame of the last 3 s of the first stage;
+//! - **shrinks**: the square fraction 3 s after the step is at most half its value before;
+//! - **melts**: the square fraction 8 s after the step is below 0.02, or below 10 % of
+//!   its value before.
+//!
+//! "Before the step" is the mean over the frames of the last second of the first stage;
+//! "3 s after" the mean over the frames from 2.5 to 3.5 s after it, "8 s after" from 7.5
+//! to 8.5 s after it (clipped to the run's end). Every frame of the run is analysed,
+//! measurement windows or not.
+//!
+//! The plan is a TOML file (see `data/studies/model-study.toml`): a base scene, the seeds,
+//! the keys every row shares (`[common]`) and the rows (`[[row]]`, each with `set`, a
+//! table of dotted scene keys and values). Each run lives in
+//! `OUT/<row>/seed-<seed>/` with its resolved `scene.toml` and `run.mcap`; a run whose
+//! archive is already complete is not run again, so an interrupted study resumes by
+//! re-running the same command.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use analyze::{FrameSelection, RunOptions, analyze_run};
+use anyhow::{Context, Result, bail};
+use serde::Deserialize;
+use simulate::scene::{Protocol, Scene};
+
+/// Smallest crystallite that counts for the coexistence verdict.
+pub const COEXISTENCE_MIN_CLUSTER: usize = 100;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PlanFile {
+    base: PathBuf,
+    seeds: Vec<u64>,
+    #[serde(default)]
+    common: toml::Table,
+    row: Vec<RowFile>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RowFile {
+    name: String,
+    what: String,
+    #[serde(default)]
+    set: toml::Table,
+    /// Dotted keys of the base scene to remove (an alternative key the row sets instead,
+    /// such as `contact.contact_time` for a row that gives `contact.stiffness`).
+    #[serde(default)]
+    unset: Vec<String>,
+}
+
+/// One row: its name, what it changes, and the scene text of each seed.
+#[derive(Debug, Clone)]
+pub struct Row {
+    pub name: String,
+    pub what: String,
+    /// (seed, resolved scene text).
+    pub scenes: Vec<(u64, String)>,
+    /// Time of the step, s.
+    pub step_time: f64,
+    /// Particle-steps of one seed's run.
+    pub particle_steps: f64,
+}
+
+/// Reads a plan and resolves every row's scenes; every scene is validated before
+/// anything runs, so a typo in row 9 does not surface after an hour.
+pub fn plan(path: &Path, only: &[String]) -> Result<Vec<Row>> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read the study plan {}", path.display()))?;
+    let file: PlanFile =
+        toml::from_str(&text).with_context(|| format!("study plan {}", path.display()))?;
+    let base_path = path.parent().unwrap_or(Path::new(".")).join(&file.base);
+    let base_text = std::fs::read_to_string(&base_path)
+        .with_context(|| format!("cannot read the base scene {}", base_path.display()))?;
+    let base: toml::Table = toml::from_str(&base_text)
+        .with_context(|| format!("base scene {}", base_path.display()))?;
+    if file.seeds.is_empty() {
+        bail!("study plan {}: `seeds` is empty", path.display());
+    }
+    let mut rows = Vec::new();
+    for row in &file.row {
+        if !only.is_empty() && !only.contains(&row.name) {
+            continue;
+        }
+        let mut scenes = Vec::new();
+        let mut step_time = None;
+        for &seed in &file.seeds {
+            let mut scene = base.clone();
+            for key in &row.unset {
+                unset_dotted(&mut scene, key).with_context(|| format!("row `{}`", row.name))?;
+            }
+            for (key, value) in file.common.iter().chain(row.set.iter()) {
+                set_dotted(&mut scene, key, value.clone())
+                    .with_context(|| format!("row `{}`", row.name))?;
+            }
+            set_dotted(
+                &mut scene,
+                "initial.seed",
+                toml::Value::Integer(seed as i64),
+            )?;
+            let text = toml::to_string(&scene)?;
+            let name = format!("{} (row `{}`, seed {seed})", path.display(), row.name);
+            let resolved = Scene::from_toml(&text, &name).map_err(|e| anyhow::anyhow!("{e}"))?;
+            let Protocol::Step {
+                duration,
+                duration_after,
+                ..
+            } = resolved.protocol
+            else {
+                bail!("{name}: the study needs a step protocol (protocol.kind = \"step\")");
+            };
+            step_time = Some((
+                duration,
+                (duration + duration_after) / resolved.dt * resolved.count as f64,
+            ));
+            scenes.push((seed, text));
+        }
+        let (step_time, particle_steps) = step_time.expect("at least one seed");
+        rows.push(Row {
+            name: row.name.clone(),
+            what: row.what.clone(),
+            scenes,
+            step_time,
+            particle_steps,
+        });
+    }
+    if rows.is_empty() {
+        bail!("study plan {}: no row selected", path.display());
+    }
+    Ok(rows)
+}
+
+/// Sets `a.b.c = value` in a scene document, making the tables on the way.
+fn set_dotted(doc: &mut toml::Table, key: &str, value: toml::Value) -> Result<()> {
+    let mut parts: Vec<&str> = key.split('.').collect();
+    let last = parts.pop().expect("split yields one part at least");
+    let mut table = doc;
+    for part in parts {
+        table = table
+            .entry(part)
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+            .as_table_mut()
+            .with_context(|| format!("`{key}`: `{part}` is not a table"))?;
+    }
+    table.insert(last.to_owned(), value);
+    Ok(())
+}
+
+/// Removes `a.b.c` from a scene document; the key must be there.
+fn unset_dotted(doc: &mut toml::Table, key: &str) -> Result<()> {
+    let mut parts: Vec<&str> = key.split('.').collect();
+    let last = parts.pop().expect("split yields one part at least");
+    let mut table = doc;
+    for part in parts {
+        table = table
+            .get_mut(part)
+            .and_then(toml::Value::as_table_mut)
+            .with_context(|| {
+                format!("cannot unset `{key}`: the base scene has no table `{part}`")
+            })?;
+    }
+    table
+        .remove(last)
+        .map(|_| ())
+        .with_context(|| format!("cannot unset `{key}`: the base scene does not set it"))
+}
+
+/// What one run measured (see the module documentation for the windows).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RunMeasure {
+    pub before_square: f64,
+    pub before_area: f64,
+    pub after3_square: f64,
+    pub after3_area: f64,
+    pub after8_square: f64,
+    pub after8_area: f64,
+    /// Over the last second of the run.
+    pub end_square: f64,
+    /// Liquid and crystal T_xy + T_z at the end of the first stage, J (NaN if none).
+    pub t_liquid: f64,
+    pub t_crystal: f64,
+    pub coexistence: bool,
+    pub shrinks: bool,
+    pub melts: bool,
+}
+
+/// Runs (or finds) every seed of a row and measures each run.
+pub fn run_row(row: &Row, out: &Path, progress: &dyn Fn(&str)) -> Result<Vec<RunMeasure>> {
+    let mut measures = Vec::new();
+    for (seed, text) in &row.scenes {
+        let dir = out.join(slug(&row.name)).join(format!("seed-{seed}"));
+        std::fs::create_dir_all(&dir)
+            .with_context(|| format!("cannot create {}", dir.display()))?;
+        let scene_path = dir.join("scene.toml");
+        let archive = dir.join("run.mcap");
+        let done =
+            std::fs::read_to_string(&scene_path).is_ok_and(|t| t == *text) && complete(&archive);
+        if done {
+            progress(&format!("{}: seed {seed} already run", row.name));
+        } else {
+            std::fs::write(&scene_path, text)?;
+            progress(&format!("{}: running seed {seed}", row.name));
+            let options = simulate::run::RunOptions {
+                quiet: true,
+                overwrite: true,
+                ..Default::default()
+            };
+            simulate::run::run(&scene_path, &archive, &options)
+                .with_context(|| format!("row `{}`, seed {seed}", row.name))?;
+        }
+        measures.push(measure(&archive, row.step_time)?);
+    }
+    Ok(measures)
+}
+
+/// Whether an archive holds a run that finished (its last event says so).
+fn complete(archive: &Path) -> bool {
+    schemas::ArchiveReader::open(archive)
+        .and_then(|r| r.summary())
+        .is_ok_and(|s| s.is_finished_cleanly())
+}
+
+/// Measures one archive (module documentation).
+pub fn measure(archive: &Path, step_time: f64) -> Result<RunMeasure> {
+    let analysis = analyze_run(
+        &[archive.to_path_buf()],
+        &RunOptions {
+            selection: FrameSelection::All,
+            analyses: analyze::Analyses {
+                frames: true,
+                ..analyze::Analyses::NONE
+            },
+            ..Default::default()
+        },
+        |_| {},
+    )
+    .with_context(|| format!("analysing {}", archive.display()))?;
+    let rows = &analysis.rows;
+    let end = rows.last().map_or(0.0, |r| r.time);
+    let window = |from: f64, to: f64| {
+        let to = to.min(end);
+        let from = from.min(to - 0.5);
+        rows.iter()
+            .filter(move |r| r.time >= from - 1e-9 && r.time <= to + 1e-9)
+            .map(|r| &r.summary)
+    };
+    let mean = |from: f64, to: f64, f: &dyn Fn(&analyze::FrameSummary) -> f64| {
+        let values: Vec<f64> = window(from, to).map(f).filter(|v| v.is_finite()).collect();
+        if values.is_empty() {
+            f64::NAN
+        } else {
+            values.iter().sum::<f64>() / values.len() as f64
+        }
+    };
+    let square = |s: &analyze::FrameSummary| s.square_fraction;
+    let area = |s: &analyze::FrameSummary| s.square_area_fraction;
+    let temperature =
+        |t: &Option<analyze::GroupTemperature>| t.map_or(f64::NAN, |t| t.t_xy + t.t_z);
+    let before_square = mean(step_time - 1.0, step_time, &square);
+    let after3_square = mean(step_time + 2.5, step_time + 3.5, &square);
+    let after8_square = mean(step_time + 7.5, step_time + 8.5, &square);
+    let coexistence = {
+        let mut last3 = window(step_time - 3.0, step_time).peekable();
+        last3.peek().is_some() && last3.all(|s| s.largest_cluster_size >= COEXISTENCE_MIN_CLUSTER)
+    };
+    Ok(RunMeasure {
+        before_square,
+        before_area: mean(step_time - 1.0, step_time, &area),
+        after3_square,
+        after3_area: mean(step_time + 2.5, step_time + 3.5, &area),
+        after8_square,
+        after8_area: mean(step_time + 7.5, step_time + 8.5, &area),
+        end_square: mean(end - 1.0, end, &square),
+        t_liquid: mean(step_time - 1.0, step_time, &|s| {
+            temperature(&s.temperature_liquid)
+        }),
+        t_crystal: mean(step_time - 1.0, step_time, &|s| {
+            temperature(&s.temperature_square)
+        }),
+        coexistence,
+        shrinks: after3_square <= 0.5 * before_square,
+        melts: after8_square < 0.02 || after8_square < 0.1 * before_square,
+    })
+}
+
+/// A directory name for a row.
+fn slug(name: &str) -> String {
+    name.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() {
+                c.to_ascii_lowercase()
+            } else {
+                '-'
+            }
+        })
+        .collect()
+}
+
+/// Mean and sample standard deviation.
+fn mean_sd(values: &[f64]) -> (f64, f64) {
+    let v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    let sd = if v.len() > 1 {
+        (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
+    } else {
+        f64::NAN
+    };
+    (m, sd)
+}
+
+fn cell(values: &[f64], scale: f64, digits: usize) -> String {
+    let (m, sd) = mean_sd(values);
+    if m.is_nan() {
+        "–".into()
+    } else if sd.is_nan() {
+        format!("{:.digits$}", m * scale)
+    } else {
+        format!("{:.digits$} ± {:.digits$}", m * scale, sd * scale)
+    }
+}
+
+fn count(flags: impl Iterator<Item = bool>) -> String {
+    let all: Vec<bool> = flags.collect();
+    format!("{}/{}", all.iter().filter(|&&b| b).count(), all.len())
+}
+
+/// The study's table in Markdown: one line per row, mean ± sd over seeds, and for each
+/// verdict the number of seeds for which it holds. Temperatures in µJ.
+pub fn table(results: &[(Row, Vec<RunMeasure>)]) -> String {
+    let mut md = String::from(
+        "| row | what changes | seeds | square before | A_c/A_p before | square 3 s after | square 8 s after | A_c/A_p 8 s after | square at the end | T liquid (µJ) | T crystal (µJ) | coexistence | shrinks | melts |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for (row, runs) in results {
+        let col = |f: &dyn Fn(&RunMeasure) -> f64| runs.iter().map(f).collect::<Vec<_>>();
+        let seeds: Vec<String> = row.scenes.iter().map(|(s, _)| s.to_string()).collect();
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            row.name,
+            row.what,
+            seeds.join(", "),
+            cell(&col(&|m| m.before_square), 1.0, 3),
+            cell(&col(&|m| m.before_area), 1.0, 3),
+            cell(&col(&|m| m.after3_square), 1.0, 3),
+            cell(&col(&|m| m.after8_square), 1.0, 3),
+            cell(&col(&|m| m.after8_area), 1.0, 3),
+            cell(&col(&|m| m.end_square), 1.0, 3),
+            cell(&col(&|m| m.t_liquid), 1e6, 3),
+            cell(&col(&|m| m.t_crystal), 1e6, 3),
+            count(runs.iter().map(|m| m.coexistence)),
+            count(runs.iter().map(|m| m.shrinks)),
+            count(runs.iter().map(|m| m.melts)),
+        );
+    }
+    md
+}
+
+/// The per-run values as CSV, one line per row × seed.
+pub fn csv(results: &[(Row, Vec<RunMeasure>)]) -> String {
+    let mut out = String::from(
+        "row,seed,before_square,before_area,after3_square,after3_area,after8_square,after8_area,end_square,t_liquid,t_crystal,coexistence,shrinks,melts\n",
+    );
+    for (row, runs) in results {
+        for ((seed, _), m) in row.scenes.iter().zip(runs) {
+            let _ = writeln!(
+                out,
+                "{},{seed},{},{},{},{},{},{},{},{},{},{},{},{}",
+                row.name,
+                m.before_square,
+                m.before_area,
+                m.after3_square,
+                m.after3_area,
+                m.after8_square,
+                m.after8_area,
+                m.end_square,
+                m.t_liquid,
+                m.t_crystal,
+                m.coexistence,
+                m.shrinks,
+                m.melts
+            );
+        }
+    }
+    out
+}
+
+/// What a plan would run: one line per row with its seeds and particle-steps.
+pub fn check(plan_path: &Path, only: &[String]) -> Result<String> {
+    let rows = plan(plan_path, only)?;
+    let mut text = String::new();
+    let mut total = 0.0;
+    for row in &rows {
+        let steps = row.particle_steps * row.scenes.len() as f64;
+        total += steps;
+        let _ = writeln!(
+            text,
+            "{:<28} {} seeds × {:.2e} particle-steps = {:.2e}",
+            row.name,
+            row.scenes.len(),
+            row.particle_steps,
+            steps
+        );
+    }
+    let _ = writeln!(
+        text,
+        "{} rows, {total:.2e} particle-steps in all (`simulate check` on the base scene times this machine's cost per particle-step)",
+        rows.len(),
+    );
+    Ok(text)
+}
+
+/// Runs a whole plan into `out`, writing `table.md` and `runs.csv` there.
+pub fn study(plan_path: &Path, only: &[String], out: &Path, progress: &dyn Fn(&str)) -> Result<()> {
+    let rows = plan(plan_path, only)?;
+    let mut results = Vec::new();
+    for row in rows {
+        let measures = run_row(&row, out, progress)?;
+        results.push((row, measures));
+        // Written after every row, so a long study shows its rows as they come.
+        std::fs::write(out.join("table.md"), table(&results))?;
+        std::fs::write(out.join("runs.csv"), csv(&results))?;
+    }
+    let by_name: BTreeMap<_, _> = results
+        .iter()
+        .map(|(r, m)| (r.name.clone(), m.len()))
+        .collect();
+    progress(&format!("{} rows done: {by_name:?}", results.len()));
+    Ok(())
+}
