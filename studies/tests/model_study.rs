@@ -1,0 +1,105 @@
+//! `studies model` end to end on a tiny plan: every row and seed is run and measured,
+//! the table and the per-run CSV are written, a second invocation runs nothing again,
+//! and a plan with a bad key is refused before anything runs.
+
+use std::path::PathBuf;
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("vlayer-model-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn plan(dir: &std::path::Path, extra: &str) -> PathBuf {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let base = root.join("data/scenes/quick.toml");
+    let text = format!(
+        r#"
+base = "{}"
+seeds = [1, 2]
+[common]
+"protocol.kind" = "step"
+"protocol.gamma" = 2.0
+"protocol.duration" = 0.4
+"protocol.gamma_after" = 3.0
+"protocol.duration_after" = 0.3
+"protocol.settle_min" = 0.05
+[[row]]
+name = "reference"
+what = "the quick scene"
+[[row]]
+name = "frictionless"
+what = "μ = 0"
+set = {{ "contact.friction" = 0.0 }}
+{extra}
+"#,
+        base.display()
+    );
+    let path = dir.join("plan.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn a_tiny_plan_runs_measures_and_resumes() {
+    let dir = scratch("tiny");
+    let plan = plan(&dir, "");
+    let out = dir.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    let log = std::sync::Mutex::new(Vec::new());
+    let progress = |m: &str| log.lock().unwrap().push(m.to_owned());
+    studies::model::study(&plan, &[], &out, &progress).unwrap();
+    let table = std::fs::read_to_string(out.join("table.md")).unwrap();
+    assert_eq!(
+        table.lines().count(),
+        4,
+        "header, rule and two rows:\n{table}"
+    );
+    assert!(
+        table.contains("| reference | the quick scene | 1, 2 |"),
+        "{table}"
+    );
+    let csv = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 5, "{csv}");
+    for line in csv.lines().skip(1) {
+        let before: f64 = line.split(',').nth(2).unwrap().parse().unwrap();
+        assert!((0.0..=1.0).contains(&before), "{line}");
+    }
+    assert_eq!(
+        log.lock()
+            .unwrap()
+            .iter()
+            .filter(|m| m.contains("running seed"))
+            .count(),
+        4
+    );
+    log.lock().unwrap().clear();
+    studies::model::study(&plan, &[], &out, &progress).unwrap();
+    assert!(
+        log.lock()
+            .unwrap()
+            .iter()
+            .all(|m| !m.contains("running seed")),
+        "a second invocation runs nothing: {:?}",
+        log.lock().unwrap()
+    );
+    assert_eq!(std::fs::read_to_string(out.join("runs.csv")).unwrap(), csv);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_bad_row_is_refused_before_anything_runs() {
+    let dir = scratch("bad");
+    let plan = plan(
+        &dir,
+        "[[row]]\nname = \"typo\"\nwhat = \"a misspelt key\"\nset = { \"contact.fricton\" = 0.1 }\n",
+    );
+    let out = dir.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    let err = studies::model::study(&plan, &[], &out, &|_| {}).unwrap_err();
+    let text = format!("{err:#}");
+    assert!(text.contains("fricton") && text.contains("typo"), "{text}");
+    assert!(!out.join("reference").exists(), "nothing ran");
+    let _ = std::fs::remove_dir_all(&dir);
+}
