@@ -8,6 +8,7 @@ pub mod collision;
 pub mod contact;
 pub mod engine;
 pub mod init;
+pub mod lock;
 pub mod neighbors;
 pub mod progress;
 pub mod protocol;

@@ -9,6 +9,7 @@
 
 use crate::engine::{Dynamics, Loads, Snapshot, Start, State, Unstable, build};
 use crate::init::{InitError, initial_state};
+use crate::lock::{LockError, OutputLock};
 use crate::protocol::{Phase, ProtocolState};
 use crate::scene::{Precision, Scene, SceneError};
 use schemas::{
@@ -44,6 +45,14 @@ pub enum RunError {
     Read(#[from] ReadError),
     #[error("cannot resume from {}: {reason}", path.display())]
     Resume { path: PathBuf, reason: String },
+    #[error(transparent)]
+    Lock(#[from] LockError),
+    #[error("output {} is the {what} {}: writing it would destroy the input; choose another output", out.display(), input.display())]
+    OutputIsInput {
+        out: PathBuf,
+        input: PathBuf,
+        what: &'static str,
+    },
 }
 
 /// Knobs of a run that are not part of the scene.
@@ -175,6 +184,8 @@ struct Recorder<'a> {
     writer: ArchiveWriter<BufWriter<File>>,
     path: PathBuf,
     frames: u64,
+    /// Held for the run's lifetime; released (and its file removed) when dropped.
+    _lock: OutputLock,
 }
 
 impl Recorder<'_> {
@@ -310,26 +321,53 @@ fn metadata(scene: &Scene) -> RunMetadata {
     }
 }
 
-fn open_output(
+/// The input a run reads (the scene file of `run`, the archive of `resume`).
+struct Input<'a> {
+    path: &'a Path,
+    what: &'static str,
+}
+
+/// Opens the output for writing, after refusing an output that is the input, taking the
+/// output lock (before anything is truncated) and refusing to replace a file without
+/// `--overwrite`.
+fn open_output<'s>(
     path: &Path,
+    input: Input<'_>,
     options: &RunOptions,
     meta: &RunMetadata,
+    scene: &'s Scene,
     scene_text: &str,
-) -> Result<ArchiveWriter<BufWriter<File>>, RunError> {
-    if path.exists() && !options.overwrite {
-        return Err(RunError::Exists {
-            path: path.to_owned(),
+) -> Result<Recorder<'s>, RunError> {
+    if crate::lock::same_file(path, input.path) {
+        return Err(RunError::OutputIsInput {
+            out: path.to_owned(),
+            input: input.path.to_owned(),
+            what: input.what,
         });
     }
     crate::cli::make_parent_dir(path).map_err(|source| RunError::Directory {
         path: path.to_owned(),
         source,
     })?;
-    ArchiveWriter::create(path, &WriterOptions::new(), meta, scene_text).map_err(|source| {
-        RunError::Write {
+    let lock = crate::lock::acquire(path)?;
+    if path.exists() && !options.overwrite {
+        return Err(RunError::Exists {
             path: path.to_owned(),
-            source,
-        }
+        });
+    }
+    let writer =
+        ArchiveWriter::create(path, &WriterOptions::new(), meta, scene_text).map_err(|source| {
+            RunError::Write {
+                path: path.to_owned(),
+                source,
+            }
+        })?;
+    Ok(Recorder {
+        scene,
+        writer,
+        path: path.to_owned(),
+        frames: 0,
+        _lock: lock,
     })
 }
 
@@ -342,13 +380,11 @@ pub fn run(scene_path: &Path, out: &Path, options: &RunOptions) -> Result<RunSum
         source,
     })?;
     let meta = metadata(&scene);
-    let writer = open_output(out, options, &meta, &text)?;
-    let mut rec = Recorder {
-        scene: &scene,
-        writer,
-        path: out.to_owned(),
-        frames: 0,
+    let input = Input {
+        path: scene_path,
+        what: "scene file",
     };
+    let mut rec = open_output(out, input, options, &meta, &scene, &text)?;
     let engine = build(
         &scene,
         Start::Fresh {
@@ -489,13 +525,11 @@ pub fn resume(from: &Path, out: &Path, options: &RunOptions) -> Result<RunSummar
         },
     };
     let meta = metadata(&scene);
-    let writer = open_output(out, options, &meta, &point.scene_text)?;
-    let mut rec = Recorder {
-        scene: &scene,
-        writer,
-        path: out.to_owned(),
-        frames: 0,
+    let input = Input {
+        path: from,
+        what: "archive to resume",
     };
+    let mut rec = open_output(out, input, options, &meta, &scene, &point.scene_text)?;
     let mut engine = build(&scene, Start::Resume(&snapshot), protocol.gamma).map_err(|source| {
         RunError::Unstable {
             path: out.to_owned(),

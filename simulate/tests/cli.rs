@@ -207,21 +207,28 @@ checkpoint_every = 0.05
     );
 }
 
-#[test]
-fn sigterm_finishes_the_archive_with_an_interrupted_event() {
-    let scene = scratch("term.toml");
+/// Starts `simulate run` of a 30 s scene (minutes of wall time) into `NAME.mcap`, its
+/// scene written to `NAME.toml`.
+fn spawn_long_run(name: &str) -> (std::process::Child, PathBuf) {
+    let scene = scratch(&format!("{name}.toml"));
     std::fs::write(
         &scene,
         "[particles]\ncount = 1000\n[container]\npacking_fraction = 0.85\n[protocol]\ngamma = 2.0\nduration = 30.0\n",
     )
     .unwrap();
-    let out = scratch("term.mcap");
-    let mut child = Command::new(BIN)
+    let out = scratch(&format!("{name}.mcap"));
+    let child = Command::new(BIN)
         .args(["run", "-q", "--overwrite", "-o"])
         .arg(&out)
         .arg(&scene)
         .spawn()
         .unwrap();
+    (child, out)
+}
+
+#[test]
+fn sigterm_finishes_the_archive_with_an_interrupted_event() {
+    let (mut child, out) = spawn_long_run("term");
     let t0 = Instant::now();
     while std::fs::metadata(&out).map(|m| m.len()).unwrap_or(0) < 200_000 {
         assert!(t0.elapsed() < Duration::from_secs(120));
@@ -319,4 +326,81 @@ fn check_estimates_the_cost_from_a_timing_of_the_scene_here() {
         (estimate - expect).abs() <= 0.06 + 0.01 * expect,
         "{estimate} vs {expect}\n{text}"
     );
+}
+
+#[test]
+fn a_second_writer_of_the_same_output_is_refused_naming_the_first_pid() {
+    let (mut first, out) = spawn_long_run("locked");
+    let scene = scratch("locked.toml");
+    let lock = simulate::lock::lock_path(&out);
+    let t0 = Instant::now();
+    while simulate::lock::probe(&out) == simulate::lock::LockState::Free {
+        assert!(t0.elapsed() < Duration::from_secs(60), "no lock taken");
+        assert!(first.try_wait().unwrap().is_none(), "first run ended early");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert_eq!(
+        simulate::lock::probe(&out),
+        simulate::lock::LockState::HeldBy(Some(first.id()))
+    );
+    let len_before = std::fs::metadata(&out).map(|m| m.len()).unwrap_or(0);
+    let second = Command::new(BIN)
+        .args(["run", "-q", "--overwrite", "-o"])
+        .arg(&out)
+        .arg(&scene)
+        .output()
+        .unwrap();
+    assert_eq!(second.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&second.stderr);
+    assert!(
+        err.contains(&format!("PID {}", first.id())) && err.contains("locked.mcap"),
+        "{err}"
+    );
+    // The refused writer truncated nothing.
+    assert!(std::fs::metadata(&out).map(|m| m.len()).unwrap_or(0) >= len_before);
+    first.kill().unwrap();
+    first.wait().unwrap();
+    // The killed holder's lock is gone with it: a new writer takes the stale file over.
+    assert_eq!(simulate::lock::probe(&out), simulate::lock::LockState::Free);
+    let _ = std::fs::remove_file(lock);
+}
+
+/// Runs `simulate ARGS -q --overwrite -o OUT INPUT` with OUT the same file as INPUT,
+/// which must fail with exit 1 and a message holding `expect`, leaving the input as it was.
+fn refused_as_own_input(
+    args: &[&str],
+    out: &std::path::Path,
+    input: &std::path::Path,
+    expect: &str,
+) {
+    let before = std::fs::read(input).unwrap();
+    let run = Command::new(BIN)
+        .args(args)
+        .args(["-q", "--overwrite", "-o"])
+        .arg(out)
+        .arg(input)
+        .output()
+        .unwrap();
+    assert_eq!(run.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(err.contains(expect), "{err}");
+    assert_eq!(std::fs::read(input).unwrap(), before);
+}
+
+#[test]
+fn output_that_is_the_input_is_refused() {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
+    let scene = scratch("self.toml");
+    std::fs::copy(format!("{root}/data/scenes/quick.toml"), &scene).unwrap();
+    // The same file under another spelling.
+    let alias = scene.parent().unwrap().join(".").join("self.toml");
+    refused_as_own_input(&["run"], &alias, &scene, "is the scene file");
+    let archive = scratch("self.mcap");
+    let _ = Command::new(BIN)
+        .args(["run", "-q", "--overwrite", "--stop-after", "0.05", "-o"])
+        .arg(&archive)
+        .arg(&scene)
+        .status()
+        .unwrap();
+    refused_as_own_input(&["resume"], &archive, &archive, "is the archive to resume");
 }
