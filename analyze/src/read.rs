@@ -22,7 +22,8 @@
 use std::path::{Path, PathBuf};
 
 use schemas::{
-    ArchiveReader, ArchiveSummary, EventKind, Message, Messages, ReadError, RunMetadata,
+    ArchiveReader, ArchiveSummary, EventKind, Message, Messages, ProtocolEvent, ReadError,
+    RunMetadata, RunState,
 };
 use serde_json::Value;
 
@@ -96,6 +97,8 @@ pub struct ArchiveInfo {
     pub metadata: RunMetadata,
     pub geometry: RunGeometry,
     pub summary: ArchiveSummary,
+    /// How the run written to the file ended, from its events.
+    pub state: RunState,
     /// The attached scene file, verbatim.
     pub scene_toml: Option<String>,
 }
@@ -142,13 +145,19 @@ impl std::fmt::Display for ArchiveInfo {
                 writeln!(f, "  drive           ν = {nu} Hz")?;
             }
         }
+        writeln!(
+            f,
+            "  state           {} ({})",
+            self.state,
+            self.state.meaning()
+        )?;
         match (s.finished_cleanly, s.truncated_at) {
-            (true, _) => writeln!(f, "  state           finished cleanly")?,
+            (true, _) => writeln!(f, "  file            complete (summary section present)")?,
             (false, Some(at)) => writeln!(
                 f,
-                "  state           truncated at byte {at} (complete chunks readable)"
+                "  file            truncated at byte {at} (complete chunks readable)"
             )?,
-            (false, None) => writeln!(f, "  state           not finished (no summary section)")?,
+            (false, None) => writeln!(f, "  file            no summary section")?,
         }
         if let Some((t0, t1)) = s.time_span() {
             writeln!(f, "  time span       {t0:.6} s … {t1:.6} s")?;
@@ -162,8 +171,8 @@ impl std::fmt::Display for ArchiveInfo {
     }
 }
 
-/// Reads an archive's metadata, geometry and summary (no frame is decoded when the
-/// file was finished cleanly).
+/// Reads an archive's metadata, geometry, summary and final state (no frame is
+/// decoded; the events are streamed).
 pub fn inspect(path: impl AsRef<Path>) -> Result<ArchiveInfo> {
     let path = path.as_ref();
     let reader = ArchiveReader::open(path)?;
@@ -172,6 +181,7 @@ pub fn inspect(path: impl AsRef<Path>) -> Result<ArchiveInfo> {
     Ok(ArchiveInfo {
         path: path.to_owned(),
         summary: reader.summary()?,
+        state: reader.final_state()?,
         scene_toml: reader.scene()?,
         metadata,
         geometry,
@@ -202,6 +212,12 @@ pub struct RunFrames {
     fused: bool,
     repeated_frames: u64,
     warnings: Vec<String>,
+    /// The last event of the file being read, and whether it was truncated: the last
+    /// file's tell how the run ended.
+    last_event: Option<ProtocolEvent>,
+    truncated: bool,
+    /// The end of the last file has been seen (and its state warned about).
+    ended: bool,
 }
 
 impl RunFrames {
@@ -236,6 +252,9 @@ impl RunFrames {
             fused: false,
             repeated_frames: 0,
             warnings: Vec::new(),
+            last_event: None,
+            truncated: false,
+            ended: false,
         })
     }
 
@@ -271,6 +290,27 @@ impl RunFrames {
     }
 }
 
+impl RunFrames {
+    /// Warns when the last file's run did not finish: its last level then holds fewer
+    /// frames than the protocol asked for.
+    fn warn_if_unfinished(&mut self) {
+        let state = RunState::from_events(self.last_event.as_ref(), self.truncated);
+        if state == RunState::Finished {
+            return;
+        }
+        let last = self.paths.last().expect("at least one file");
+        let level = match self.stage {
+            Some(stage) => format!("level {stage}"),
+            None => "level".into(),
+        };
+        self.warnings.push(format!(
+            "the run in {} is {state} ({}): its last {level} is incomplete; resume it to complete it",
+            last.display(),
+            state.meaning()
+        ));
+    }
+}
+
 impl Iterator for RunFrames {
     type Item = Result<StampedFrame>;
 
@@ -281,10 +321,16 @@ impl Iterator for RunFrames {
             }
             let Some(messages) = self.current.as_mut() else {
                 if self.next_file == self.paths.len() {
+                    if !self.ended {
+                        self.ended = true;
+                        self.warn_if_unfinished();
+                    }
                     return None;
                 }
                 let path = &self.paths[self.next_file];
                 self.next_file += 1;
+                self.last_event = None;
+                self.truncated = false;
                 match ArchiveReader::open(path).and_then(|r| r.messages()) {
                     Ok(m) => self.current = Some(m),
                     Err(e) => {
@@ -305,23 +351,29 @@ impl Iterator for RunFrames {
                         "{} is truncated (its writer was killed?); its {complete_messages} messages in complete chunks were used",
                         path.display()
                     ));
+                    self.truncated = true;
                     self.current = None;
                 }
                 Some(Err(e)) => {
                     self.fused = true;
                     return Some(Err(e.into()));
                 }
-                Some(Ok(Message::Event(event))) => match event.event_kind() {
-                    Some(EventKind::GammaChanged | EventKind::RunStarted | EventKind::Resumed) => {
-                        self.stage = Some(event.stage);
+                Some(Ok(Message::Event(event))) => {
+                    match event.event_kind() {
+                        Some(
+                            EventKind::GammaChanged | EventKind::RunStarted | EventKind::Resumed,
+                        ) => {
+                            self.stage = Some(event.stage);
+                        }
+                        Some(EventKind::MeasurementStarted) => {
+                            self.stage = Some(event.stage);
+                            self.measuring = true;
+                        }
+                        Some(EventKind::MeasurementEnded) => self.measuring = false,
+                        _ => {}
                     }
-                    Some(EventKind::MeasurementStarted) => {
-                        self.stage = Some(event.stage);
-                        self.measuring = true;
-                    }
-                    Some(EventKind::MeasurementEnded) => self.measuring = false,
-                    _ => {}
-                },
+                    self.last_event = Some(event);
+                }
                 Some(Ok(message @ (Message::Frame32(_) | Message::Frame64(_)))) => {
                     let m = message.into_frame64().expect("a particle frame");
                     if self.last_time.is_some_and(|t| m.time <= t) {

@@ -282,8 +282,14 @@ fn a_resumed_run_and_a_truncated_file_read_as_one_run() {
         "{} frames",
         r.rows.len()
     );
-    assert_eq!(r.warnings.len(), 1);
+    assert_eq!(r.warnings.len(), 2, "{:?}", r.warnings);
     assert!(r.warnings[0].contains("truncated"), "{}", r.warnings[0]);
+    // A run that did not finish says that its last level is incomplete.
+    assert!(
+        r.warnings[1].contains("is incomplete") && r.warnings[1].contains("last level"),
+        "{}",
+        r.warnings[1]
+    );
 
     // Files of different runs are refused.
     let other = dir.join("other.mcap");
@@ -459,7 +465,8 @@ fn the_command_line_runs_info_run_and_export() {
     assert!(info.status.success());
     let text = String::from_utf8(info.stdout).unwrap();
     assert!(
-        text.contains("finished cleanly")
+        text.contains("file            complete")
+            && text.contains("state           incomplete (no final event")
             && text.contains("/particles")
             && text.contains("24.000 σ"),
         "{text}"

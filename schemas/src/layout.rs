@@ -328,6 +328,7 @@ EVENT CODES (field `kind`)
   6     run_finished              the protocol completed normally
   7     run_interrupted           the run was stopped before the protocol completed
   8     resumed                   the run continued from a checkpoint at `step`
+  9     run_failed                the run stopped on an error (`detail` says which)
 A code outside this table is not defined by version v1.
 "
 );

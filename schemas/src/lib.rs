@@ -20,6 +20,7 @@ pub mod layout;
 pub mod messages;
 pub mod metadata;
 pub mod read;
+pub mod state;
 pub mod write;
 
 pub use any_message::{Message, ShapeError};
@@ -31,6 +32,7 @@ pub use metadata::{
     SCENE_MEDIA_TYPE,
 };
 pub use read::{ArchiveReader, ArchiveSummary, ChannelSummary, Messages, ReadError, ReadOptions};
+pub use state::RunState;
 pub use write::{ArchiveWriter, ChunkCompression, WriteError, WriterOptions};
 
 /// Version of the file layout written by this build. Bumped on any layout change.

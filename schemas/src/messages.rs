@@ -89,10 +89,11 @@ pub enum EventKind {
     RunFinished = 6,
     RunInterrupted = 7,
     Resumed = 8,
+    RunFailed = 9,
 }
 
 impl EventKind {
-    pub const ALL: [EventKind; 9] = [
+    pub const ALL: [EventKind; 10] = [
         EventKind::RunStarted,
         EventKind::GammaChanged,
         EventKind::SteadyStateReached,
@@ -102,6 +103,7 @@ impl EventKind {
         EventKind::RunFinished,
         EventKind::RunInterrupted,
         EventKind::Resumed,
+        EventKind::RunFailed,
     ];
 
     pub fn code(self) -> u8 {
@@ -123,6 +125,7 @@ impl EventKind {
             EventKind::RunFinished => "run_finished",
             EventKind::RunInterrupted => "run_interrupted",
             EventKind::Resumed => "resumed",
+            EventKind::RunFailed => "run_failed",
         }
     }
 }

@@ -28,6 +28,7 @@ use crate::codec::{CodecError, MESSAGE_ENCODING, SCHEMA_ENCODING};
 use crate::layout::{SchemaKind, SchemaNameError};
 use crate::messages::{ATTACHMENT_SCENE, METADATA_RUN, RunMetadata};
 use crate::metadata::{MetadataError, PROFILE};
+use crate::state::RunState;
 
 /// Largest read handed to the parser at once; a corrupt length field therefore makes
 /// the reader buffer what the file really holds, not what the field claims.
@@ -245,6 +246,34 @@ impl ArchiveReader {
             scanner: Scanner::open(&self.path, &self.options, true)?,
             links: Links::default(),
         })
+    }
+
+    /// Streams only the protocol events, as [`Self::messages`] does but without
+    /// decoding any other message (chunks are still decompressed and CRC-checked).
+    pub fn events(&self) -> Result<Messages, ReadError> {
+        Ok(Messages {
+            scanner: Scanner::open(&self.path, &self.options, true)?,
+            links: Links {
+                only: Some(SchemaKind::ProtocolEvent),
+                ..Links::default()
+            },
+        })
+    }
+
+    /// How the run written to this file ended, from its events (see [`RunState`]); a
+    /// truncated file is [`RunState::Incomplete`]. Any other read error is returned.
+    pub fn final_state(&self) -> Result<RunState, ReadError> {
+        let mut last = None;
+        let mut truncated = false;
+        for m in self.events()? {
+            match m {
+                Ok(Message::Event(e)) => last = Some(e),
+                Ok(_) => {}
+                Err(ReadError::Truncated { .. }) => truncated = true,
+                Err(e) => return Err(e),
+            }
+        }
+        Ok(RunState::from_events(last.as_ref(), truncated))
     }
 
     /// The `run` metadata record. Read from the start of the file, where the writer
@@ -737,6 +766,8 @@ struct Links {
     /// The summary section repeats schemas and channels; nothing new comes after the
     /// data end record.
     past_data_end: bool,
+    /// Decode only messages of this kind (skip the others undecoded).
+    only: Option<SchemaKind>,
 }
 
 impl Links {
@@ -822,6 +853,9 @@ impl Links {
                     let err = McapError::UnknownChannel(header.sequence, header.channel_id);
                     return Err(corrupt(path, offset, err));
                 };
+                if self.only.is_some_and(|only| only != *kind) {
+                    return Ok(None);
+                }
                 let message =
                     Message::decode(*kind, &data).map_err(|source| ReadError::Decode {
                         path: path.to_owned(),

@@ -2,11 +2,38 @@
 
 /// Parses `--threads`: a whole number of at least 1 (rayon would read 0 as "all cores",
 /// which is not what a 0 typed by a user is likely to mean).
+///
+/// More than [`MAX_THREADS_PER_CORE`] threads per core is refused: it cannot make a run
+/// faster, and a mistyped count once spawned thousands of threads and swamped the machine.
 pub fn thread_count(s: &str) -> Result<usize, String> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    thread_count_on(s, cores)
+}
+
+/// Threads per core above which `--threads` is refused.
+pub const MAX_THREADS_PER_CORE: usize = 4;
+
+fn thread_count_on(s: &str, cores: usize) -> Result<usize, String> {
+    let max = MAX_THREADS_PER_CORE * cores;
     match s.parse::<usize>() {
         Ok(0) => Err("must be at least 1 (leave --threads out to use all cores)".into()),
+        Ok(n) if n > max => Err(format!(
+            "{n} is more than {MAX_THREADS_PER_CORE} threads per core on this machine of {cores} cores \
+             (at most {max}; leave --threads out to use all cores)"
+        )),
         Ok(n) => Ok(n),
         Err(e) => Err(format!("{e}; a whole number of threads, at least 1")),
+    }
+}
+
+/// Parses `--stop-after`: a finite simulated time, s, at least 0.
+pub fn stop_after_seconds(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(t) if t.is_finite() && t >= 0.0 => Ok(t),
+        Ok(t) => Err(format!(
+            "{t} is not a simulated time: a finite number of seconds, at least 0"
+        )),
+        Err(e) => Err(format!("{e}; a number of simulated seconds, at least 0")),
     }
 }
 
@@ -57,7 +84,7 @@ pub fn make_dir(dir: &std::path::Path) -> std::io::Result<()> {
 
 #[cfg(test)]
 mod tests {
-    use super::{error_message, thread_count};
+    use super::{error_message, stop_after_seconds, thread_count, thread_count_on};
 
     #[test]
     fn error_message_names_each_cause_once() {
@@ -81,5 +108,20 @@ mod tests {
         assert!(thread_count("0").unwrap_err().contains("at least 1"));
         assert!(thread_count("-1").is_err());
         assert!(thread_count("two").is_err());
+        assert_eq!(thread_count_on("8", 2), Ok(8));
+        let e = thread_count_on("9", 2).unwrap_err();
+        assert!(e.contains("at most 8") && e.contains("2 cores"), "{e}");
+        let e = thread_count_on("99999999999", 2).unwrap_err();
+        assert!(e.contains("99999999999"), "{e}");
+    }
+
+    #[test]
+    fn stop_after_must_be_a_finite_time() {
+        assert_eq!(stop_after_seconds("0.5"), Ok(0.5));
+        assert_eq!(stop_after_seconds("0"), Ok(0.0));
+        for bad in ["nan", "-1", "inf", "x"] {
+            assert!(stop_after_seconds(bad).is_err(), "{bad}");
+        }
+        assert!(stop_after_seconds("nan").unwrap_err().contains("NaN"));
     }
 }

@@ -1,11 +1,11 @@
 //! Command line of `simulate`: parses arguments and calls the library.
 
 use clap::{Parser, Subcommand};
-use simulate::run::{RunOptions, RunSummary};
+use simulate::run::{RunEnd, RunOptions, RunSummary};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize};
 
 #[derive(Parser)]
 #[command(
@@ -32,8 +32,9 @@ struct RunArgs {
     /// Replace the output file if it exists.
     #[arg(long)]
     overwrite: bool,
-    /// Stop, as if interrupted, at the first drive-period end after this simulated time (s).
-    #[arg(long)]
+    /// Stop, as if interrupted, at the first drive-period end after this simulated time
+    /// (s); the exit status is then 3.
+    #[arg(long, allow_negative_numbers = true, value_parser = simulate::cli::stop_after_seconds)]
     stop_after: Option<f64>,
 }
 
@@ -57,14 +58,23 @@ enum Command {
     SceneDoc,
 }
 
+/// Runs `job` in a pool of the chosen size, with SIGINT and SIGTERM handled; says how
+/// the run ended.
 fn execute(
     args: &RunArgs,
     job: impl FnOnce(&RunOptions) -> Result<RunSummary, simulate::run::RunError> + Send,
-) -> anyhow::Result<()> {
-    let interrupt = Arc::new(AtomicBool::new(false));
-    let flag = interrupt.clone();
-    // SIGINT and SIGTERM finish the archive properly at the next drive-period end.
-    ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed))?;
+) -> anyhow::Result<RunEnd> {
+    // Installed before the pool starts. The first SIGINT or SIGTERM finishes the archive
+    // properly at the next drive-period end; a second one ends the process at once (a
+    // run that cannot reach that period end stays stoppable), its archive then readable
+    // up to its last complete chunk and resumable.
+    let interrupt = Arc::new(AtomicUsize::new(0));
+    let armed = Arc::new(AtomicBool::new(false));
+    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register_conditional_shutdown(signal, 128 + signal, armed.clone())?;
+        signal_hook::flag::register(signal, armed.clone())?;
+        signal_hook::flag::register_usize(signal, interrupt.clone(), signal as usize)?;
+    }
     let options = RunOptions {
         quiet: args.quiet,
         overwrite: args.overwrite,
@@ -79,10 +89,12 @@ fn execute(
     if !args.quiet {
         eprintln!(
             "{} {} steps, {:.4} s simulated, {} frames, {:.1} s wall → {}",
-            if summary.interrupted {
-                "interrupted after"
-            } else {
-                "finished:"
+            match summary.end {
+                RunEnd::Finished => "finished:".to_string(),
+                RunEnd::Signal(2) => "stopped by SIGINT after".to_string(),
+                RunEnd::Signal(15) => "stopped by SIGTERM after".to_string(),
+                RunEnd::Signal(n) => format!("stopped by signal {n} after"),
+                RunEnd::StopAfter => "stopped by --stop-after after".to_string(),
             },
             summary.steps,
             summary.time,
@@ -91,19 +103,19 @@ fn execute(
             args.output.display()
         );
     }
-    Ok(())
+    Ok(summary.end)
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result: anyhow::Result<()> = match cli.command {
+    let result: anyhow::Result<RunEnd> = match cli.command {
         Command::Check { scene } => simulate::scene::Scene::from_file(&scene)
             .map_err(anyhow::Error::from)
             .and_then(|(s, _)| {
                 let report = simulate::check::report(&s, &scene.display().to_string())
                     .map_err(anyhow::Error::msg)?;
                 print!("{report}");
-                Ok(())
+                Ok(RunEnd::Finished)
             }),
         Command::Run { scene, args } => {
             let out = args.output.clone();
@@ -115,11 +127,11 @@ fn main() -> ExitCode {
         }
         Command::SceneDoc => {
             print!("{}", simulate::scene::reference_markdown());
-            Ok(())
+            Ok(RunEnd::Finished)
         }
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(end) => ExitCode::from(end.exit_code()),
         Err(e) => {
             eprintln!("error: {}", simulate::cli::error_message(&e));
             ExitCode::FAILURE

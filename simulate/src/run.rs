@@ -21,7 +21,7 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 #[derive(Debug, thiserror::Error)]
@@ -30,8 +30,10 @@ pub enum RunError {
     Scene(#[from] SceneError),
     #[error("scene {path}: {source}")]
     Init { path: String, source: InitError },
-    #[error("{source}\n(the archive {} holds everything up to the last drive period before the failure and ends with a run_interrupted event)", path.display())]
+    #[error("{source}\n(the archive {} holds everything up to the last drive period before the failure and ends with a run_failed event)", path.display())]
     Unstable { path: PathBuf, source: Unstable },
+    #[error("internal error: {message}\n(the archive {} holds everything up to the last drive period before it and ends with a run_failed event)", path.display())]
+    Panicked { path: PathBuf, message: String },
     #[error("output {}: {source}", path.display())]
     Write { path: PathBuf, source: WriteError },
     #[error("output {} already exists; choose another name or pass --overwrite", path.display())]
@@ -65,8 +67,45 @@ pub struct RunOptions {
     /// Stop (as if interrupted) at the first drive-period end at or after this simulated
     /// time, s.
     pub stop_after: Option<f64>,
-    /// Set to stop the run at the next period end (signal handlers set it).
-    pub interrupt: Option<Arc<AtomicBool>>,
+    /// Set by the signal handlers to the number of the signal received (0: none); the
+    /// run then stops at the next period end.
+    pub interrupt: Option<Arc<AtomicUsize>>,
+}
+
+/// Why a run that did not fail ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RunEnd {
+    /// The protocol completed.
+    Finished,
+    /// Stopped by this signal (SIGINT 2, SIGTERM 15) at a period end.
+    Signal(i32),
+    /// Stopped by `--stop-after`.
+    StopAfter,
+}
+
+impl RunEnd {
+    /// The exit status `simulate` reports: 0 finished, 128 + the signal's number (130 for
+    /// SIGINT, 143 for SIGTERM), 3 for `--stop-after`.
+    pub fn exit_code(self) -> u8 {
+        match self {
+            RunEnd::Finished => 0,
+            RunEnd::Signal(n) => 128u8.saturating_add(n.clamp(0, 127) as u8),
+            RunEnd::StopAfter => 3,
+        }
+    }
+
+    pub fn is_interrupted(self) -> bool {
+        self != RunEnd::Finished
+    }
+}
+
+/// The usual name of signal `n`.
+fn signal_name(n: i32) -> String {
+    match n {
+        2 => "SIGINT".into(),
+        15 => "SIGTERM".into(),
+        n => format!("signal {n}"),
+    }
 }
 
 /// What a finished (or interrupted) run did.
@@ -74,7 +113,7 @@ pub struct RunOptions {
 pub struct RunSummary {
     pub steps: u64,
     pub time: f64,
-    pub interrupted: bool,
+    pub end: RunEnd,
     pub frames: u64,
     pub wall_seconds: f64,
 }
@@ -546,7 +585,8 @@ pub fn resume(from: &Path, out: &Path, options: &RunOptions) -> Result<RunSummar
     drive(&scene, rec, engine.as_mut(), protocol, c.step + 1, options)
 }
 
-/// The run loop, from step `from` (inclusive) on.
+/// Runs the loop from step `from` (inclusive) on and finishes the archive. A failure of
+/// the integration, or a panic, ends the archive with a run_failed event.
 fn drive(
     scene: &Scene,
     mut rec: Recorder<'_>,
@@ -555,13 +595,59 @@ fn drive(
     from: u64,
     options: &RunOptions,
 ) -> Result<RunSummary, RunError> {
+    let started = Instant::now();
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        drive_loop(scene, &mut rec, e, &mut protocol, from, options)
+    }));
+    match outcome {
+        Ok(Ok(end)) => {
+            let summary = RunSummary {
+                steps: e.step(),
+                time: e.time(),
+                end,
+                frames: rec.frames,
+                wall_seconds: started.elapsed().as_secs_f64(),
+            };
+            finish(rec)?;
+            Ok(summary)
+        }
+        Ok(Err(err @ RunError::Unstable { .. })) => {
+            finish(rec)?;
+            Err(err)
+        }
+        // A write failed: the file holds what was written before (see `RunError::Write`).
+        Ok(Err(err)) => Err(err),
+        Err(panic) => {
+            let message = panic
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "a panic without a message".into());
+            let detail = format!("run failed: internal error: {message}");
+            let _ = rec.event(e, protocol.stage, EventKind::RunFailed, detail);
+            let path = rec.path.clone();
+            finish(rec)?;
+            Err(RunError::Panicked { path, message })
+        }
+    }
+}
+
+/// The run loop, from step `from` (inclusive) on, until the protocol completes or the
+/// run is stopped.
+fn drive_loop(
+    scene: &Scene,
+    rec: &mut Recorder<'_>,
+    e: &mut dyn Dynamics,
+    protocol: &mut ProtocolState,
+    from: u64,
+    options: &RunOptions,
+) -> Result<RunEnd, RunError> {
     let clock = Clock::new(scene);
     let spp = scene.steps_per_period();
     let mut next_plate =
         clock.first_from(Clock::plate, 0, from, spp / clock.plate_per_period as f64);
     let mut next_frame = clock.first_from(Clock::frame, 0, from, spp * clock.frame_every as f64);
     let mut next_period = clock.first_from(Clock::period_end, 1, from, spp);
-    let started = Instant::now();
     let mut period_started = Instant::now();
     let mut progress = crate::progress::Progress::new(scene, options.quiet);
     let stop_step = options.stop_after.map(|t| clock.step_at(t));
@@ -598,35 +684,39 @@ fn drive(
             }
             let finished = protocol.is_done() || protocol.end_step(scene) == Some(step);
             if interrupted.is_none() {
-                if options
+                let signal = options
                     .interrupt
                     .as_ref()
-                    .is_some_and(|f| f.load(Ordering::Relaxed))
-                {
-                    interrupted = Some("interrupted by a signal".to_string());
+                    .map_or(0, |f| f.load(Ordering::Relaxed));
+                if signal != 0 {
+                    interrupted = Some(RunEnd::Signal(signal as i32));
                 } else if stop_step.is_some_and(|s| step >= s) && !finished {
-                    interrupted = Some("stopped by --stop-after".to_string());
+                    interrupted = Some(RunEnd::StopAfter);
                 }
             }
             let due = (step - protocol.last_checkpoint) as f64 * scene.dt
                 >= scene.output.checkpoint_every - 0.5 * scene.dt;
             if due || finished || interrupted.is_some() {
                 protocol.last_checkpoint = step;
-                rec.checkpoint(e, &protocol)?;
+                rec.checkpoint(e, protocol)?;
             }
             rec.writer.flush().map_err(rec.err())?;
             progress.update(
                 e.time(),
                 e.drive().gamma,
-                &protocol,
+                protocol,
                 d.particle_steps_per_second,
             );
             if finished || interrupted.is_some() {
                 if let Some(ev) = protocol.close_window().filter(|_| finished) {
                     rec.event(e, protocol.stage, ev.kind, ev.detail)?;
                 }
-                let (kind, detail) = match &interrupted {
-                    Some(why) => (EventKind::RunInterrupted, why.clone()),
+                let (kind, detail) = match interrupted {
+                    Some(RunEnd::Signal(n)) => (
+                        EventKind::RunInterrupted,
+                        format!("interrupted by {}", signal_name(n)),
+                    ),
+                    Some(_) => (EventKind::RunInterrupted, "stopped by --stop-after".into()),
                     None => {
                         protocol.phase = Phase::Done;
                         (EventKind::RunFinished, format!("{} steps", e.step()))
@@ -647,22 +737,13 @@ fn drive(
         let target = target.max(step + 1);
         if let Err(source) = e.advance(target - step) {
             let detail = format!("run failed: {source}");
-            let _ = rec.event(e, protocol.stage, EventKind::RunInterrupted, detail);
+            let _ = rec.event(e, protocol.stage, EventKind::RunFailed, detail);
             let path = rec.path.clone();
-            finish(rec)?;
             return Err(RunError::Unstable { path, source });
         }
     }
     progress.finish();
-    let summary = RunSummary {
-        steps: e.step(),
-        time: e.time(),
-        interrupted: interrupted.is_some(),
-        frames: rec.frames,
-        wall_seconds: started.elapsed().as_secs_f64(),
-    };
-    finish(rec)?;
-    Ok(summary)
+    Ok(interrupted.unwrap_or(RunEnd::Finished))
 }
 
 /// Writes the summary and footer; the file is complete only after this.

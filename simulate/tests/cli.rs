@@ -74,6 +74,50 @@ fn bad_scene_exits_nonzero_naming_file_and_key() {
         "{err}"
     );
     assert!(!scratch("zero.mcap").exists());
+    // A thread count far above the cores is a usage error, refused before any pool.
+    for args in [
+        &["--threads", "99999999999"][..],
+        &["--stop-after", "nan"],
+        &["--stop-after", "-1"],
+    ] {
+        let t0 = Instant::now();
+        let out = Command::new(BIN)
+            .args(["run", "data/scenes/quick.toml", "-o"])
+            .arg(scratch("many.mcap"))
+            .args(args)
+            .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(args[0]) && err.contains(args[1]), "{err}");
+        assert!(t0.elapsed() < Duration::from_secs(10));
+        assert!(!scratch("many.mcap").exists());
+    }
+}
+
+#[test]
+fn a_run_that_fails_exits_1_and_ends_its_archive_with_run_failed() {
+    // Every impact exceeds this overlap bound: the engine stops the run as unstable.
+    let scene = scratch("fails.toml");
+    std::fs::write(
+        &scene,
+        "[particles]\ncount = 100\n[container]\npacking_fraction = 0.8\n\
+         [integration]\nmax_overlap_diameters = 1e-9\n[protocol]\ngamma = 3.0\nduration = 2.0\n",
+    )
+    .unwrap();
+    let out = scratch("fails.mcap");
+    let run = Command::new(BIN)
+        .args(["run", "-q", "--overwrite", "-o"])
+        .arg(&out)
+        .arg(&scene)
+        .output()
+        .unwrap();
+    assert_eq!(run.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(err.contains("run_failed"), "{err}");
+    let reader = ArchiveReader::open(&out).unwrap();
+    assert_eq!(reader.final_state().unwrap(), schemas::RunState::Failed);
 }
 
 #[test]
@@ -83,19 +127,20 @@ fn run_makes_a_missing_output_directory_and_says_why_it_cannot() {
     let dir = scratch("made");
     let _ = std::fs::remove_dir_all(&dir);
     let out = dir.join("deeper").join("q.mcap");
-    succeed(
-        Command::new(BIN)
-            .args([
-                "run",
-                "data/scenes/quick.toml",
-                "--quiet",
-                "--stop-after",
-                "0.05",
-                "-o",
-            ])
-            .arg(&out)
-            .current_dir(root),
-    );
+    let stopped = Command::new(BIN)
+        .args([
+            "run",
+            "data/scenes/quick.toml",
+            "--quiet",
+            "--stop-after",
+            "0.05",
+            "-o",
+        ])
+        .arg(&out)
+        .current_dir(root)
+        .status()
+        .unwrap();
+    assert_eq!(stopped.code(), Some(3), "--stop-after exits 3");
     let reader = ArchiveReader::open(&out).unwrap();
     let read = reader
         .messages()
@@ -226,28 +271,46 @@ fn spawn_long_run(name: &str) -> (std::process::Child, PathBuf) {
     (child, out)
 }
 
-#[test]
-fn sigterm_finishes_the_archive_with_an_interrupted_event() {
-    let (mut child, out) = spawn_long_run("term");
+/// Sends `signal` (a `kill` option such as "-TERM") to a long run once it has written
+/// some data, and returns its exit code and archive.
+fn signalled_run(name: &str, signal: &str) -> (Option<i32>, PathBuf) {
+    let (mut child, out) = spawn_long_run(name);
     let t0 = Instant::now();
     while std::fs::metadata(&out).map(|m| m.len()).unwrap_or(0) < 200_000 {
         assert!(t0.elapsed() < Duration::from_secs(120));
         std::thread::sleep(Duration::from_millis(20));
     }
     let status = Command::new("kill")
-        .args(["-TERM", &child.id().to_string()])
+        .args([signal, &child.id().to_string()])
         .status()
         .unwrap();
     assert!(status.success());
-    let exit = child.wait().unwrap();
-    assert!(
-        exit.success(),
-        "an interrupted run exits cleanly, got {exit}"
+    (child.wait().unwrap().code(), out)
+}
+
+#[test]
+fn sigint_exits_130_and_the_archive_says_interrupted() {
+    let (code, out) = signalled_run("int", "-INT");
+    assert_eq!(code, Some(130), "SIGINT exits 128 + 2");
+    let reader = ArchiveReader::open(&out).unwrap();
+    assert_eq!(
+        reader.final_state().unwrap(),
+        schemas::RunState::Interrupted
     );
+}
+
+#[test]
+fn sigterm_finishes_the_archive_with_an_interrupted_event() {
+    let (code, out) = signalled_run("term", "-TERM");
+    assert_eq!(code, Some(143), "SIGTERM exits 128 + 15");
     let reader = ArchiveReader::open(&out).unwrap();
     assert!(
         reader.summary().unwrap().is_finished_cleanly(),
-        "SIGTERM must leave a finished file"
+        "SIGTERM must leave a complete file"
+    );
+    assert_eq!(
+        reader.final_state().unwrap(),
+        schemas::RunState::Interrupted
     );
     let events: Vec<u8> = reader
         .messages()
@@ -396,7 +459,7 @@ fn output_that_is_the_input_is_refused() {
     let alias = scene.parent().unwrap().join(".").join("self.toml");
     refused_as_own_input(&["run"], &alias, &scene, "is the scene file");
     let archive = scratch("self.mcap");
-    let _ = Command::new(BIN)
+    let _stopped = Command::new(BIN)
         .args(["run", "-q", "--overwrite", "--stop-after", "0.05", "-o"])
         .arg(&archive)
         .arg(&scene)

@@ -3,7 +3,7 @@
 //! (all but the wall-clock fields) from T on; frames decode to the engine's state.
 
 use schemas::{ArchiveReader, Diagnostics, Message};
-use simulate::run::{RunOptions, resume, run};
+use simulate::run::{RunEnd, RunOptions, resume, run};
 use std::path::{Path, PathBuf};
 
 fn scratch(name: &str) -> PathBuf {
@@ -68,13 +68,13 @@ fn stopped_and_resumed_run_writes_what_the_uninterrupted_run_wrote() {
         scratch("second.mcap"),
     );
     let a = run(&scene, &full, &quiet).unwrap();
-    assert!(!a.interrupted && a.frames > 20);
+    assert!(a.end == RunEnd::Finished && a.frames > 20);
     let stop = RunOptions {
         stop_after: Some(0.15),
         ..quiet.clone()
     };
     let b = run(&scene, &first, &stop).unwrap();
-    assert!(b.interrupted && b.time < a.time);
+    assert!(b.end == RunEnd::StopAfter && b.time < a.time);
     resume(&first, &second, &quiet).unwrap();
 
     let all = messages(&full);
