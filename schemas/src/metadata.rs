@@ -68,8 +68,8 @@ WHAT A READER NEEDS
   the run's end); each event carries the protocol stage (Gamma level) it belongs to,
   and gamma_changed / run_started / resumed events start a stage. /plate and
   /diagnostics are for reference; /checkpoint is needed only to resume the run. The
-  run's final state is its last event: run_finished, run_interrupted, or none at all
-  when the writer was killed.
+  run's final state is its last event: run_finished, run_interrupted, run_failed, or
+  none at all when the writer was killed.
   A reader skips, and says it skipped, channels whose schema names a message type it
   does not know (a newer writer may add channels); it refuses a known message type in
   a schema version it does not know.

@@ -224,8 +224,8 @@ pub fn run_row(row: &Row, out: &Path, progress: &dyn Fn(&str)) -> Result<Vec<Run
 /// Whether an archive holds a run that finished (its last event says so).
 fn complete(archive: &Path) -> bool {
     schemas::ArchiveReader::open(archive)
-        .and_then(|r| r.summary())
-        .is_ok_and(|s| s.is_finished_cleanly())
+        .and_then(|r| r.final_state())
+        .is_ok_and(|s| s == schemas::RunState::Finished)
 }
 
 /// Measures one archive (module documentation).
