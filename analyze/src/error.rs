@@ -143,6 +143,6 @@ pub(crate) fn create_file(path: &std::path::Path) -> Result<std::fs::File> {
         path: path.to_owned(),
         source,
     };
-    simulate::cli::make_parent_dir(path).map_err(io)?;
+    vlayer_cli::make_parent_dir(path).map_err(io)?;
     std::fs::File::create(path).map_err(io)
 }

@@ -22,7 +22,7 @@ struct Cli {
     #[command(subcommand)]
     command: Command,
     /// Worker threads (default: all cores). Results do not depend on it.
-    #[arg(long, global = true, value_parser = simulate::cli::thread_count)]
+    #[arg(long, global = true, value_parser = vlayer_cli::thread_count)]
     threads: Option<usize>,
 }
 
@@ -223,7 +223,7 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {}", simulate::cli::error_message(&e));
+            eprintln!("error: {}", vlayer_cli::error_message(&e));
             ExitCode::FAILURE
         }
     }

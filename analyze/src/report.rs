@@ -81,7 +81,7 @@ pub fn write_report(
     report: &ReportOptions,
     dir: &Path,
 ) -> Result<Vec<PathBuf>> {
-    simulate::cli::make_dir(dir).map_err(|source| Error::Io {
+    vlayer_cli::make_dir(dir).map_err(|source| Error::Io {
         path: dir.to_owned(),
         source,
     })?;

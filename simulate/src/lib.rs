@@ -3,7 +3,8 @@
 
 pub mod boundary;
 pub mod check;
-pub mod cli;
+/// The command-line pieces shared with the other binaries (crate `vlayer-cli`).
+pub use vlayer_cli as cli;
 pub mod collision;
 pub mod contact;
 pub mod engine;

@@ -23,7 +23,7 @@ fn simulate_then_analyze_finds_the_crystal_measured_once() {
         ..Default::default()
     };
     let summary = simulate::run::run(&scene, &archive, &options).expect("the run");
-    assert!(!summary.interrupted);
+    assert_eq!(summary.end, simulate::run::RunEnd::Finished);
     assert_eq!(
         summary.frames, 241,
         "one frame per period over 4 s, both ends included"

@@ -1,4 +1,6 @@
-//! Command-line pieces shared by `simulate` and `analyze`.
+//! Command-line pieces shared by `simulate`, `analyze` and `studies`: argument parsers,
+//! how an error is printed, and how output directories are made. A crate of its own so
+//! that the analyzer needs no engine for them.
 
 /// Parses `--threads`: a whole number of at least 1 (rayon would read 0 as "all cores",
 /// which is not what a 0 typed by a user is likely to mean).
