@@ -13,6 +13,7 @@
 pub mod accuracy;
 pub mod box2d;
 mod cells;
+pub mod crystallite;
 pub mod error;
 pub mod extxyz;
 pub mod frame;
@@ -33,7 +34,9 @@ pub mod voronoi;
 pub use box2d::PlaneBox;
 pub use error::{Error, Result};
 pub use frame::Frame;
-pub use lindemann::{Lindemann, LindemannParams, LindemannResult};
+pub use lindemann::{
+    ConvergenceRow, Lindemann, LindemannParams, LindemannResult, ParticleLindemann,
+};
 pub use neighbors::{Bond, NeighborList, NeighborQuery, NeighborRule};
 pub use order::BondOrder;
 pub use phase::{

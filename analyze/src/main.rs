@@ -9,7 +9,8 @@ use analyze::report::{
 };
 use analyze::table::TableFormat;
 use analyze::{
-    Analyses, FrameSelection, NeighborRule, PhaseParams, ProfileParams, RunOptions, analyze_run,
+    Analyses, FrameSelection, LindemannParams, NeighborRule, PhaseParams, ProfileParams,
+    RunOptions, analyze_run,
 };
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
@@ -206,6 +207,20 @@ struct AnalysisArgs {
     profile_min: f64,
     #[arg(long, default_value_t = ProfileParams::default().max, allow_negative_numbers = true)]
     profile_max: f64,
+    /// Lindemann population: smallest share of a window's frames a particle must be
+    /// square in.
+    #[arg(long, default_value_t = LindemannParams::default().min_share)]
+    lindemann_min_share: f64,
+    /// Lindemann: smallest crystallite whose rigid motion is fitted (particles);
+    /// smaller square clusters are fragments.
+    #[arg(long, default_value_t = LindemannParams::default().min_crystallite)]
+    lindemann_min_crystallite: usize,
+    /// Lindemann: fewest particles that give a ratio (else a warning and no value).
+    #[arg(long, default_value_t = LindemannParams::default().min_particles)]
+    lindemann_min_particles: usize,
+    /// Lindemann: fewest frames in a window that give a ratio.
+    #[arg(long, default_value_t = LindemannParams::default().min_frames)]
+    lindemann_min_frames: usize,
 }
 
 impl AnalysisArgs {
@@ -228,6 +243,13 @@ impl AnalysisArgs {
                 bin_width: self.bin_width,
                 min: self.profile_min,
                 max: self.profile_max,
+            },
+            lindemann: LindemannParams {
+                min_share: self.lindemann_min_share,
+                min_crystallite: self.lindemann_min_crystallite,
+                min_particles: self.lindemann_min_particles,
+                min_frames: self.lindemann_min_frames,
+                ..LindemannParams::default()
             },
             selection: if self.all_frames {
                 FrameSelection::All

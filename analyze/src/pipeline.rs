@@ -162,6 +162,7 @@ pub fn analyze_run(
     mut progress: impl FnMut(&FrameRow),
 ) -> Result<RunAnalysis> {
     options.phase.validate()?;
+    options.lindemann.validate()?;
     if options.every == 0 {
         return Err(Error::InvalidParameter {
             name: "every",
@@ -270,6 +271,18 @@ pub fn analyze_run(
             },
         });
     }
+    let mut warnings = frames.warnings().to_vec();
+    warnings.extend(levels.iter().filter_map(|l| match &l.lindemann {
+        Err(reason)
+            if reason != crate::ramp::LINDEMANN_NOT_CHOSEN && l.square_fraction.mean > 0.0 =>
+        {
+            Some(format!(
+                "level {} (Γ = {}): no Lindemann ratio: {reason}",
+                l.level, l.gamma
+            ))
+        }
+        _ => None,
+    }));
     Ok(RunAnalysis {
         geometry,
         rows,
@@ -279,6 +292,6 @@ pub fn analyze_run(
         largest_crystal: largest,
         frames_read: read,
         repeated_frames: frames.repeated_frames(),
-        warnings: frames.warnings().to_vec(),
+        warnings,
     })
 }

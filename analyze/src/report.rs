@@ -14,8 +14,8 @@ use crate::plot::{plot_frames, plot_levels, plot_profile, plot_snapshot};
 use crate::ramp::transition_gammas;
 use crate::read::RunFrames;
 use crate::table::{
-    TableFormat, TableStream, frames_table, lindemann_table, particles_table, profile_table,
-    ramp_table, write_table,
+    TableFormat, TableStream, frames_table, lindemann_convergence_table, lindemann_particles_table,
+    lindemann_table, particles_table, profile_table, ramp_table, write_table,
 };
 
 /// Both table formats, the default of [`ReportOptions::formats`].
@@ -65,12 +65,20 @@ fn options_json(o: &RunOptions) -> serde_json::Value {
             "layer_dead_zone_sigma": p.layer_dead_zone,
         },
         "profile": { "bin_width_sigma": o.profile.bin_width, "min_sigma": o.profile.min, "max_sigma": o.profile.max },
-        "lindemann": { "phase": o.lindemann.phase.name(), "bond_cutoff": o.lindemann.bond_cutoff },
+        "lindemann": {
+            "phase": "square",
+            "min_share": o.lindemann.min_share,
+            "bond_cutoff_lattice_spacings": o.lindemann.bond_cutoff,
+            "min_crystallite": o.lindemann.min_crystallite,
+            "min_particles": o.lindemann.min_particles,
+            "min_frames": o.lindemann.min_frames,
+        },
     })
 }
 
 /// Writes into `dir` (created if needed), for the chosen analyses
-/// ([`RunOptions::analyses`]), the tables `frames`, `profile`, `lindemann`, `ramp` in
+/// ([`RunOptions::analyses`]), the tables `frames`, `profile`, `lindemann` (with
+/// `lindemann_convergence` and `lindemann_particles`), `ramp` in
 /// every format of `report.formats`, `analysis.json`, and (optionally) the figures,
 /// each as PNG and SVG: `area_vs_time` (frames), `area_vs_gamma` (ramp), `profile`
 /// (profile) and `snapshot`. Returns the files written.
@@ -109,6 +117,14 @@ pub fn write_report(
     }
     if chosen.lindemann {
         table("lindemann", lindemann_table(&analysis.levels)?)?;
+        table(
+            "lindemann_convergence",
+            lindemann_convergence_table(&analysis.levels)?,
+        )?;
+        table(
+            "lindemann_particles",
+            lindemann_particles_table(&analysis.levels)?,
+        )?;
     }
     if chosen.ramp {
         table("ramp", ramp_table(&analysis.levels, &options.phase)?)?;

@@ -3,7 +3,8 @@
 //!
 //! Tables, named as in the issue: `frames` ([`frames_table`], per frame), `profile`
 //! ([`profile_table`], edge profiles in long format with a `level` column), `lindemann`
-//! ([`lindemann_table`], per measurement window) and `ramp` ([`ramp_table`], per Γ
+//! ([`lindemann_table`], per measurement window; with `lindemann_convergence` and
+//! `lindemann_particles`) and `ramp` ([`ramp_table`], per Γ
 //! level); and per particle of one frame ([`particles_table`]). Units are those of the run (SI); distances in the
 //! profile are in σ. Missing values (a group without particles, an empty bin) are nulls.
 //! The neighbour rules are columns of the frame and level tables, so every row says how
@@ -195,9 +196,12 @@ pub fn ramp_table(levels: &[LevelSummary], params: &PhaseParams) -> Result<DataF
 }
 
 /// One row per measurement window (Γ level): the classic Lindemann ratio (about the
-/// time-averaged sites, the crystal's drift removed) and the relative one γ_L, the
-/// lattice spacing a used, and the particles that stayed crystalline in every frame of
-/// the window. Levels without ratios have nulls and say why in `lindemann_note`.
+/// time-averaged sites, each crystallite's rigid motion removed) and the relative one
+/// γ_L, the lattice spacing a used, the particles measured (square in at least
+/// `min_share` of the window's frames, see [`crate::lindemann`]), the crystallites fitted
+/// with the largest rotation and drift removed, and their splits and merges (counts,
+/// and `crystallite_events` saying when and which). Levels without ratios have nulls
+/// and say why in `lindemann_note`.
 pub fn lindemann_table(levels: &[LevelSummary]) -> Result<DataFrame> {
     let lind = |g: &dyn Fn(&crate::LindemannResult) -> f64| {
         levels
@@ -221,7 +225,20 @@ pub fn lindemann_table(levels: &[LevelSummary]) -> Result<DataFrame> {
         col_opt("lindemann_relative", lind(&|r| r.relative)),
         col_opt("lattice_spacing", lind(&|r| r.lattice_spacing)),
         count("crystalline_particles", &|r| r.particles),
+        count("fragment_particles", &|r| r.fragment_particles),
         count("bonds", &|r| r.bonds),
+        count("crystallites", &|r| r.crystallites),
+        col_opt("max_rotation", lind(&|r| r.max_rotation)),
+        col_opt("max_drift", lind(&|r| r.max_drift)),
+        count("crystallite_splits", &|r| r.splits()),
+        count("crystallite_merges", &|r| r.merges()),
+        col_str(
+            "crystallite_events",
+            levels
+                .iter()
+                .map(|l| l.lindemann.as_ref().map(events_text).unwrap_or_default())
+                .collect(),
+        ),
         col_str(
             "lindemann_note",
             levels
@@ -231,6 +248,106 @@ pub fn lindemann_table(levels: &[LevelSummary]) -> Result<DataFrame> {
         ),
     ]);
     build("lindemann", columns)
+}
+
+/// The splits and merges of a window as text, "split t=1.25: 0→3; merge t=1.5: 3→0",
+/// the first [`EVENTS_LISTED`] of them and how many more.
+fn events_text(r: &crate::LindemannResult) -> String {
+    let mut parts: Vec<String> = r
+        .events
+        .iter()
+        .take(EVENTS_LISTED)
+        .map(|e| {
+            format!(
+                "{} t={}: {}→{}",
+                e.event.kind.name(),
+                e.time,
+                e.event.from,
+                e.event.into
+            )
+        })
+        .collect();
+    if r.events.len() > EVENTS_LISTED {
+        parts.push(format!("… {} more", r.events.len() - EVENTS_LISTED));
+    }
+    parts.join("; ")
+}
+
+/// How many crystallite events a `lindemann` row lists.
+pub const EVENTS_LISTED: usize = 20;
+
+/// The Lindemann ratios of every level against sub-window length: one row per (level,
+/// length), the full window first (see [`crate::lindemann`], "Convergence").
+pub fn lindemann_convergence_table(levels: &[LevelSummary]) -> Result<DataFrame> {
+    let rows: Vec<(&LevelSummary, &crate::ConvergenceRow)> = levels
+        .iter()
+        .filter_map(|l| l.lindemann.as_ref().ok().map(|r| (l, r)))
+        .flat_map(|(l, r)| r.convergence.iter().map(move |c| (l, c)))
+        .collect();
+    let u = |g: &dyn Fn(&crate::ConvergenceRow) -> usize| {
+        rows.iter().map(|(_, c)| g(c) as u64).collect::<Vec<_>>()
+    };
+    build(
+        "lindemann_convergence",
+        vec![
+            col_u64("level", rows.iter().map(|(l, _)| l.level as u64).collect()),
+            col(
+                "gamma",
+                rows.iter().map(|(l, _)| l.gamma).collect::<Vec<_>>(),
+            ),
+            col_u64("window_frames", u(&|c| c.frames)),
+            col(
+                "window_duration",
+                rows.iter().map(|(_, c)| c.duration).collect::<Vec<_>>(),
+            ),
+            col_u64("windows", u(&|c| c.windows)),
+            col_u64("windows_measured", u(&|c| c.measured)),
+            col_opt(
+                "lindemann_classic",
+                rows.iter().map(|(_, c)| c.classic).collect(),
+            ),
+            col_opt(
+                "lindemann_relative",
+                rows.iter().map(|(_, c)| c.relative).collect(),
+            ),
+        ],
+    )
+}
+
+/// Per-window, per-particle Lindemann ratios: one row per (level, measured particle).
+pub fn lindemann_particles_table(levels: &[LevelSummary]) -> Result<DataFrame> {
+    let rows: Vec<(&LevelSummary, &crate::ParticleLindemann)> = levels
+        .iter()
+        .filter_map(|l| l.lindemann.as_ref().ok().map(|r| (l, r)))
+        .flat_map(|(l, r)| r.per_particle.iter().map(move |p| (l, p)))
+        .collect();
+    let f = |g: &dyn Fn(&crate::ParticleLindemann) -> f64| {
+        rows.iter().map(|(_, p)| g(p)).collect::<Vec<_>>()
+    };
+    build(
+        "lindemann_particles",
+        vec![
+            col_u64("level", rows.iter().map(|(l, _)| l.level as u64).collect()),
+            col(
+                "gamma",
+                rows.iter().map(|(l, _)| l.gamma).collect::<Vec<_>>(),
+            ),
+            col_u64("id", rows.iter().map(|(_, p)| p.id as u64).collect()),
+            col_u64(
+                "crystallite",
+                rows.iter().map(|(_, p)| p.crystallite as u64).collect(),
+            ),
+            col("square_share", f(&|p| p.square_share)),
+            col("lindemann_classic", f(&|p| p.classic)),
+            col_opt(
+                "lindemann_relative",
+                rows.iter().map(|(_, p)| p.relative).collect(),
+            ),
+            col_u64("bonds", rows.iter().map(|(_, p)| p.bonds as u64).collect()),
+            col("x", f(&|p| p.position[0])),
+            col("y", f(&|p| p.position[1])),
+        ],
+    )
 }
 
 /// The columns that identify a level: index, stage, Γ, frames and time span.

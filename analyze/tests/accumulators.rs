@@ -4,7 +4,7 @@
 mod common;
 
 use analyze::{
-    AnalyzedFrame, EdgeProfile, Error, Lindemann, LindemannParams, Phase, PhaseParams, PlaneBox,
+    AnalyzedFrame, EdgeProfile, Error, Lindemann, LindemannParams, PhaseParams, PlaneBox,
     ProfileParams, analyze_frame,
 };
 use common::*;
@@ -39,6 +39,184 @@ fn rigid_translation_gives_zero_lindemann_ratios() {
     assert_eq!(r.bonds, 144 * 4);
     assert!(r.classic < 1e-9, "classic {}", r.classic);
     assert!(r.relative < 1e-9, "relative {}", r.relative);
+}
+
+/// The bounds of issue 17 for a crystal with independent jitter of rms u per axis over
+/// a window of w frames: classic within 3 % of the band between √(2(1 − 1/w))·u/a and
+/// √2·u/a, γ_L within 6 % of 4u²/a².
+fn assert_analytic(r: &analyze::LindemannResult, u_over_a: f64, what: &str) {
+    let w = r.frames as f64;
+    let (lo, hi) = (
+        (2.0 * (1.0 - 1.0 / w)).sqrt() * u_over_a,
+        2f64.sqrt() * u_over_a,
+    );
+    let relative = 4.0 * u_over_a * u_over_a;
+    println!(
+        "{what}: classic {:.5} (band {lo:.5}..{hi:.5}), relative {:.6} (analytic {relative:.6}), a = {:.5}, {} particles in {} crystallite(s), {} bonds, rotation {:.4}, drift {:.4}, {} splits, {} merges",
+        r.classic,
+        r.relative,
+        r.lattice_spacing,
+        r.particles,
+        r.crystallites,
+        r.bonds,
+        r.max_rotation,
+        r.max_drift,
+        r.splits(),
+        r.merges()
+    );
+    assert!(
+        r.classic >= 0.97 * lo && r.classic <= 1.03 * hi,
+        "{what}: classic {} outside {lo}..{hi} ± 3 %",
+        r.classic
+    );
+    assert!(
+        (r.relative / relative - 1.0).abs() < 0.06,
+        "{what}: relative {} vs {relative}",
+        r.relative
+    );
+}
+
+/// Issue 17: a thermal square crystal (independent jitter of rms u per axis in every
+/// frame) whose labels flicker. At u = 0.1 a most particles are liquid in some frame,
+/// which left 19 of 1600 particles to the old "square in every frame" rule and ratios
+/// 3-40 times too small. Both ratios must now match the analytic values at 0.05 a and
+/// 0.1 a; at 0.2 a, where the classifier hardly sees a crystal, the answer is either a
+/// value within the same bounds or no value and a reason.
+#[test]
+fn thermal_crystal_with_flickering_labels_gives_the_analytic_ratios() {
+    let (n, a, frames) = (30usize, 0.75, 30usize);
+    let base = square_bilayer(n, a);
+    let mut r = rng(17);
+    for u_over_a in [0.05, 0.1, 0.2] {
+        let mut acc = Lindemann::new(LindemannParams::default()).unwrap();
+        let mut always = vec![true; n * n];
+        for t in 0..frames {
+            let mut f = base.clone();
+            f.time = 0.1 * t as f64;
+            jitter_xy(&mut f.positions, u_over_a * a, &mut r);
+            let f = analyzed(f);
+            for (k, p) in f.structure.phase.iter().enumerate() {
+                always[k] &= *p == analyze::Phase::Square;
+            }
+            acc.accumulate(&f).unwrap();
+        }
+        let always = always.iter().filter(|&&k| k).count();
+        match acc.finish() {
+            Ok(res) => {
+                let what = format!("u = {u_over_a} a ({always} square in every frame)");
+                assert_analytic(&res, u_over_a, &what);
+                assert!((res.lattice_spacing / a - 1.0).abs() < 0.01, "{what}");
+                assert_eq!(res.per_particle.len(), res.particles);
+                assert_eq!(res.convergence[0].frames, frames);
+                assert_eq!(
+                    res.convergence.iter().map(|c| c.frames).collect::<Vec<_>>(),
+                    [30, 15, 7],
+                    "sub-windows of at least 4 frames"
+                );
+                let halves = res.convergence[1];
+                assert_eq!((halves.windows, halves.measured), (2, 2));
+                // Shorter windows lose more to the time average: √(1 − 1/T).
+                assert!(halves.classic.unwrap() < res.classic);
+                assert!((halves.relative.unwrap() / res.relative - 1.0).abs() < 0.06);
+                if u_over_a == 0.1 {
+                    // The flicker really happened, and the new rule kept the crystal.
+                    assert!(always < n * n / 2, "{always} never flickered");
+                    assert!(res.particles > 9 * n * n / 10, "{} kept", res.particles);
+                }
+            }
+            Err(e) => {
+                println!("u = {u_over_a} a: {e} ({always} square in every frame)");
+                assert!(u_over_a > 0.15, "u = {u_over_a} a must give a value: {e}");
+                assert!(matches!(e, Error::NothingToMeasure { .. }));
+            }
+        }
+    }
+}
+
+/// A square patch of 16 × 16 in a liquid, jittered (u = 0.05 a) and moved by `motion`
+/// (frame, position → position) with its surroundings; the analytic bounds must hold.
+fn moving_patches(
+    region: PlaneBox,
+    origins: &[[f64; 2]],
+    motion: impl Fn(usize, usize, [f64; 2]) -> [f64; 2],
+) -> analyze::LindemannResult {
+    let (a, n, frames, u_over_a) = (0.75, 16usize, 20usize, 0.05);
+    let mut r = rng(5);
+    let mut pos = Vec::new();
+    for o in origins {
+        pos.extend(square_patch(n, a, *o));
+    }
+    let crystal = pos.len();
+    let inside = |x: f64, y: f64| {
+        origins.iter().any(|o| {
+            (o[0]..o[0] + n as f64 * a).contains(&x) && (o[1]..o[1] + n as f64 * a).contains(&y)
+        })
+    };
+    let liquid = random_liquid(region, 0.8, &pos, |x, y| !inside(x, y), &mut r);
+    pos.extend(liquid);
+    let mut acc = Lindemann::new(LindemannParams::default()).unwrap();
+    for t in 0..frames {
+        let mut f = frame(region, pos.clone());
+        f.time = 0.1 * t as f64;
+        jitter_xy(&mut f.positions[..crystal], u_over_a * a, &mut r);
+        for (k, p) in f.positions.iter_mut().enumerate() {
+            let q = region.wrap_point(motion(t, k, [p[0], p[1]]));
+            (p[0], p[1]) = (q[0], q[1]);
+        }
+        acc.accumulate(&analyzed(f)).unwrap();
+    }
+    let res = acc.finish().unwrap();
+    assert_analytic(
+        &res,
+        u_over_a,
+        &format!("{} moving patch(es)", origins.len()),
+    );
+    assert!(
+        res.particles >= crystal * 3 / 4,
+        "{} of {crystal}",
+        res.particles
+    );
+    assert!((res.lattice_spacing / a - 1.0).abs() < 0.02);
+    res
+}
+
+/// Two crystallites drifting apart (±0.02 σ per frame, one across the periodic
+/// boundary) in a still liquid: removing the crystal's mean drift alone would leave
+/// each one's drift in its particles' displacements (classic ≈ 0.15 instead of 0.07).
+#[test]
+fn drifting_crystallites_have_their_own_translation_removed() {
+    let region = PlaneBox::periodic(40.0, 24.0).unwrap();
+    let res = moving_patches(region, &[[0.5, 6.0], [20.0, 6.0]], |t, k, p| {
+        let v = match k {
+            0..256 => -0.02,
+            256..512 => 0.02,
+            _ => 0.0,
+        };
+        [p[0] + v * t as f64, p[1]]
+    });
+    assert_eq!(res.crystallites, 2);
+    assert!(
+        (res.max_drift - 0.38).abs() < 0.02,
+        "drift {}",
+        res.max_drift
+    );
+}
+
+/// A crystallite turning by 0.01 rad per frame (its corners move 1.6 σ over the
+/// window) with its surroundings, about the centre of a circular plate.
+#[test]
+fn rotating_crystallite_has_its_rotation_removed() {
+    let region = PlaneBox::disk(30.0).unwrap();
+    let res = moving_patches(region, &[[-6.0, -6.0]], |t, _, p| {
+        let (s, c) = (0.01 * t as f64).sin_cos();
+        [c * p[0] - s * p[1], s * p[0] + c * p[1]]
+    });
+    assert_eq!(res.crystallites, 1);
+    assert!(
+        (res.max_rotation - 0.19).abs() < 0.005,
+        "rotation {}",
+        res.max_rotation
+    );
 }
 
 /// Independent Gaussian jitter of rms s per axis about a fixed lattice in every frame:
@@ -94,7 +272,7 @@ fn lindemann_refuses_empty_windows_and_liquids() {
     assert!(
         Lindemann::new(LindemannParams {
             bond_cutoff: 0.0,
-            phase: Phase::Square
+            ..LindemannParams::default()
         })
         .is_err()
     );

@@ -590,7 +590,14 @@ fn a_report_writes_the_issue_tables_in_both_formats_with_the_same_columns() {
         &out,
     )
     .unwrap();
-    for name in ["frames", "profile", "lindemann", "ramp"] {
+    for name in [
+        "frames",
+        "profile",
+        "lindemann",
+        "lindemann_convergence",
+        "lindemann_particles",
+        "ramp",
+    ] {
         let (csv, parquet) = (
             out.join(format!("{name}.csv")),
             out.join(format!("{name}.parquet")),
@@ -625,6 +632,31 @@ fn a_report_writes_the_issue_tables_in_both_formats_with_the_same_columns() {
             .unwrap();
         assert_eq!(particles as usize, l.particles);
         assert!(particles >= 100);
+    }
+    // Per particle: one row per (level, measured particle), with the window's values.
+    let per = read_parquet(&out.join("lindemann_particles.parquet"));
+    let total: usize = result
+        .levels
+        .iter()
+        .map(|l| l.lindemann.as_ref().unwrap().particles)
+        .sum();
+    assert_eq!(per.height(), total);
+    let first = &result.levels[0].lindemann.as_ref().unwrap().per_particle[0];
+    let id = per.column("id").unwrap().u64().unwrap().get(0).unwrap();
+    let classic = per.column("lindemann_classic").unwrap().f64().unwrap();
+    assert_eq!(
+        (id as u32, classic.get(0).unwrap()),
+        (first.id, first.classic)
+    );
+    // Convergence: the fixture's 4-frame windows cannot be halved (min_frames 4).
+    let conv = read_parquet(&out.join("lindemann_convergence.parquet"));
+    assert_eq!(conv.height(), 2);
+    let conv_classic = conv.column("lindemann_classic").unwrap().f64().unwrap();
+    for (k, level) in result.levels.iter().enumerate() {
+        assert_eq!(
+            conv_classic.get(k),
+            Some(level.lindemann.as_ref().unwrap().classic)
+        );
     }
     // The ramp table: means and standard errors per level, no Lindemann columns.
     let ramp = read_parquet(&out.join("ramp.parquet"));
