@@ -102,6 +102,9 @@ pub enum Error {
         path: PathBuf,
         allowed: &'static str,
     },
+    /// The viewer file could not be written.
+    #[error("viewer file {}: {reason}", path.display())]
+    Viewer { path: PathBuf, reason: String },
     /// A plot could not be drawn or saved.
     #[error("plot {}: {reason}", path.display())]
     Plot { path: PathBuf, reason: String },

@@ -2,22 +2,29 @@
 //! at a time.
 //!
 //! Each frame is a block: the particle count, a comment line of `key=value` pairs, then
-//! one line per particle with the columns of [`PROPERTIES`]:
+//! one line per particle with the columns of [`PROPERTIES`], the same per-particle
+//! values as the Parquet export ([`crate::table::particles_table`]) plus OVITO's
+//! `Radius` and an integer particle `type`:
 //!
 //! ```text
 //! 2
 //! Lattice="Lx 0 0 0 Ly 0 0 0 Lz" Origin="x0 y0 z0" Properties=id:I:1:pos:R:3:… Time=0.5 Step=100 Gamma=1.85 pbc="T T F" units=m
-//! 0 0.001 0.002 0.0005 0.01 0.0 -0.02 0.9 0.3 0.1 -1 square 3
+//! 0 0.001 0.002 0.0005 0.01 0.0 -0.02 0.0005 1 square 0.9 0.3 …
 //! …
 //! ```
 //!
-//! Lengths are those of the archive (metres, `units=m`), velocities m/s, `Time` in
+//! Lengths are those of the archive (metres, `units=m`, velocities m/s, cell areas m²)
+//! or, with [`LengthUnit::Sigma`], in sphere diameters (`units=sigma`: positions, the
+//! radius, `Lattice` and `Origin` in σ, velocities σ/s, cell areas σ²). `Time` is in
 //! simulated seconds. `Lz` is the gap h and `Origin` the plate's corner at the bottom
 //! plate's height. A periodic box is `[0, Lx) × [0, Ly)`, periodic in x and y
 //! (`pbc="T T F"`); a circular plate (centred on the origin) gets its bounding square
-//! and `pbc="F F F"`. `layer` is −1 (bottom), 0 (mid-gap band) or 1 (top); `cluster` is
-//! −1 for a particle in no square cluster. Reals are written with the shortest decimal
-//! that reads back to the same `f64`, so they equal the Parquet export's values.
+//! and `pbc="F F F"`. `Radius` is σ/2. `type` is the phase as an integer, 1 square, 2
+//! hexagonal, 3 liquid ([`phase_type`]), for OVITO's colour-by-type. `layer` is −1
+//! (bottom), 0 (mid-gap band) or 1 (top); `cluster` is −1 for a particle in no square
+//! cluster; `edge_distance_sigma` (σ in either unit) is NaN in a frame without a
+//! crystal boundary. Reals are written with the shortest decimal that reads back to the
+//! same `f64`, so in metres they equal the Parquet export's values.
 
 use std::fmt::Write as _;
 use std::fs::File;
@@ -26,28 +33,59 @@ use std::path::{Path, PathBuf};
 
 use crate::box2d::PlaneBox;
 use crate::error::{Error, Result, create_file};
-use crate::phase::AnalyzedFrame;
+use crate::phase::{AnalyzedFrame, Phase};
 
 /// The `Properties` value: the per-particle columns, in order.
-pub const PROPERTIES: &str = "id:I:1:pos:R:3:velo:R:3:psi4_abs:R:1:psi4_arg:R:1:psi6_abs:R:1:layer:I:1:phase:S:1:cluster:I:1";
+pub const PROPERTIES: &str = "id:I:1:pos:R:3:velo:R:3:Radius:R:1:type:I:1:phase:S:1:psi4_abs:R:1:psi4_arg:R:1:psi6_abs:R:1:psi6_arg:R:1:psi4_coherence:R:1:psi6_coherence:R:1:layer:I:1:other_layer_fraction:R:1:same_layer_fraction:R:1:cell_area:R:1:cluster:I:1:edge_distance_sigma:R:1";
 
 /// Columns per particle line (`pos` and `velo` count three each).
-pub const COLUMNS: usize = 13;
+pub const COLUMNS: usize = 22;
+
+/// Length unit of an extended-XYZ file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LengthUnit {
+    /// The archive's metres (default).
+    #[default]
+    Metre,
+    /// Sphere diameters σ.
+    Sigma,
+}
+
+impl LengthUnit {
+    /// The `units` value of the header.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Metre => "m",
+            Self::Sigma => "sigma",
+        }
+    }
+}
+
+/// The integer particle type of a phase: 1 square, 2 hexagonal, 3 liquid.
+pub fn phase_type(p: Phase) -> u8 {
+    match p {
+        Phase::Square => 1,
+        Phase::Hexagonal => 2,
+        Phase::Liquid => 3,
+    }
+}
 
 /// An extended-XYZ file written frame by frame; the file is created with the first
 /// frame, so a writer that saw no frame leaves no file.
 pub struct ExtxyzWriter {
     path: PathBuf,
+    unit: LengthUnit,
     out: Option<BufWriter<File>>,
     frames: u64,
     line: String,
 }
 
 impl ExtxyzWriter {
-    /// Prepares to write `path`.
-    pub fn new(path: &Path) -> Self {
+    /// Prepares to write `path` with lengths in `unit`.
+    pub fn new(path: &Path, unit: LengthUnit) -> Self {
         Self {
             path: path.to_owned(),
+            unit,
             out: None,
             frames: 0,
             line: String::new(),
@@ -61,23 +99,35 @@ impl ExtxyzWriter {
             self.out = Some(BufWriter::new(file));
         }
         let (f, s) = (&a.frame, &a.structure);
+        let scale = match self.unit {
+            LengthUnit::Metre => 1.0,
+            LengthUnit::Sigma => 1.0 / f.sigma,
+        };
         let line = &mut self.line;
         line.clear();
         let (lattice, origin, pbc) = match f.region {
-            PlaneBox::Periodic { lx, ly } => ([lx, ly], [0.0, 0.0], "T T F"),
-            PlaneBox::Disk { diameter } => (
-                [diameter, diameter],
-                [-0.5 * diameter, -0.5 * diameter],
-                "F F F",
-            ),
+            PlaneBox::Periodic { lx, ly } => ([lx * scale, ly * scale], [0.0, 0.0], "T T F"),
+            PlaneBox::Disk { diameter } => {
+                let d = diameter * scale;
+                ([d, d], [-0.5 * d, -0.5 * d], "F F F")
+            }
         };
         // Writing into a String cannot fail.
         let _ = writeln!(line, "{}", f.len());
         let _ = writeln!(
             line,
             "Lattice=\"{:?} 0.0 0.0 0.0 {:?} 0.0 0.0 0.0 {:?}\" Origin=\"{:?} {:?} {:?}\" \
-             Properties={PROPERTIES} Time={:?} Step={} Gamma={:?} pbc=\"{pbc}\" units=m",
-            lattice[0], lattice[1], f.gap, origin[0], origin[1], f.plate_z, f.time, f.step, f.gamma,
+             Properties={PROPERTIES} Time={:?} Step={} Gamma={:?} pbc=\"{pbc}\" units={}",
+            lattice[0],
+            lattice[1],
+            f.gap * scale,
+            origin[0],
+            origin[1],
+            f.plate_z * scale,
+            f.time,
+            f.step,
+            f.gamma,
+            self.unit.name(),
         );
         let out = self.out.as_mut().expect("created above");
         let err = |source| Error::Io {
@@ -88,22 +138,35 @@ impl ExtxyzWriter {
         for k in 0..f.len() {
             line.clear();
             let (p, v) = (f.positions[k], f.velocities[k]);
+            let edge = s
+                .edge_distance
+                .as_ref()
+                .map_or(f64::NAN, |d| d[k] / f.sigma);
             let _ = writeln!(
                 line,
-                "{} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {} {} {}",
+                "{} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {} {} {:?} {:?} {:?} {:?} {:?} {:?} {} {:?} {:?} {:?} {} {:?}",
                 f.ids[k],
-                p[0],
-                p[1],
-                p[2],
-                v[0],
-                v[1],
-                v[2],
+                p[0] * scale,
+                p[1] * scale,
+                p[2] * scale,
+                v[0] * scale,
+                v[1] * scale,
+                v[2] * scale,
+                0.5 * f.sigma * scale,
+                phase_type(s.phase[k]),
+                s.phase[k].name(),
                 s.psi4[k].norm(),
                 s.psi4[k].arg(),
                 s.psi6[k].norm(),
+                s.psi6[k].arg(),
+                s.psi4_coherence[k],
+                s.psi6_coherence[k],
                 s.layer[k],
-                s.phase[k].name(),
+                s.other_layer_fraction[k],
+                s.same_layer_fraction[k],
+                s.cell_area[k] * scale * scale,
                 s.cluster[k].map_or(-1, i64::from),
+                edge,
             );
             out.write_all(line.as_bytes()).map_err(err)?;
         }

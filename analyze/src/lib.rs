@@ -29,6 +29,7 @@ pub mod read;
 pub mod report;
 pub mod table;
 pub mod temperature;
+pub mod view;
 pub mod voronoi;
 
 pub use box2d::PlaneBox;

@@ -4,6 +4,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use analyze::accuracy;
+use analyze::extxyz::LengthUnit;
 use analyze::report::{
     BOTH_FORMATS, ExportFormat, ExportOptions, ReportOptions, export_particles, write_report,
 };
@@ -65,8 +66,9 @@ enum Command {
         analysis: AnalysisArgs,
     },
     /// Write the particles (positions, velocities, phase, ψ₄, ψ₆, layer, cluster, …) of
-    /// selected frames, streaming frame by frame: a Parquet or CSV table, or extended
-    /// XYZ (one block per frame) for OVITO and ASE.
+    /// selected frames, streaming frame by frame: a Parquet or CSV table, extended XYZ
+    /// (one block per frame) for OVITO and ASE, or an MCAP viewer file for Foxglove and
+    /// Lichtblick.
     Export {
         #[arg(required = true)]
         files: Vec<PathBuf>,
@@ -74,9 +76,13 @@ enum Command {
         #[arg(long, short)]
         out: PathBuf,
         /// Output format [default: from the extension of --out: .parquet, .csv,
-        /// .xyz or .extxyz].
+        /// .xyz or .extxyz, .mcap (viewer file)].
         #[arg(long, value_enum)]
         format: Option<ExportFormatArg>,
+        /// Lengths of an extended-XYZ export: metres (the archive's) or sphere
+        /// diameters σ (for OVITO; velocities then σ/s).
+        #[arg(long, value_enum, default_value_t = Lengths::M)]
+        lengths: Lengths,
         #[command(flatten)]
         analysis: AnalysisArgs,
     },
@@ -114,6 +120,8 @@ enum ExportFormatArg {
     Parquet,
     Csv,
     Extxyz,
+    /// An MCAP file for Foxglove / Lichtblick (3D scene and plottable readings).
+    Foxglove,
 }
 
 impl From<ExportFormatArg> for ExportFormat {
@@ -122,8 +130,16 @@ impl From<ExportFormatArg> for ExportFormat {
             ExportFormatArg::Parquet => Self::Table(TableFormat::Parquet),
             ExportFormatArg::Csv => Self::Table(TableFormat::Csv),
             ExportFormatArg::Extxyz => Self::Extxyz,
+            ExportFormatArg::Foxglove => Self::Foxglove,
         }
     }
+}
+
+/// Length units of `analyze export --format extxyz`.
+#[derive(Clone, Copy, ValueEnum)]
+enum Lengths {
+    M,
+    Sigma,
 }
 
 /// The analyses of `analyze run`, named as their tables.
@@ -371,6 +387,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             files,
             out,
             format,
+            lengths,
             analysis,
         } => {
             let options = analysis.options(&files)?;
@@ -380,6 +397,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 every: options.every,
                 from: options.from,
                 to: options.to,
+                lengths: match lengths {
+                    Lengths::M => LengthUnit::Metre,
+                    Lengths::Sigma => LengthUnit::Sigma,
+                },
             };
             let n = export_particles(&files, &options, &export, &out)?;
             eprintln!("{n} frames exported to {}", out.display());

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use serde_json::json;
 
 use crate::error::{Error, Result};
-use crate::extxyz::ExtxyzWriter;
+use crate::extxyz::{ExtxyzWriter, LengthUnit};
 use crate::phase::analyze_frame;
 use crate::pipeline::{FrameSelection, RunAnalysis, RunOptions};
 use crate::plot::{plot_frames, plot_levels, plot_profile, plot_snapshot};
@@ -17,6 +17,7 @@ use crate::table::{
     TableFormat, TableStream, frames_table, lindemann_convergence_table, lindemann_particles_table,
     lindemann_table, particles_table, profile_table, ramp_table, write_table,
 };
+use crate::view::ViewWriter;
 
 /// Both table formats, the default of [`ReportOptions::formats`].
 pub const BOTH_FORMATS: &[TableFormat] = &[TableFormat::Parquet, TableFormat::Csv];
@@ -198,18 +199,22 @@ pub enum ExportFormat {
     Table(TableFormat),
     /// Extended XYZ, a block per frame ([`crate::extxyz`]), for OVITO and ASE.
     Extxyz,
+    /// An MCAP file for Foxglove and Lichtblick ([`crate::view`]).
+    Foxglove,
 }
 
 impl ExportFormat {
-    /// The format of a file name: `.parquet`, `.csv`, `.xyz` or `.extxyz`.
+    /// The format of a file name: `.parquet`, `.csv`, `.xyz`, `.extxyz` or `.mcap`
+    /// (the viewer file; `RUN.view.mcap` by convention).
     pub fn of_path(path: &Path) -> Result<Self> {
         match path.extension().and_then(|e| e.to_str()) {
             Some("xyz" | "extxyz") => Ok(Self::Extxyz),
+            Some("mcap") => Ok(Self::Foxglove),
             Some("csv") => Ok(Self::Table(TableFormat::Csv)),
             Some("parquet") => Ok(Self::Table(TableFormat::Parquet)),
             _ => Err(Error::OutputFormat {
                 path: path.to_owned(),
-                allowed: "`.parquet`, `.csv`, `.xyz`, `.extxyz` (or give the format)",
+                allowed: "`.parquet`, `.csv`, `.xyz`, `.extxyz`, `.mcap` (or give the format)",
             }),
         }
     }
@@ -218,6 +223,7 @@ impl ExportFormat {
 enum Sink {
     Table(TableStream),
     Extxyz(ExtxyzWriter),
+    Foxglove(ViewWriter),
 }
 
 /// Which frames [`export_particles`] writes, and how.
@@ -231,12 +237,15 @@ pub struct ExportOptions {
     /// Time window, s (inclusive).
     pub from: f64,
     pub to: f64,
+    /// Length unit of an extended-XYZ export. Default metres.
+    pub lengths: LengthUnit,
 }
 
 /// Writes the particles of every exported frame to `out`, streaming frame by frame
 /// (each frame is written as soon as it is analysed): as a table, one row per particle
 /// and frame (positions, velocities, phase, ψ₄, ψ₆, coherences, layer, Voronoi area,
-/// cluster, edge distance), or as extended XYZ, one block per frame. Returns the number
+/// cluster, edge distance), as extended XYZ, one block per frame, or as a Foxglove
+/// viewer file ([`crate::view`]). Returns the number
 /// of frames written.
 pub fn export_particles(
     paths: &[PathBuf],
@@ -255,9 +264,24 @@ pub fn export_particles(
         Some(f) => f,
         None => ExportFormat::of_path(out)?,
     };
+    if export.lengths != LengthUnit::Metre && format != ExportFormat::Extxyz {
+        return Err(Error::OutputFormat {
+            path: out.to_owned(),
+            allowed: "extended XYZ (`.xyz`, `.extxyz`) for lengths in σ; tables are in metres and the viewer file always in σ",
+        });
+    }
     let mut sink = match format {
         ExportFormat::Table(f) => Sink::Table(TableStream::with_format(out, f)),
-        ExportFormat::Extxyz => Sink::Extxyz(ExtxyzWriter::new(out)),
+        ExportFormat::Extxyz => Sink::Extxyz(ExtxyzWriter::new(out, export.lengths)),
+        ExportFormat::Foxglove => {
+            if paths.iter().any(|p| p.as_path() == out) {
+                return Err(Error::OutputFormat {
+                    path: out.to_owned(),
+                    allowed: "a file other than the run's own archives",
+                });
+            }
+            Sink::Foxglove(ViewWriter::new(out)?)
+        }
     };
     let (mut selected, mut written) = (0u64, 0u64);
     for stamped in RunFrames::open(paths)? {
@@ -277,12 +301,14 @@ pub fn export_particles(
         match &mut sink {
             Sink::Table(t) => t.write(&particles_table(&analyzed)?)?,
             Sink::Extxyz(x) => x.write(&analyzed)?,
+            Sink::Foxglove(v) => v.write(&analyzed)?,
         }
         written += 1;
     }
     match sink {
         Sink::Table(t) => t.finish()?,
         Sink::Extxyz(x) => x.finish()?,
+        Sink::Foxglove(v) => v.finish()?,
     };
     if written == 0 {
         return Err(Error::NoFrames {

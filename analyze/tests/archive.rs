@@ -425,6 +425,7 @@ fn reports_and_exports_round_trip_through_csv_and_parquet() {
         every: 2,
         from: 0.0,
         to: f64::INFINITY,
+        lengths: analyze::extxyz::LengthUnit::Metre,
     };
     assert_eq!(
         export_particles(std::slice::from_ref(&file), &options, &export, &particles).unwrap(),
@@ -909,16 +910,19 @@ fn extxyz_export_reads_back_with_the_parquet_values() {
     let file = dir.join("run.mcap");
     write_fixture(&file, &ramp_steps(), true, 1 << 20);
     let options = RunOptions::default();
-    let export = |format: Option<ExportFormat>, out: &Path| {
+    let export_in = |format: Option<ExportFormat>, out: &Path, lengths| {
         let export = ExportOptions {
             format,
             selection: FrameSelection::Measured,
             every: 3,
             from: 0.0,
             to: f64::INFINITY,
+            lengths,
         };
         export_particles(std::slice::from_ref(&file), &options, &export, out).unwrap()
     };
+    use analyze::extxyz::LengthUnit;
+    let export = |format, out: &Path| export_in(format, out, LengthUnit::Metre);
     let xyz = dir.join("p.xyz");
     let parquet = dir.join("p.parquet");
     let csv = dir.join("p.out");
@@ -934,10 +938,26 @@ fn extxyz_export_reads_back_with_the_parquet_values() {
     let f = |name: &str| table.column(name).unwrap().f64().unwrap().clone();
     let u = |name: &str| table.column(name).unwrap().u64().unwrap().clone();
     let (time, gamma, step, id) = (f("time"), f("gamma"), u("step"), u("id"));
+    // The extxyz columns in order: (name, index of its first value on a line).
     let reals = [
-        "x", "y", "z", "vx", "vy", "vz", "psi4_abs", "psi4_arg", "psi6_abs",
+        ("x", 1),
+        ("y", 2),
+        ("z", 3),
+        ("vx", 4),
+        ("vy", 5),
+        ("vz", 6),
+        ("psi4_abs", 10),
+        ("psi4_arg", 11),
+        ("psi6_abs", 12),
+        ("psi6_arg", 13),
+        ("psi4_coherence", 14),
+        ("psi6_coherence", 15),
+        ("other_layer_fraction", 17),
+        ("same_layer_fraction", 18),
+        ("cell_area", 19),
     ]
-    .map(f);
+    .map(|(name, k)| (f(name), k));
+    let edge = f("edge_distance_sigma");
     let layer = table.column("layer").unwrap().i32().unwrap().clone();
     let phase = table.column("phase").unwrap().str().unwrap().clone();
     let cluster = table.column("cluster").unwrap().u32().unwrap().clone();
@@ -950,7 +970,7 @@ fn extxyz_export_reads_back_with_the_parquet_values() {
         let header = extxyz_header(lines.next().unwrap());
         assert_eq!(
             header["Properties"],
-            "id:I:1:pos:R:3:velo:R:3:psi4_abs:R:1:psi4_arg:R:1:psi6_abs:R:1:layer:I:1:phase:S:1:cluster:I:1"
+            "id:I:1:pos:R:3:velo:R:3:Radius:R:1:type:I:1:phase:S:1:psi4_abs:R:1:psi4_arg:R:1:psi6_abs:R:1:psi6_arg:R:1:psi4_coherence:R:1:psi6_coherence:R:1:layer:I:1:other_layer_fraction:R:1:same_layer_fraction:R:1:cell_area:R:1:cluster:I:1:edge_distance_sigma:R:1"
         );
         assert_eq!(header["pbc"], "T T F");
         assert_eq!(header["units"], "m");
@@ -982,17 +1002,26 @@ fn extxyz_export_reads_back_with_the_parquet_values() {
         );
         for _ in 0..n {
             let cols: Vec<&str> = lines.next().unwrap().split_whitespace().collect();
-            assert_eq!(cols.len(), 13);
+            assert_eq!(cols.len(), analyze::extxyz::COLUMNS);
             assert_eq!(cols[0].parse::<u64>().unwrap(), id.get(row).unwrap());
-            for (k, r) in reals.iter().enumerate() {
-                assert_eq!(cols[1 + k].parse::<f64>().unwrap(), r.get(row).unwrap());
+            for (r, k) in &reals {
+                assert_eq!(cols[*k].parse::<f64>().unwrap(), r.get(row).unwrap());
             }
-            assert_eq!(cols[10].parse::<i32>().unwrap(), layer.get(row).unwrap());
-            assert_eq!(Some(cols[11]), phase.get(row));
+            assert_eq!(cols[7].parse::<f64>().unwrap(), 0.5 * SIGMA_M);
+            let ty = match phase.get(row).unwrap() {
+                "square" => "1",
+                "hexagonal" => "2",
+                _ => "3",
+            };
+            assert_eq!(cols[8], ty);
+            assert_eq!(Some(cols[9]), phase.get(row));
+            assert_eq!(cols[16].parse::<i32>().unwrap(), layer.get(row).unwrap());
             assert_eq!(
-                cols[12].parse::<i64>().unwrap(),
+                cols[20].parse::<i64>().unwrap(),
                 cluster.get(row).map_or(-1, i64::from)
             );
+            let e = cols[21].parse::<f64>().unwrap();
+            assert!(edge.get(row).map_or(e.is_nan(), |d| d == e));
             row += 1;
         }
         frames += 1;
@@ -1002,6 +1031,43 @@ fn extxyz_export_reads_back_with_the_parquet_values() {
         cluster.null_count() < table.height(),
         "the fixture has a square cluster"
     );
+    // Lengths in σ: positions, the radius, the box and cell areas scaled, the rest not.
+    let sigma_xyz = dir.join("sigma.xyz");
+    assert_eq!(export_in(None, &sigma_xyz, LengthUnit::Sigma), 3);
+    let text = std::fs::read_to_string(&sigma_xyz).unwrap();
+    let mut lines = text.lines().skip(1);
+    let header = extxyz_header(lines.next().unwrap());
+    assert_eq!(header["units"], "sigma");
+    let lattice: Vec<f64> = header["Lattice"]
+        .split(' ')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert!((lattice[0] - SIDE).abs() < 1e-9 && (lattice[8] - GAP).abs() < 1e-9);
+    let cols: Vec<f64> = lines
+        .next()
+        .unwrap()
+        .split_whitespace()
+        .map(|c| c.parse().unwrap_or(f64::NAN))
+        .collect();
+    let x = reals[0].0.get(0).unwrap();
+    assert!((cols[1] - x / SIGMA_M).abs() < 1e-9 * SIDE);
+    assert_eq!(cols[7], 0.5);
+    assert_eq!(cols[10], reals[6].0.get(0).unwrap(), "|ψ₄| unscaled");
+    let area = reals[14].0.get(0).unwrap();
+    assert!((cols[19] / (area / (SIGMA_M * SIGMA_M)) - 1.0).abs() < 1e-12);
+    // σ is for extxyz only.
+    let refused = ExportOptions {
+        format: None,
+        selection: FrameSelection::Measured,
+        every: 1,
+        from: 0.0,
+        to: f64::INFINITY,
+        lengths: LengthUnit::Sigma,
+    };
+    assert!(matches!(
+        export_particles(std::slice::from_ref(&file), &options, &refused, &parquet),
+        Err(Error::OutputFormat { .. })
+    ));
     assert!(matches!(
         ExportFormat::of_path(&dir.join("p.txt")),
         Err(Error::OutputFormat { .. })
@@ -1027,7 +1093,7 @@ fn extxyz_of_a_circular_plate_has_a_bounding_lattice_and_no_periodicity() {
     }
     let n = f.len();
     let analyzed = analyze_frame(f, &PhaseParams::default()).unwrap();
-    let mut w = analyze::extxyz::ExtxyzWriter::new(&path);
+    let mut w = analyze::extxyz::ExtxyzWriter::new(&path, analyze::extxyz::LengthUnit::Metre);
     w.write(&analyzed).unwrap();
     w.write(&analyzed).unwrap();
     assert_eq!(w.finish().unwrap(), 2);
@@ -1047,9 +1113,110 @@ fn extxyz_of_a_circular_plate_has_a_bounding_lattice_and_no_periodicity() {
     // A writer that saw no frame leaves no file.
     let empty = dir.join("empty.xyz");
     assert_eq!(
-        analyze::extxyz::ExtxyzWriter::new(&empty).finish().unwrap(),
+        analyze::extxyz::ExtxyzWriter::new(&empty, analyze::extxyz::LengthUnit::Metre)
+            .finish()
+            .unwrap(),
         0
     );
     assert!(!empty.exists());
     std::fs::remove_dir_all(dir).unwrap();
+}
+
+/// Whether `python3` can import what `tests/python/read_view.py` needs; otherwise the
+/// test prints a note and passes, except under CI (the `CI` variable set), where it
+/// fails naming the packages.
+fn python_ready_for_view() -> bool {
+    let probe = std::process::Command::new("python3")
+        .args([
+            "-c",
+            "import mcap, google.protobuf, foxglove_schemas_protobuf",
+        ])
+        .output();
+    let problem = match probe {
+        Ok(o) if o.status.success() => return true,
+        Ok(o) => String::from_utf8_lossy(&o.stderr).trim().to_owned(),
+        Err(e) => format!("python3 cannot be run: {e}"),
+    };
+    let advice = "pip install mcap foxglove-schemas-protobuf protobuf";
+    assert!(
+        std::env::var_os("CI").is_none(),
+        "{problem}; {advice} (required when CI is set)"
+    );
+    use std::io::Write;
+    let _ = std::io::stderr().write_all(
+        format!("note: skipping the viewer-file Python test: {problem}; {advice}\n").as_bytes(),
+    );
+    false
+}
+
+/// The Foxglove viewer export decodes with the Foxglove protobuf schemas in Python
+/// (`tests/python/read_view.py`): one scene per exported frame, one sphere per particle
+/// in the entity of its phase, at the CSV export's position in σ, in the phase's colour,
+/// the plates and walls present, the readings agreeing with the counts.
+#[test]
+fn foxglove_export_decodes_in_python_with_the_phase_counts_and_colours() {
+    let dir = scratch("foxglove");
+    let file = dir.join("run.mcap");
+    write_fixture(&file, &ramp_steps(), true, 1 << 20);
+    let bin = env!("CARGO_BIN_EXE_analyze");
+    let (view, csv) = (dir.join("run.view.mcap"), dir.join("particles.csv"));
+    for (out, format) in [(&view, "foxglove"), (&csv, "csv")] {
+        let run = std::process::Command::new(bin)
+            .args(["export", "--all-frames", "--format", format, "-o"])
+            .arg(out)
+            .arg(&file)
+            .output()
+            .unwrap();
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+    }
+    // Written twice: the second export truncates the first.
+    let size = std::fs::metadata(&view).unwrap().len();
+    let again = std::process::Command::new(bin)
+        .args(["export", "--all-frames", "-o"])
+        .arg(&view)
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(again.status.success());
+    assert_eq!(std::fs::metadata(&view).unwrap().len(), size);
+    // The run's own archive is never the output.
+    let clobber = std::process::Command::new(bin)
+        .args(["export", "-o"])
+        .arg(&file)
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(!clobber.status.success());
+    assert!(String::from_utf8_lossy(&clobber.stderr).contains("other than the run's own"));
+    if !python_ready_for_view() {
+        return;
+    }
+    let colours: serde_json::Map<String, serde_json::Value> = analyze::view::PHASE_COLOURS
+        .iter()
+        .map(|(p, c)| (p.name().to_owned(), serde_json::json!(c)))
+        .collect();
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/python/read_view.py");
+    let out = std::process::Command::new("python3")
+        .arg(script)
+        .arg(&view)
+        .arg(&csv)
+        .arg(SIGMA_M.to_string())
+        .arg(serde_json::Value::Object(colours).to_string())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    println!("{summary}");
+    assert_eq!(summary["frames"], 14);
+    // The fixture is a square patch in a liquid: both phases really drawn.
+    assert!(summary["spheres"]["square"].as_u64().unwrap() > 14 * 100);
+    assert!(summary["spheres"]["liquid"].as_u64().unwrap() > 14 * 100);
 }

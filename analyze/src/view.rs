@@ -1,0 +1,336 @@
+//! The viewer export: an MCAP file that Foxglove and its open-source fork Lichtblick
+//! open natively (`analyze export RUN.mcap --format foxglove -o RUN.view.mcap`),
+//! written with the `foxglove` crate. It is an export, not a run archive: the rule that
+//! only `schemas` knows the archive's layout is untouched.
+//!
+//! Per analysed frame, at log time = simulated time:
+//! - `/scene` (`foxglove.SceneUpdate`, protobuf), in frame `layer`, lengths in σ with
+//!   the origin at the plate's centre for a circular plate and at the box corner for a
+//!   periodic box:
+//!   - one entity per phase, `square`, `hexagonal`, `liquid`, holding a sphere of
+//!     diameter 1 (σ) per particle of that phase, coloured [`PHASE_COLOURS`];
+//!   - `plates`: the two plates at their height of the moment (bottom surface at
+//!     plate_z, top at plate_z + h), translucent, as boxes for a periodic box and
+//!     cylinders for a circular plate;
+//!   - `walls`: the periodic box's edges, or the circular cell wall, as lines at both
+//!     plate heights joined by vertical lines.
+//! - `/readings` (JSON, with a JSON schema), for the Plot panel: time (s), Γ, A_c/A_p,
+//!   the phase fractions, and T_xy, T_z (J) of all, square and liquid particles (null
+//!   for an empty group).
+
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use foxglove::schemas::{
+    Color, CubePrimitive, CylinderPrimitive, KeyValuePair, LinePrimitive, Point3, Pose, Quaternion,
+    SceneEntity, SceneUpdate, SpherePrimitive, Timestamp, Vector3,
+    line_primitive::Type as LineType,
+};
+use foxglove::{Channel, Context, McapWriterHandle, PartialMetadata, RawChannel, Schema};
+use serde_json::json;
+
+use crate::box2d::PlaneBox;
+use crate::error::{Error, Result, create_file};
+use crate::phase::{AnalyzedFrame, Phase};
+
+/// Sphere colour (r, g, b, a in [0, 1]) of each phase: square blue, hexagonal green,
+/// liquid grey (the colours of the square and hexagonal curves in the figures).
+pub const PHASE_COLOURS: [(Phase, [f64; 4]); 3] = [
+    (
+        Phase::Square,
+        [30.0 / 255.0, 60.0 / 255.0, 200.0 / 255.0, 1.0],
+    ),
+    (
+        Phase::Hexagonal,
+        [20.0 / 255.0, 140.0 / 255.0, 60.0 / 255.0, 1.0],
+    ),
+    (Phase::Liquid, [0.63, 0.63, 0.63, 1.0]),
+];
+
+/// Colour of the plates (translucent) and of the walls.
+const PLATE_COLOUR: [f64; 4] = [0.55, 0.6, 0.7, 0.25];
+const WALL_COLOUR: [f64; 4] = [0.2, 0.2, 0.2, 1.0];
+/// Thickness of the drawn plates, σ (the model's plates are surfaces).
+const PLATE_THICKNESS: f64 = 0.1;
+/// Segments of a drawn circle.
+const CIRCLE_SEGMENTS: usize = 96;
+
+const READINGS_SCHEMA: &str = r#"{"type":"object","properties":{
+"time":{"type":"number","description":"simulated time, s"},
+"gamma":{"type":"number","description":"commanded Γ"},
+"square_area_fraction":{"type":"number","description":"A_c/A_p"},
+"square_fraction":{"type":"number"},"hexagonal_fraction":{"type":"number"},"liquid_fraction":{"type":"number"},
+"t_xy_all":{"type":["number","null"],"description":"J"},"t_z_all":{"type":["number","null"],"description":"J"},
+"t_xy_square":{"type":["number","null"],"description":"J"},"t_z_square":{"type":["number","null"],"description":"J"},
+"t_xy_liquid":{"type":["number","null"],"description":"J"},"t_z_liquid":{"type":["number","null"],"description":"J"}}}"#;
+
+/// Streams analysed frames into a viewer file.
+pub struct ViewWriter {
+    path: PathBuf,
+    // Kept so the channels stay registered until the file is closed.
+    _context: Arc<Context>,
+    handle: McapWriterHandle<BufWriter<File>>,
+    scene: Channel<SceneUpdate>,
+    readings: Arc<RawChannel>,
+    frames: u64,
+}
+
+fn viewer_error(path: &Path) -> impl Fn(foxglove::FoxgloveError) -> Error + '_ {
+    move |e| Error::Viewer {
+        path: path.to_owned(),
+        reason: e.to_string(),
+    }
+}
+
+impl ViewWriter {
+    /// Creates (or truncates) `path`.
+    pub fn new(path: &Path) -> Result<Self> {
+        let file = create_file(path)?;
+        // A context of its own: channels of the process-wide one would be shared with
+        // any other writer.
+        let context = Context::new();
+        let handle = context
+            .mcap_writer()
+            .create(BufWriter::new(file))
+            .map_err(viewer_error(path))?;
+        let scene = context.channel_builder("/scene").build::<SceneUpdate>();
+        let readings = context
+            .channel_builder("/readings")
+            .message_encoding("json")
+            .schema(Schema::new(
+                "vlayer.Readings",
+                "jsonschema",
+                READINGS_SCHEMA.as_bytes(),
+            ))
+            .build_raw()
+            .map_err(viewer_error(path))?;
+        Ok(Self {
+            path: path.to_owned(),
+            _context: context,
+            handle,
+            scene,
+            readings,
+            frames: 0,
+        })
+    }
+
+    /// Writes one frame's scene and readings.
+    pub fn write(&mut self, a: &AnalyzedFrame) -> Result<()> {
+        let (f, s) = (&a.frame, &a.structure);
+        if !(f.time.is_finite() && f.time >= 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "frame time (viewer export)",
+                value: f.time,
+                allowed: "finite and ≥ 0 s (the viewer's clock starts at 0)",
+            });
+        }
+        let log_time = (f.time * 1e9).round() as u64;
+        let timestamp = Timestamp::new(
+            (log_time / 1_000_000_000) as u32,
+            (log_time % 1_000_000_000) as u32,
+        );
+        let entity = |id: &str, metadata: Vec<(&str, String)>| SceneEntity {
+            timestamp: Some(timestamp),
+            frame_id: "layer".into(),
+            id: id.into(),
+            metadata: metadata
+                .into_iter()
+                .map(|(key, value)| KeyValuePair {
+                    key: key.into(),
+                    value,
+                })
+                .collect(),
+            ..SceneEntity::default()
+        };
+        let unit = f.sigma;
+        let mut entities = Vec::with_capacity(5);
+        for (phase, rgba) in PHASE_COLOURS {
+            let mut e = entity(phase.name(), Vec::new());
+            e.spheres = (0..f.len())
+                .filter(|&i| s.phase[i] == phase)
+                .map(|i| {
+                    let p = f.positions[i];
+                    SpherePrimitive {
+                        pose: Some(pose([p[0] / unit, p[1] / unit, p[2] / unit])),
+                        size: Some(Vector3 {
+                            x: 1.0,
+                            y: 1.0,
+                            z: 1.0,
+                        }),
+                        color: Some(colour(rgba)),
+                    }
+                })
+                .collect();
+            e.metadata.push(KeyValuePair {
+                key: "count".into(),
+                value: e.spheres.len().to_string(),
+            });
+            entities.push(e);
+        }
+        let (bottom, top) = (f.plate_z / unit, (f.plate_z + f.gap) / unit);
+        let mut plates = entity(
+            "plates",
+            vec![
+                ("bottom_surface_sigma", bottom.to_string()),
+                ("top_surface_sigma", top.to_string()),
+            ],
+        );
+        let mut walls = entity("walls", Vec::new());
+        let half = 0.5 * PLATE_THICKNESS;
+        match f.region {
+            PlaneBox::Periodic { lx, ly } => {
+                let (lx, ly) = (lx / unit, ly / unit);
+                plates.cubes = [bottom - half, top + half]
+                    .map(|z| CubePrimitive {
+                        pose: Some(pose([0.5 * lx, 0.5 * ly, z])),
+                        size: Some(Vector3 {
+                            x: lx,
+                            y: ly,
+                            z: PLATE_THICKNESS,
+                        }),
+                        color: Some(colour(PLATE_COLOUR)),
+                    })
+                    .to_vec();
+                let corners = [[0.0, 0.0], [lx, 0.0], [lx, ly], [0.0, ly]];
+                walls.lines = outline(&corners, bottom, top);
+            }
+            PlaneBox::Disk { diameter } => {
+                let d = diameter / unit;
+                plates.cylinders = [bottom - half, top + half]
+                    .map(|z| CylinderPrimitive {
+                        pose: Some(pose([0.0, 0.0, z])),
+                        size: Some(Vector3 {
+                            x: d,
+                            y: d,
+                            z: PLATE_THICKNESS,
+                        }),
+                        bottom_scale: 1.0,
+                        top_scale: 1.0,
+                        color: Some(colour(PLATE_COLOUR)),
+                    })
+                    .to_vec();
+                let circle: Vec<[f64; 2]> = (0..CIRCLE_SEGMENTS)
+                    .map(|k| {
+                        let (sn, cs) =
+                            (std::f64::consts::TAU * k as f64 / CIRCLE_SEGMENTS as f64).sin_cos();
+                        [0.5 * d * cs, 0.5 * d * sn]
+                    })
+                    .collect();
+                walls.lines = outline(&circle, bottom, top);
+            }
+        }
+        entities.push(plates);
+        entities.push(walls);
+        let meta = PartialMetadata {
+            log_time: Some(log_time),
+        };
+        self.scene.log_with_meta(
+            &SceneUpdate {
+                deletions: Vec::new(),
+                entities,
+            },
+            meta,
+        );
+        let sm = &s.summary;
+        let t =
+            |g: Option<crate::GroupTemperature>, z: bool| g.map(|t| if z { t.t_z } else { t.t_xy });
+        let readings = json!({
+            "time": f.time,
+            "gamma": f.gamma,
+            "square_area_fraction": sm.square_area_fraction,
+            "square_fraction": sm.square_fraction,
+            "hexagonal_fraction": sm.hexagonal_fraction,
+            "liquid_fraction": sm.liquid_fraction,
+            "t_xy_all": t(sm.temperature_all, false),
+            "t_z_all": t(sm.temperature_all, true),
+            "t_xy_square": t(sm.temperature_square, false),
+            "t_z_square": t(sm.temperature_square, true),
+            "t_xy_liquid": t(sm.temperature_liquid, false),
+            "t_z_liquid": t(sm.temperature_liquid, true),
+        });
+        self.readings
+            .log_with_meta(readings.to_string().as_bytes(), meta);
+        self.frames += 1;
+        Ok(())
+    }
+
+    /// Flushes and closes the file; returns the frames written.
+    pub fn finish(self) -> Result<u64> {
+        let path = self.path;
+        let writer = self.handle.close().map_err(viewer_error(&path))?;
+        writer
+            .into_inner()
+            .map_err(|e| Error::Io {
+                path: path.clone(),
+                source: e.into_error(),
+            })?
+            .sync_all()
+            .map_err(|source| Error::Io { path, source })?;
+        Ok(self.frames)
+    }
+}
+
+fn pose(p: [f64; 3]) -> Pose {
+    Pose {
+        position: Some(Vector3 {
+            x: p[0],
+            y: p[1],
+            z: p[2],
+        }),
+        orientation: Some(Quaternion {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+            w: 1.0,
+        }),
+    }
+}
+
+fn colour(c: [f64; 4]) -> Color {
+    Color {
+        r: c[0],
+        g: c[1],
+        b: c[2],
+        a: c[3],
+    }
+}
+
+/// A closed outline at both plate heights, and vertical lines joining them at every
+/// corner (or every 12th point of a circle).
+fn outline(points: &[[f64; 2]], bottom: f64, top: f64) -> Vec<LinePrimitive> {
+    let line = |kind: LineType, pts: Vec<Point3>| LinePrimitive {
+        r#type: kind as i32,
+        pose: Some(pose([0.0; 3])),
+        thickness: 1.5,
+        scale_invariant: true,
+        points: pts,
+        color: Some(colour(WALL_COLOUR)),
+        ..LinePrimitive::default()
+    };
+    let at = |p: &[f64; 2], z: f64| Point3 {
+        x: p[0],
+        y: p[1],
+        z,
+    };
+    let step = if points.len() > 4 { 12 } else { 1 };
+    let mut lines: Vec<LinePrimitive> = [bottom, top]
+        .iter()
+        .map(|&z| {
+            line(
+                LineType::LineLoop,
+                points.iter().map(|p| at(p, z)).collect(),
+            )
+        })
+        .collect();
+    lines.push(line(
+        LineType::LineList,
+        points
+            .iter()
+            .step_by(step)
+            .flat_map(|p| [at(p, bottom), at(p, top)])
+            .collect(),
+    ));
+    lines
+}
