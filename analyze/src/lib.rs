@@ -13,6 +13,7 @@
 pub mod accuracy;
 pub mod box2d;
 mod cells;
+pub mod columns;
 pub mod crystallite;
 pub mod error;
 pub mod extxyz;

@@ -6,7 +6,8 @@
 //! ([`lindemann_table`], per measurement window; with `lindemann_convergence` and
 //! `lindemann_particles`) and `ramp` ([`ramp_table`], per Γ
 //! level); and per particle of one frame ([`particles_table`]). Units are those of the run (SI); distances in the
-//! profile are in σ. Missing values (a group without particles, an empty bin) are nulls.
+//! profile are in σ. Every column's unit and meaning is in [`crate::columns`] (and
+//! `docs/tables.md`); Parquet files carry the units in their key-value metadata. Missing values (a group without particles, an empty bin) are nulls.
 //! The neighbour rules are columns of the frame and level tables, so every row says how
 //! its ψ_k were computed.
 
@@ -15,6 +16,7 @@ use std::path::{Path, PathBuf};
 
 use polars::io::csv::write::BatchedWriter as CsvBatched;
 use polars::io::parquet::write::BatchedWriter as ParquetBatched;
+use polars::io::parquet::write::KeyValueMetadata;
 use polars::prelude::*;
 
 use crate::error::{Error, Result, create_file};
@@ -470,11 +472,18 @@ pub fn write_table(df: &mut DataFrame, path: &Path) -> Result<()> {
     let name = path.display().to_string();
     match format {
         TableFormat::Csv => CsvWriter::new(file).finish(df).map_err(table_err(name)),
-        TableFormat::Parquet => ParquetWriter::new(file)
+        TableFormat::Parquet => parquet_writer(file, df)
             .finish(df)
             .map(|_| ())
             .map_err(table_err(name)),
     }
+}
+
+/// A Parquet writer that stores every column's unit ([`crate::columns::unit_metadata`]).
+fn parquet_writer(file: File, df: &DataFrame) -> ParquetWriter<File> {
+    let units =
+        crate::columns::unit_metadata(df.get_column_names().into_iter().map(|c| c.as_str()));
+    ParquetWriter::new(file).with_key_value_metadata(Some(KeyValueMetadata::from_static(units)))
 }
 
 enum Batched {
@@ -519,7 +528,7 @@ impl TableStream {
                         .map_err(table_err(self.path.display().to_string()))?,
                 ),
                 TableFormat::Parquet => Batched::Parquet(Box::new(
-                    ParquetWriter::new(file)
+                    parquet_writer(file, df)
                         .batched(&schema)
                         .map_err(table_err(self.path.display().to_string()))?,
                 )),

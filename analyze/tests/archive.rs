@@ -436,6 +436,12 @@ fn reports_and_exports_round_trip_through_csv_and_parquet() {
         .unwrap();
     let n = result.rows[0].summary.particles;
     assert_eq!(table.height(), 4 * n);
+    // The streamed export's Parquet file states its units too.
+    assert_documented(
+        "particles",
+        &column_names(&table),
+        &parquet_units(&particles),
+    );
     let phases = table.column("phase").unwrap().str().unwrap().clone();
     let square = (0..phases.len())
         .filter(|&k| phases.get(k) == Some("square"))
@@ -564,6 +570,74 @@ fn read_parquet(path: &Path) -> DataFrame {
         .unwrap()
 }
 
+/// The `unit.<column>` entries of a Parquet file's key-value metadata.
+fn parquet_units(path: &Path) -> std::collections::BTreeMap<String, String> {
+    let mut reader = ParquetReader::new(std::fs::File::open(path).unwrap());
+    let meta = reader.get_metadata().unwrap();
+    meta.key_value_metadata()
+        .as_ref()
+        .unwrap()
+        .iter()
+        .filter_map(|kv| {
+            kv.key
+                .strip_prefix("unit.")
+                .map(|c| (c.to_owned(), kv.value.clone().unwrap()))
+        })
+        .collect()
+}
+
+/// The table's columns are those `analyze::columns` lists, in order, and its Parquet
+/// file states each one's documented unit.
+fn assert_documented(
+    table: &str,
+    columns: &[String],
+    units: &std::collections::BTreeMap<String, String>,
+) {
+    let doc = analyze::columns::TABLES
+        .iter()
+        .find(|t| t.0 == table)
+        .unwrap_or_else(|| panic!("table {table} is not documented"));
+    let listed: Vec<&str> = doc.2.iter().map(|c| c.0).collect();
+    assert_eq!(
+        columns, listed,
+        "columns of {table} against analyze::columns"
+    );
+    for (c, unit, _) in doc.2 {
+        assert_eq!(
+            units.get(*c).map(String::as_str),
+            Some(*unit),
+            "{table}.{c}"
+        );
+    }
+    assert_eq!(units.len(), columns.len(), "{table}");
+}
+
+/// `docs/tables.md` is what `analyze::columns` renders, and every column name has one
+/// unit wherever it appears.
+#[test]
+fn docs_tables_md_lists_every_column_with_its_unit() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/tables.md");
+    let text = std::fs::read_to_string(&path).unwrap_or_default();
+    if text != analyze::columns::tables_markdown() {
+        if std::env::var_os("BLESS").is_some() {
+            std::fs::write(&path, analyze::columns::tables_markdown()).unwrap();
+        } else {
+            panic!(
+                "docs/tables.md is out of step with analyze/src/columns.rs; rerun with BLESS=1 to regenerate it"
+            );
+        }
+    }
+    let mut seen = std::collections::HashMap::new();
+    for (table, _, columns) in analyze::columns::TABLES {
+        for (c, unit, meaning) in *columns {
+            assert!(!meaning.is_empty(), "{table}.{c}");
+            if let Some(other) = seen.insert(*c, *unit) {
+                assert_eq!(other, *unit, "{c} has two units");
+            }
+        }
+    }
+}
+
 fn column_names(df: &DataFrame) -> Vec<String> {
     df.get_column_names()
         .iter()
@@ -607,8 +681,10 @@ fn a_report_writes_the_issue_tables_in_both_formats_with_the_same_columns() {
             written.contains(&csv) && written.contains(&parquet),
             "{name}"
         );
+        let units = parquet_units(&parquet);
         let (csv, parquet) = (read_csv(&csv), read_parquet(&parquet));
         assert_eq!(column_names(&csv), column_names(&parquet), "{name}");
+        assert_documented(name, &column_names(&parquet), &units);
         assert_eq!(csv.height(), parquet.height(), "{name}");
         assert!(csv.height() > 0, "{name}");
     }
