@@ -28,6 +28,7 @@ pub mod profile;
 pub mod ramp;
 pub mod read;
 pub mod report;
+pub mod step;
 pub mod table;
 pub mod temperature;
 pub mod view;
@@ -47,6 +48,6 @@ pub use phase::{
 pub use pipeline::{Analyses, FrameRow, FrameSelection, RunAnalysis, RunOptions, analyze_run};
 pub use profile::{EdgeProfile, ProfileParams, ProfileTable};
 pub use ramp::{LevelSummary, MeanSe};
-pub use read::{RunFrames, RunGeometry, StampedFrame};
+pub use read::{ProtocolKind, RunFrames, RunGeometry, StampedFrame};
 pub use temperature::GroupTemperature;
 pub use voronoi::Voronoi;

@@ -372,6 +372,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 plots: !no_plots,
                 transition_threshold,
             };
+            for (figure, why) in analyze::report::figures_not_drawn(&result, &options, &report) {
+                eprintln!("note: figure {figure} not drawn: {why}");
+            }
             let written = write_report(&result, &files, &options, &report, &out)?;
             eprintln!(
                 "{} frames analysed in {} levels",

@@ -40,6 +40,61 @@ pub struct RunGeometry {
     /// Plate gap h, m.
     pub gap: f64,
     pub region: PlaneBox,
+    /// The run's Γ protocol, as far as the readings of a run depend on it.
+    pub protocol: ProtocolKind,
+}
+
+/// The kind of Γ protocol of a run (from the resolved scene's `protocol`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ProtocolKind {
+    /// One Γ throughout.
+    Fixed,
+    /// Γ = `gamma` until `step_time` (s), then `gamma_after`.
+    Step {
+        gamma: f64,
+        gamma_after: f64,
+        step_time: f64,
+    },
+    /// A staircase of Γ levels.
+    Ramp,
+    /// A protocol this version does not know (the readings that depend on it are left
+    /// out).
+    Unknown,
+}
+
+impl ProtocolKind {
+    fn of_scene(scene: &Value) -> Self {
+        let Some(p) = scene.get("protocol") else {
+            return Self::Unknown;
+        };
+        let f = |v: &Value, k: &str| v.get(k).and_then(Value::as_f64);
+        if p.get("Fixed").is_some() {
+            Self::Fixed
+        } else if p.get("Ramp").is_some() {
+            Self::Ramp
+        } else if let Some(s) = p.get("Step")
+            && let (Some(gamma), Some(gamma_after), Some(step_time)) =
+                (f(s, "gamma"), f(s, "gamma_after"), f(s, "duration"))
+        {
+            Self::Step {
+                gamma,
+                gamma_after,
+                step_time,
+            }
+        } else {
+            Self::Unknown
+        }
+    }
+
+    /// Lower-case name, as in `analysis.json`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Fixed => "fixed",
+            Self::Step { .. } => "step",
+            Self::Ramp => "ramp",
+            Self::Unknown => "unknown",
+        }
+    }
 }
 
 impl RunGeometry {
@@ -68,6 +123,7 @@ impl RunGeometry {
             mass: number(&scene, "mass")?,
             gap: number(&scene, "gap")?,
             region,
+            protocol: ProtocolKind::of_scene(&scene),
         };
         for (key, v) in [
             ("diameter", geometry.sigma),

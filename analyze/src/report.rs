@@ -12,7 +12,8 @@ use crate::phase::analyze_frame;
 use crate::pipeline::{FrameSelection, RunAnalysis, RunOptions};
 use crate::plot::{plot_frames, plot_levels, plot_profile, plot_snapshot};
 use crate::ramp::transition_gammas;
-use crate::read::RunFrames;
+use crate::read::{ProtocolKind, RunFrames};
+use crate::step::step_response;
 use crate::table::{
     TableFormat, TableStream, frames_table, lindemann_convergence_table, lindemann_particles_table,
     lindemann_table, particles_table, profile_table, ramp_table, write_table,
@@ -131,17 +132,55 @@ pub fn write_report(
         table("ramp", ramp_table(&analysis.levels, &options.phase)?)?;
     }
 
-    let (nucleation, melting) = if chosen.ramp {
+    let g = analysis.geometry;
+    // Nucleation and melting Γ are readings of a ramp; a step has its own.
+    let is_ramp = g.protocol == ProtocolKind::Ramp;
+    let (nucleation, melting) = if chosen.ramp && is_ramp {
         transition_gammas(&analysis.levels, report.transition_threshold)
     } else {
         (None, None)
     };
-    let g = analysis.geometry;
+    let step = match g.protocol {
+        ProtocolKind::Step {
+            gamma,
+            gamma_after,
+            step_time,
+        } if chosen.frames => {
+            let r = step_response(&analysis.rows, gamma, gamma_after, step_time);
+            let last = r.after.last().map(|a| a.0);
+            let not_yet = |t: Option<f64>| match (t, last) {
+                (Some(_), _) => serde_json::Value::Null,
+                (None, Some(l)) => json!(format!(
+                    "not reached by the last analysed frame, {l} s after the step"
+                )),
+                (None, None) => {
+                    json!("no analysed frame after the step (use --all-frames for the transient)")
+                }
+            };
+            json!({
+                "gamma": r.gamma,
+                "gamma_after": r.gamma_after,
+                "step_time": r.step_time,
+                "reference_area_fraction": r.reference,
+                "time_to_half": r.time_to_half,
+                "time_to_half_note": not_yet(r.time_to_half),
+                "time_to_zero": r.time_to_zero,
+                "time_to_zero_note": not_yet(r.time_to_zero),
+                "area_fraction_after": r.after.iter().map(|a| json!({"t_after_step": a.0, "square_area_fraction": a.1})).collect::<Vec<_>>(),
+            })
+        }
+        _ => serde_json::Value::Null,
+    };
+    let region = match g.region {
+        crate::PlaneBox::Periodic { lx, ly } => json!({ "kind": "periodic", "lx": lx, "ly": ly }),
+        crate::PlaneBox::Disk { diameter } => json!({ "kind": "disk", "diameter": diameter }),
+    };
     let record = json!({
         "tool": "analyze",
         "tool_version": env!("CARGO_PKG_VERSION"),
         "inputs": inputs.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
-        "geometry": { "sigma": g.sigma, "mass": g.mass, "gap": g.gap, "region": format!("{:?}", g.region) },
+        "geometry": { "sigma": g.sigma, "mass": g.mass, "gap": g.gap, "region": region },
+        "protocol": g.protocol.name(),
         "options": options_json(options),
         "frames_read": analysis.frames_read,
         "frames_analysed": analysis.rows.len(),
@@ -155,8 +194,15 @@ pub fn write_report(
         ),
         "nucleation_gamma": nucleation,
         "melting_gamma": melting,
+        "step_response": step,
+        "figures_not_drawn": figures_not_drawn(analysis, options, report)
+            .into_iter()
+            .map(|(f, why)| json!({ "figure": f, "reason": why }))
+            .collect::<Vec<_>>(),
         "warnings": analysis.warnings,
     });
+    let mut record = record;
+    without_negative_zero(&mut record);
     let path = dir.join("analysis.json");
     let text = serde_json::to_string_pretty(&record).expect("a JSON value serializes");
     std::fs::write(&path, text + "\n").map_err(|source| Error::Io {
@@ -172,7 +218,7 @@ pub fn write_report(
                 plot_frames(&analysis.rows, &path)?;
                 written.push(path);
             }
-            if chosen.ramp {
+            if chosen.ramp && area_vs_gamma_reason(analysis).is_none() {
                 let path = dir.join(format!("area_vs_gamma.{ext}"));
                 plot_levels(&analysis.levels, &path)?;
                 written.push(path);
@@ -190,6 +236,53 @@ pub fn write_report(
         }
     }
     Ok(written)
+}
+
+/// Why `area_vs_gamma` has nothing to show, if it has not: a run that is not a ramp
+/// (a step would get a straight line between its two Γ), or fewer than two levels.
+fn area_vs_gamma_reason(analysis: &RunAnalysis) -> Option<String> {
+    let protocol = analysis.geometry.protocol;
+    if protocol != ProtocolKind::Ramp {
+        return Some(format!(
+            "the run's protocol is {}, not a ramp: A_c/A_p against Γ is a ramp's reading",
+            protocol.name()
+        ));
+    }
+    let gammas = analysis
+        .levels
+        .iter()
+        .map(|l| l.gamma.to_bits())
+        .collect::<std::collections::BTreeSet<_>>();
+    (gammas.len() < 2).then(|| format!("{} Γ value(s): a curve needs two", gammas.len()))
+}
+
+/// The figures [`write_report`] leaves out although their analysis was chosen, with the
+/// reason (printed by `analyze run`, and listed in `analysis.json`).
+pub fn figures_not_drawn(
+    analysis: &RunAnalysis,
+    options: &RunOptions,
+    report: &ReportOptions,
+) -> Vec<(&'static str, String)> {
+    let mut out = Vec::new();
+    if report.plots
+        && options.analyses.ramp
+        && let Some(why) = area_vs_gamma_reason(analysis)
+    {
+        out.push(("area_vs_gamma", why));
+    }
+    out
+}
+
+/// Replaces every −0.0 in a JSON value by 0.0.
+fn without_negative_zero(v: &mut serde_json::Value) {
+    match v {
+        serde_json::Value::Number(n) if n.as_f64() == Some(0.0) && n.is_f64() => {
+            *v = json!(0.0);
+        }
+        serde_json::Value::Array(a) => a.iter_mut().for_each(without_negative_zero),
+        serde_json::Value::Object(o) => o.values_mut().for_each(without_negative_zero),
+        _ => {}
+    }
 }
 
 /// File format of [`export_particles`].
@@ -317,4 +410,19 @@ pub fn export_particles(
         });
     }
     Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn negative_zero_leaves_json_as_zero() {
+        let mut v = json!({ "a": -0.0, "b": [1.5, -0.0, { "c": -0.0 }], "d": -2.0, "e": 0 });
+        without_negative_zero(&mut v);
+        let text = v.to_string();
+        assert!(!text.contains("-0"), "{text}");
+        assert_eq!(v["d"], -2.0);
+        assert_eq!(v["b"][1].as_f64().map(f64::is_sign_positive), Some(true));
+    }
 }

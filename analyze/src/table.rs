@@ -64,10 +64,10 @@ fn build(name: &str, columns: Vec<Column>) -> Result<DataFrame> {
     DataFrame::new_infer_height(columns).map_err(table_err(name))
 }
 
-fn col<T>(name: &str, values: T) -> Column
-where
-    Series: NamedFrom<T, [f64]>,
-{
+/// A real column; −0.0 is written as 0.0 (adding +0.0 maps −0.0 to +0.0 and leaves
+/// every other value, NaN included, as it is).
+fn col(name: &str, values: Vec<f64>) -> Column {
+    let values: Vec<f64> = values.into_iter().map(|v| v + 0.0).collect();
     Series::new(name.into(), values).into()
 }
 
@@ -76,6 +76,7 @@ fn col_u64(name: &str, values: Vec<u64>) -> Column {
 }
 
 fn col_opt(name: &str, values: Vec<Option<f64>>) -> Column {
+    let values: Vec<Option<f64>> = values.into_iter().map(|v| v.map(|v| v + 0.0)).collect();
     Series::new(name.into(), values).into()
 }
 
@@ -554,5 +555,22 @@ impl TableStream {
             }
         }
         Ok(self.rows)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn real_columns_write_negative_zero_as_zero() {
+        let c = col("x", vec![-0.0, -1.0, f64::NAN]);
+        let v = c.f64().unwrap();
+        assert!(v.get(0).unwrap().is_sign_positive() && v.get(0) == Some(0.0));
+        assert_eq!(v.get(1), Some(-1.0));
+        assert!(v.get(2).unwrap().is_nan());
+        let o = col_opt("y", vec![Some(-0.0), None]);
+        assert!(o.f64().unwrap().get(0).unwrap().is_sign_positive());
+        assert_eq!(o.f64().unwrap().get(1), None);
     }
 }

@@ -368,3 +368,37 @@ fn edge_profile_without_a_boundary_is_an_error() {
         .is_err()
     );
 }
+
+/// The step response reads the fall of A_c/A_p after the step from the frame rows: the
+/// reference is the mean before the step, the times are the first frames at or below
+/// half of it and at zero.
+#[test]
+fn step_response_times_the_fall_to_half_and_to_nothing() {
+    let summary = analyzed(square_bilayer(6, 0.75)).structure.summary;
+    let row = |time: f64, gamma: f64, area: f64| analyze::FrameRow {
+        time,
+        step: 0,
+        gamma,
+        stage: None,
+        measuring: true,
+        level: 0,
+        summary: analyze::FrameSummary {
+            square_area_fraction: area,
+            ..summary
+        },
+    };
+    let rows = [
+        row(0.0, 2.0, 0.6),
+        row(0.5, 2.0, 0.4),
+        row(1.0, 3.0, 0.5),
+        row(1.5, 3.0, 0.25),
+        row(2.0, 3.0, 0.1),
+        row(2.5, 3.0, 0.0),
+    ];
+    let r = analyze::step::step_response(&rows, 2.0, 3.0, 1.0);
+    assert_eq!(r.reference, Some(0.5));
+    assert_eq!(r.after.len(), 4);
+    assert_eq!((r.time_to_half, r.time_to_zero), (Some(0.5), Some(1.5)));
+    let r = analyze::step::step_response(&rows[..5], 2.0, 3.0, 1.0);
+    assert_eq!(r.time_to_zero, None);
+}

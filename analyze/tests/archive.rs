@@ -47,6 +47,7 @@ fn scene_json() -> String {
         "gap": GAP * SIGMA_M,
         "frequency": 60.0,
         "boundary": { "Periodic": { "lx": SIDE * SIGMA_M, "ly": SIDE * SIGMA_M } },
+        "protocol": { "Ramp": { "gamma_start": 2.0, "gamma_end": 2.025, "gamma_step": 0.025, "settle_max": 1.0, "measure": 1.0 } },
     })
     .to_string()
 }
@@ -79,16 +80,21 @@ fn configuration(seed: u64) -> (Vec<[f64; 3]>, usize) {
 }
 
 fn write_fixture(path: &Path, steps: &[Step], with_events: bool, chunk_size: u64) {
+    write_fixture_of(path, steps, with_events, chunk_size, scene_json());
+}
+
+fn write_fixture_of(
+    path: &Path,
+    steps: &[Step],
+    with_events: bool,
+    chunk_size: u64,
+    scene: String,
+) {
     let (base, _) = configuration(9);
     let mut r = rng(10);
     let options = WriterOptions::new().chunk_size(chunk_size);
-    let mut w = ArchiveWriter::create(
-        path,
-        &options,
-        &run_metadata(scene_json()),
-        "# fixture scene\n",
-    )
-    .unwrap();
+    let mut w =
+        ArchiveWriter::create(path, &options, &run_metadata(scene), "# fixture scene\n").unwrap();
     for (k, step) in steps.iter().enumerate() {
         if with_events {
             for &(kind, stage) in &step.events {
@@ -1295,4 +1301,105 @@ fn foxglove_export_decodes_in_python_with_the_phase_counts_and_colours() {
     // The fixture is a square patch in a liquid: both phases really drawn.
     assert!(summary["spheres"]["square"].as_u64().unwrap() > 14 * 100);
     assert!(summary["spheres"]["liquid"].as_u64().unwrap() > 14 * 100);
+}
+
+/// A step protocol (Γ 2 → 3 at the second level's first frame): no nucleation or
+/// melting Γ, no A_c/A_p-against-Γ figure (and the reason said), and the step response
+/// in `analysis.json`: the fixture's crystal does not melt, so neither time is reached,
+/// and the analysis says so; the region is a JSON object.
+#[test]
+fn a_step_run_gets_its_step_reading_and_no_ramp_readings() {
+    let dir = scratch("step");
+    let file = dir.join("run.mcap");
+    let mut steps = ramp_steps();
+    for s in &mut steps[7..] {
+        s.gamma = 3.0;
+    }
+    let step_time = steps[7].time;
+    let mut scene: serde_json::Value = serde_json::from_str(&scene_json()).unwrap();
+    scene["protocol"] = serde_json::json!({ "Step": {
+        "gamma": 2.0, "duration": step_time, "gamma_after": 3.0, "duration_after": 1.0 } });
+    write_fixture_of(&file, &steps, true, 1 << 20, scene.to_string());
+    let options = RunOptions {
+        selection: FrameSelection::All,
+        ..RunOptions::default()
+    };
+    let result = analyze_run(std::slice::from_ref(&file), &options, |_| {}).unwrap();
+    assert_eq!(
+        result.geometry.protocol,
+        analyze::ProtocolKind::Step {
+            gamma: 2.0,
+            gamma_after: 3.0,
+            step_time
+        }
+    );
+    let report = ReportOptions::default();
+    let out = dir.join("out");
+    let written = write_report(
+        &result,
+        std::slice::from_ref(&file),
+        &options,
+        &report,
+        &out,
+    )
+    .unwrap();
+    assert!(
+        !written
+            .iter()
+            .any(|p| p.to_string_lossy().contains("area_vs_gamma"))
+    );
+    assert!(written.contains(&out.join("area_vs_time.png")));
+    let record: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("analysis.json")).unwrap()).unwrap();
+    assert_eq!(record["protocol"], "step");
+    assert!(record["nucleation_gamma"].is_null() && record["melting_gamma"].is_null());
+    assert_eq!(record["figures_not_drawn"][0]["figure"], "area_vs_gamma");
+    assert!(
+        record["figures_not_drawn"][0]["reason"]
+            .as_str()
+            .unwrap()
+            .contains("not a ramp")
+    );
+    assert_eq!(record["geometry"]["region"]["kind"], "periodic");
+    assert!((record["geometry"]["region"]["lx"].as_f64().unwrap() - SIDE * SIGMA_M).abs() < 1e-15);
+    let step = &record["step_response"];
+    assert_eq!(step["gamma_after"], 3.0);
+    let after = step["area_fraction_after"].as_array().unwrap();
+    assert_eq!(
+        after.len(),
+        7,
+        "every frame at the new Γ, transients included"
+    );
+    assert_eq!(after[0]["t_after_step"], 0.0);
+    let reference = step["reference_area_fraction"].as_f64().unwrap();
+    assert!(reference > 0.1);
+    assert!(step["time_to_half"].is_null() && step["time_to_zero"].is_null());
+    assert!(
+        step["time_to_half_note"]
+            .as_str()
+            .unwrap()
+            .contains("not reached")
+    );
+    // The CLI prints the reason.
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_analyze"))
+        .args(["run", "--all-frames", "--no-plots", "-o"])
+        .arg(dir.join("cli"))
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(run.status.success());
+    assert!(
+        !String::from_utf8_lossy(&run.stderr).contains("area_vs_gamma not drawn"),
+        "no plots, no note"
+    );
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_analyze"))
+        .args(["run", "--all-frames", "-o"])
+        .arg(dir.join("cli2"))
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(
+        String::from_utf8_lossy(&run.stderr)
+            .contains("figure area_vs_gamma not drawn: the run's protocol is step")
+    );
 }
