@@ -38,6 +38,25 @@ const LEVEL: [ColumnDoc; 6] = [
     ),
 ];
 
+const PHASE: ColumnDoc = (
+    "drive_phase",
+    "rad",
+    "drive phase ωt + φ of the frame in [0, 2π): where the plates are in their stroke",
+);
+
+const LEVEL_PHASE: [ColumnDoc; 2] = [
+    (
+        "drive_phase",
+        "rad",
+        "drive phase ωt + φ of the level's first frame, in [0, 2π)",
+    ),
+    (
+        "drive_phase_spread",
+        "rad",
+        "largest angular distance of another frame's drive phase from it (0: all at one phase)",
+    ),
+];
+
 const RULES: [ColumnDoc; 2] = [
     (
         "square_rule",
@@ -51,6 +70,7 @@ const FRAMES: &[ColumnDoc] = &[
     ("time", "s", "simulated time of the frame"),
     ("step", "count", "integration step of the frame"),
     ("gamma", "1", "commanded Γ at the frame"),
+    PHASE,
     LEVEL[1],
     (
         "measuring",
@@ -123,6 +143,7 @@ const FRAMES: &[ColumnDoc] = &[
 const PROFILE: &[ColumnDoc] = &[
     LEVEL[0],
     LEVEL[2],
+    LEVEL_PHASE[0],
     (
         "distance_sigma",
         "σ",
@@ -146,6 +167,8 @@ const LINDEMANN: &[ColumnDoc] = &[
     LEVEL[3],
     LEVEL[4],
     LEVEL[5],
+    LEVEL_PHASE[0],
+    LEVEL_PHASE[1],
     (
         "lindemann_classic",
         "1",
@@ -212,6 +235,7 @@ const LINDEMANN: &[ColumnDoc] = &[
 const LINDEMANN_CONVERGENCE: &[ColumnDoc] = &[
     LEVEL[0],
     LEVEL[2],
+    LEVEL_PHASE[0],
     ("window_frames", "count", "frames per sub-window"),
     ("window_duration", "s", "mean duration of the sub-windows"),
     ("windows", "count", "sub-windows of this length"),
@@ -231,6 +255,7 @@ const LINDEMANN_CONVERGENCE: &[ColumnDoc] = &[
 const LINDEMANN_PARTICLES: &[ColumnDoc] = &[
     LEVEL[0],
     LEVEL[2],
+    LEVEL_PHASE[0],
     ("id", "count", "particle id"),
     ("crystallite", "count", "the particle's crystallite number"),
     (
@@ -256,6 +281,8 @@ const RAMP: &[ColumnDoc] = &[
     LEVEL[3],
     LEVEL[4],
     LEVEL[5],
+    LEVEL_PHASE[0],
+    LEVEL_PHASE[1],
     ("square_fraction", "1", "mean share of square particles"),
     ("square_fraction_se", "1", SE),
     (
@@ -317,6 +344,7 @@ const PARTICLES: &[ColumnDoc] = &[
     FRAMES[0],
     FRAMES[1],
     FRAMES[2],
+    PHASE,
     ("id", "count", "particle id"),
     ("x", "m", "position x"),
     ("y", "m", "position y"),

@@ -18,6 +18,9 @@ pub struct Frame {
     pub step: u64,
     /// Commanded Γ at this frame.
     pub gamma: f64,
+    /// Drive phase ωt + φ of the frame, reduced to [0, 2π), rad: where the plates are
+    /// in their stroke (temperatures depend on it).
+    pub drive_phase: f64,
     /// The in-plane region (periodic box or circular plate).
     pub region: PlaneBox,
     /// Height of the bottom plate's surface, same units as positions.
@@ -131,6 +134,7 @@ mod tests {
             time: 0.0,
             step: 0,
             gamma: 1.0,
+            drive_phase: 0.0,
             region: PlaneBox::periodic(4.0, 4.0).unwrap(),
             plate_z: 0.0,
             gap: 1.75,

@@ -128,6 +128,8 @@ pub struct FrameRow {
     pub time: f64,
     pub step: u64,
     pub gamma: f64,
+    /// Drive phase of the frame, rad in [0, 2π).
+    pub drive_phase: f64,
     pub stage: Option<u32>,
     pub measuring: bool,
     /// Index of the level (see [`crate::ramp`]) the frame belongs to.
@@ -238,6 +240,7 @@ pub fn analyze_run(
             time: analyzed.frame.time,
             step: analyzed.frame.step,
             gamma,
+            drive_phase: analyzed.frame.drive_phase,
             stage: stamped.stage,
             measuring: stamped.measuring,
             level: levels.len(),

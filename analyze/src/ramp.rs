@@ -55,6 +55,10 @@ pub struct LevelSummary {
     pub frames: usize,
     pub time_start: f64,
     pub time_end: f64,
+    /// Drive phase of the level's first frame, rad, and the largest angular distance of
+    /// another frame's phase from it (0 when every frame is at the same phase).
+    pub drive_phase: f64,
+    pub drive_phase_spread: f64,
     pub square_fraction: MeanSe,
     pub hexagonal_fraction: MeanSe,
     pub liquid_fraction: MeanSe,
@@ -81,6 +85,7 @@ pub struct LevelAccumulator {
     stage: Option<u32>,
     gamma: f64,
     times: Vec<f64>,
+    phases: Vec<f64>,
     summaries: Vec<FrameSummary>,
     lindemann: std::result::Result<Lindemann, String>,
     profile: Option<EdgeProfile>,
@@ -105,6 +110,7 @@ impl LevelAccumulator {
             stage,
             gamma,
             times: Vec::new(),
+            phases: Vec::new(),
             summaries: Vec::new(),
             lindemann: match lindemann {
                 Some(p) => Ok(Lindemann::new(p)?),
@@ -121,6 +127,7 @@ impl LevelAccumulator {
 
     pub fn accumulate(&mut self, analyzed: &AnalyzedFrame) {
         self.times.push(analyzed.frame.time);
+        self.phases.push(analyzed.frame.drive_phase);
         self.summaries.push(analyzed.structure.summary);
         if let Some(p) = &mut self.profile {
             p.accumulate(analyzed);
@@ -159,6 +166,15 @@ impl LevelAccumulator {
             frames: s.len(),
             time_start,
             time_end,
+            drive_phase: self.phases[0],
+            drive_phase_spread: self
+                .phases
+                .iter()
+                .map(|p| {
+                    let d = (p - self.phases[0]).rem_euclid(std::f64::consts::TAU);
+                    d.min(std::f64::consts::TAU - d)
+                })
+                .fold(0.0, f64::max),
             square_fraction: each(&|f| f.square_fraction),
             hexagonal_fraction: each(&|f| f.hexagonal_fraction),
             liquid_fraction: each(&|f| f.liquid_fraction),

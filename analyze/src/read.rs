@@ -315,6 +315,7 @@ impl RunFrames {
             time: m.time,
             step: m.step,
             gamma: m.gamma,
+            drive_phase: m.drive_phase,
             region: self.geometry.region,
             plate_z: m.plate_z,
             gap: self.geometry.gap,

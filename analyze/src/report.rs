@@ -115,7 +115,10 @@ pub fn write_report(
         table("frames", frames_table(&analysis.rows, &options.phase)?)?;
     }
     if chosen.profile {
-        table("profile", profile_table(&analysis.profiles)?)?;
+        table(
+            "profile",
+            profile_table(&analysis.profiles, &analysis.levels)?,
+        )?;
     }
     if chosen.lindemann {
         table("lindemann", lindemann_table(&analysis.levels)?)?;

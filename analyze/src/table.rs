@@ -107,6 +107,7 @@ pub fn frames_table(rows: &[FrameRow], params: &PhaseParams) -> Result<DataFrame
             col("time", f(&|r| r.time)),
             col_u64("step", rows.iter().map(|r| r.step).collect()),
             col("gamma", f(&|r| r.gamma)),
+            col("drive_phase", f(&|r| r.drive_phase)),
             col_opt_u32("stage", rows.iter().map(|r| r.stage).collect()),
             col_bool("measuring", rows.iter().map(|r| r.measuring).collect()),
             col_u64("level", u(&|r| r.level)),
@@ -298,6 +299,10 @@ pub fn lindemann_convergence_table(levels: &[LevelSummary]) -> Result<DataFrame>
                 "gamma",
                 rows.iter().map(|(l, _)| l.gamma).collect::<Vec<_>>(),
             ),
+            col(
+                "drive_phase",
+                rows.iter().map(|(l, _)| l.drive_phase).collect::<Vec<_>>(),
+            ),
             col_u64("window_frames", u(&|c| c.frames)),
             col(
                 "window_duration",
@@ -335,6 +340,10 @@ pub fn lindemann_particles_table(levels: &[LevelSummary]) -> Result<DataFrame> {
                 "gamma",
                 rows.iter().map(|(l, _)| l.gamma).collect::<Vec<_>>(),
             ),
+            col(
+                "drive_phase",
+                rows.iter().map(|(l, _)| l.drive_phase).collect::<Vec<_>>(),
+            ),
             col_u64("id", rows.iter().map(|(_, p)| p.id as u64).collect()),
             col_u64(
                 "crystallite",
@@ -368,13 +377,28 @@ fn level_columns(levels: &[LevelSummary]) -> Vec<Column> {
             "time_end",
             levels.iter().map(|l| l.time_end).collect::<Vec<_>>(),
         ),
+        col(
+            "drive_phase",
+            levels.iter().map(|l| l.drive_phase).collect::<Vec<_>>(),
+        ),
+        col(
+            "drive_phase_spread",
+            levels
+                .iter()
+                .map(|l| l.drive_phase_spread)
+                .collect::<Vec<_>>(),
+        ),
     ]
 }
 
 /// Edge profiles of several levels, one row per (level, bin).
-pub fn profile_table(profiles: &[(usize, f64, ProfileTable)]) -> Result<DataFrame> {
+pub fn profile_table(
+    profiles: &[(usize, f64, ProfileTable)],
+    levels: &[LevelSummary],
+) -> Result<DataFrame> {
     let mut level = Vec::new();
     let mut gamma = Vec::new();
+    let mut phase = Vec::new();
     let (mut d, mut n, mut txy, mut tz, mut rho, mut psi4) =
         (vec![], vec![], vec![], vec![], vec![], vec![]);
     let opt = |x: f64| x.is_finite().then_some(x);
@@ -382,6 +406,7 @@ pub fn profile_table(profiles: &[(usize, f64, ProfileTable)]) -> Result<DataFram
         for k in 0..p.distance.len() {
             level.push(*l as u64);
             gamma.push(*g);
+            phase.push(levels.iter().find(|s| s.level == *l).map(|s| s.drive_phase));
             d.push(p.distance[k]);
             n.push(p.count[k]);
             txy.push(opt(p.t_xy[k]));
@@ -395,6 +420,7 @@ pub fn profile_table(profiles: &[(usize, f64, ProfileTable)]) -> Result<DataFram
         vec![
             col_u64("level", level),
             col("gamma", gamma),
+            col_opt("drive_phase", phase),
             col("distance_sigma", d),
             col_u64("count", n),
             col_opt("t_xy", txy),
@@ -417,6 +443,7 @@ pub fn particles_table(a: &AnalyzedFrame) -> Result<DataFrame> {
             col("time", vec![f.time; n]),
             col_u64("step", vec![f.step; n]),
             col("gamma", vec![f.gamma; n]),
+            col("drive_phase", vec![f.drive_phase; n]),
             col_u64("id", f.ids.iter().map(|&i| i as u64).collect()),
             col("x", p(0)),
             col("y", p(1)),

@@ -379,6 +379,7 @@ fn step_response_times_the_fall_to_half_and_to_nothing() {
         time,
         step: 0,
         gamma,
+        drive_phase: 0.0,
         stage: None,
         measuring: true,
         level: 0,

@@ -124,7 +124,8 @@ fn write_fixture_of(
         w.write_frame32(&ParticleFrame32 {
             time: step.time,
             step: 100 * k as u64,
-            drive_phase: 0.0,
+            // Frames at changing phases, so the tables' drive phase is seen to be the frames'.
+            drive_phase: (0.7 * k as f64).rem_euclid(std::f64::consts::TAU),
             gamma: step.gamma,
             plate_z: 0.0,
             ids: (0..pos.len() as u32).collect(),
@@ -697,6 +698,19 @@ fn a_report_writes_the_issue_tables_in_both_formats_with_the_same_columns() {
     for old in ["levels.csv", "levels.parquet", "profiles.csv"] {
         assert!(!out.join(old).exists(), "{old}");
     }
+    // Every frame row states its drive phase, read from the archive.
+    let frames = read_parquet(&out.join("frames.parquet"));
+    let phase = frames.column("drive_phase").unwrap().f64().unwrap().clone();
+    for (k, r) in result.rows.iter().enumerate() {
+        assert_eq!(phase.get(k), Some(r.drive_phase));
+    }
+    assert!(result.rows[1].drive_phase > 0.0);
+    let ramp = read_parquet(&out.join("ramp.parquet"));
+    let spread = ramp.column("drive_phase_spread").unwrap().f64().unwrap();
+    assert!(
+        spread.get(0).unwrap() > 0.5,
+        "the fixture's phases differ within a level"
+    );
     // The Lindemann table: one row per measurement window, both ratios, a and |S|.
     let lindemann = read_parquet(&out.join("lindemann.parquet"));
     assert_eq!(lindemann.height(), 2);

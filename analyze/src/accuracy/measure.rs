@@ -203,6 +203,7 @@ fn frame_of(scene: &Scene, e: &dyn Dynamics, st: &State) -> Result<Frame> {
         time: e.time(),
         step: e.step(),
         gamma: drive.gamma,
+        drive_phase: (drive.omega * e.time() + drive.phase).rem_euclid(std::f64::consts::TAU),
         region,
         plate_z: drive.at(e.time()).0,
         gap: scene.gap,

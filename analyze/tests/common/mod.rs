@@ -25,6 +25,7 @@ pub fn frame(region: PlaneBox, positions: Vec<[f64; 3]>) -> Frame {
         time: 0.0,
         step: 0,
         gamma: 2.0,
+        drive_phase: 0.0,
         region,
         plate_z: 0.0,
         gap: GAP,
