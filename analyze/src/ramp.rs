@@ -215,9 +215,85 @@ pub fn transition_gammas(levels: &[LevelSummary], threshold: f64) -> (Option<f64
     (nucleation, melting)
 }
 
+/// How the square phase disappears along a ramp: from the level where its mean
+/// A_c/A_p is largest (the first such) to the first later level where it is below the
+/// threshold.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Disappearance {
+    pub gamma_max: f64,
+    pub max_area_fraction: f64,
+    /// Γ of the first later level below the threshold.
+    pub gamma_gone: f64,
+    /// gamma_gone − gamma_max.
+    pub width: f64,
+    /// Levels from the maximum to that level, both included.
+    pub levels: usize,
+}
+
+/// The disappearance of the square phase (see [`Disappearance`]); `None` when no level
+/// after the maximum falls below `threshold` (or there is no level).
+pub fn disappearance(levels: &[LevelSummary], threshold: f64) -> Option<Disappearance> {
+    let area = |l: &LevelSummary| l.square_area_fraction.mean;
+    let top = (0..levels.len()).fold(None, |best: Option<usize>, k| match best {
+        Some(b) if area(&levels[b]) >= area(&levels[k]) => best,
+        _ => Some(k),
+    })?;
+    let gone = (top + 1..levels.len()).find(|&k| area(&levels[k]) < threshold)?;
+    Some(Disappearance {
+        gamma_max: levels[top].gamma,
+        max_area_fraction: area(&levels[top]),
+        gamma_gone: levels[gone].gamma,
+        width: levels[gone].gamma - levels[top].gamma,
+        levels: gone - top + 1,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn level(k: usize, gamma: f64, area: f64) -> LevelSummary {
+        let m = MeanSe::of(&[area]).unwrap();
+        LevelSummary {
+            level: k,
+            stage: Some(k as u32),
+            gamma,
+            frames: 1,
+            time_start: 0.0,
+            time_end: 0.0,
+            drive_phase: 0.0,
+            drive_phase_spread: 0.0,
+            square_fraction: m,
+            hexagonal_fraction: m,
+            liquid_fraction: m,
+            square_area_fraction: m,
+            largest_cluster_area_fraction: m,
+            t_xy_all: None,
+            t_z_all: None,
+            t_xy_square: None,
+            t_z_square: None,
+            t_xy_liquid: None,
+            t_z_liquid: None,
+            lindemann: Err(String::new()),
+        }
+    }
+
+    #[test]
+    fn disappearance_runs_from_the_maximum_to_the_first_level_below_the_threshold() {
+        let areas = [0.0, 0.3, 0.6, 0.4, 0.2, 0.01, 0.3];
+        let levels: Vec<_> = areas
+            .iter()
+            .enumerate()
+            .map(|(k, &a)| level(k, [1.8, 1.9, 2.0, 2.1, 2.2, 2.3, 2.4][k], a))
+            .collect();
+        let d = disappearance(&levels, 0.05).unwrap();
+        assert_eq!((d.gamma_max, d.max_area_fraction, d.levels), (2.0, 0.6, 4));
+        assert!((d.gamma_gone - 2.3).abs() < 1e-12 && (d.width - 0.3).abs() < 1e-12);
+        // Today's definitions are kept: melting is after the *last* level present.
+        assert_eq!(transition_gammas(&levels, 0.05), (Some(1.9), None));
+        assert!(disappearance(&levels[..5], 0.05).is_none());
+        assert!(disappearance(&[], 0.05).is_none());
+    }
 
     #[test]
     fn mean_and_standard_error() {

@@ -11,7 +11,7 @@ use crate::extxyz::{ExtxyzWriter, LengthUnit};
 use crate::phase::analyze_frame;
 use crate::pipeline::{FrameSelection, RunAnalysis, RunOptions};
 use crate::plot::{plot_frames, plot_levels, plot_profile, plot_snapshot};
-use crate::ramp::transition_gammas;
+use crate::ramp::{disappearance, transition_gammas};
 use crate::read::{ProtocolKind, RunFrames};
 use crate::step::step_response;
 use crate::table::{
@@ -143,6 +143,34 @@ pub fn write_report(
     } else {
         (None, None)
     };
+    let ramp_reading = if chosen.ramp && is_ramp {
+        let steady = analysis
+            .rows
+            .iter()
+            .filter(|r| r.measuring)
+            .map(|r| r.level)
+            .collect::<std::collections::BTreeSet<_>>()
+            .len();
+        let gone = disappearance(&analysis.levels, report.transition_threshold);
+        json!({
+            "levels": analysis.levels.len(),
+            "levels_reaching_steady_state": steady,
+            "disappearance": gone.map(|d| json!({
+                "gamma_max": d.gamma_max,
+                "max_area_fraction": d.max_area_fraction,
+                "gamma_gone": d.gamma_gone,
+                "width": d.width,
+                "levels": d.levels,
+            })),
+            "disappearance_note": if gone.is_some() {
+                "from the level of largest mean A_c/A_p to the first later level below the threshold".to_owned()
+            } else {
+                "the square phase did not fall below the threshold after its maximum".to_owned()
+            },
+        })
+    } else {
+        serde_json::Value::Null
+    };
     let step = match g.protocol {
         ProtocolKind::Step {
             gamma,
@@ -197,6 +225,7 @@ pub fn write_report(
         ),
         "nucleation_gamma": nucleation,
         "melting_gamma": melting,
+        "ramp_reading": ramp_reading,
         "step_response": step,
         "figures_not_drawn": figures_not_drawn(analysis, options, report)
             .into_iter()

@@ -395,6 +395,15 @@ fn reports_and_exports_round_trip_through_csv_and_parquet() {
                 .unwrap();
         assert_eq!(record["frames_analysed"], 8);
         assert_eq!(record["nucleation_gamma"], 2.0);
+        let ramp = &record["ramp_reading"];
+        assert_eq!(
+            (&ramp["levels"], &ramp["levels_reaching_steady_state"]),
+            (&serde_json::json!(2), &serde_json::json!(2))
+        );
+        assert!(
+            ramp["disappearance"].is_null(),
+            "the fixture's crystal stays"
+        );
         assert_eq!(
             record["options"]["phase"]["psi4_min"],
             PhaseParams::default().psi4_min
