@@ -12,6 +12,8 @@
 
 pub mod box2d;
 mod cells;
+pub mod columns;
+pub mod crystallite;
 pub mod error;
 pub mod extxyz;
 pub mod frame;
@@ -25,14 +27,18 @@ pub mod profile;
 pub mod ramp;
 pub mod read;
 pub mod report;
+pub mod step;
 pub mod table;
 pub mod temperature;
+pub mod view;
 pub mod voronoi;
 
 pub use box2d::PlaneBox;
 pub use error::{Error, Result};
 pub use frame::Frame;
-pub use lindemann::{Lindemann, LindemannParams, LindemannResult};
+pub use lindemann::{
+    ConvergenceRow, Lindemann, LindemannParams, LindemannResult, ParticleLindemann,
+};
 pub use neighbors::{Bond, NeighborList, NeighborQuery, NeighborRule};
 pub use order::BondOrder;
 pub use phase::{
@@ -41,6 +47,6 @@ pub use phase::{
 pub use pipeline::{Analyses, FrameRow, FrameSelection, RunAnalysis, RunOptions, analyze_run};
 pub use profile::{EdgeProfile, ProfileParams, ProfileTable};
 pub use ramp::{LevelSummary, MeanSe};
-pub use read::{RunFrames, RunGeometry, StampedFrame};
+pub use read::{ProtocolKind, RunFrames, RunGeometry, StampedFrame};
 pub use temperature::GroupTemperature;
 pub use voronoi::Voronoi;

@@ -3,12 +3,14 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use analyze::extxyz::LengthUnit;
 use analyze::report::{
     BOTH_FORMATS, ExportFormat, ExportOptions, ReportOptions, export_particles, write_report,
 };
 use analyze::table::TableFormat;
 use analyze::{
-    Analyses, FrameSelection, NeighborRule, PhaseParams, ProfileParams, RunOptions, analyze_run,
+    Analyses, FrameSelection, LindemannParams, NeighborRule, PhaseParams, ProfileParams,
+    RunOptions, analyze_run,
 };
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
@@ -59,8 +61,9 @@ enum Command {
         analysis: AnalysisArgs,
     },
     /// Write the particles (positions, velocities, phase, ψ₄, ψ₆, layer, cluster, …) of
-    /// selected frames, streaming frame by frame: a Parquet or CSV table, or extended
-    /// XYZ (one block per frame) for OVITO and ASE.
+    /// selected frames, streaming frame by frame: a Parquet or CSV table, extended XYZ
+    /// (one block per frame) for OVITO and ASE, or an MCAP viewer file for Foxglove and
+    /// Lichtblick.
     Export {
         #[arg(required = true)]
         files: Vec<PathBuf>,
@@ -68,9 +71,13 @@ enum Command {
         #[arg(long, short)]
         out: PathBuf,
         /// Output format [default: from the extension of --out: .parquet, .csv,
-        /// .xyz or .extxyz].
+        /// .xyz or .extxyz, .mcap (viewer file)].
         #[arg(long, value_enum)]
         format: Option<ExportFormatArg>,
+        /// Lengths of an extended-XYZ export: metres (the archive's) or sphere
+        /// diameters σ (for OVITO; velocities then σ/s).
+        #[arg(long, value_enum, default_value_t = Lengths::M)]
+        lengths: Lengths,
         #[command(flatten)]
         analysis: AnalysisArgs,
     },
@@ -89,6 +96,8 @@ enum ExportFormatArg {
     Parquet,
     Csv,
     Extxyz,
+    /// An MCAP file for Foxglove / Lichtblick (3D scene and plottable readings).
+    Foxglove,
 }
 
 impl From<ExportFormatArg> for ExportFormat {
@@ -97,8 +106,16 @@ impl From<ExportFormatArg> for ExportFormat {
             ExportFormatArg::Parquet => Self::Table(TableFormat::Parquet),
             ExportFormatArg::Csv => Self::Table(TableFormat::Csv),
             ExportFormatArg::Extxyz => Self::Extxyz,
+            ExportFormatArg::Foxglove => Self::Foxglove,
         }
     }
+}
+
+/// Length units of `analyze export --format extxyz`.
+#[derive(Clone, Copy, ValueEnum)]
+enum Lengths {
+    M,
+    Sigma,
 }
 
 /// The analyses of `analyze run`, named as their tables.
@@ -182,6 +199,20 @@ struct AnalysisArgs {
     profile_min: f64,
     #[arg(long, default_value_t = ProfileParams::default().max, allow_negative_numbers = true)]
     profile_max: f64,
+    /// Lindemann population: smallest share of a window's frames a particle must be
+    /// square in.
+    #[arg(long, default_value_t = LindemannParams::default().min_share)]
+    lindemann_min_share: f64,
+    /// Lindemann: smallest crystallite whose rigid motion is fitted (particles);
+    /// smaller square clusters are fragments.
+    #[arg(long, default_value_t = LindemannParams::default().min_crystallite)]
+    lindemann_min_crystallite: usize,
+    /// Lindemann: fewest particles that give a ratio (else a warning and no value).
+    #[arg(long, default_value_t = LindemannParams::default().min_particles)]
+    lindemann_min_particles: usize,
+    /// Lindemann: fewest frames in a window that give a ratio.
+    #[arg(long, default_value_t = LindemannParams::default().min_frames)]
+    lindemann_min_frames: usize,
 }
 
 impl AnalysisArgs {
@@ -204,6 +235,13 @@ impl AnalysisArgs {
                 bin_width: self.bin_width,
                 min: self.profile_min,
                 max: self.profile_max,
+            },
+            lindemann: LindemannParams {
+                min_share: self.lindemann_min_share,
+                min_crystallite: self.lindemann_min_crystallite,
+                min_particles: self.lindemann_min_particles,
+                min_frames: self.lindemann_min_frames,
+                ..LindemannParams::default()
             },
             selection: if self.all_frames {
                 FrameSelection::All
@@ -279,6 +317,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 plots: !no_plots,
                 transition_threshold,
             };
+            for (figure, why) in analyze::report::figures_not_drawn(&result, &options, &report) {
+                eprintln!("note: figure {figure} not drawn: {why}");
+            }
             let written = write_report(&result, &files, &options, &report, &out)?;
             eprintln!(
                 "{} frames analysed in {} levels",
@@ -293,6 +334,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             files,
             out,
             format,
+            lengths,
             analysis,
         } => {
             let options = analysis.options(&files)?;
@@ -302,6 +344,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 every: options.every,
                 from: options.from,
                 to: options.to,
+                lengths: match lengths {
+                    Lengths::M => LengthUnit::Metre,
+                    Lengths::Sigma => LengthUnit::Sigma,
+                },
             };
             let n = export_particles(&files, &options, &export, &out)?;
             eprintln!("{n} frames exported to {}", out.display());

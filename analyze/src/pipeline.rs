@@ -128,6 +128,8 @@ pub struct FrameRow {
     pub time: f64,
     pub step: u64,
     pub gamma: f64,
+    /// Drive phase of the frame, rad in [0, 2π).
+    pub drive_phase: f64,
     pub stage: Option<u32>,
     pub measuring: bool,
     /// Index of the level (see [`crate::ramp`]) the frame belongs to.
@@ -162,6 +164,7 @@ pub fn analyze_run(
     mut progress: impl FnMut(&FrameRow),
 ) -> Result<RunAnalysis> {
     options.phase.validate()?;
+    options.lindemann.validate()?;
     if options.every == 0 {
         return Err(Error::InvalidParameter {
             name: "every",
@@ -237,6 +240,7 @@ pub fn analyze_run(
             time: analyzed.frame.time,
             step: analyzed.frame.step,
             gamma,
+            drive_phase: analyzed.frame.drive_phase,
             stage: stamped.stage,
             measuring: stamped.measuring,
             level: levels.len(),
@@ -270,6 +274,18 @@ pub fn analyze_run(
             },
         });
     }
+    let mut warnings = frames.warnings().to_vec();
+    warnings.extend(levels.iter().filter_map(|l| match &l.lindemann {
+        Err(reason)
+            if reason != crate::ramp::LINDEMANN_NOT_CHOSEN && l.square_fraction.mean > 0.0 =>
+        {
+            Some(format!(
+                "level {} (Γ = {}): no Lindemann ratio: {reason}",
+                l.level, l.gamma
+            ))
+        }
+        _ => None,
+    }));
     Ok(RunAnalysis {
         geometry,
         rows,
@@ -279,6 +295,6 @@ pub fn analyze_run(
         largest_crystal: largest,
         frames_read: read,
         repeated_frames: frames.repeated_frames(),
-        warnings: frames.warnings().to_vec(),
+        warnings,
     })
 }

@@ -55,6 +55,10 @@ pub struct LevelSummary {
     pub frames: usize,
     pub time_start: f64,
     pub time_end: f64,
+    /// Drive phase of the level's first frame, rad, and the largest angular distance of
+    /// another frame's phase from it (0 when every frame is at the same phase).
+    pub drive_phase: f64,
+    pub drive_phase_spread: f64,
     pub square_fraction: MeanSe,
     pub hexagonal_fraction: MeanSe,
     pub liquid_fraction: MeanSe,
@@ -81,6 +85,7 @@ pub struct LevelAccumulator {
     stage: Option<u32>,
     gamma: f64,
     times: Vec<f64>,
+    phases: Vec<f64>,
     summaries: Vec<FrameSummary>,
     lindemann: std::result::Result<Lindemann, String>,
     profile: Option<EdgeProfile>,
@@ -105,6 +110,7 @@ impl LevelAccumulator {
             stage,
             gamma,
             times: Vec::new(),
+            phases: Vec::new(),
             summaries: Vec::new(),
             lindemann: match lindemann {
                 Some(p) => Ok(Lindemann::new(p)?),
@@ -121,6 +127,7 @@ impl LevelAccumulator {
 
     pub fn accumulate(&mut self, analyzed: &AnalyzedFrame) {
         self.times.push(analyzed.frame.time);
+        self.phases.push(analyzed.frame.drive_phase);
         self.summaries.push(analyzed.structure.summary);
         if let Some(p) = &mut self.profile {
             p.accumulate(analyzed);
@@ -159,6 +166,15 @@ impl LevelAccumulator {
             frames: s.len(),
             time_start,
             time_end,
+            drive_phase: self.phases[0],
+            drive_phase_spread: self
+                .phases
+                .iter()
+                .map(|p| {
+                    let d = (p - self.phases[0]).rem_euclid(std::f64::consts::TAU);
+                    d.min(std::f64::consts::TAU - d)
+                })
+                .fold(0.0, f64::max),
             square_fraction: each(&|f| f.square_fraction),
             hexagonal_fraction: each(&|f| f.hexagonal_fraction),
             liquid_fraction: each(&|f| f.liquid_fraction),
@@ -199,9 +215,85 @@ pub fn transition_gammas(levels: &[LevelSummary], threshold: f64) -> (Option<f64
     (nucleation, melting)
 }
 
+/// How the square phase disappears along a ramp: from the level where its mean
+/// A_c/A_p is largest (the first such) to the first later level where it is below the
+/// threshold.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Disappearance {
+    pub gamma_max: f64,
+    pub max_area_fraction: f64,
+    /// Γ of the first later level below the threshold.
+    pub gamma_gone: f64,
+    /// gamma_gone − gamma_max.
+    pub width: f64,
+    /// Levels from the maximum to that level, both included.
+    pub levels: usize,
+}
+
+/// The disappearance of the square phase (see [`Disappearance`]); `None` when no level
+/// after the maximum falls below `threshold` (or there is no level).
+pub fn disappearance(levels: &[LevelSummary], threshold: f64) -> Option<Disappearance> {
+    let area = |l: &LevelSummary| l.square_area_fraction.mean;
+    let top = (0..levels.len()).fold(None, |best: Option<usize>, k| match best {
+        Some(b) if area(&levels[b]) >= area(&levels[k]) => best,
+        _ => Some(k),
+    })?;
+    let gone = (top + 1..levels.len()).find(|&k| area(&levels[k]) < threshold)?;
+    Some(Disappearance {
+        gamma_max: levels[top].gamma,
+        max_area_fraction: area(&levels[top]),
+        gamma_gone: levels[gone].gamma,
+        width: levels[gone].gamma - levels[top].gamma,
+        levels: gone - top + 1,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn level(k: usize, gamma: f64, area: f64) -> LevelSummary {
+        let m = MeanSe::of(&[area]).unwrap();
+        LevelSummary {
+            level: k,
+            stage: Some(k as u32),
+            gamma,
+            frames: 1,
+            time_start: 0.0,
+            time_end: 0.0,
+            drive_phase: 0.0,
+            drive_phase_spread: 0.0,
+            square_fraction: m,
+            hexagonal_fraction: m,
+            liquid_fraction: m,
+            square_area_fraction: m,
+            largest_cluster_area_fraction: m,
+            t_xy_all: None,
+            t_z_all: None,
+            t_xy_square: None,
+            t_z_square: None,
+            t_xy_liquid: None,
+            t_z_liquid: None,
+            lindemann: Err(String::new()),
+        }
+    }
+
+    #[test]
+    fn disappearance_runs_from_the_maximum_to_the_first_level_below_the_threshold() {
+        let areas = [0.0, 0.3, 0.6, 0.4, 0.2, 0.01, 0.3];
+        let levels: Vec<_> = areas
+            .iter()
+            .enumerate()
+            .map(|(k, &a)| level(k, [1.8, 1.9, 2.0, 2.1, 2.2, 2.3, 2.4][k], a))
+            .collect();
+        let d = disappearance(&levels, 0.05).unwrap();
+        assert_eq!((d.gamma_max, d.max_area_fraction, d.levels), (2.0, 0.6, 4));
+        assert!((d.gamma_gone - 2.3).abs() < 1e-12 && (d.width - 0.3).abs() < 1e-12);
+        // Today's definitions are kept: melting is after the *last* level present.
+        assert_eq!(transition_gammas(&levels, 0.05), (Some(1.9), None));
+        assert!(disappearance(&levels[..5], 0.05).is_none());
+        assert!(disappearance(&[], 0.05).is_none());
+    }
 
     #[test]
     fn mean_and_standard_error() {

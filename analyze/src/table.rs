@@ -3,9 +3,11 @@
 //!
 //! Tables, named as in the issue: `frames` ([`frames_table`], per frame), `profile`
 //! ([`profile_table`], edge profiles in long format with a `level` column), `lindemann`
-//! ([`lindemann_table`], per measurement window) and `ramp` ([`ramp_table`], per Γ
+//! ([`lindemann_table`], per measurement window; with `lindemann_convergence` and
+//! `lindemann_particles`) and `ramp` ([`ramp_table`], per Γ
 //! level); and per particle of one frame ([`particles_table`]). Units are those of the run (SI); distances in the
-//! profile are in σ. Missing values (a group without particles, an empty bin) are nulls.
+//! profile are in σ. Every column's unit and meaning is in [`crate::columns`] (and
+//! `docs/tables.md`); Parquet files carry the units in their key-value metadata. Missing values (a group without particles, an empty bin) are nulls.
 //! The neighbour rules are columns of the frame and level tables, so every row says how
 //! its ψ_k were computed.
 
@@ -14,6 +16,7 @@ use std::path::{Path, PathBuf};
 
 use polars::io::csv::write::BatchedWriter as CsvBatched;
 use polars::io::parquet::write::BatchedWriter as ParquetBatched;
+use polars::io::parquet::write::KeyValueMetadata;
 use polars::prelude::*;
 
 use crate::error::{Error, Result, create_file};
@@ -61,10 +64,10 @@ fn build(name: &str, columns: Vec<Column>) -> Result<DataFrame> {
     DataFrame::new_infer_height(columns).map_err(table_err(name))
 }
 
-fn col<T>(name: &str, values: T) -> Column
-where
-    Series: NamedFrom<T, [f64]>,
-{
+/// A real column; −0.0 is written as 0.0 (adding +0.0 maps −0.0 to +0.0 and leaves
+/// every other value, NaN included, as it is).
+fn col(name: &str, values: Vec<f64>) -> Column {
+    let values: Vec<f64> = values.into_iter().map(|v| v + 0.0).collect();
     Series::new(name.into(), values).into()
 }
 
@@ -73,6 +76,7 @@ fn col_u64(name: &str, values: Vec<u64>) -> Column {
 }
 
 fn col_opt(name: &str, values: Vec<Option<f64>>) -> Column {
+    let values: Vec<Option<f64>> = values.into_iter().map(|v| v.map(|v| v + 0.0)).collect();
     Series::new(name.into(), values).into()
 }
 
@@ -103,6 +107,7 @@ pub fn frames_table(rows: &[FrameRow], params: &PhaseParams) -> Result<DataFrame
             col("time", f(&|r| r.time)),
             col_u64("step", rows.iter().map(|r| r.step).collect()),
             col("gamma", f(&|r| r.gamma)),
+            col("drive_phase", f(&|r| r.drive_phase)),
             col_opt_u32("stage", rows.iter().map(|r| r.stage).collect()),
             col_bool("measuring", rows.iter().map(|r| r.measuring).collect()),
             col_u64("level", u(&|r| r.level)),
@@ -195,9 +200,12 @@ pub fn ramp_table(levels: &[LevelSummary], params: &PhaseParams) -> Result<DataF
 }
 
 /// One row per measurement window (Γ level): the classic Lindemann ratio (about the
-/// time-averaged sites, the crystal's drift removed) and the relative one γ_L, the
-/// lattice spacing a used, and the particles that stayed crystalline in every frame of
-/// the window. Levels without ratios have nulls and say why in `lindemann_note`.
+/// time-averaged sites, each crystallite's rigid motion removed) and the relative one
+/// γ_L, the lattice spacing a used, the particles measured (square in at least
+/// `min_share` of the window's frames, see [`crate::lindemann`]), the crystallites fitted
+/// with the largest rotation and drift removed, and their splits and merges (counts,
+/// and `crystallite_events` saying when and which). Levels without ratios have nulls
+/// and say why in `lindemann_note`.
 pub fn lindemann_table(levels: &[LevelSummary]) -> Result<DataFrame> {
     let lind = |g: &dyn Fn(&crate::LindemannResult) -> f64| {
         levels
@@ -221,7 +229,20 @@ pub fn lindemann_table(levels: &[LevelSummary]) -> Result<DataFrame> {
         col_opt("lindemann_relative", lind(&|r| r.relative)),
         col_opt("lattice_spacing", lind(&|r| r.lattice_spacing)),
         count("crystalline_particles", &|r| r.particles),
+        count("fragment_particles", &|r| r.fragment_particles),
         count("bonds", &|r| r.bonds),
+        count("crystallites", &|r| r.crystallites),
+        col_opt("max_rotation", lind(&|r| r.max_rotation)),
+        col_opt("max_drift", lind(&|r| r.max_drift)),
+        count("crystallite_splits", &|r| r.splits()),
+        count("crystallite_merges", &|r| r.merges()),
+        col_str(
+            "crystallite_events",
+            levels
+                .iter()
+                .map(|l| l.lindemann.as_ref().map(events_text).unwrap_or_default())
+                .collect(),
+        ),
         col_str(
             "lindemann_note",
             levels
@@ -231,6 +252,114 @@ pub fn lindemann_table(levels: &[LevelSummary]) -> Result<DataFrame> {
         ),
     ]);
     build("lindemann", columns)
+}
+
+/// The splits and merges of a window as text, "split t=1.25: 0→3; merge t=1.5: 3→0",
+/// the first [`EVENTS_LISTED`] of them and how many more.
+fn events_text(r: &crate::LindemannResult) -> String {
+    let mut parts: Vec<String> = r
+        .events
+        .iter()
+        .take(EVENTS_LISTED)
+        .map(|e| {
+            format!(
+                "{} t={}: {}→{}",
+                e.event.kind.name(),
+                e.time,
+                e.event.from,
+                e.event.into
+            )
+        })
+        .collect();
+    if r.events.len() > EVENTS_LISTED {
+        parts.push(format!("… {} more", r.events.len() - EVENTS_LISTED));
+    }
+    parts.join("; ")
+}
+
+/// How many crystallite events a `lindemann` row lists.
+pub const EVENTS_LISTED: usize = 20;
+
+/// The Lindemann ratios of every level against sub-window length: one row per (level,
+/// length), the full window first (see [`crate::lindemann`], "Convergence").
+pub fn lindemann_convergence_table(levels: &[LevelSummary]) -> Result<DataFrame> {
+    let rows: Vec<(&LevelSummary, &crate::ConvergenceRow)> = levels
+        .iter()
+        .filter_map(|l| l.lindemann.as_ref().ok().map(|r| (l, r)))
+        .flat_map(|(l, r)| r.convergence.iter().map(move |c| (l, c)))
+        .collect();
+    let u = |g: &dyn Fn(&crate::ConvergenceRow) -> usize| {
+        rows.iter().map(|(_, c)| g(c) as u64).collect::<Vec<_>>()
+    };
+    build(
+        "lindemann_convergence",
+        vec![
+            col_u64("level", rows.iter().map(|(l, _)| l.level as u64).collect()),
+            col(
+                "gamma",
+                rows.iter().map(|(l, _)| l.gamma).collect::<Vec<_>>(),
+            ),
+            col(
+                "drive_phase",
+                rows.iter().map(|(l, _)| l.drive_phase).collect::<Vec<_>>(),
+            ),
+            col_u64("window_frames", u(&|c| c.frames)),
+            col(
+                "window_duration",
+                rows.iter().map(|(_, c)| c.duration).collect::<Vec<_>>(),
+            ),
+            col_u64("windows", u(&|c| c.windows)),
+            col_u64("windows_measured", u(&|c| c.measured)),
+            col_opt(
+                "lindemann_classic",
+                rows.iter().map(|(_, c)| c.classic).collect(),
+            ),
+            col_opt(
+                "lindemann_relative",
+                rows.iter().map(|(_, c)| c.relative).collect(),
+            ),
+        ],
+    )
+}
+
+/// Per-window, per-particle Lindemann ratios: one row per (level, measured particle).
+pub fn lindemann_particles_table(levels: &[LevelSummary]) -> Result<DataFrame> {
+    let rows: Vec<(&LevelSummary, &crate::ParticleLindemann)> = levels
+        .iter()
+        .filter_map(|l| l.lindemann.as_ref().ok().map(|r| (l, r)))
+        .flat_map(|(l, r)| r.per_particle.iter().map(move |p| (l, p)))
+        .collect();
+    let f = |g: &dyn Fn(&crate::ParticleLindemann) -> f64| {
+        rows.iter().map(|(_, p)| g(p)).collect::<Vec<_>>()
+    };
+    build(
+        "lindemann_particles",
+        vec![
+            col_u64("level", rows.iter().map(|(l, _)| l.level as u64).collect()),
+            col(
+                "gamma",
+                rows.iter().map(|(l, _)| l.gamma).collect::<Vec<_>>(),
+            ),
+            col(
+                "drive_phase",
+                rows.iter().map(|(l, _)| l.drive_phase).collect::<Vec<_>>(),
+            ),
+            col_u64("id", rows.iter().map(|(_, p)| p.id as u64).collect()),
+            col_u64(
+                "crystallite",
+                rows.iter().map(|(_, p)| p.crystallite as u64).collect(),
+            ),
+            col("square_share", f(&|p| p.square_share)),
+            col("lindemann_classic", f(&|p| p.classic)),
+            col_opt(
+                "lindemann_relative",
+                rows.iter().map(|(_, p)| p.relative).collect(),
+            ),
+            col_u64("bonds", rows.iter().map(|(_, p)| p.bonds as u64).collect()),
+            col("x", f(&|p| p.position[0])),
+            col("y", f(&|p| p.position[1])),
+        ],
+    )
 }
 
 /// The columns that identify a level: index, stage, Γ, frames and time span.
@@ -248,13 +377,28 @@ fn level_columns(levels: &[LevelSummary]) -> Vec<Column> {
             "time_end",
             levels.iter().map(|l| l.time_end).collect::<Vec<_>>(),
         ),
+        col(
+            "drive_phase",
+            levels.iter().map(|l| l.drive_phase).collect::<Vec<_>>(),
+        ),
+        col(
+            "drive_phase_spread",
+            levels
+                .iter()
+                .map(|l| l.drive_phase_spread)
+                .collect::<Vec<_>>(),
+        ),
     ]
 }
 
 /// Edge profiles of several levels, one row per (level, bin).
-pub fn profile_table(profiles: &[(usize, f64, ProfileTable)]) -> Result<DataFrame> {
+pub fn profile_table(
+    profiles: &[(usize, f64, ProfileTable)],
+    levels: &[LevelSummary],
+) -> Result<DataFrame> {
     let mut level = Vec::new();
     let mut gamma = Vec::new();
+    let mut phase = Vec::new();
     let (mut d, mut n, mut txy, mut tz, mut rho, mut psi4) =
         (vec![], vec![], vec![], vec![], vec![], vec![]);
     let opt = |x: f64| x.is_finite().then_some(x);
@@ -262,6 +406,7 @@ pub fn profile_table(profiles: &[(usize, f64, ProfileTable)]) -> Result<DataFram
         for k in 0..p.distance.len() {
             level.push(*l as u64);
             gamma.push(*g);
+            phase.push(levels.iter().find(|s| s.level == *l).map(|s| s.drive_phase));
             d.push(p.distance[k]);
             n.push(p.count[k]);
             txy.push(opt(p.t_xy[k]));
@@ -275,6 +420,7 @@ pub fn profile_table(profiles: &[(usize, f64, ProfileTable)]) -> Result<DataFram
         vec![
             col_u64("level", level),
             col("gamma", gamma),
+            col_opt("drive_phase", phase),
             col("distance_sigma", d),
             col_u64("count", n),
             col_opt("t_xy", txy),
@@ -297,6 +443,7 @@ pub fn particles_table(a: &AnalyzedFrame) -> Result<DataFrame> {
             col("time", vec![f.time; n]),
             col_u64("step", vec![f.step; n]),
             col("gamma", vec![f.gamma; n]),
+            col("drive_phase", vec![f.drive_phase; n]),
             col_u64("id", f.ids.iter().map(|&i| i as u64).collect()),
             col("x", p(0)),
             col("y", p(1)),
@@ -353,11 +500,18 @@ pub fn write_table(df: &mut DataFrame, path: &Path) -> Result<()> {
     let name = path.display().to_string();
     match format {
         TableFormat::Csv => CsvWriter::new(file).finish(df).map_err(table_err(name)),
-        TableFormat::Parquet => ParquetWriter::new(file)
+        TableFormat::Parquet => parquet_writer(file, df)
             .finish(df)
             .map(|_| ())
             .map_err(table_err(name)),
     }
+}
+
+/// A Parquet writer that stores every column's unit ([`crate::columns::unit_metadata`]).
+fn parquet_writer(file: File, df: &DataFrame) -> ParquetWriter<File> {
+    let units =
+        crate::columns::unit_metadata(df.get_column_names().into_iter().map(|c| c.as_str()));
+    ParquetWriter::new(file).with_key_value_metadata(Some(KeyValueMetadata::from_static(units)))
 }
 
 enum Batched {
@@ -402,7 +556,7 @@ impl TableStream {
                         .map_err(table_err(self.path.display().to_string()))?,
                 ),
                 TableFormat::Parquet => Batched::Parquet(Box::new(
-                    ParquetWriter::new(file)
+                    parquet_writer(file, df)
                         .batched(&schema)
                         .map_err(table_err(self.path.display().to_string()))?,
                 )),
@@ -428,5 +582,22 @@ impl TableStream {
             }
         }
         Ok(self.rows)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn real_columns_write_negative_zero_as_zero() {
+        let c = col("x", vec![-0.0, -1.0, f64::NAN]);
+        let v = c.f64().unwrap();
+        assert!(v.get(0).unwrap().is_sign_positive() && v.get(0) == Some(0.0));
+        assert_eq!(v.get(1), Some(-1.0));
+        assert!(v.get(2).unwrap().is_nan());
+        let o = col_opt("y", vec![Some(-0.0), None]);
+        assert!(o.f64().unwrap().get(0).unwrap().is_sign_positive());
+        assert_eq!(o.f64().unwrap().get(1), None);
     }
 }

@@ -47,6 +47,7 @@ fn scene_json() -> String {
         "gap": GAP * SIGMA_M,
         "frequency": 60.0,
         "boundary": { "Periodic": { "lx": SIDE * SIGMA_M, "ly": SIDE * SIGMA_M } },
+        "protocol": { "Ramp": { "gamma_start": 2.0, "gamma_end": 2.025, "gamma_step": 0.025, "settle_max": 1.0, "measure": 1.0 } },
     })
     .to_string()
 }
@@ -79,16 +80,21 @@ fn configuration(seed: u64) -> (Vec<[f64; 3]>, usize) {
 }
 
 fn write_fixture(path: &Path, steps: &[Step], with_events: bool, chunk_size: u64) {
+    write_fixture_of(path, steps, with_events, chunk_size, scene_json());
+}
+
+fn write_fixture_of(
+    path: &Path,
+    steps: &[Step],
+    with_events: bool,
+    chunk_size: u64,
+    scene: String,
+) {
     let (base, _) = configuration(9);
     let mut r = rng(10);
     let options = WriterOptions::new().chunk_size(chunk_size);
-    let mut w = ArchiveWriter::create(
-        path,
-        &options,
-        &run_metadata(scene_json()),
-        "# fixture scene\n",
-    )
-    .unwrap();
+    let mut w =
+        ArchiveWriter::create(path, &options, &run_metadata(scene), "# fixture scene\n").unwrap();
     for (k, step) in steps.iter().enumerate() {
         if with_events {
             for &(kind, stage) in &step.events {
@@ -118,7 +124,8 @@ fn write_fixture(path: &Path, steps: &[Step], with_events: bool, chunk_size: u64
         w.write_frame32(&ParticleFrame32 {
             time: step.time,
             step: 100 * k as u64,
-            drive_phase: 0.0,
+            // Frames at changing phases, so the tables' drive phase is seen to be the frames'.
+            drive_phase: (0.7 * k as f64).rem_euclid(std::f64::consts::TAU),
             gamma: step.gamma,
             plate_z: 0.0,
             ids: (0..pos.len() as u32).collect(),
@@ -394,6 +401,15 @@ fn reports_and_exports_round_trip_through_csv_and_parquet() {
                 .unwrap();
         assert_eq!(record["frames_analysed"], 8);
         assert_eq!(record["nucleation_gamma"], 2.0);
+        let ramp = &record["ramp_reading"];
+        assert_eq!(
+            (&ramp["levels"], &ramp["levels_reaching_steady_state"]),
+            (&serde_json::json!(2), &serde_json::json!(2))
+        );
+        assert!(
+            ramp["disappearance"].is_null(),
+            "the fixture's crystal stays"
+        );
         assert_eq!(
             record["options"]["phase"]["psi4_min"],
             PhaseParams::default().psi4_min
@@ -431,6 +447,7 @@ fn reports_and_exports_round_trip_through_csv_and_parquet() {
         every: 2,
         from: 0.0,
         to: f64::INFINITY,
+        lengths: analyze::extxyz::LengthUnit::Metre,
     };
     assert_eq!(
         export_particles(std::slice::from_ref(&file), &options, &export, &particles).unwrap(),
@@ -441,6 +458,12 @@ fn reports_and_exports_round_trip_through_csv_and_parquet() {
         .unwrap();
     let n = result.rows[0].summary.particles;
     assert_eq!(table.height(), 4 * n);
+    // The streamed export's Parquet file states its units too.
+    assert_documented(
+        "particles",
+        &column_names(&table),
+        &parquet_units(&particles),
+    );
     let phases = table.column("phase").unwrap().str().unwrap().clone();
     let square = (0..phases.len())
         .filter(|&k| phases.get(k) == Some("square"))
@@ -570,6 +593,74 @@ fn read_parquet(path: &Path) -> DataFrame {
         .unwrap()
 }
 
+/// The `unit.<column>` entries of a Parquet file's key-value metadata.
+fn parquet_units(path: &Path) -> std::collections::BTreeMap<String, String> {
+    let mut reader = ParquetReader::new(std::fs::File::open(path).unwrap());
+    let meta = reader.get_metadata().unwrap();
+    meta.key_value_metadata()
+        .as_ref()
+        .unwrap()
+        .iter()
+        .filter_map(|kv| {
+            kv.key
+                .strip_prefix("unit.")
+                .map(|c| (c.to_owned(), kv.value.clone().unwrap()))
+        })
+        .collect()
+}
+
+/// The table's columns are those `analyze::columns` lists, in order, and its Parquet
+/// file states each one's documented unit.
+fn assert_documented(
+    table: &str,
+    columns: &[String],
+    units: &std::collections::BTreeMap<String, String>,
+) {
+    let doc = analyze::columns::TABLES
+        .iter()
+        .find(|t| t.0 == table)
+        .unwrap_or_else(|| panic!("table {table} is not documented"));
+    let listed: Vec<&str> = doc.2.iter().map(|c| c.0).collect();
+    assert_eq!(
+        columns, listed,
+        "columns of {table} against analyze::columns"
+    );
+    for (c, unit, _) in doc.2 {
+        assert_eq!(
+            units.get(*c).map(String::as_str),
+            Some(*unit),
+            "{table}.{c}"
+        );
+    }
+    assert_eq!(units.len(), columns.len(), "{table}");
+}
+
+/// `docs/tables.md` is what `analyze::columns` renders, and every column name has one
+/// unit wherever it appears.
+#[test]
+fn docs_tables_md_lists_every_column_with_its_unit() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/tables.md");
+    let text = std::fs::read_to_string(&path).unwrap_or_default();
+    if text != analyze::columns::tables_markdown() {
+        if std::env::var_os("BLESS").is_some() {
+            std::fs::write(&path, analyze::columns::tables_markdown()).unwrap();
+        } else {
+            panic!(
+                "docs/tables.md is out of step with analyze/src/columns.rs; rerun with BLESS=1 to regenerate it"
+            );
+        }
+    }
+    let mut seen = std::collections::HashMap::new();
+    for (table, _, columns) in analyze::columns::TABLES {
+        for (c, unit, meaning) in *columns {
+            assert!(!meaning.is_empty(), "{table}.{c}");
+            if let Some(other) = seen.insert(*c, *unit) {
+                assert_eq!(other, *unit, "{c} has two units");
+            }
+        }
+    }
+}
+
 fn column_names(df: &DataFrame) -> Vec<String> {
     df.get_column_names()
         .iter()
@@ -597,7 +688,14 @@ fn a_report_writes_the_issue_tables_in_both_formats_with_the_same_columns() {
         &out,
     )
     .unwrap();
-    for name in ["frames", "profile", "lindemann", "ramp"] {
+    for name in [
+        "frames",
+        "profile",
+        "lindemann",
+        "lindemann_convergence",
+        "lindemann_particles",
+        "ramp",
+    ] {
         let (csv, parquet) = (
             out.join(format!("{name}.csv")),
             out.join(format!("{name}.parquet")),
@@ -606,14 +704,29 @@ fn a_report_writes_the_issue_tables_in_both_formats_with_the_same_columns() {
             written.contains(&csv) && written.contains(&parquet),
             "{name}"
         );
+        let units = parquet_units(&parquet);
         let (csv, parquet) = (read_csv(&csv), read_parquet(&parquet));
         assert_eq!(column_names(&csv), column_names(&parquet), "{name}");
+        assert_documented(name, &column_names(&parquet), &units);
         assert_eq!(csv.height(), parquet.height(), "{name}");
         assert!(csv.height() > 0, "{name}");
     }
     for old in ["levels.csv", "levels.parquet", "profiles.csv"] {
         assert!(!out.join(old).exists(), "{old}");
     }
+    // Every frame row states its drive phase, read from the archive.
+    let frames = read_parquet(&out.join("frames.parquet"));
+    let phase = frames.column("drive_phase").unwrap().f64().unwrap().clone();
+    for (k, r) in result.rows.iter().enumerate() {
+        assert_eq!(phase.get(k), Some(r.drive_phase));
+    }
+    assert!(result.rows[1].drive_phase > 0.0);
+    let ramp = read_parquet(&out.join("ramp.parquet"));
+    let spread = ramp.column("drive_phase_spread").unwrap().f64().unwrap();
+    assert!(
+        spread.get(0).unwrap() > 0.5,
+        "the fixture's phases differ within a level"
+    );
     // The Lindemann table: one row per measurement window, both ratios, a and |S|.
     let lindemann = read_parquet(&out.join("lindemann.parquet"));
     assert_eq!(lindemann.height(), 2);
@@ -632,6 +745,31 @@ fn a_report_writes_the_issue_tables_in_both_formats_with_the_same_columns() {
             .unwrap();
         assert_eq!(particles as usize, l.particles);
         assert!(particles >= 100);
+    }
+    // Per particle: one row per (level, measured particle), with the window's values.
+    let per = read_parquet(&out.join("lindemann_particles.parquet"));
+    let total: usize = result
+        .levels
+        .iter()
+        .map(|l| l.lindemann.as_ref().unwrap().particles)
+        .sum();
+    assert_eq!(per.height(), total);
+    let first = &result.levels[0].lindemann.as_ref().unwrap().per_particle[0];
+    let id = per.column("id").unwrap().u64().unwrap().get(0).unwrap();
+    let classic = per.column("lindemann_classic").unwrap().f64().unwrap();
+    assert_eq!(
+        (id as u32, classic.get(0).unwrap()),
+        (first.id, first.classic)
+    );
+    // Convergence: the fixture's 4-frame windows cannot be halved (min_frames 4).
+    let conv = read_parquet(&out.join("lindemann_convergence.parquet"));
+    assert_eq!(conv.height(), 2);
+    let conv_classic = conv.column("lindemann_classic").unwrap().f64().unwrap();
+    for (k, level) in result.levels.iter().enumerate() {
+        assert_eq!(
+            conv_classic.get(k),
+            Some(level.lindemann.as_ref().unwrap().classic)
+        );
     }
     // The ramp table: means and standard errors per level, no Lindemann columns.
     let ramp = read_parquet(&out.join("ramp.parquet"));
@@ -884,16 +1022,19 @@ fn extxyz_export_reads_back_with_the_parquet_values() {
     let file = dir.join("run.mcap");
     write_fixture(&file, &ramp_steps(), true, 1 << 20);
     let options = RunOptions::default();
-    let export = |format: Option<ExportFormat>, out: &Path| {
+    let export_in = |format: Option<ExportFormat>, out: &Path, lengths| {
         let export = ExportOptions {
             format,
             selection: FrameSelection::Measured,
             every: 3,
             from: 0.0,
             to: f64::INFINITY,
+            lengths,
         };
         export_particles(std::slice::from_ref(&file), &options, &export, out).unwrap()
     };
+    use analyze::extxyz::LengthUnit;
+    let export = |format, out: &Path| export_in(format, out, LengthUnit::Metre);
     let xyz = dir.join("p.xyz");
     let parquet = dir.join("p.parquet");
     let csv = dir.join("p.out");
@@ -909,10 +1050,26 @@ fn extxyz_export_reads_back_with_the_parquet_values() {
     let f = |name: &str| table.column(name).unwrap().f64().unwrap().clone();
     let u = |name: &str| table.column(name).unwrap().u64().unwrap().clone();
     let (time, gamma, step, id) = (f("time"), f("gamma"), u("step"), u("id"));
+    // The extxyz columns in order: (name, index of its first value on a line).
     let reals = [
-        "x", "y", "z", "vx", "vy", "vz", "psi4_abs", "psi4_arg", "psi6_abs",
+        ("x", 1),
+        ("y", 2),
+        ("z", 3),
+        ("vx", 4),
+        ("vy", 5),
+        ("vz", 6),
+        ("psi4_abs", 10),
+        ("psi4_arg", 11),
+        ("psi6_abs", 12),
+        ("psi6_arg", 13),
+        ("psi4_coherence", 14),
+        ("psi6_coherence", 15),
+        ("other_layer_fraction", 17),
+        ("same_layer_fraction", 18),
+        ("cell_area", 19),
     ]
-    .map(f);
+    .map(|(name, k)| (f(name), k));
+    let edge = f("edge_distance_sigma");
     let layer = table.column("layer").unwrap().i32().unwrap().clone();
     let phase = table.column("phase").unwrap().str().unwrap().clone();
     let cluster = table.column("cluster").unwrap().u32().unwrap().clone();
@@ -925,7 +1082,7 @@ fn extxyz_export_reads_back_with_the_parquet_values() {
         let header = extxyz_header(lines.next().unwrap());
         assert_eq!(
             header["Properties"],
-            "id:I:1:pos:R:3:velo:R:3:psi4_abs:R:1:psi4_arg:R:1:psi6_abs:R:1:layer:I:1:phase:S:1:cluster:I:1"
+            "id:I:1:pos:R:3:velo:R:3:Radius:R:1:type:I:1:phase:S:1:psi4_abs:R:1:psi4_arg:R:1:psi6_abs:R:1:psi6_arg:R:1:psi4_coherence:R:1:psi6_coherence:R:1:layer:I:1:other_layer_fraction:R:1:same_layer_fraction:R:1:cell_area:R:1:cluster:I:1:edge_distance_sigma:R:1"
         );
         assert_eq!(header["pbc"], "T T F");
         assert_eq!(header["units"], "m");
@@ -957,17 +1114,26 @@ fn extxyz_export_reads_back_with_the_parquet_values() {
         );
         for _ in 0..n {
             let cols: Vec<&str> = lines.next().unwrap().split_whitespace().collect();
-            assert_eq!(cols.len(), 13);
+            assert_eq!(cols.len(), analyze::extxyz::COLUMNS);
             assert_eq!(cols[0].parse::<u64>().unwrap(), id.get(row).unwrap());
-            for (k, r) in reals.iter().enumerate() {
-                assert_eq!(cols[1 + k].parse::<f64>().unwrap(), r.get(row).unwrap());
+            for (r, k) in &reals {
+                assert_eq!(cols[*k].parse::<f64>().unwrap(), r.get(row).unwrap());
             }
-            assert_eq!(cols[10].parse::<i32>().unwrap(), layer.get(row).unwrap());
-            assert_eq!(Some(cols[11]), phase.get(row));
+            assert_eq!(cols[7].parse::<f64>().unwrap(), 0.5 * SIGMA_M);
+            let ty = match phase.get(row).unwrap() {
+                "square" => "1",
+                "hexagonal" => "2",
+                _ => "3",
+            };
+            assert_eq!(cols[8], ty);
+            assert_eq!(Some(cols[9]), phase.get(row));
+            assert_eq!(cols[16].parse::<i32>().unwrap(), layer.get(row).unwrap());
             assert_eq!(
-                cols[12].parse::<i64>().unwrap(),
+                cols[20].parse::<i64>().unwrap(),
                 cluster.get(row).map_or(-1, i64::from)
             );
+            let e = cols[21].parse::<f64>().unwrap();
+            assert!(edge.get(row).map_or(e.is_nan(), |d| d == e));
             row += 1;
         }
         frames += 1;
@@ -977,6 +1143,43 @@ fn extxyz_export_reads_back_with_the_parquet_values() {
         cluster.null_count() < table.height(),
         "the fixture has a square cluster"
     );
+    // Lengths in σ: positions, the radius, the box and cell areas scaled, the rest not.
+    let sigma_xyz = dir.join("sigma.xyz");
+    assert_eq!(export_in(None, &sigma_xyz, LengthUnit::Sigma), 3);
+    let text = std::fs::read_to_string(&sigma_xyz).unwrap();
+    let mut lines = text.lines().skip(1);
+    let header = extxyz_header(lines.next().unwrap());
+    assert_eq!(header["units"], "sigma");
+    let lattice: Vec<f64> = header["Lattice"]
+        .split(' ')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert!((lattice[0] - SIDE).abs() < 1e-9 && (lattice[8] - GAP).abs() < 1e-9);
+    let cols: Vec<f64> = lines
+        .next()
+        .unwrap()
+        .split_whitespace()
+        .map(|c| c.parse().unwrap_or(f64::NAN))
+        .collect();
+    let x = reals[0].0.get(0).unwrap();
+    assert!((cols[1] - x / SIGMA_M).abs() < 1e-9 * SIDE);
+    assert_eq!(cols[7], 0.5);
+    assert_eq!(cols[10], reals[6].0.get(0).unwrap(), "|ψ₄| unscaled");
+    let area = reals[14].0.get(0).unwrap();
+    assert!((cols[19] / (area / (SIGMA_M * SIGMA_M)) - 1.0).abs() < 1e-12);
+    // σ is for extxyz only.
+    let refused = ExportOptions {
+        format: None,
+        selection: FrameSelection::Measured,
+        every: 1,
+        from: 0.0,
+        to: f64::INFINITY,
+        lengths: LengthUnit::Sigma,
+    };
+    assert!(matches!(
+        export_particles(std::slice::from_ref(&file), &options, &refused, &parquet),
+        Err(Error::OutputFormat { .. })
+    ));
     assert!(matches!(
         ExportFormat::of_path(&dir.join("p.txt")),
         Err(Error::OutputFormat { .. })
@@ -1002,7 +1205,7 @@ fn extxyz_of_a_circular_plate_has_a_bounding_lattice_and_no_periodicity() {
     }
     let n = f.len();
     let analyzed = analyze_frame(f, &PhaseParams::default()).unwrap();
-    let mut w = analyze::extxyz::ExtxyzWriter::new(&path);
+    let mut w = analyze::extxyz::ExtxyzWriter::new(&path, analyze::extxyz::LengthUnit::Metre);
     w.write(&analyzed).unwrap();
     w.write(&analyzed).unwrap();
     assert_eq!(w.finish().unwrap(), 2);
@@ -1022,9 +1225,211 @@ fn extxyz_of_a_circular_plate_has_a_bounding_lattice_and_no_periodicity() {
     // A writer that saw no frame leaves no file.
     let empty = dir.join("empty.xyz");
     assert_eq!(
-        analyze::extxyz::ExtxyzWriter::new(&empty).finish().unwrap(),
+        analyze::extxyz::ExtxyzWriter::new(&empty, analyze::extxyz::LengthUnit::Metre)
+            .finish()
+            .unwrap(),
         0
     );
     assert!(!empty.exists());
     std::fs::remove_dir_all(dir).unwrap();
+}
+
+/// Whether `python3` can import what `tests/python/read_view.py` needs; otherwise the
+/// test prints a note and passes, except under CI (the `CI` variable set), where it
+/// fails naming the packages.
+fn python_ready_for_view() -> bool {
+    let probe = std::process::Command::new("python3")
+        .args([
+            "-c",
+            "import mcap, google.protobuf, foxglove_schemas_protobuf",
+        ])
+        .output();
+    let problem = match probe {
+        Ok(o) if o.status.success() => return true,
+        Ok(o) => String::from_utf8_lossy(&o.stderr).trim().to_owned(),
+        Err(e) => format!("python3 cannot be run: {e}"),
+    };
+    let advice = "pip install mcap foxglove-schemas-protobuf protobuf";
+    assert!(
+        std::env::var_os("CI").is_none(),
+        "{problem}; {advice} (required when CI is set)"
+    );
+    use std::io::Write;
+    let _ = std::io::stderr().write_all(
+        format!("note: skipping the viewer-file Python test: {problem}; {advice}\n").as_bytes(),
+    );
+    false
+}
+
+/// The Foxglove viewer export decodes with the Foxglove protobuf schemas in Python
+/// (`tests/python/read_view.py`): one scene per exported frame, one sphere per particle
+/// in the entity of its phase, at the CSV export's position in σ, in the phase's colour,
+/// the plates and walls present, the readings agreeing with the counts.
+#[test]
+fn foxglove_export_decodes_in_python_with_the_phase_counts_and_colours() {
+    let dir = scratch("foxglove");
+    let file = dir.join("run.mcap");
+    write_fixture(&file, &ramp_steps(), true, 1 << 20);
+    let bin = env!("CARGO_BIN_EXE_analyze");
+    let (view, csv) = (dir.join("run.view.mcap"), dir.join("particles.csv"));
+    for (out, format) in [(&view, "foxglove"), (&csv, "csv")] {
+        let run = std::process::Command::new(bin)
+            .args(["export", "--all-frames", "--format", format, "-o"])
+            .arg(out)
+            .arg(&file)
+            .output()
+            .unwrap();
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+    }
+    // Written twice: the second export truncates the first.
+    let size = std::fs::metadata(&view).unwrap().len();
+    let again = std::process::Command::new(bin)
+        .args(["export", "--all-frames", "-o"])
+        .arg(&view)
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(again.status.success());
+    assert_eq!(std::fs::metadata(&view).unwrap().len(), size);
+    // The run's own archive is never the output.
+    let clobber = std::process::Command::new(bin)
+        .args(["export", "-o"])
+        .arg(&file)
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(!clobber.status.success());
+    assert!(String::from_utf8_lossy(&clobber.stderr).contains("other than the run's own"));
+    if !python_ready_for_view() {
+        return;
+    }
+    let colours: serde_json::Map<String, serde_json::Value> = analyze::view::PHASE_COLOURS
+        .iter()
+        .map(|(p, c)| (p.name().to_owned(), serde_json::json!(c)))
+        .collect();
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/python/read_view.py");
+    let out = std::process::Command::new("python3")
+        .arg(script)
+        .arg(&view)
+        .arg(&csv)
+        .arg(SIGMA_M.to_string())
+        .arg(serde_json::Value::Object(colours).to_string())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    println!("{summary}");
+    assert_eq!(summary["frames"], 14);
+    // The fixture is a square patch in a liquid: both phases really drawn.
+    assert!(summary["spheres"]["square"].as_u64().unwrap() > 14 * 100);
+    assert!(summary["spheres"]["liquid"].as_u64().unwrap() > 14 * 100);
+}
+
+/// A step protocol (Γ 2 → 3 at the second level's first frame): no nucleation or
+/// melting Γ, no A_c/A_p-against-Γ figure (and the reason said), and the step response
+/// in `analysis.json`: the fixture's crystal does not melt, so neither time is reached,
+/// and the analysis says so; the region is a JSON object.
+#[test]
+fn a_step_run_gets_its_step_reading_and_no_ramp_readings() {
+    let dir = scratch("step");
+    let file = dir.join("run.mcap");
+    let mut steps = ramp_steps();
+    for s in &mut steps[7..] {
+        s.gamma = 3.0;
+    }
+    let step_time = steps[7].time;
+    let mut scene: serde_json::Value = serde_json::from_str(&scene_json()).unwrap();
+    scene["protocol"] = serde_json::json!({ "Step": {
+        "gamma": 2.0, "duration": step_time, "gamma_after": 3.0, "duration_after": 1.0 } });
+    write_fixture_of(&file, &steps, true, 1 << 20, scene.to_string());
+    let options = RunOptions {
+        selection: FrameSelection::All,
+        ..RunOptions::default()
+    };
+    let result = analyze_run(std::slice::from_ref(&file), &options, |_| {}).unwrap();
+    assert_eq!(
+        result.geometry.protocol,
+        analyze::ProtocolKind::Step {
+            gamma: 2.0,
+            gamma_after: 3.0,
+            step_time
+        }
+    );
+    let report = ReportOptions::default();
+    let out = dir.join("out");
+    let written = write_report(
+        &result,
+        std::slice::from_ref(&file),
+        &options,
+        &report,
+        &out,
+    )
+    .unwrap();
+    assert!(
+        !written
+            .iter()
+            .any(|p| p.to_string_lossy().contains("area_vs_gamma"))
+    );
+    assert!(written.contains(&out.join("area_vs_time.png")));
+    let record: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("analysis.json")).unwrap()).unwrap();
+    assert_eq!(record["protocol"], "step");
+    assert!(record["nucleation_gamma"].is_null() && record["melting_gamma"].is_null());
+    assert_eq!(record["figures_not_drawn"][0]["figure"], "area_vs_gamma");
+    assert!(
+        record["figures_not_drawn"][0]["reason"]
+            .as_str()
+            .unwrap()
+            .contains("not a ramp")
+    );
+    assert_eq!(record["geometry"]["region"]["kind"], "periodic");
+    assert!((record["geometry"]["region"]["lx"].as_f64().unwrap() - SIDE * SIGMA_M).abs() < 1e-15);
+    let step = &record["step_response"];
+    assert_eq!(step["gamma_after"], 3.0);
+    let after = step["area_fraction_after"].as_array().unwrap();
+    assert_eq!(
+        after.len(),
+        7,
+        "every frame at the new Γ, transients included"
+    );
+    assert_eq!(after[0]["t_after_step"], 0.0);
+    let reference = step["reference_area_fraction"].as_f64().unwrap();
+    assert!(reference > 0.1);
+    assert!(step["time_to_half"].is_null() && step["time_to_zero"].is_null());
+    assert!(
+        step["time_to_half_note"]
+            .as_str()
+            .unwrap()
+            .contains("not reached")
+    );
+    // The CLI prints the reason.
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_analyze"))
+        .args(["run", "--all-frames", "--no-plots", "-o"])
+        .arg(dir.join("cli"))
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(run.status.success());
+    assert!(
+        !String::from_utf8_lossy(&run.stderr).contains("area_vs_gamma not drawn"),
+        "no plots, no note"
+    );
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_analyze"))
+        .args(["run", "--all-frames", "-o"])
+        .arg(dir.join("cli2"))
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(
+        String::from_utf8_lossy(&run.stderr)
+            .contains("figure area_vs_gamma not drawn: the run's protocol is step")
+    );
 }
