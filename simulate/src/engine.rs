@@ -12,7 +12,7 @@ use crate::contact::{
     Clamped, Coefficients, ContactForce, CoulombViscous, Geometry, NoDamping, NoTangential,
     NormalClamp, NormalDamping, TangentialForce, Unclamped, ViscousDamping, contact, cross,
 };
-use crate::neighbors::{CHUNK, Grid, INDEX_MASK, NeighborList};
+use crate::neighbors::{CHUNK, Grid, IMAGE_SHIFT, INDEX_MASK, NeighborList};
 use crate::scene::{Boundary, Scene, Tangential};
 use rayon::prelude::*;
 use std::marker::PhantomData;
@@ -193,7 +193,8 @@ impl Out {
     }
     #[inline(always)]
     fn set(&self, array: usize, i: usize, value: f64) {
-        // SAFETY: see the `Sync` impl; `i` is in bounds for every non-empty array.
+        // SAFETY: see the `Sync` impl; `i < n`, and every array written (the spin and
+        // torque ones only with spins) has length n, asserted at the start of the pass.
         unsafe { *self.ptr[array].add(i) = value }
     }
     #[inline(always)]
@@ -460,11 +461,23 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
         let n = self.n;
         let cur = self.cur;
         let next = 1 - cur;
+        // Every array the pass reads by index, and every array `Out` writes through a raw
+        // pointer (the SAFETY argument of `Out::set` and `Out::set3`), has the length
+        // the loop assumes: checked once here, not per access.
+        let spin_len = if T::SPINS { n } else { 0 };
         assert!(
-            self.pos[cur].len() == n
-                && self.half[cur].len() == n
-                && self.half_spin[cur].len() == if T::SPINS { n } else { 0 }
+            self.pos.iter().all(|v| v.len() == n)
+                && self.half.iter().all(|v| v.len() == n)
+                && self.half_spin.iter().all(|v| v.len() == spin_len)
+                && self.vel.iter().all(|v| v.len() == n)
+                && self.force.iter().all(|v| v.len() == n)
+                && self.spin.iter().all(|v| v.len() == spin_len)
+                && self.torque.iter().all(|v| v.len() == spin_len)
                 && self.list.offsets.len() == n + 1
+                && self.list.reference_x.len() == n
+                && self.list.reference_y.len() == n
+                && self.list.crosses.len() == n,
+            "engine arrays out of step with the particle count {n}"
         );
         // Time of the evaluation point.
         let eval_step = if PRIME { self.step } else { self.step + 1 };
@@ -583,7 +596,8 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                         let [xj, yj, zj] = unsafe { *pin.get_unchecked(j) };
                         let (mut dx, mut dy) = (xi - xj, yi - yj);
                         if crosses {
-                            let shift = unsafe { shifts.get_unchecked((entry >> 28) as usize) };
+                            let shift =
+                                unsafe { shifts.get_unchecked((entry >> IMAGE_SHIFT) as usize) };
                             dx += shift[0];
                             dy += shift[1];
                         }

@@ -6,6 +6,7 @@ pub mod check;
 pub mod cli;
 pub mod collision;
 pub mod contact;
+pub mod defaults;
 pub mod engine;
 pub mod init;
 pub mod neighbors;

@@ -85,18 +85,23 @@ impl Grid {
     }
 }
 
-/// Bits of a list entry holding the neighbor's index; the top four hold its image code.
-pub const INDEX_MASK: u32 = (1 << 28) - 1;
+/// Bit position of the image code in a list entry: the low bits hold the neighbor's
+/// index, the top four its image code (0..9).
+pub const IMAGE_SHIFT: u32 = 28;
+/// Bits of a list entry holding the neighbor's index.
+pub const INDEX_MASK: u32 = (1 << IMAGE_SHIFT) - 1;
 /// The image code of a neighbor seen directly (no periodic shift).
 pub const NO_SHIFT: u32 = 4;
 /// Largest particle count a list can index.
 pub const MAX_PARTICLES: usize = INDEX_MASK as usize;
+// A scene's largest N must fit in a list entry.
+const _: () = assert!(crate::scene::MAX_COUNT as usize <= MAX_PARTICLES);
 
 /// A full neighbor list in compressed-row form.
 #[derive(Debug, Default, Clone)]
 pub struct NeighborList {
     /// `neighbors[offsets[i]..offsets[i+1]]` are the neighbors of i in increasing index,
-    /// each `j | code << 28`: particle j's image seen from i is shifted by
+    /// each `j | code << IMAGE_SHIFT`: particle j's image seen from i is shifted by
     /// `shifts[code]`, valid until the next build (positions are not wrapped between
     /// builds).
     pub offsets: Vec<u32>,
@@ -176,7 +181,7 @@ impl NeighborList {
                                 // neighbor.
                                 let keep = (dx * dx + dy * dy < cut2) & (j as usize != i);
                                 let len = mine.len();
-                                mine.spare_capacity_mut()[0].write(j | code << 28);
+                                mine.spare_capacity_mut()[0].write(j | code << IMAGE_SHIFT);
                                 // SAFETY: capacity was reserved for every candidate of
                                 // this cell, and the slot at `len` was just written.
                                 unsafe { mine.set_len(len + keep as usize) };
@@ -185,7 +190,7 @@ impl NeighborList {
                     }
                     mine.sort_unstable_by_key(|e| e & INDEX_MASK);
                     counts.push(mine.len() as u32);
-                    crosses.push(mine.iter().any(|&e| e >> 28 != NO_SHIFT));
+                    crosses.push(mine.iter().any(|&e| e >> IMAGE_SHIFT != NO_SHIFT));
                     list.extend_from_slice(&mine);
                 }
                 (counts, list, crosses)
@@ -213,7 +218,7 @@ impl NeighborList {
         assert!(
             self.neighbors
                 .iter()
-                .all(|&e| ((e & INDEX_MASK) as usize) < n && (e >> 28) < 9)
+                .all(|&e| ((e & INDEX_MASK) as usize) < n && (e >> IMAGE_SHIFT) < 9)
                 && self.offsets.windows(2).all(|w| w[0] <= w[1])
         );
         self.cutoff = cutoff;
@@ -263,7 +268,7 @@ mod tests {
                 assert_eq!(got, want[i], "periodic L={l} particle {i}");
                 for &e in list.of(i) {
                     let j = (e & INDEX_MASK) as usize;
-                    let s = list.shifts[(e >> 28) as usize];
+                    let s = list.shifts[(e >> IMAGE_SHIFT) as usize];
                     let direct = side.separation(x[i] - x[j], y[i] - y[j]);
                     assert_eq!((x[i] - x[j] + s[0], y[i] - y[j] + s[1]), direct);
                 }
@@ -271,7 +276,7 @@ mod tests {
                 let shifted = list
                     .of(i)
                     .iter()
-                    .any(|&e| list.shifts[(e >> 28) as usize] != [0.0; 2]);
+                    .any(|&e| list.shifts[(e >> IMAGE_SHIFT) as usize] != [0.0; 2]);
                 assert_eq!(list.crosses[i], shifted, "periodic L={l} particle {i}");
             }
             let wall = CircularWall { radius: l / 2.0 };

@@ -5,6 +5,8 @@
 //! `steps_per_contact`, `skin_diameters`, …). Unknown keys are errors (typos).
 //! Every key is listed in [`KEYS`], from which `docs/scene.md` is generated.
 
+pub use crate::defaults::{DEFAULTS, DocDefault};
+use DocDefault::{Choice, Flag, Integer, Number, Text};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use std::fmt;
@@ -12,6 +14,12 @@ use std::path::Path;
 
 /// √3/2: area factor of a hexagonally close-packed monolayer, N_max = A_p / (√3/2 σ²).
 pub const HEX_AREA_FACTOR: f64 = 0.866_025_403_784_438_6;
+
+/// Largest particle count N a scene may ask for.
+pub const MAX_COUNT: i64 = 10_000_000;
+
+/// Shorthand for the defaults in the key table and the resolver.
+const D: crate::defaults::Defaults = DEFAULTS;
 
 /// Fewest integration steps per contact a scene may ask for.
 pub const MIN_STEPS_PER_CONTACT: f64 = 10.0;
@@ -139,7 +147,7 @@ pub struct KeyDoc {
     /// Dotted path, e.g. `container.gap_diameters`.
     pub key: &'static str,
     pub unit: &'static str,
-    pub default: &'static str,
+    pub default: DocDefault,
     pub allowed: &'static str,
     pub meaning: &'static str,
 }
@@ -162,406 +170,406 @@ pub const KEYS: &[KeyDoc] = &[
     key!(
         "gravity",
         "m/s²",
-        "9.81",
+        Number(D.gravity),
         "≥ 0",
         "gravitational acceleration, pointing down (−z)"
     ),
     key!(
         "particles.count",
         "",
-        "required",
+        Text("required"),
         "1 … 10⁷",
         "number of spheres N"
     ),
     key!(
         "particles.diameter",
         "m",
-        "1.5875e-3",
+        Number(D.diameter),
         "> 0",
         "sphere diameter σ"
     ),
     key!(
         "particles.density",
         "kg/m³",
-        "7900",
+        Number(D.density),
         "> 0",
         "material density; m = ρ_s π σ³/6"
     ),
     key!(
         "container.gap_diameters",
         "σ",
-        "1.75",
+        Number(D.gap_diameters),
         "1 < h ≤ 10",
         "plate-to-plate gap h in diameters"
     ),
     key!(
         "container.side",
         "",
-        "\"periodic\"",
+        Choice(D.side),
         "\"periodic\", \"circular\"",
         "side boundary"
     ),
     key!(
         "container.packing_fraction",
         "",
-        "—",
+        Text("—"),
         "0 < ρ ≤ ρ_max(h)",
         "ρ = N/N_max, N_max = A_p/((√3/2)σ²); fixes the box (periodic) or the cell diameter (circular)"
     ),
     key!(
         "container.box_x",
         "m",
-        "—",
+        Text("—"),
         "≥ 2(σ+skin)",
         "periodic box side in x (with box_y, instead of packing_fraction)"
     ),
     key!(
         "container.box_y",
         "m",
-        "—",
+        Text("—"),
         "≥ 2(σ+skin)",
         "periodic box side in y"
     ),
     key!(
         "container.aspect",
         "",
-        "1",
+        Number(D.aspect),
         "> 0",
         "L_y/L_x of a periodic box sized from packing_fraction"
     ),
     key!(
         "container.cell_diameter",
         "m",
-        "—",
+        Text("—"),
         "> σ",
         "circular side wall diameter (instead of packing_fraction)"
     ),
     key!(
         "drive.frequency",
         "Hz",
-        "60",
+        Number(D.frequency),
         "> 0",
         "drive frequency ν; plates move as A sin(2πνt + φ)"
     ),
     key!(
         "drive.phase",
         "rad",
-        "0",
+        Number(D.phase),
         "any finite",
         "drive phase φ at t = 0"
     ),
     key!(
         "contact.stiffness",
         "N/m",
-        "from contact_time",
+        Text("from contact_time"),
         "> 0",
         "normal spring k_n (give this or contact_time)"
     ),
     key!(
         "contact.contact_time",
         "s",
-        "5e-4",
+        Number(D.contact_time),
         "> 0",
         "duration t_c of a pair contact (damped); sets k_n"
     ),
     key!(
         "contact.damping",
         "1/s",
-        "200",
+        Number(D.damping),
         "≥ 0, not overdamped",
         "normal damping γ_n (F = k_n δ − γ_n m_eff v_n); give this or restitution"
     ),
     key!(
         "contact.restitution",
         "",
-        "—",
+        Text("—"),
         "0 < e ≤ 1",
         "pair restitution e; sets γ_n"
     ),
     key!(
         "contact.tangential",
         "",
-        "\"coulomb_viscous\"",
+        Choice(D.tangential),
         "\"none\", \"coulomb_viscous\"",
         "tangential force: none, or F_t = −min(γ_t m_eff |v_t|, μ|F_n|) v̂_t"
     ),
     key!(
         "contact.friction",
         "",
-        "0.5",
+        Number(D.friction),
         "≥ 0",
         "Coulomb coefficient μ"
     ),
     key!(
         "contact.tangential_damping",
         "1/s",
-        "damping/2",
+        Text("damping/2"),
         "≥ 0",
         "tangential viscous coefficient γ_t"
     ),
     key!(
         "contact.no_attraction",
         "",
-        "false",
+        Flag(D.no_attraction),
         "true, false",
         "clamp the normal force at zero so a contact never pulls"
     ),
     key!(
         "contact.plates.stiffness",
         "N/m",
-        "pair k_n",
+        Text("pair k_n"),
         "> 0",
         "plate contact spring"
     ),
     key!(
         "contact.plates.contact_time",
         "s",
-        "—",
+        Text("—"),
         "> 0",
         "duration of a plate contact (m_eff = m); sets the plate k_n"
     ),
     key!(
         "contact.plates.damping",
         "1/s",
-        "pair γ_n",
+        Text("pair γ_n"),
         "≥ 0, not overdamped",
         "plate normal damping"
     ),
     key!(
         "contact.plates.restitution",
         "",
-        "—",
+        Text("—"),
         "0 < e ≤ 1",
         "restitution of a plate collision (m_eff = m); sets the plate γ_n"
     ),
     key!(
         "contact.plates.friction",
         "",
-        "pair μ",
+        Text("pair μ"),
         "≥ 0",
         "plate Coulomb coefficient"
     ),
     key!(
         "contact.plates.tangential_damping",
         "1/s",
-        "pair γ_t",
+        Text("pair γ_t"),
         "≥ 0",
         "plate tangential viscous coefficient"
     ),
     key!(
         "contact.side_wall.stiffness",
         "N/m",
-        "pair k_n",
+        Text("pair k_n"),
         "> 0",
         "side-wall contact spring (circular cell)"
     ),
     key!(
         "contact.side_wall.contact_time",
         "s",
-        "—",
+        Text("—"),
         "> 0",
         "duration of a side-wall contact (m_eff = m)"
     ),
     key!(
         "contact.side_wall.damping",
         "1/s",
-        "pair γ_n",
+        Text("pair γ_n"),
         "≥ 0, not overdamped",
         "side-wall normal damping"
     ),
     key!(
         "contact.side_wall.restitution",
         "",
-        "—",
+        Text("—"),
         "0 < e ≤ 1",
         "restitution of a side-wall collision"
     ),
     key!(
         "contact.side_wall.friction",
         "",
-        "pair μ",
+        Text("pair μ"),
         "≥ 0",
         "side-wall Coulomb coefficient"
     ),
     key!(
         "contact.side_wall.tangential_damping",
         "1/s",
-        "pair γ_t",
+        Text("pair γ_t"),
         "≥ 0",
         "side-wall tangential viscous coefficient"
     ),
     key!(
         "integration.dt",
         "s",
-        "from steps_per_contact",
+        Text("from steps_per_contact"),
         "> 0, ≥ 10 steps per contact",
         "time step (give this or steps_per_contact)"
     ),
     key!(
         "integration.steps_per_contact",
         "",
-        "50",
+        Number(D.steps_per_contact),
         "≥ 10",
         "dt = (shortest contact time)/steps_per_contact"
     ),
     key!(
         "integration.skin_diameters",
         "σ",
-        "0.2",
+        Number(D.skin_diameters),
         "0 < skin ≤ 2",
         "Verlet-list skin; the list is rebuilt when a particle has moved skin/2 in x–y"
     ),
     key!(
         "integration.max_overlap_diameters",
         "σ",
-        "0.1",
+        Number(D.max_overlap_diameters),
         "0 < · ≤ 0.5",
         "a run stops with an error when any overlap exceeds this"
     ),
     key!(
         "initial.kind",
         "",
-        "\"random\"",
+        Choice(D.initial_kind),
         "\"random\", \"square_bilayer\", \"hexagonal\"",
         "initial condition: random non-overlapping, or an ordered lattice with jitter"
     ),
     key!(
         "initial.seed",
         "",
-        "1",
+        Integer(D.seed),
         "0 … 2⁶³−1",
         "random seed of the initial condition"
     ),
     key!(
         "initial.velocity_rms",
         "m/s",
-        "0.02",
+        Number(D.velocity_rms),
         "≥ 0",
         "rms of each initial velocity component (Gaussian)"
     ),
     key!(
         "initial.jitter_diameters",
         "σ",
-        "0.02",
+        Number(D.jitter_diameters),
         "0 ≤ · ≤ 0.2",
         "rms random displacement of an ordered start"
     ),
     key!(
         "protocol.kind",
         "",
-        "\"fixed\"",
+        Choice(D.protocol_kind),
         "\"fixed\", \"step\", \"ramp\"",
         "run protocol"
     ),
     key!(
         "protocol.gamma",
         "",
-        "required",
+        Text("required"),
         "0 ≤ Γ ≤ 50",
         "Γ of a fixed run, first Γ of a step, start Γ of a ramp"
     ),
     key!(
         "protocol.duration",
         "s",
-        "required (fixed, step)",
+        Text("required (fixed, step)"),
         "> 0",
         "run length (fixed) or time before the step (step)"
     ),
     key!(
         "protocol.gamma_after",
         "",
-        "required (step)",
+        Text("required (step)"),
         "0 ≤ Γ ≤ 50",
         "Γ after the step"
     ),
     key!(
         "protocol.duration_after",
         "s",
-        "required (step)",
+        Text("required (step)"),
         "> 0",
         "time after the step"
     ),
     key!(
         "protocol.gamma_end",
         "",
-        "required (ramp)",
+        Text("required (ramp)"),
         "0 ≤ Γ ≤ 50",
         "last Γ level of a ramp"
     ),
     key!(
         "protocol.gamma_step",
         "",
-        "0.025",
+        Number(D.gamma_step),
         "> 0",
         "ramp increment ΔΓ (sign taken from gamma_end − gamma)"
     ),
     key!(
         "protocol.settle_min",
         "s",
-        "1",
+        Number(D.settle_min),
         "≥ 0",
         "shortest wait for a steady state at each Γ (every protocol kind)"
     ),
     key!(
         "protocol.settle_max",
         "s",
-        "10",
+        Number(D.settle_max),
         "≥ settle_min",
         "longest wait; reached without steady state, the event log says so"
     ),
     key!(
         "protocol.measure",
         "s",
-        "2",
+        Number(D.measure),
         "> 0",
         "measurement window at each ramp level once steady"
     ),
     key!(
         "protocol.steady_window_periods",
         "",
-        "25",
+        Integer(D.steady_window_periods),
         "2 … 10⁶",
         "drive periods per averaging window of the steady-state test (every protocol kind)"
     ),
     key!(
         "protocol.steady_tolerance",
         "",
-        "2",
+        Number(D.steady_tolerance),
         "> 0",
         "steady when two consecutive window means of T = T_xy + T_z differ by less than this many combined standard errors (every protocol kind)"
     ),
     key!(
         "output.precision",
         "",
-        "\"f32\"",
+        Choice(D.precision),
         "\"f32\", \"f64\"",
         "precision of particle frames"
     ),
     key!(
         "output.frame_every_periods",
         "",
-        "1",
+        Integer(D.frame_every_periods),
         "1 … 10⁶",
         "one particle frame every this many drive periods"
     ),
     key!(
         "output.frame_phase",
         "rad",
-        "drive.phase",
+        Text("drive.phase"),
         "0 ≤ · < 2π",
         "drive phase ωt+φ at which frames are taken"
     ),
     key!(
         "output.plate_samples_per_period",
         "",
-        "20",
+        Integer(D.plate_samples_per_period),
         "4 … 10⁴",
         "plate-state samples per drive period"
     ),
     key!(
         "output.checkpoint_every",
         "s",
-        "5",
+        Number(D.checkpoint_every),
         "> 0",
         "simulated time between checkpoints"
     ),
@@ -1059,7 +1067,7 @@ fn contact_law(
     let mut contact_time = c.opt(&t_key, contact_time, |x| x > 0.0, "> 0 s");
     if fallback.is_none() && stiffness.is_none() && contact_time.is_none() {
         // The steel calibration of PHYSICS.md §2: a 0.5 ms pair contact.
-        contact_time = Some(5e-4);
+        contact_time = Some(D.contact_time);
     }
     let damping = c.opt(&g_key, damping, |x| x >= 0.0, "≥ 0 1/s");
     let restitution = c.opt(&e_key, restitution, |x| x > 0.0 && x <= 1.0, "0 < e ≤ 1");
@@ -1067,7 +1075,7 @@ fn contact_law(
     // Default contact time and damping are the steel calibration (PHYSICS.md §2).
     let (default_k, default_gamma) = match fallback {
         Some(f) => (f.stiffness, f.damping),
-        None => (f64::NAN, 200.0),
+        None => (f64::NAN, D.damping),
     };
     let (k, gamma) = match (stiffness, contact_time, damping, restitution) {
         (Some(k), _, Some(g), _) => (k, g),
@@ -1125,35 +1133,35 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
     let mut c = Check {
         problems: Vec::new(),
     };
-    let gravity = c.num("gravity", raw.gravity, 9.81, |x| x >= 0.0, "≥ 0 m/s²");
+    let gravity = c.num("gravity", raw.gravity, D.gravity, |x| x >= 0.0, "≥ 0 m/s²");
 
     // Particles.
     let p = &raw.particles;
     // Checks that depend on N are skipped when N itself is missing or invalid, so the
     // report names only what is wrong in the file.
-    let count_known = p.count.is_some_and(|n| (1..=10_000_000).contains(&n));
+    let count_known = p.count.is_some_and(|n| (1..=MAX_COUNT).contains(&n));
     let count = match p.count {
         None => {
             c.fail(
                 "particles.count",
                 "(missing)",
-                "required; an integer from 1 to 10000000",
+                format!("required; an integer from 1 to {MAX_COUNT}"),
             );
             1
         }
-        Some(_) => c.int("particles.count", p.count, 1, 1, 10_000_000),
+        Some(_) => c.int("particles.count", p.count, 1, 1, MAX_COUNT),
     } as usize;
     let diameter = c.num(
         "particles.diameter",
         p.diameter,
-        1.5875e-3,
+        D.diameter,
         |x| x > 0.0,
         "> 0 m",
     );
     let material_density = c.num(
         "particles.density",
         p.density,
-        7900.0,
+        D.density,
         |x| x > 0.0,
         "> 0 kg/m³",
     );
@@ -1165,7 +1173,7 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
     let skin_d = c.num(
         "integration.skin_diameters",
         i.skin_diameters,
-        0.2,
+        D.skin_diameters,
         |x| x > 0.0 && x <= 2.0,
         "0 < skin ≤ 2 diameters",
     );
@@ -1174,7 +1182,7 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
         * c.num(
             "integration.max_overlap_diameters",
             i.max_overlap_diameters,
-            0.1,
+            D.max_overlap_diameters,
             |x| x > 0.0 && x <= 0.5,
             "0 < max overlap ≤ 0.5 diameters",
         );
@@ -1184,17 +1192,12 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
     let gap_d = c.num(
         "container.gap_diameters",
         k.gap_diameters,
-        1.75,
+        D.gap_diameters,
         |x| x > 1.0 && x <= 10.0,
         "1 < h/σ ≤ 10 (the gap must hold a sphere)",
     );
     let gap = gap_d * diameter;
-    let side = c.choice(
-        "container.side",
-        &k.side,
-        "periodic",
-        &["periodic", "circular"],
-    );
+    let side = c.choice("container.side", &k.side, D.side, &["periodic", "circular"]);
     let rho_max = max_packing_fraction(gap_d);
     let rho_allowed = format!("0 < ρ ≤ {rho_max:.4} (densest packing a {gap_d} σ gap holds)");
     let rho = c.opt(
@@ -1212,7 +1215,7 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
             let min_side = 2.0 * (diameter + skin);
             let box_allowed =
                 format!("≥ 2(σ + skin) = {min_side:.6e} m, so minimum-image distances are unique");
-            let aspect = c.num("container.aspect", k.aspect, 1.0, |x| x > 0.0, "> 0");
+            let aspect = c.num("container.aspect", k.aspect, D.aspect, |x| x > 0.0, "> 0");
             let (lx, ly) = match (rho, k.box_x, k.box_y, k.packing_fraction.is_some()) {
                 (_, Some(_), Some(_), true) => {
                     c.fail(
@@ -1321,14 +1324,14 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
     let frequency = c.num(
         "drive.frequency",
         raw.drive.frequency,
-        60.0,
+        D.frequency,
         |x| x > 0.0,
         "> 0 Hz",
     );
     let phase = c.num(
         "drive.phase",
         raw.drive.phase,
-        0.0,
+        D.phase,
         |_| true,
         "any finite angle in rad",
     );
@@ -1339,12 +1342,18 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
     let tangential = c.choice(
         "contact.tangential",
         &ct.tangential,
-        "coulomb_viscous",
+        D.tangential,
         &["none", "coulomb_viscous"],
     );
-    let mut friction = c.num("contact.friction", ct.friction, 0.5, |x| x >= 0.0, "≥ 0");
-    let no_attraction = ct.no_attraction.unwrap_or(false);
-    let pair_gamma_guess = ct.damping.filter(|x| x.is_finite()).unwrap_or(200.0);
+    let mut friction = c.num(
+        "contact.friction",
+        ct.friction,
+        D.friction,
+        |x| x >= 0.0,
+        "≥ 0",
+    );
+    let no_attraction = ct.no_attraction.unwrap_or(D.no_attraction);
+    let pair_gamma_guess = ct.damping.filter(|x| x.is_finite()).unwrap_or(D.damping);
     let mut tangential_damping = c.num(
         "contact.tangential_damping",
         ct.tangential_damping,
@@ -1495,7 +1504,7 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
             let n = c.num(
                 "integration.steps_per_contact",
                 spc,
-                50.0,
+                D.steps_per_contact,
                 |x| x >= MIN_STEPS_PER_CONTACT,
                 &spc_allowed,
             );
@@ -1509,7 +1518,7 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
     let kind = match c.choice(
         "initial.kind",
         &ini.kind,
-        "random",
+        D.initial_kind,
         &["random", "square_bilayer", "hexagonal"],
     ) {
         "square_bilayer" => InitialKind::SquareBilayer,
@@ -1518,11 +1527,11 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
     };
     let initial = Initial {
         kind,
-        seed: c.int("initial.seed", ini.seed, 1, 0, i64::MAX) as u64,
+        seed: c.int("initial.seed", ini.seed, D.seed, 0, i64::MAX) as u64,
         velocity_rms: c.num(
             "initial.velocity_rms",
             ini.velocity_rms,
-            0.02,
+            D.velocity_rms,
             |x| x >= 0.0,
             "≥ 0 m/s",
         ),
@@ -1530,7 +1539,7 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
             * c.num(
                 "initial.jitter_diameters",
                 ini.jitter_diameters,
-                0.02,
+                D.jitter_diameters,
                 |x| (0.0..=0.2).contains(&x),
                 "0 ≤ jitter ≤ 0.2 diameters",
             ),
@@ -1550,7 +1559,7 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
     let pkind = c.choice(
         "protocol.kind",
         &pr.kind,
-        "fixed",
+        D.protocol_kind,
         &["fixed", "step", "ramp"],
     );
     let not_for = |c: &mut Check, keys: &[(&str, Option<f64>)]| {
@@ -1574,21 +1583,21 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
         settle_min: c.num(
             "protocol.settle_min",
             pr.settle_min,
-            1.0,
+            D.settle_min,
             |x| x >= 0.0,
             "≥ 0 s",
         ),
         window_periods: c.int(
             "protocol.steady_window_periods",
             pr.steady_window_periods,
-            25,
+            D.steady_window_periods,
             2,
             1_000_000,
         ) as u32,
         tolerance: c.num(
             "protocol.steady_tolerance",
             pr.steady_tolerance,
-            2.0,
+            D.steady_tolerance,
             |x| x > 0.0,
             "> 0 standard errors",
         ),
@@ -1631,7 +1640,7 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
             let settle_max = c.num(
                 "protocol.settle_max",
                 pr.settle_max,
-                10.0f64.max(settle_min),
+                D.settle_max.max(settle_min),
                 |x| x >= settle_min,
                 "≥ settle_min s",
             );
@@ -1641,12 +1650,18 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
                 gamma_step: c.num(
                     "protocol.gamma_step",
                     pr.gamma_step,
-                    0.025,
+                    D.gamma_step,
                     |x| x > 0.0,
                     "> 0",
                 ),
                 settle_max,
-                measure: c.num("protocol.measure", pr.measure, 2.0, |x| x > 0.0, "> 0 s"),
+                measure: c.num(
+                    "protocol.measure",
+                    pr.measure,
+                    D.measure,
+                    |x| x > 0.0,
+                    "> 0 s",
+                ),
             }
         }
     };
@@ -1654,14 +1669,19 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
     // Output.
     let o = &raw.output;
     let output = Output {
-        precision: match c.choice("output.precision", &o.precision, "f32", &["f32", "f64"]) {
+        precision: match c.choice(
+            "output.precision",
+            &o.precision,
+            D.precision,
+            &["f32", "f64"],
+        ) {
             "f64" => Precision::F64,
             _ => Precision::F32,
         },
         frame_every_periods: c.int(
             "output.frame_every_periods",
             o.frame_every_periods,
-            1,
+            D.frame_every_periods,
             1,
             1_000_000,
         ) as u32,
@@ -1675,14 +1695,14 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
         plate_samples_per_period: c.int(
             "output.plate_samples_per_period",
             o.plate_samples_per_period,
-            20,
+            D.plate_samples_per_period,
             4,
             10_000,
         ) as u32,
         checkpoint_every: c.num(
             "output.checkpoint_every",
             o.checkpoint_every,
-            5.0,
+            D.checkpoint_every,
             |x| x > 0.0,
             "> 0 s",
         ),

@@ -137,3 +137,58 @@ fn unknown_keys_are_refused() {
         }
     }
 }
+
+/// `base` with `key = value` set (later keys of a table replace earlier ones).
+fn with_key(base: &str, key: &str, value: &str) -> String {
+    let mut doc: toml::Table = toml::from_str(base).unwrap();
+    let mut table = &mut doc;
+    let parts: Vec<&str> = key.split('.').collect();
+    for part in &parts[..parts.len() - 1] {
+        table = table
+            .entry(part.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+            .as_table_mut()
+            .unwrap();
+    }
+    let value: toml::Value =
+        toml::from_str::<toml::Table>(&format!("v = {value}")).unwrap()["v"].clone();
+    table.insert(parts[parts.len() - 1].to_string(), value);
+    toml::to_string(&doc).unwrap()
+}
+
+/// The documented defaults are the ones the resolver uses: writing any key with a fixed
+/// default explicitly, at its documented value, resolves to the same scene as leaving
+/// it out. Each key is tried in a fixed-Γ and a ramp scene (ramp keys are refused in
+/// the first, `protocol.kind = "fixed"` in the second) and must be checked in one.
+#[test]
+fn documented_defaults_are_the_resolvers_defaults() {
+    let bases = [
+        "[particles]\ncount = 100\n[container]\npacking_fraction = 0.5\n[protocol]\ngamma = 1.0\nduration = 1.0\n",
+        "[particles]\ncount = 100\n[container]\npacking_fraction = 0.5\n[protocol]\nkind = \"ramp\"\ngamma = 1.0\ngamma_end = 1.1\n",
+    ];
+    let resolved: Vec<Scene> = bases
+        .iter()
+        .map(|b| Scene::from_toml(b, "base").unwrap())
+        .collect();
+    let mut checked = 0;
+    for k in KEYS {
+        let Some(value) = k.default.toml_value() else {
+            continue;
+        };
+        let mut ok = false;
+        for (base, want) in bases.iter().zip(&resolved) {
+            if let Ok(got) = Scene::from_toml(&with_key(base, k.key, &value), k.key) {
+                assert_eq!(
+                    &got, want,
+                    "{} = {value} (its documented default) changes the resolved scene",
+                    k.key
+                );
+                ok = true;
+            }
+        }
+        assert!(ok, "{} = {value} was refused by every base scene", k.key);
+        checked += 1;
+    }
+    println!("{checked} documented defaults checked against the resolver");
+    assert!(checked >= 30, "only {checked} keys have a fixed default");
+}
