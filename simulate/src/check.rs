@@ -5,7 +5,7 @@
 use crate::collision::{self, Partner};
 use crate::engine::{self, Start};
 use crate::init::initial_state;
-use crate::scene::{Boundary, ContactLaw, Protocol, Scene};
+use crate::scene::{Boundary, ContactLaw, Damping, Elastic, Protocol, Scene};
 use std::fmt::Write;
 
 /// Wall time `check` spends timing the scene's engine for its cost estimate, s.
@@ -61,7 +61,49 @@ fn time_in_pool(scene: &Scene, budget: f64) -> Result<Timing, String> {
     })
 }
 
+/// Impact speeds at which `check` states each law's restitution and contact time, m/s
+/// (besides the plates' peak speed Aω).
+pub const CHECK_SPEEDS: [f64; 2] = [0.01, 0.3];
+
+/// A law's restitution and duration at 0.01 m/s, the plates' peak speed Aω and 0.3 m/s.
+fn impacts(out: &mut String, l: &ContactLaw, plate_speed: f64) {
+    let mut line = String::from("             impacts (unclamped):");
+    for (label, v) in [
+        ("", CHECK_SPEEDS[0]),
+        (" = Aω", plate_speed),
+        ("", CHECK_SPEEDS[1]),
+    ] {
+        line += &match l.impact(v) {
+            Some((e, t_c)) => format!("   v = {v:.4} m/s{label}: e = {e:.4}, t_c = {t_c:.4e} s"),
+            None => format!("   v = {v:.4} m/s{label}: sticks"),
+        };
+    }
+    let _ = writeln!(out, "{line}");
+}
+
 fn law(out: &mut String, name: &str, l: &ContactLaw, dt: f64) {
+    if l.elastic == Elastic::Hertz {
+        let (what, value) = match l.damping_model {
+            Damping::Tsuji => (
+                "α",
+                l.hertz_damping / (l.effective_mass * l.hertz_stiffness).sqrt(),
+            ),
+            _ => ("A", l.hertz_damping / (1.5 * l.hertz_stiffness)),
+        };
+        let _ = writeln!(
+            out,
+            "  {name:<10} m_eff = {:.4e} kg   k_h = {:.4e} N/m^1.5   {what} = {value:.4e}   at {:.4} m/s: t_c = {:.4e} s ({:.1} steps), e = {:.4}   μ = {:.4}   γ_t = {:.4} 1/s",
+            l.effective_mass,
+            l.hertz_stiffness,
+            l.calibration_speed,
+            l.contact_time,
+            l.contact_time / dt,
+            l.restitution,
+            l.friction,
+            l.tangential_damping
+        );
+        return;
+    }
     let _ = writeln!(
         out,
         "  {name:<10} m_eff = {:.4e} kg   k_n = {:.4} N/m   γ_n = {:.4} 1/s   t_c = {:.4e} s ({:.1} steps)   e = {:.4}   μ = {:.4}   γ_t = {:.4} 1/s",
@@ -140,14 +182,26 @@ pub fn report(scene: &Scene, path: &str) -> Result<String, String> {
             break;
         }
     }
-    let _ = writeln!(
-        out,
-        "contact laws (linear spring-dashpot, F_n = k_n δ − γ_n m_eff v_n)"
-    );
-    law(&mut out, "pair", &s.pair, s.dt);
-    law(&mut out, "plates", &s.plates, s.dt);
-    if let Some(w) = &s.side_wall {
-        law(&mut out, "side wall", w, s.dt);
+    let title = match (s.pair.elastic, s.pair.damping_model) {
+        (Elastic::Linear, _) => "linear spring-dashpot, F_n = k_n δ − γ_n m_eff v_n",
+        (Elastic::Hertz, Damping::Tsuji) => {
+            "Hertz with Tsuji damping, F_n = k_h δ^{3/2} − α √(m_eff k_h) δ^{1/4} v_n"
+        }
+        (Elastic::Hertz, _) => {
+            "Hertz with viscoelastic damping, F_n = k_h δ^{3/2} − (3/2) A k_h √δ v_n"
+        }
+    };
+    let _ = writeln!(out, "contact laws ({title})");
+    let plate_speed = s.protocol.max_gamma() * s.gravity / s.omega;
+    for (name, l) in [
+        ("pair", Some(&s.pair)),
+        ("plates", Some(&s.plates)),
+        ("side wall", s.side_wall.as_ref()),
+    ] {
+        if let Some(l) = l {
+            law(&mut out, name, l, s.dt);
+            impacts(&mut out, l, plate_speed);
+        }
     }
     let parts = engine::parts(s)
         .iter()

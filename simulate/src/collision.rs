@@ -42,7 +42,8 @@ pub struct Collision {
 }
 
 /// Relative approach speed of the measured collisions, m/s (a linear contact's
-/// restitution and duration do not depend on it).
+/// restitution and duration do not depend on it; a Hertz contact's are compared with
+/// its own at this speed).
 pub const IMPACT_SPEED: f64 = 0.1;
 
 /// Time at which a sampled quantity crosses `level`, by linear interpolation between
@@ -89,6 +90,16 @@ fn blank(n: usize, spins: bool) -> State {
 /// One collision of `partner` with the laws and dt of `scene`; the first touch falls
 /// `offset` (in steps, 0 ≤ offset < 1) after a step.
 pub fn collide(scene: &Scene, partner: Partner, offset: f64) -> Result<Collision, Unstable> {
+    collide_at(scene, partner, offset, IMPACT_SPEED)
+}
+
+/// [`collide`] at relative normal speed `u` (m/s).
+pub fn collide_at(
+    scene: &Scene,
+    partner: Partner,
+    offset: f64,
+    u: f64,
+) -> Result<Collision, Unstable> {
     let law = match partner {
         Partner::Pair => scene.pair,
         Partner::Plate => scene.plates,
@@ -99,7 +110,6 @@ pub fn collide(scene: &Scene, partner: Partner, offset: f64) -> Result<Collision
     };
     let s = isolated_scene(scene, count);
     let sigma = s.diameter;
-    let u = IMPACT_SPEED;
     // First touch after two contact times, separation after one more; follow four.
     let touch = 2.0 * law.contact_time + offset * s.dt;
     let steps = ((6.0 * law.contact_time) / s.dt).ceil() as u64 + 2;
@@ -188,7 +198,7 @@ pub fn sweep(scene: &Scene, partner: Partner, phases: usize) -> Result<Sweep, Un
         Partner::Pair => scene.pair,
         Partner::Plate => scene.plates,
     };
-    let (e0, t0) = (law.restitution, law.contact_time);
+    let (e0, t0) = law.impact(IMPACT_SPEED).unwrap_or((f64::NAN, f64::NAN));
     let mut out = Sweep {
         partner,
         phases,

@@ -27,6 +27,13 @@ pub struct Defaults {
     pub tangential: &'static str,
     pub friction: f64,
     pub no_attraction: bool,
+    pub normal: &'static str,
+    /// Impact speed of a Hertz law's calibration, m/s (≈ the plate's peak speed Aω at
+    /// Γ = 1.85, 60 Hz).
+    pub calibration_speed: f64,
+    /// Restitution of a Hertz law at the calibration speed (with the 0.5 ms contact
+    /// time: the "soft Hertz" calibration).
+    pub hertz_restitution: f64,
     pub steps_per_contact: f64,
     pub skin_diameters: f64,
     pub max_overlap_diameters: f64,
@@ -67,6 +74,9 @@ pub const DEFAULTS: Defaults = Defaults {
     tangential: "coulomb_viscous",
     friction: 0.5,
     no_attraction: false,
+    normal: "linear",
+    calibration_speed: 0.05,
+    hertz_restitution: 0.95,
     steps_per_contact: 50.0,
     skin_diameters: 0.2,
     max_overlap_diameters: 0.1,
@@ -97,6 +107,8 @@ pub enum DocDefault {
     Flag(bool),
     /// No fixed value: "required", "pair k_n", "from contact_time", …
     Text(&'static str),
+    /// None for a linear law, this value for a Hertz law.
+    ForHertz(f64),
 }
 
 impl DocDefault {
@@ -107,7 +119,7 @@ impl DocDefault {
             DocDefault::Integer(x) => Some(x.to_string()),
             DocDefault::Choice(s) => Some(format!("\"{s}\"")),
             DocDefault::Flag(b) => Some(b.to_string()),
-            DocDefault::Text(_) => None,
+            DocDefault::Text(_) | DocDefault::ForHertz(_) => None,
         }
     }
 }
@@ -122,6 +134,7 @@ impl fmt::Display for DocDefault {
             DocDefault::Choice(s) => write!(f, "\"{s}\""),
             DocDefault::Flag(b) => write!(f, "{b}"),
             DocDefault::Text(s) => f.write_str(s),
+            DocDefault::ForHertz(x) => write!(f, "— (hertz: {x})"),
         }
     }
 }

@@ -9,10 +9,11 @@
 
 use crate::boundary::{CircularWall, PeriodicBox, Side};
 use crate::contact::{
-    Clamped, Coefficients, ContactForce, CoulombViscous, Geometry, NoDamping, NoTangential,
-    NormalClamp, NormalDamping, TangentialForce, Unclamped, ViscousDamping, contact, cross,
+    Clamped, Composite, ContactForce, ContactModel, CoulombViscous, Damping, Elastic, Geometry,
+    Linear, NoSpins, NoTangential, TangentialForce, Unclamped, WithSpins, cross,
 };
 use crate::neighbors::{CHUNK, Grid, IMAGE_SHIFT, INDEX_MASK, NeighborList};
+use crate::scene::ContactLaw;
 use crate::scene::{Boundary, Scene, Tangential};
 use rayon::prelude::*;
 use std::marker::PhantomData;
@@ -253,11 +254,11 @@ pub struct Snapshot {
     pub loads: Loads,
 }
 
-/// The contact parts an engine is compiled for (no data).
-type Parts<D, C, T> = PhantomData<fn() -> (D, C, T)>;
+/// The contact model an engine is compiled for (no data).
+type Parts<M> = PhantomData<fn() -> M>;
 
-/// The integrator for one combination of contact parts and side boundary.
-pub struct Engine<D, C, T, B> {
+/// The integrator for one contact model and side boundary.
+pub struct Engine<M: ContactModel, B> {
     n: usize,
     radius: f64,
     diameter: f64,
@@ -267,9 +268,9 @@ pub struct Engine<D, C, T, B> {
     dt: f64,
     max_overlap: f64,
     skin: f64,
-    pair: Coefficients,
-    plates: Coefficients,
-    wall: Coefficients,
+    pair: M::Law,
+    plates: M::Law,
+    wall: M::Law,
     side: B,
     drive: Drive,
     step: u64,
@@ -289,7 +290,7 @@ pub struct Engine<D, C, T, B> {
     list: NeighborList,
     stats: StepStats,
     totals: Totals,
-    _parts: Parts<D, C, T>,
+    _parts: Parts<M>,
 }
 
 #[inline(always)]
@@ -304,9 +305,9 @@ fn permute<X: Copy>(v: &mut Vec<X>, order: &[u32]) {
     }
 }
 
-impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C, T, B> {
+impl<M: ContactModel, B: Side> Engine<M, B> {
     pub fn new(scene: &Scene, side: B, start: Start<'_>, gamma: f64) -> Result<Self, Unstable> {
-        let spins = T::SPINS;
+        let spins = M::SPINS;
         let (state, loads, ids, step) = match start {
             Start::Fresh { state, step } => (state, None, (0..state.len() as u32).collect(), step),
             Start::Resume(snap) => (&snap.state, Some(&snap.loads), snap.ids.clone(), snap.step),
@@ -332,9 +333,9 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
             dt: scene.dt,
             max_overlap: scene.max_overlap,
             skin: scene.skin,
-            pair: Coefficients::from(&scene.pair),
-            plates: Coefficients::from(&scene.plates),
-            wall: Coefficients::from(wall),
+            pair: M::law(&scene.pair, scene.no_attraction),
+            plates: M::law(&scene.plates, scene.no_attraction),
+            wall: M::law(wall, scene.no_attraction),
             side,
             drive: Drive::new(scene, gamma),
             step,
@@ -441,7 +442,7 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                 self.pos[next][i][d] = x;
                 self.half[next][i][d] = vh;
             }
-            if T::SPINS {
+            if M::SPINS {
                 for d in 0..3 {
                     // Same expression as in the pass: α = τ/I first.
                     let alpha = self.torque[d][i] * inv_i;
@@ -464,7 +465,7 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
         // Every array the pass reads by index, and every array `Out` writes through a raw
         // pointer (the SAFETY argument of `Out::set` and `Out::set3`), has the length
         // the loop assumes: checked once here, not per access.
-        let spin_len = if T::SPINS { n } else { 0 };
+        let spin_len = if M::SPINS { n } else { 0 };
         assert!(
             self.pos.iter().all(|v| v.len() == n)
                 && self.half.iter().all(|v| v.len() == n)
@@ -551,13 +552,13 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                 let (ps, vs) = (&pin[lo..hi], &hin[lo..hi]);
                 let (rxs, rys) = (&rx[lo..hi], &ry[lo..hi]);
                 let crossing = &list.crosses[lo..hi];
-                let ws = if T::SPINS { &qin[lo..hi] } else { ps };
+                let ws = if M::SPINS { &qin[lo..hi] } else { ps };
                 let starts = &offsets[lo..=hi];
                 for k in 0..m {
                     let i = lo + k;
                     let [xi, yi, zi] = ps[k];
                     let vi = vs[k];
-                    let wi = if T::SPINS { ws[k] } else { [0.0; 3] };
+                    let wi = if M::SPINS { ws[k] } else { [0.0; 3] };
                     let mut f = [0.0, 0.0, gravity_force];
                     let mut tq = [0.0; 3];
                     let mut worst = 0.0f64;
@@ -570,7 +571,7 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                         for d in 0..3 {
                             f[d] += c.force[d];
                         }
-                        if T::SPINS {
+                        if M::SPINS {
                             // Torque about the centre: (−R n) × F_t = R F_t × n.
                             let t = cross(c.tangential, n);
                             for d in 0..3 {
@@ -609,7 +610,7 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                         let d = d2.sqrt();
                         let inv = 1.0 / d;
                         let normal = [dx * inv, dy * inv, dz * inv];
-                        let spin_sum = if T::SPINS {
+                        let spin_sum = if M::SPINS {
                             let wj = qin[j];
                             [
                                 r * (wi[0] + wj[0]),
@@ -632,20 +633,13 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                             worst = g.overlap;
                         }
                         s.pair_visits += 1;
-                        add(
-                            &mut f,
-                            &mut tq,
-                            contact::<D, C, T>(&pair, &g),
-                            normal,
-                            &mut s,
-                            0.5,
-                        );
+                        add(&mut f, &mut tq, M::force(&pair, &g), normal, &mut s, 0.5);
                     }
                     // Plates: both move with the drive; infinite-mass partners.
                     let below = r - (zi - plate_z);
                     let above = r - (plate_z + gap - zi);
                     if below > 0.0 || above > 0.0 {
-                        let spin_self = if T::SPINS {
+                        let spin_self = if M::SPINS {
                             [r * wi[0], r * wi[1], r * wi[2]]
                         } else {
                             [0.0; 3]
@@ -660,7 +654,7 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                                     relative_velocity: rel,
                                     spin_sum: spin_self,
                                 };
-                                let c = contact::<D, C, T>(&plates, &g);
+                                let c = M::force(&plates, &g);
                                 s.power_in += c.force[2] * plate_v;
                                 s.wall_contacts += 1;
                                 if overlap > worst {
@@ -673,7 +667,7 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                     if B::WALL
                         && let Some((overlap, n2)) = side.wall_contact(xi, yi, r)
                     {
-                        let spin_self = if T::SPINS {
+                        let spin_self = if M::SPINS {
                             [r * wi[0], r * wi[1], r * wi[2]]
                         } else {
                             [0.0; 3]
@@ -689,14 +683,7 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                         if overlap > worst {
                             worst = overlap;
                         }
-                        add(
-                            &mut f,
-                            &mut tq,
-                            contact::<D, C, T>(&wall, &g),
-                            normal,
-                            &mut s,
-                            1.0,
-                        );
+                        add(&mut f, &mut tq, M::force(&wall, &g), normal, &mut s, 1.0);
                     }
                     // Plain comparisons instead of f64::max (whose NaN handling costs
                     // instructions): `worst` is never NaN, and a NaN disp2 is ignored
@@ -721,7 +708,7 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
                     }
                     out.set3(P, i, xn);
                     out.set3(H, i, vn);
-                    if T::SPINS {
+                    if M::SPINS {
                         let mut wn = [0.0; 3];
                         for d in 0..3 {
                             let alpha = tq[d] * inv_i;
@@ -859,9 +846,7 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Engine<D, C,
     }
 }
 
-impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Dynamics
-    for Engine<D, C, T, B>
-{
+impl<M: ContactModel, B: Side> Dynamics for Engine<M, B> {
     fn advance(&mut self, steps: u64) -> Result<(), Unstable> {
         // Full-step velocities and forces are stored only where the state can be
         // looked at: after the last step of each call.
@@ -958,12 +943,31 @@ impl<D: NormalDamping, C: NormalClamp, T: TangentialForce, B: Side> Dynamics
     }
 }
 
+/// The contact laws of a scene: pair, plates and (circular cells) side wall.
+fn laws(scene: &Scene) -> impl Iterator<Item = &ContactLaw> {
+    [
+        Some(&scene.pair),
+        Some(&scene.plates),
+        scene.side_wall.as_ref(),
+    ]
+    .into_iter()
+    .flatten()
+}
+
+/// Whether every law of the scene is one of the monomorphized common laws (a linear
+/// spring with viscous damping).
+fn common(scene: &Scene) -> bool {
+    laws(scene).all(|l| l.elastic == Elastic::Linear && l.damping_model == Damping::Viscous)
+}
+
 /// The contact parts and boundary a scene resolves to, for `simulate check`.
-pub fn parts(scene: &Scene) -> [(&'static str, &'static str); 4] {
-    let damping = if damped(scene) {
-        ViscousDamping::NAME
+pub fn parts(scene: &Scene) -> [(&'static str, String); 6] {
+    let damped = laws(scene).any(|l| l.damping > 0.0);
+    let elastic = scene.pair.elastic.name();
+    let damping = if !damped {
+        "none".to_string()
     } else {
-        NoDamping::NAME
+        scene.pair.damping_model.name().to_string()
     };
     let clamp = if scene.no_attraction {
         "clamped at zero"
@@ -978,65 +982,64 @@ pub fn parts(scene: &Scene) -> [(&'static str, &'static str); 4] {
         Boundary::Periodic { .. } => "periodic box (no side wall)",
         Boundary::Circular { .. } => "circular side wall",
     };
+    let kernel = if common(scene) {
+        "monomorphized"
+    } else {
+        "parts dispatched per contact"
+    };
     [
+        ("normal", elastic.to_string()),
         ("normal damping", damping),
-        ("normal clamp", clamp),
-        ("tangential", tangential),
-        ("side", side),
+        ("normal clamp", clamp.to_string()),
+        ("tangential", tangential.to_string()),
+        ("side", side.to_string()),
+        ("kernel", kernel.to_string()),
     ]
 }
 
-fn damped(scene: &Scene) -> bool {
-    scene.pair.damping > 0.0
-        || scene.plates.damping > 0.0
-        || scene.side_wall.is_some_and(|w| w.damping > 0.0)
+/// Builds the engine for a scene: the contact model and the side boundary are picked
+/// here, once, and the force loop is compiled for exactly that combination. The
+/// common laws get their own kernels; any other runs through [`Composite`].
+pub fn build(scene: &Scene, start: Start<'_>, gamma: f64) -> Result<Box<dyn Dynamics>, Unstable> {
+    build_with(scene, start, gamma, !common(scene))
 }
 
-/// Builds the engine for a scene: the contact parts and the side boundary are picked
-/// here, once, and the force loop is compiled for exactly that combination.
-pub fn build(scene: &Scene, start: Start<'_>, gamma: f64) -> Result<Box<dyn Dynamics>, Unstable> {
+/// [`build`], with the composite (run-time dispatched) kernel even for a common law
+/// when `composite` is set: it gives the same bits (tested) and lets its cost be
+/// measured against the monomorphized kernel.
+pub fn build_with(
+    scene: &Scene,
+    start: Start<'_>,
+    gamma: f64,
+    composite: bool,
+) -> Result<Box<dyn Dynamics>, Unstable> {
     macro_rules! with_side {
-        ($d:ty, $c:ty, $t:ty) => {
+        ($m:ty) => {
             match scene.boundary {
-                Boundary::Periodic { lx, ly } => Box::new(Engine::<$d, $c, $t, PeriodicBox>::new(
+                Boundary::Periodic { lx, ly } => Box::new(Engine::<$m, PeriodicBox>::new(
                     scene,
                     PeriodicBox::new(lx, ly),
                     start,
                     gamma,
                 )?) as Box<dyn Dynamics>,
-                Boundary::Circular { diameter } => {
-                    Box::new(Engine::<$d, $c, $t, CircularWall>::new(
-                        scene,
-                        CircularWall {
-                            radius: diameter / 2.0,
-                        },
-                        start,
-                        gamma,
-                    )?)
-                }
+                Boundary::Circular { diameter } => Box::new(Engine::<$m, CircularWall>::new(
+                    scene,
+                    CircularWall {
+                        radius: diameter / 2.0,
+                    },
+                    start,
+                    gamma,
+                )?),
             }
         };
     }
-    macro_rules! with_tangential {
-        ($d:ty, $c:ty) => {
-            match scene.tangential {
-                Tangential::None => with_side!($d, $c, NoTangential),
-                Tangential::CoulombViscous => with_side!($d, $c, CoulombViscous),
-            }
-        };
-    }
-    macro_rules! with_clamp {
-        ($d:ty) => {
-            if scene.no_attraction {
-                with_tangential!($d, Clamped)
-            } else {
-                with_tangential!($d, Unclamped)
-            }
-        };
-    }
-    Ok(if damped(scene) {
-        with_clamp!(ViscousDamping)
-    } else {
-        with_clamp!(NoDamping)
+    let spins = scene.tangential == Tangential::CoulombViscous;
+    Ok(match (composite, spins, scene.no_attraction) {
+        (true, true, _) => with_side!(Composite<WithSpins>),
+        (true, false, _) => with_side!(Composite<NoSpins>),
+        (false, true, true) => with_side!(Linear<Clamped, CoulombViscous>),
+        (false, true, false) => with_side!(Linear<Unclamped, CoulombViscous>),
+        (false, false, true) => with_side!(Linear<Clamped, NoTangential>),
+        (false, false, false) => with_side!(Linear<Unclamped, NoTangential>),
     })
 }

@@ -5,8 +5,10 @@
 //! `steps_per_contact`, `skin_diameters`, …). Unknown keys are errors (typos).
 //! Every key is listed in [`KEYS`], from which `docs/scene.md` is generated.
 
+use crate::contact::resolve as resolve_contact;
+pub use crate::contact::{Damping, Elastic};
 pub use crate::defaults::{DEFAULTS, DocDefault};
-use DocDefault::{Choice, Flag, Integer, Number, Text};
+use DocDefault::{Choice, Flag, ForHertz, Integer, Number, Text};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use std::fmt;
@@ -78,6 +80,13 @@ pub struct RawContact {
     pub friction: Option<f64>,
     pub tangential_damping: Option<f64>,
     pub no_attraction: Option<bool>,
+    pub normal: Option<String>,
+    pub damping_model: Option<String>,
+    pub young_modulus: Option<f64>,
+    pub poisson_ratio: Option<f64>,
+    pub hertz_stiffness: Option<f64>,
+    pub viscoelastic_constant: Option<f64>,
+    pub calibration_speed: Option<f64>,
     pub plates: RawWallContact,
     pub side_wall: RawWallContact,
 }
@@ -270,7 +279,7 @@ pub const KEYS: &[KeyDoc] = &[
         "s",
         Number(D.contact_time),
         "> 0",
-        "duration t_c of a pair contact (damped); sets k_n"
+        "duration t_c of a pair contact (damped); sets k_n (hertz: at calibration_speed; sets k_h)"
     ),
     key!(
         "contact.damping",
@@ -282,9 +291,9 @@ pub const KEYS: &[KeyDoc] = &[
     key!(
         "contact.restitution",
         "",
-        Text("—"),
+        ForHertz(D.hertz_restitution),
         "0 < e ≤ 1",
-        "pair restitution e; sets γ_n"
+        "pair restitution e; sets γ_n (hertz: at calibration_speed; sets α or A)"
     ),
     key!(
         "contact.tangential",
@@ -313,6 +322,55 @@ pub const KEYS: &[KeyDoc] = &[
         Flag(D.no_attraction),
         "true, false",
         "clamp the normal force at zero so a contact never pulls"
+    ),
+    key!(
+        "contact.normal",
+        "",
+        Choice(D.normal),
+        "\"linear\", \"hertz\"",
+        "normal elastic force: linear F = k_n δ, or Hertz F = k_h δ^{3/2} with k_h = (4/3) E* √R_eff"
+    ),
+    key!(
+        "contact.damping_model",
+        "",
+        Text("\"viscous\" (linear), \"tsuji\" (hertz)"),
+        "\"viscous\" (linear); \"tsuji\", \"viscoelastic\" (hertz)",
+        "normal damping: viscous −γ_n m_eff v_n; Tsuji −α√(m_eff k_h) δ^{1/4} v_n (e independent of speed); viscoelastic −(3/2) A k_h √δ v_n (e falls with speed)"
+    ),
+    key!(
+        "contact.young_modulus",
+        "Pa",
+        Text("—"),
+        "> 0",
+        "hertz: Young's modulus E of the spheres and walls, with poisson_ratio; E* = E/(2(1−ν²)) (give this, hertz_stiffness or contact_time)"
+    ),
+    key!(
+        "contact.poisson_ratio",
+        "",
+        Text("required with young_modulus"),
+        "−1 < ν < 0.5",
+        "hertz: Poisson ratio ν"
+    ),
+    key!(
+        "contact.hertz_stiffness",
+        "N/m^{3/2}",
+        Text("—"),
+        "> 0",
+        "hertz: pair k_h directly; walls get k_h √2 (same E*, R_eff = R)"
+    ),
+    key!(
+        "contact.viscoelastic_constant",
+        "s",
+        Text("—"),
+        "≥ 0",
+        "viscoelastic: the material time A directly (instead of restitution; needs young_modulus or hertz_stiffness)"
+    ),
+    key!(
+        "contact.calibration_speed",
+        "m/s",
+        Number(D.calibration_speed),
+        "> 0",
+        "hertz: impact speed at which contact_time and restitution (pair and walls) are met"
     ),
     key!(
         "contact.plates.stiffness",
@@ -654,9 +712,53 @@ pub struct ContactLaw {
     pub contact_time: f64,
     /// Normal restitution e = exp(−γ_n t_c/2) of an unclamped linear contact.
     pub restitution: f64,
+    /// Normal elastic part. With Hertz, `stiffness` is the secant stiffness F/δ at the
+    /// deepest overlap, `damping` the linear γ_n = −2 ln e/t_c, and `contact_time`,
+    /// `restitution` hold, all at the calibration speed.
+    pub elastic: Elastic,
+    pub damping_model: Damping,
+    /// Hertz k_h = (4/3) E* √R_eff, N/m^{3/2} (0 for a linear law).
+    pub hertz_stiffness: f64,
+    /// Coefficient of a Tsuji (α √(m_eff k_h)) or viscoelastic ((3/2) A k_h) damping
+    /// (0 for a viscous one).
+    pub hertz_damping: f64,
+    /// Impact speed at which `contact_time` and `restitution` hold, m/s (any for a
+    /// linear law, whose impacts do not depend on speed).
+    pub calibration_speed: f64,
 }
 
 impl ContactLaw {
+    /// The elastic part's stiffness: k_n (N/m) or k_h (N/m^{3/2}).
+    pub fn elastic_stiffness(&self) -> f64 {
+        match self.elastic {
+            Elastic::Linear => self.stiffness,
+            Elastic::Hertz => self.hertz_stiffness,
+        }
+    }
+
+    /// The damping part's coefficient: γ_n m_eff (kg/s) for viscous damping.
+    pub fn damping_coefficient(&self) -> f64 {
+        match self.damping_model {
+            Damping::Viscous => self.damping * self.effective_mass,
+            _ => self.hertz_damping,
+        }
+    }
+
+    /// Restitution and duration (s) of an isolated unclamped collision at relative
+    /// normal speed `v` (m/s); `None` if it sticks.
+    pub fn impact(&self, v: f64) -> Option<(f64, f64)> {
+        match self.elastic {
+            Elastic::Linear => Some((self.restitution, self.contact_time)),
+            Elastic::Hertz => crate::contact::hertz::restitution_and_time(
+                self.damping_model,
+                self.hertz_damping,
+                self.effective_mass,
+                self.hertz_stiffness,
+                v,
+            ),
+        }
+    }
+
     /// Whether this contact exerts any tangential force.
     pub fn has_tangential(&self) -> bool {
         self.friction > 0.0 && self.tangential_damping > 0.0
@@ -915,12 +1017,12 @@ impl Scene {
 // ------------------------------------------------------------------ resolution
 
 /// Collects problems while resolving.
-struct Check {
-    problems: Vec<Problem>,
+pub(crate) struct Check {
+    pub(crate) problems: Vec<Problem>,
 }
 
 impl Check {
-    fn fail(&mut self, key: &str, value: impl fmt::Display, allowed: impl Into<String>) {
+    pub(crate) fn fail(&mut self, key: &str, value: impl fmt::Display, allowed: impl Into<String>) {
         self.problems.push(Problem {
             key: key.to_string(),
             value: value.to_string(),
@@ -929,7 +1031,7 @@ impl Check {
     }
 
     /// A finite number within `ok`, or the default.
-    fn num(
+    pub(crate) fn num(
         &mut self,
         key: &str,
         v: Option<f64>,
@@ -947,7 +1049,7 @@ impl Check {
         }
     }
 
-    fn opt(
+    pub(crate) fn opt(
         &mut self,
         key: &str,
         v: Option<f64>,
@@ -963,7 +1065,7 @@ impl Check {
         }
     }
 
-    fn required(
+    pub(crate) fn required(
         &mut self,
         key: &str,
         v: Option<f64>,
@@ -979,7 +1081,7 @@ impl Check {
         }
     }
 
-    fn int(&mut self, key: &str, v: Option<i64>, default: i64, lo: i64, hi: i64) -> i64 {
+    pub(crate) fn int(&mut self, key: &str, v: Option<i64>, default: i64, lo: i64, hi: i64) -> i64 {
         match v {
             None => default,
             Some(x) if (lo..=hi).contains(&x) => x,
@@ -990,7 +1092,7 @@ impl Check {
         }
     }
 
-    fn choice<'a>(
+    pub(crate) fn choice<'a>(
         &mut self,
         key: &str,
         v: &Option<String>,
@@ -1017,7 +1119,7 @@ impl Check {
         }
     }
 
-    fn exclusive(&mut self, a: (&str, bool), b: (&str, bool)) {
+    pub(crate) fn exclusive(&mut self, a: (&str, bool), b: (&str, bool)) {
         if a.1 && b.1 {
             self.fail(
                 a.0,
@@ -1126,6 +1228,11 @@ fn contact_law(
         omega0: (k / effective_mass).sqrt(),
         contact_time: t_c,
         restitution: e,
+        elastic: Elastic::Linear,
+        damping_model: Damping::Viscous,
+        hertz_stiffness: 0.0,
+        hertz_damping: 0.0,
+        calibration_speed: D.calibration_speed,
     }
 }
 
@@ -1373,34 +1480,49 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
         friction = 0.0;
         tangential_damping = 0.0;
     }
-    let mut pair = contact_law(
-        &mut c,
-        "contact",
-        mass / 2.0,
-        ct.stiffness,
-        ct.contact_time,
-        ct.damping,
-        ct.restitution,
-        None,
-        friction,
-        tangential_damping,
-    );
+    let (elastic, damping_model) = resolve_contact::normal_parts(&mut c, ct);
+    let hertz = (elastic == Elastic::Hertz).then(|| {
+        let circular = matches!(boundary, Boundary::Circular { .. });
+        resolve_contact::hertz_laws(&mut c, ct, damping_model, mass, diameter / 2.0, circular)
+    });
+    let mut pair = match &hertz {
+        Some(h) => ContactLaw {
+            friction,
+            tangential_damping,
+            ..h.pair
+        },
+        None => contact_law(
+            &mut c,
+            "contact",
+            mass / 2.0,
+            ct.stiffness,
+            ct.contact_time,
+            ct.damping,
+            ct.restitution,
+            None,
+            friction,
+            tangential_damping,
+        ),
+    };
     if ct.tangential_damping.is_none() && tangential != "none" {
         pair.tangential_damping = pair.damping / 2.0;
     }
-    let wall = |c: &mut Check, prefix: &str, w: &RawWallContact| {
-        let mut law = contact_law(
-            c,
-            prefix,
-            mass,
-            w.stiffness,
-            w.contact_time,
-            w.damping,
-            w.restitution,
-            Some(&pair),
-            0.0,
-            0.0,
-        );
+    let wall = |c: &mut Check, prefix: &str, w: &RawWallContact, h: Option<ContactLaw>| {
+        let mut law = match h {
+            Some(h) => h,
+            None => contact_law(
+                c,
+                prefix,
+                mass,
+                w.stiffness,
+                w.contact_time,
+                w.damping,
+                w.restitution,
+                Some(&pair),
+                0.0,
+                0.0,
+            ),
+        };
         if tangential == "none" {
             for (key, v) in [
                 ("friction", w.friction),
@@ -1432,9 +1554,19 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
         }
         law
     };
-    let plates = wall(&mut c, "contact.plates", &ct.plates);
+    let plates = wall(
+        &mut c,
+        "contact.plates",
+        &ct.plates,
+        hertz.map(|h| h.plates),
+    );
     let side_wall = match boundary {
-        Boundary::Circular { .. } => Some(wall(&mut c, "contact.side_wall", &ct.side_wall)),
+        Boundary::Circular { .. } => Some(wall(
+            &mut c,
+            "contact.side_wall",
+            &ct.side_wall,
+            hertz.and_then(|h| h.side_wall),
+        )),
         Boundary::Periodic { .. } => {
             let w = &ct.side_wall;
             let any = [

@@ -158,13 +158,15 @@ fn with_key(base: &str, key: &str, value: &str) -> String {
 
 /// The documented defaults are the ones the resolver uses: writing any key with a fixed
 /// default explicitly, at its documented value, resolves to the same scene as leaving
-/// it out. Each key is tried in a fixed-Γ and a ramp scene (ramp keys are refused in
-/// the first, `protocol.kind = "fixed"` in the second) and must be checked in one.
+/// it out. Each key is tried in a fixed-Γ, a ramp and a Hertz scene (ramp keys are
+/// refused in the first, Hertz keys in the first two), skipping a scene that sets the
+/// key itself, and must be checked in one.
 #[test]
 fn documented_defaults_are_the_resolvers_defaults() {
     let bases = [
         "[particles]\ncount = 100\n[container]\npacking_fraction = 0.5\n[protocol]\ngamma = 1.0\nduration = 1.0\n",
         "[particles]\ncount = 100\n[container]\npacking_fraction = 0.5\n[protocol]\nkind = \"ramp\"\ngamma = 1.0\ngamma_end = 1.1\n",
+        "[particles]\ncount = 100\n[container]\npacking_fraction = 0.5\n[contact]\nnormal = \"hertz\"\n[protocol]\ngamma = 1.0\nduration = 1.0\n",
     ];
     let resolved: Vec<Scene> = bases
         .iter()
@@ -177,6 +179,18 @@ fn documented_defaults_are_the_resolvers_defaults() {
         };
         let mut ok = false;
         for (base, want) in bases.iter().zip(&resolved) {
+            let sets_it = {
+                let doc: toml::Table = toml::from_str(base).unwrap();
+                let (table, leaf) = k.key.rsplit_once('.').unwrap_or(("", k.key));
+                let t = table
+                    .split('.')
+                    .filter(|p| !p.is_empty())
+                    .try_fold(&doc, |t, p| t.get(p).and_then(toml::Value::as_table));
+                t.is_some_and(|t| t.contains_key(leaf))
+            };
+            if sets_it {
+                continue;
+            }
             if let Ok(got) = Scene::from_toml(&with_key(base, k.key, &value), k.key) {
                 assert_eq!(
                     &got, want,

@@ -1,0 +1,239 @@
+//! Hertz's normal force F = k_h δ^{3/2} with k_h = (4/3) E* √R_eff, and its two
+//! dampings: the Tsuji form, whose restitution does not depend on the impact speed,
+//! and the viscoelastic (Kuwabara–Kono / Brilliantov) form, whose restitution falls
+//! with the impact speed.
+//!
+//! Scaling an impact of speed v by the overlap δ₀ = (m_eff v²/k_h)^{2/5} and the time
+//! t₀ = δ₀/v leaves one equation, x'' = −x^{3/2} − d x^p x' (x(0) = 0, x'(0) = 1), with
+//! p = 1/4, d = α (Tsuji, F_d = −α √(m_eff k_h) δ^{1/4} v_n) or p = 1/2,
+//! d = (3/2) A/t₀ (viscoelastic, F_d = −(3/2) A k_h √δ v_n). [`impact`] integrates it;
+//! the restitution and contact time of any impact, and the calibration of a law to a
+//! given restitution and contact time at a given speed, follow from it. Undamped,
+//! t_c = 3.2181 t₀ = 2.868 (m_eff²/(R_eff E*² v))^{1/5}.
+
+use super::{DampingPart, ElasticPart, Geometry};
+
+/// Hertz's spring: F = k_h δ^{3/2}, stored energy (2/5) k_h δ^{5/2}; k_h in N/m^{3/2}.
+pub struct HertzSpring;
+impl ElasticPart for HertzSpring {
+    const NAME: &'static str = "hertz";
+    #[inline(always)]
+    fn force(k: f64, g: &Geometry) -> (f64, f64) {
+        let f = k * g.overlap * g.overlap.sqrt();
+        (f, 0.4 * f * g.overlap)
+    }
+}
+
+/// Tsuji-form damping: F = −c δ^{1/4} v_n with c = α √(m_eff k_h). A Hertz contact
+/// with it has a restitution that depends on α alone, not on the impact speed.
+pub struct Tsuji;
+impl DampingPart for Tsuji {
+    const NAME: &'static str = "tsuji";
+    #[inline(always)]
+    fn force(c: f64, g: &Geometry, v_n: f64) -> f64 {
+        -c * g.overlap.sqrt().sqrt() * v_n
+    }
+}
+
+/// Viscoelastic damping (Kuwabara–Kono, Brilliantov et al. 1996): F = −c √δ v_n with
+/// c = (3/2) A k_h, A a material time (s). Restitution falls with the impact speed,
+/// 1 − e ∝ v^{1/5} at small speeds.
+pub struct Viscoelastic;
+impl DampingPart for Viscoelastic {
+    const NAME: &'static str = "viscoelastic";
+    #[inline(always)]
+    fn force(c: f64, g: &Geometry, v_n: f64) -> f64 {
+        -c * g.overlap.sqrt() * v_n
+    }
+}
+
+/// Dimensionless contact time of an undamped Hertz impact, t_c/t₀ =
+/// 2 (5/4)^{2/5} √π Γ(7/5)/Γ(9/10).
+pub const UNDAMPED_TIME: f64 = 3.218_065_459_719_045;
+
+/// One scaled impact (see the module doc).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Impact {
+    /// Rebound over impact speed.
+    pub restitution: f64,
+    /// Contact time over t₀.
+    pub time: f64,
+    /// Largest overlap over δ₀.
+    pub max_overlap: f64,
+}
+
+/// Integrates x'' = −x^{3/2} − d x^p x' from x = 0, x' = 1 (classical RK4, 40 000 steps
+/// per undamped contact time: the restitution and time converge to ~1e-9, checked by a
+/// test) until x returns to 0. `None` when it does not within 20 undamped contact times
+/// (the contact sticks).
+pub fn impact(p: f64, d: f64) -> Option<Impact> {
+    let h = UNDAMPED_TIME / 40_000.0;
+    let acc = |x: f64, u: f64| {
+        if x <= 0.0 {
+            0.0
+        } else {
+            -x * x.sqrt() - d * x.powf(p) * u
+        }
+    };
+    let (mut x, mut u, mut t, mut top) = (0.0f64, 1.0f64, 0.0f64, 0.0f64);
+    for _ in 0..800_000 {
+        let (k1x, k1u) = (u, acc(x, u));
+        let (k2x, k2u) = (u + 0.5 * h * k1u, acc(x + 0.5 * h * k1x, u + 0.5 * h * k1u));
+        let (k3x, k3u) = (u + 0.5 * h * k2u, acc(x + 0.5 * h * k2x, u + 0.5 * h * k2u));
+        let (k4x, k4u) = (u + h * k3u, acc(x + h * k3x, u + h * k3u));
+        let xn = x + h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x);
+        let un = u + h / 6.0 * (k1u + 2.0 * k2u + 2.0 * k3u + k4u);
+        if xn <= 0.0 {
+            // The last step's crossing, by linear interpolation of x and x'.
+            let f = x / (x - xn);
+            return Some(Impact {
+                restitution: -(u + f * (un - u)),
+                time: t + f * h,
+                max_overlap: top,
+            });
+        }
+        x = xn;
+        u = un;
+        t += h;
+        top = top.max(x);
+    }
+    None
+}
+
+/// Damping exponent p of a Hertz damping part.
+pub fn exponent(damping: super::Damping) -> f64 {
+    match damping {
+        super::Damping::Tsuji => 0.25,
+        _ => 0.5,
+    }
+}
+
+/// The scaled damping d that gives restitution `e` with exponent `p` (bisection;
+/// restitution falls monotonically with d). `None` when no d gives it.
+pub fn damping_for_restitution(p: f64, e: f64) -> Option<f64> {
+    if !(e > 0.0 && e <= 1.0) {
+        return None;
+    }
+    if e == 1.0 {
+        return Some(0.0);
+    }
+    let rest = |d: f64| impact(p, d).map_or(0.0, |i| i.restitution);
+    let mut hi = 0.5;
+    while rest(hi) > e {
+        hi *= 2.0;
+        if hi > 1e3 {
+            return None;
+        }
+    }
+    let mut lo = 0.0;
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if rest(mid) > e {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Some(0.5 * (lo + hi))
+}
+
+/// Overlap and time scales δ₀ = (m v²/k_h)^{2/5}, t₀ = δ₀/v of an impact at speed `v`.
+pub fn scales(effective_mass: f64, k_h: f64, v: f64) -> (f64, f64) {
+    let delta0 = (effective_mass * v * v / k_h).powf(0.4);
+    (delta0, delta0 / v)
+}
+
+/// The Hertz stiffness k_h that gives an impact of scaled duration `time` the duration
+/// `t_c` at speed `v`: from t₀ = (m²/(k_h² v))^{1/5}.
+pub fn stiffness_for_contact_time(effective_mass: f64, time: f64, t_c: f64, v: f64) -> f64 {
+    let t0 = t_c / time;
+    (effective_mass * effective_mass / (t0.powi(5) * v)).sqrt()
+}
+
+/// The scaled damping d of a law's damping coefficient `c` at impact speed `v`.
+pub fn scaled_damping(
+    damping: super::Damping,
+    c: f64,
+    effective_mass: f64,
+    k_h: f64,
+    v: f64,
+) -> f64 {
+    match damping {
+        // c = α √(m k_h): d = α at every speed.
+        super::Damping::Tsuji => c / (effective_mass * k_h).sqrt(),
+        // c = (3/2) A k_h: d = (3/2) A/t₀ = c/(k_h t₀).
+        _ => {
+            let (_, t0) = scales(effective_mass, k_h, v);
+            c / (k_h * t0)
+        }
+    }
+}
+
+/// The damping coefficient c whose scaled damping at speed `v` is `d` (inverse of
+/// [`scaled_damping`]).
+pub fn coefficient(damping: super::Damping, d: f64, effective_mass: f64, k_h: f64, v: f64) -> f64 {
+    match damping {
+        super::Damping::Tsuji => d * (effective_mass * k_h).sqrt(),
+        _ => {
+            let (_, t0) = scales(effective_mass, k_h, v);
+            d * k_h * t0
+        }
+    }
+}
+
+/// Restitution and contact time (s) of a Hertz law at impact speed `v`; `None` when
+/// the contact sticks.
+pub fn restitution_and_time(
+    damping: super::Damping,
+    c: f64,
+    effective_mass: f64,
+    k_h: f64,
+    v: f64,
+) -> Option<(f64, f64)> {
+    let d = scaled_damping(damping, c, effective_mass, k_h, v);
+    let (_, t0) = scales(effective_mass, k_h, v);
+    impact(exponent(damping), d).map(|i| (i.restitution, i.time * t0))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Undamped: e = 1 and the classical duration 2 (5/4)^{2/5} √π Γ(7/5)/Γ(9/10) t₀
+    /// (Hertz 1882; Landau–Lifshitz, Theory of Elasticity §9), to 1e-8 (the step's
+    /// error; the crossing is interpolated linearly).
+    #[test]
+    fn undamped_impact_is_elastic_with_the_classical_duration() {
+        let i = impact(0.5, 0.0).unwrap();
+        assert!((i.restitution - 1.0).abs() < 1e-9, "{i:?}");
+        assert!((i.time - UNDAMPED_TIME).abs() < 1e-8, "{}", i.time);
+        // Largest overlap (5/4)^{2/5} δ₀ (energy balance).
+        assert!((i.max_overlap - 1.25f64.powf(0.4)).abs() < 1e-6, "{i:?}");
+    }
+
+    /// The viscoelastic restitution against the Schwager–Pöschel series in the scaled
+    /// damping d = β v^{1/5}: e = 1 − 1.15344 d + 0.79826 d² + O(d³), to d³ plus the
+    /// rounding of the coefficients to 6 digits (5e-6 (d + d²)) and the integration's
+    /// 1e-8.
+    #[test]
+    fn viscoelastic_impact_follows_the_series() {
+        for d in [0.002, 0.005, 0.01, 0.02, 0.04] {
+            let e = impact(0.5, d).unwrap().restitution;
+            let series = 1.0 - 1.153_44 * d + 0.798_26 * d * d;
+            let tolerance = d * d * d + 5e-6 * (d + d * d) + 1e-8;
+            assert!((e - series).abs() < tolerance, "d = {d}: {e} vs {series}");
+        }
+    }
+
+    #[test]
+    fn calibration_inverts_the_impact() {
+        for p in [0.25, 0.5] {
+            for e in [0.5, 0.8, 0.95, 0.99] {
+                let d = damping_for_restitution(p, e).unwrap();
+                let got = impact(p, d).unwrap().restitution;
+                assert!((got - e).abs() < 1e-9, "p = {p}, e = {e}: {got}");
+            }
+        }
+        assert!(damping_for_restitution(0.25, 0.0).is_none());
+    }
+}

@@ -1,0 +1,447 @@
+//! Contact forces, composed from parts: a normal elastic force, a normal damping, a
+//! no-attraction clamp and a tangential force, each with a real "none" variant where
+//! that makes sense.
+//!
+//! The host (the engine's force loop) computes the shared geometry once (overlap,
+//! normal, relative velocity, spins) and asks a [`ContactModel`] for the force. Pair
+//! and wall contacts call the same kernel: a wall is a partner of infinite mass
+//! (m_eff = m) and infinite radius (R_eff = R). Each part sees the geometry and the
+//! law's coefficients, which carry the effective mass and radius.
+//!
+//! # Compiled variants
+//!
+//! The common laws (linear spring with viscous damping, clamped or not, with or without
+//! Coulomb-viscous friction) are monomorphized: [`Linear`] compiles to a kernel with
+//! exactly the parts the scene uses and no dispatch. Every other combination runs
+//! through [`Composite`], which picks its parts per contact at run time from small
+//! enums ([`Elastic`], [`Damping`]). The engine is therefore compiled for 4 linear
+//! models and 2 composite ones (with and without spins), on each of the 2 side
+//! boundaries: 12 variants, however many parts exist. Adding a part adds a match arm,
+//! not a type parameter.
+//!
+//! # Adding a part
+//!
+//! 1. Write the part in its own file under `contact/` (see `hertz.rs`): a unit struct
+//!    implementing [`ElasticPart`] or [`DampingPart`], with its `NAME` (the scene-file
+//!    spelling) and its force as a pure function of the coefficient and the
+//!    [`Geometry`]. Declare the file with `mod` below.
+//! 2. Add one line to the `elastic_parts!` or `damping_parts!` registration below.
+//!    That line creates the enum variant, its scene-file name (the allowed values of
+//!    `contact.normal` / `contact.damping_model` and `docs/scene.md` list
+//!    [`Elastic::NAMES`] and [`Damping::NAMES`]), and the dispatch in [`Composite`].
+//! 3. If the part has parameters, resolve them into the law's coefficient where the
+//!    scene is resolved (`resolve.rs` does it for Hertz) and document the keys in the
+//!    key table; the scene-doc test fails until `docs/scene.md` is regenerated.
+//!
+//! Both ends of a pair contact evaluate it (each particle sums its own row of a full
+//! neighbor list), so a part must be a pure function of the geometry: the geometry
+//! seen from the other end is the exact negation, and the force comes out negated.
+
+use crate::scene::ContactLaw;
+use serde::{Deserialize, Serialize};
+
+pub mod hertz;
+pub(crate) mod resolve;
+
+/// Whether the normal force is clamped at zero (never pulls).
+pub trait NormalClamp: Send + Sync + 'static {
+    const ON: bool;
+}
+pub struct Unclamped;
+impl NormalClamp for Unclamped {
+    const ON: bool = false;
+}
+pub struct Clamped;
+impl NormalClamp for Clamped {
+    const ON: bool = true;
+}
+
+/// Tangential part. `SPINS` says whether the part needs particle spins at all.
+pub trait TangentialForce: Send + Sync + 'static {
+    const SPINS: bool;
+    const NAME: &'static str;
+    /// Tangential force for contact-point slip velocity `v_t`, normal force magnitude
+    /// `f_n`, viscous coefficient `c_t = γ_t m_eff` and Coulomb coefficient `mu`.
+    fn force(c_t: f64, mu: f64, f_n: f64, v_t: [f64; 3]) -> [f64; 3];
+}
+
+/// No tangential force: no spins, no torques.
+pub struct NoTangential;
+impl TangentialForce for NoTangential {
+    const SPINS: bool = false;
+    const NAME: &'static str = "none";
+    #[inline(always)]
+    fn force(_: f64, _: f64, _: f64, _: [f64; 3]) -> [f64; 3] {
+        [0.0; 3]
+    }
+}
+
+/// History-free Coulomb-capped viscous friction:
+/// F_t = −min(γ_t m_eff |v_t|, μ |F_n|) v_t/|v_t|.
+pub struct CoulombViscous;
+impl TangentialForce for CoulombViscous {
+    const SPINS: bool = true;
+    const NAME: &'static str = "coulomb_viscous";
+    #[inline(always)]
+    fn force(c_t: f64, mu: f64, f_n: f64, v_t: [f64; 3]) -> [f64; 3] {
+        let speed2 = dot(v_t, v_t);
+        let cap = mu * f_n.abs();
+        // Viscous while γ_t m_eff |v_t| ≤ μ |F_n| (compared squared: no root or
+        // division on this, the common, path).
+        if c_t * c_t * speed2 <= cap * cap {
+            return [-c_t * v_t[0], -c_t * v_t[1], -c_t * v_t[2]];
+        }
+        let s = -cap / speed2.sqrt();
+        [s * v_t[0], s * v_t[1], s * v_t[2]]
+    }
+}
+
+/// A contact law's coefficients in the form the kernel uses.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Coefficients {
+    /// k_n, N/m.
+    pub k: f64,
+    /// γ_n m_eff, kg/s.
+    pub c_n: f64,
+    /// γ_t m_eff, kg/s.
+    pub c_t: f64,
+    /// μ.
+    pub mu: f64,
+}
+
+impl From<&ContactLaw> for Coefficients {
+    fn from(l: &ContactLaw) -> Self {
+        Coefficients {
+            k: l.stiffness,
+            c_n: l.damping * l.effective_mass,
+            c_t: l.tangential_damping * l.effective_mass,
+            mu: l.friction,
+        }
+    }
+}
+
+/// The shared geometry of one contact, from the particle's side.
+#[derive(Debug, Clone, Copy)]
+pub struct Geometry {
+    /// Overlap δ > 0, m.
+    pub overlap: f64,
+    /// Unit normal from the partner to the particle.
+    pub normal: [f64; 3],
+    /// Velocity of the particle's centre minus the partner's (at the contact), m/s.
+    pub relative_velocity: [f64; 3],
+    /// R_i ω_i + R_j ω_j (the partner's term is zero for a wall), m/s; unused without spins.
+    pub spin_sum: [f64; 3],
+}
+
+/// What a contact does to the particle.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ContactForce {
+    /// Force on the particle, N.
+    pub force: [f64; 3],
+    /// Tangential force on the particle (for the torque −R n × F_t), N.
+    pub tangential: [f64; 3],
+    /// Power dissipated by damping and friction in this contact, W.
+    pub dissipation: f64,
+    /// Elastic energy k δ²/2 stored in the contact, J.
+    pub elastic_energy: f64,
+}
+
+#[inline(always)]
+pub fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+#[inline(always)]
+pub fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// Slip velocity at the contact point, v − v_n n − (R_i ω_i + R_j ω_j) × n, for normal
+/// velocity `v_n` = v·n.
+#[inline(always)]
+pub fn slip(g: &Geometry, v_n: f64) -> [f64; 3] {
+    let (n, v) = (g.normal, g.relative_velocity);
+    let w = cross(g.spin_sum, n);
+    [
+        v[0] - v_n * n[0] - w[0],
+        v[1] - v_n * n[1] - w[1],
+        v[2] - v_n * n[2] - w[2],
+    ]
+}
+
+/// The linear spring-dashpot kernel, generic over its clamp and tangential part. An
+/// undamped law runs it with c_n = 0: the damping term is then ±0, and k δ ± 0 = k δ
+/// exactly, so it gives the same bits as a kernel without damping.
+#[inline(always)]
+pub fn contact<C: NormalClamp, T: TangentialForce>(
+    law: &Coefficients,
+    g: &Geometry,
+) -> ContactForce {
+    let n = g.normal;
+    let v = g.relative_velocity;
+    let v_n = dot(v, n);
+    let elastic = law.k * g.overlap;
+    let mut f_n = elastic + -law.c_n * v_n;
+    if C::ON && f_n < 0.0 {
+        f_n = 0.0;
+    }
+    // Power of the non-conservative normal part: −(F_n − kδ) v_n ≥ 0 unless clamped.
+    let mut dissipation = -(f_n - elastic) * v_n;
+    let mut force = [f_n * n[0], f_n * n[1], f_n * n[2]];
+    let mut tangential = [0.0; 3];
+    if T::SPINS {
+        let v_t = slip(g, v_n);
+        tangential = T::force(law.c_t, law.mu, f_n, v_t);
+        dissipation -= dot(tangential, v_t);
+        force[0] += tangential[0];
+        force[1] += tangential[1];
+        force[2] += tangential[2];
+    }
+    ContactForce {
+        force,
+        tangential,
+        dissipation,
+        elastic_energy: 0.5 * elastic * g.overlap,
+    }
+}
+
+/// A contact law as the engine's force loop sees it: its coefficients, precomputed once
+/// per law, and the force of one contact.
+pub trait ContactModel: Send + Sync + 'static {
+    /// Whether particles carry spins (some part exerts a tangential force).
+    const SPINS: bool;
+    /// The law's coefficients in the form [`ContactModel::force`] uses.
+    type Law: Copy + Send + Sync;
+    /// The coefficients of `l`; `clamp` is the scene's no-attraction clamp.
+    fn law(l: &ContactLaw, clamp: bool) -> Self::Law;
+    /// What the contact described by `g` does to the particle.
+    fn force(law: &Self::Law, g: &Geometry) -> ContactForce;
+}
+
+/// The common laws, monomorphized: a linear spring with viscous damping, clamp `C`,
+/// tangential part `T`.
+pub struct Linear<C, T>(std::marker::PhantomData<fn() -> (C, T)>);
+
+impl<C: NormalClamp, T: TangentialForce> ContactModel for Linear<C, T> {
+    const SPINS: bool = T::SPINS;
+    type Law = Coefficients;
+    fn law(l: &ContactLaw, _: bool) -> Coefficients {
+        Coefficients::from(l)
+    }
+    #[inline(always)]
+    fn force(law: &Coefficients, g: &Geometry) -> ContactForce {
+        contact::<C, T>(law, g)
+    }
+}
+
+/// A normal elastic part: the force along n at overlap δ, and the energy stored.
+pub trait ElasticPart {
+    /// Spelling in `contact.normal`.
+    const NAME: &'static str;
+    /// Elastic force (N) and stored energy (J) for stiffness `k` (in the part's unit).
+    fn force(k: f64, g: &Geometry) -> (f64, f64);
+}
+
+/// A normal damping part: the non-conservative force along n.
+pub trait DampingPart {
+    /// Spelling in `contact.damping_model`.
+    const NAME: &'static str;
+    /// Damping force along n for coefficient `c` (in the part's unit) and normal
+    /// velocity `v_n` (m/s, > 0 when separating).
+    fn force(c: f64, g: &Geometry, v_n: f64) -> f64;
+}
+
+/// The linear spring, F = k_n δ.
+pub struct LinearSpring;
+impl ElasticPart for LinearSpring {
+    const NAME: &'static str = "linear";
+    #[inline(always)]
+    fn force(k: f64, g: &Geometry) -> (f64, f64) {
+        let f = k * g.overlap;
+        (f, 0.5 * f * g.overlap)
+    }
+}
+
+/// Viscous damping, F = −c v_n with c = γ_n m_eff (kg/s).
+pub struct Viscous;
+impl DampingPart for Viscous {
+    const NAME: &'static str = "viscous";
+    #[inline(always)]
+    fn force(c: f64, _: &Geometry, v_n: f64) -> f64 {
+        -c * v_n
+    }
+}
+
+/// Generates a part enum from its registration list: the variants, their scene-file
+/// names and the run-time dispatch.
+macro_rules! registry {
+    ($(#[$doc:meta])* $kind:ident: $part:ident, fn $f:ident($($a:ident: $t:ty),*) -> $r:ty = $call:tt { $($variant:ident => $imp:ty,)* }) => {
+        $(#[$doc])*
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+        pub enum $kind {
+            $($variant,)*
+        }
+        impl $kind {
+            /// Every registered part, in registration order.
+            pub const ALL: &'static [$kind] = &[$($kind::$variant,)*];
+            /// Their scene-file names, in the same order.
+            pub const NAMES: &'static [&'static str] = &[$(<$imp as $part>::NAME,)*];
+            pub fn name(self) -> &'static str {
+                match self {
+                    $($kind::$variant => <$imp as $part>::NAME,)*
+                }
+            }
+            pub fn from_name(name: &str) -> Option<Self> {
+                Self::ALL.iter().copied().find(|p| p.name() == name)
+            }
+            #[inline(always)]
+            pub fn $f(self, $($a: $t),*) -> $r {
+                match self {
+                    $($kind::$variant => <$imp as $part>::$f $call,)*
+                }
+            }
+        }
+    };
+}
+
+// Registration: one line per part.
+registry! {
+    /// The normal elastic part of a law.
+    Elastic: ElasticPart, fn force(k: f64, g: &Geometry) -> (f64, f64) = (k, g) {
+        Linear => LinearSpring,
+        Hertz => hertz::HertzSpring,
+    }
+}
+registry! {
+    /// The normal damping part of a law.
+    Damping: DampingPart, fn force(c: f64, g: &Geometry, v_n: f64) -> f64 = (c, g, v_n) {
+        Viscous => Viscous,
+        Tsuji => hertz::Tsuji,
+        Viscoelastic => hertz::Viscoelastic,
+    }
+}
+
+/// A law's coefficients for [`Composite`]: which parts, and their coefficients.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PartsLaw {
+    pub elastic: Elastic,
+    /// The elastic part's stiffness: k_n (N/m) for linear, k_h (N/m^{3/2}) for Hertz.
+    pub k: f64,
+    pub damping: Damping,
+    /// The damping part's coefficient (see each part).
+    pub c_n: f64,
+    pub clamp: bool,
+    /// Whether this contact has a tangential force (Coulomb-viscous).
+    pub tangential: bool,
+    /// γ_t m_eff, kg/s.
+    pub c_t: f64,
+    pub mu: f64,
+}
+
+impl PartsLaw {
+    pub fn new(l: &ContactLaw, clamp: bool) -> Self {
+        let c = Coefficients::from(l);
+        PartsLaw {
+            elastic: l.elastic,
+            k: l.elastic_stiffness(),
+            damping: l.damping_model,
+            c_n: l.damping_coefficient(),
+            clamp,
+            tangential: l.has_tangential(),
+            c_t: c.c_t,
+            mu: c.mu,
+        }
+    }
+}
+
+/// Whether a [`Composite`] law carries spins.
+pub trait SpinFlag: Send + Sync + 'static {
+    const ON: bool;
+}
+pub struct WithSpins;
+impl SpinFlag for WithSpins {
+    const ON: bool = true;
+}
+pub struct NoSpins;
+impl SpinFlag for NoSpins {
+    const ON: bool = false;
+}
+
+/// Any combination of registered parts, chosen per contact at run time.
+pub struct Composite<S>(std::marker::PhantomData<fn() -> S>);
+
+impl<S: SpinFlag> ContactModel for Composite<S> {
+    const SPINS: bool = S::ON;
+    type Law = PartsLaw;
+    fn law(l: &ContactLaw, clamp: bool) -> PartsLaw {
+        PartsLaw::new(l, clamp)
+    }
+    #[inline(always)]
+    fn force(law: &PartsLaw, g: &Geometry) -> ContactForce {
+        let n = g.normal;
+        let v = g.relative_velocity;
+        let v_n = dot(v, n);
+        let (elastic, energy) = law.elastic.force(law.k, g);
+        let mut f_n = elastic + law.damping.force(law.c_n, g, v_n);
+        if law.clamp && f_n < 0.0 {
+            f_n = 0.0;
+        }
+        let mut dissipation = -(f_n - elastic) * v_n;
+        let mut force = [f_n * n[0], f_n * n[1], f_n * n[2]];
+        let mut tangential = [0.0; 3];
+        if S::ON && law.tangential {
+            let v_t = slip(g, v_n);
+            tangential = CoulombViscous::force(law.c_t, law.mu, f_n, v_t);
+            dissipation -= dot(tangential, v_t);
+            for d in 0..3 {
+                force[d] += tangential[d];
+            }
+        }
+        ContactForce {
+            force,
+            tangential,
+            dissipation,
+            elastic_energy: energy,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The kernel (viscous branch decided on squares, without a root) against the
+        /// textbook form F_t = −min(c_t |v_t|, μ |F_n|) v_t/|v_t|: equal to 1e-14
+        /// relative in both regimes (a few roundings apart; the regimes meet
+        /// continuously, so the branch choice at equality does not matter), and never
+        /// above the Coulomb cap.
+        #[test]
+        fn coulomb_viscous_matches_the_textbook_form(
+            v in prop::array::uniform3(-2.0f64..2.0),
+            c_t in 0.0f64..1e-2,
+            mu in 0.0f64..1.0,
+            f_n in -10.0f64..10.0,
+        ) {
+            let got = CoulombViscous::force(c_t, mu, f_n, v);
+            let speed = dot(v, v).sqrt();
+            let want = if speed == 0.0 {
+                [0.0; 3]
+            } else {
+                let s = -(c_t * speed).min(mu * f_n.abs()) / speed;
+                [s * v[0], s * v[1], s * v[2]]
+            };
+            let norm = |a: [f64; 3]| dot(a, a).sqrt();
+            let diff = norm([got[0] - want[0], got[1] - want[1], got[2] - want[2]]);
+            prop_assert!(diff <= 1e-14 * norm(want) + 1e-300, "{got:?} vs {want:?}");
+            prop_assert!(norm(got) <= mu * f_n.abs() * (1.0 + 1e-14) + 1e-300);
+            // Opposes the slip.
+            prop_assert!(dot(got, v) <= 0.0);
+        }
+    }
+}
