@@ -1,7 +1,7 @@
 //! Cost of the contact parts: ns per particle-step of the reference steel scene with the
 //! monomorphized linear law, the same law through the run-time dispatched composite
-//! kernel (bit-identical), and the soft Hertz law with Tsuji and with viscoelastic
-//! damping (both composite). Variants alternate in rounds, so a machine whose load
+//! kernel (bit-identical), the linear law with constant-torque rolling resistance, and
+//! the soft Hertz law with Tsuji and with viscoelastic damping (all composite). Variants alternate in rounds, so a machine whose load
 //! drifts loads them alike; the summary is the median over rounds. Release build, from
 //! the workspace root: `cargo run --release -p simulate --example part_cost -- [ROUNDS]`.
 
@@ -36,6 +36,14 @@ fn main() {
         (
             "hertz + tsuji",
             scene("data/scenes/soft-hertz.toml", |_| {}),
+            true,
+        ),
+        (
+            "linear + constant-torque rolling",
+            scene("data/scenes/steel.toml", |r| {
+                r.contact.rolling = Some("constant_torque".into());
+                r.contact.rolling_friction = Some(0.05);
+            }),
             true,
         ),
         (

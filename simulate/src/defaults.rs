@@ -28,6 +28,7 @@ pub struct Defaults {
     pub friction: f64,
     pub no_attraction: bool,
     pub normal: &'static str,
+    pub rolling: &'static str,
     /// Impact speed of a Hertz law's calibration, m/s (≈ the plate's peak speed Aω at
     /// Γ = 1.85, 60 Hz).
     pub calibration_speed: f64,
@@ -75,6 +76,7 @@ pub const DEFAULTS: Defaults = Defaults {
     friction: 0.5,
     no_attraction: false,
     normal: "linear",
+    rolling: "none",
     calibration_speed: 0.05,
     hertz_restitution: 0.95,
     steps_per_contact: 50.0,

@@ -10,7 +10,7 @@
 use crate::boundary::{CircularWall, PeriodicBox, Side};
 use crate::contact::{
     Clamped, Composite, ContactForce, ContactModel, CoulombViscous, Damping, Elastic, Geometry,
-    Linear, NoSpins, NoTangential, TangentialForce, Unclamped, WithSpins, cross,
+    Linear, NoSpins, NoTangential, Rolling, TangentialForce, Unclamped, WithSpins, cross,
 };
 use crate::neighbors::{CHUNK, Grid, IMAGE_SHIFT, INDEX_MASK, NeighborList};
 use crate::scene::ContactLaw;
@@ -578,6 +578,11 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
                                 tq[d] += r * t[d];
                             }
                         }
+                        if M::ROLLING {
+                            for d in 0..3 {
+                                tq[d] += c.rolling[d];
+                            }
+                        }
                         s.dissipation += share * c.dissipation;
                         s.elastic += share * c.elastic_energy;
                     };
@@ -628,6 +633,12 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
                                 [vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]]
                             },
                             spin_sum,
+                            spin_difference: if M::ROLLING {
+                                let wj = qin[j];
+                                [wi[0] - wj[0], wi[1] - wj[1], wi[2] - wj[2]]
+                            } else {
+                                [0.0; 3]
+                            },
                         };
                         if g.overlap > worst {
                             worst = g.overlap;
@@ -653,6 +664,7 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
                                     normal,
                                     relative_velocity: rel,
                                     spin_sum: spin_self,
+                                    spin_difference: wi,
                                 };
                                 let c = M::force(&plates, &g);
                                 s.power_in += c.force[2] * plate_v;
@@ -678,6 +690,7 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
                             normal,
                             relative_velocity: vi,
                             spin_sum: spin_self,
+                            spin_difference: wi,
                         };
                         s.wall_contacts += 1;
                         if overlap > worst {
@@ -957,11 +970,15 @@ fn laws(scene: &Scene) -> impl Iterator<Item = &ContactLaw> {
 /// Whether every law of the scene is one of the monomorphized common laws (a linear
 /// spring with viscous damping).
 fn common(scene: &Scene) -> bool {
-    laws(scene).all(|l| l.elastic == Elastic::Linear && l.damping_model == Damping::Viscous)
+    laws(scene).all(|l| {
+        l.elastic == Elastic::Linear
+            && l.damping_model == Damping::Viscous
+            && l.rolling == Rolling::None
+    })
 }
 
 /// The contact parts and boundary a scene resolves to, for `simulate check`.
-pub fn parts(scene: &Scene) -> [(&'static str, String); 6] {
+pub fn parts(scene: &Scene) -> [(&'static str, String); 7] {
     let damped = laws(scene).any(|l| l.damping > 0.0);
     let elastic = scene.pair.elastic.name();
     let damping = if !damped {
@@ -992,6 +1009,7 @@ pub fn parts(scene: &Scene) -> [(&'static str, String); 6] {
         ("normal damping", damping),
         ("normal clamp", clamp.to_string()),
         ("tangential", tangential.to_string()),
+        ("rolling", scene.pair.rolling.name().to_string()),
         ("side", side.to_string()),
         ("kernel", kernel.to_string()),
     ]

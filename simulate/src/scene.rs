@@ -6,7 +6,7 @@
 //! Every key is listed in [`KEYS`], from which `docs/scene.md` is generated.
 
 use crate::contact::resolve as resolve_contact;
-pub use crate::contact::{Damping, Elastic};
+pub use crate::contact::{Damping, Elastic, Rolling};
 pub use crate::defaults::{DEFAULTS, DocDefault};
 use DocDefault::{Choice, Flag, ForHertz, Integer, Number, Text};
 use serde::{Deserialize, Serialize};
@@ -87,6 +87,9 @@ pub struct RawContact {
     pub hertz_stiffness: Option<f64>,
     pub viscoelastic_constant: Option<f64>,
     pub calibration_speed: Option<f64>,
+    pub rolling: Option<String>,
+    pub rolling_friction: Option<f64>,
+    pub rolling_damping: Option<f64>,
     pub plates: RawWallContact,
     pub side_wall: RawWallContact,
 }
@@ -371,6 +374,27 @@ pub const KEYS: &[KeyDoc] = &[
         Number(D.calibration_speed),
         "> 0",
         "hertz: impact speed at which contact_time and restitution (pair and walls) are met"
+    ),
+    key!(
+        "contact.rolling",
+        "",
+        Choice(D.rolling),
+        "\"none\", \"constant_torque\", \"viscous\"",
+        "rolling resistance against ω_roll = (ω_i − ω_j) − ((ω_i − ω_j)·n) n: constant torque −μ_r R_eff |F_n| ω̂_roll, or viscous −γ_r m_eff R_eff² ω_roll (walls: R_eff = R, m_eff = m); needs a tangential force"
+    ),
+    key!(
+        "contact.rolling_friction",
+        "",
+        Text("required (constant_torque)"),
+        "≥ 0",
+        "rolling friction coefficient μ_r"
+    ),
+    key!(
+        "contact.rolling_damping",
+        "1/s",
+        Text("required (viscous rolling)"),
+        "≥ 0",
+        "viscous rolling coefficient γ_r"
     ),
     key!(
         "contact.plates.stiffness",
@@ -725,6 +749,10 @@ pub struct ContactLaw {
     /// Impact speed at which `contact_time` and `restitution` hold, m/s (any for a
     /// linear law, whose impacts do not depend on speed).
     pub calibration_speed: f64,
+    /// Rolling-resistance part and its coefficient: μ_r R_eff (m) for a constant
+    /// torque, γ_r m_eff R_eff² (kg m²/s) for a viscous one, 0 for none.
+    pub rolling: Rolling,
+    pub rolling_coefficient: f64,
 }
 
 impl ContactLaw {
@@ -1233,6 +1261,8 @@ fn contact_law(
         hertz_stiffness: 0.0,
         hertz_damping: 0.0,
         calibration_speed: D.calibration_speed,
+        rolling: Rolling::None,
+        rolling_coefficient: 0.0,
     }
 }
 
@@ -1589,10 +1619,29 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
             None
         }
     };
+    let mut plates = plates;
+    let mut side_wall = side_wall;
+    resolve_contact::rolling(
+        &mut c,
+        ct,
+        tangential == "none",
+        [
+            (Some(&mut pair), diameter / 4.0),
+            (Some(&mut plates), diameter / 2.0),
+            (side_wall.as_mut(), diameter / 2.0),
+        ],
+    );
     // A model part that does nothing is left out: no spins without a tangential force.
     let any_tangential = pair.has_tangential()
         || plates.has_tangential()
         || side_wall.as_ref().is_some_and(ContactLaw::has_tangential);
+    if !any_tangential && tangential != "none" && pair.rolling != Rolling::None {
+        c.fail(
+            "contact.rolling",
+            format!("\"{}\"", pair.rolling.name()),
+            "rolling resistance needs spins, which need a tangential force: friction > 0 and tangential_damping > 0",
+        );
+    }
     let tangential = if any_tangential {
         Tangential::CoulombViscous
     } else {
@@ -1884,10 +1933,16 @@ pub fn reference_markdown() -> String {
          setting both is an error.\n\n\
          | key | unit | default | allowed | meaning |\n|---|---|---|---|---|\n",
     );
+    // A `|` inside a cell (|F_n|) would end the cell: escape it.
+    let cell = |t: String| t.replace('|', "\\|");
     for k in KEYS {
         s.push_str(&format!(
             "| `{}` | {} | {} | {} | {} |\n",
-            k.key, k.unit, k.default, k.allowed, k.meaning
+            k.key,
+            cell(k.unit.to_string()),
+            cell(k.default.to_string()),
+            cell(k.allowed.to_string()),
+            cell(k.meaning.to_string())
         ));
     }
     s

@@ -247,15 +247,18 @@ fn composite_kernel_is_bit_identical_to_the_monomorphized_one() {
     }
 }
 
-/// A vibrated Hertz layer (both dampings, with friction) runs, has contacts, and gives
-/// the same bits on 1 and 2 threads.
+/// A vibrated layer with each new part (Hertz with both dampings, rolling resistance
+/// of both kinds; friction on) runs, has contacts, and gives the same bits on 1 and 2
+/// threads.
 #[test]
-fn hertz_layer_is_independent_of_the_thread_count() {
-    for model in ["tsuji", "viscoelastic"] {
-        let s = layer(
-            "packing_fraction = 0.85",
-            &format!("normal = \"hertz\"\ndamping_model = \"{model}\"\nrestitution = 0.9\n"),
-        );
+fn layers_with_the_new_parts_are_independent_of_the_thread_count() {
+    for model in [
+        "normal = \"hertz\"\ndamping_model = \"tsuji\"\nrestitution = 0.9\n",
+        "normal = \"hertz\"\ndamping_model = \"viscoelastic\"\nrestitution = 0.9\n",
+        "rolling = \"constant_torque\"\nrolling_friction = 0.05\n",
+        "normal = \"hertz\"\nrolling = \"viscous\"\nrolling_damping = 50.0\n",
+    ] {
+        let s = layer("packing_fraction = 0.85", model);
         let a = run(&s, true, 1, 2500);
         let b = run(&s, true, 2, 2500);
         let st = a.last_stats();
@@ -277,4 +280,89 @@ fn hertz_layer_is_independent_of_the_thread_count() {
         };
         assert!(build(&s, start, 2.5).is_ok());
     }
+}
+
+/// Speed of one sphere rolling on the static bottom plate under gravity (rolling
+/// resistance `rolling`, Coulomb-viscous friction keeping it rolling), at times `at`.
+fn rolling_speeds(rolling: &str, at: &[f64]) -> Vec<f64> {
+    let text = format!(
+        "[particles]\ncount = 1\n[container]\nbox_x = {l}\nbox_y = {l}\n\
+         [contact]\nfriction = 0.5\ntangential_damping = 1000.0\n{rolling}\n\
+         [protocol]\ngamma = 0.0\nduration = 1.0\n",
+        l = 20.0 * SIGMA
+    );
+    let s = Scene::from_toml(&text, "rolling").unwrap_or_else(|e| panic!("{e}"));
+    let (r, v0) = (SIGMA / 2.0, 0.05);
+    let one = |x: f64| vec![x];
+    let state = simulate::engine::State {
+        x: one(10.0 * SIGMA),
+        y: one(10.0 * SIGMA),
+        z: one(r),
+        vx: one(v0),
+        vy: one(0.0),
+        vz: one(0.0),
+        // Rolling without slip in +x on a floor below: ω_y = v/R.
+        wx: one(0.0),
+        wy: one(v0 / r),
+        wz: one(0.0),
+    };
+    let start = Start::Fresh {
+        state: &state,
+        step: 0,
+    };
+    let mut e = build(&s, start, 0.0).unwrap();
+    at.iter()
+        .map(|&t| {
+            let steps = (t / s.dt).round() as u64 - e.step();
+            e.advance(steps).unwrap();
+            let st = e.state();
+            assert!(
+                e.last_stats().wall_contacts == 1,
+                "the sphere left the plate"
+            );
+            // Still rolling: the contact point's slip is small against the speed.
+            let slip = st.vx[0] - r * st.wy[0];
+            assert!(
+                slip.abs() < 1e-2 * st.vx[0],
+                "slipping: {slip} at {}",
+                st.vx[0]
+            );
+            st.vx[0]
+        })
+        .collect()
+}
+
+/// A sphere rolling on a plane (R_eff = R, F_n = m g once the contact has settled, at
+/// 0.05 s) decelerates at (5/7) μ_r g with a constant rolling torque and slows as
+/// exp(−(5/7) γ_r t) with a viscous one (I = (2/5) m R², so M/(R m (1 + 2/5))), over
+/// 0.2 s: the constant torque to 0.1 % (measured 0.002 %), the viscous rate to 0.5 %
+/// (measured 0.1 %: the contact point slips a little behind the rolling, relaxed by the
+/// tangential dashpot at ≈ 3.5 γ_t). Without rolling resistance the speed changes by
+/// < 1e-4 of itself.
+#[test]
+fn rolling_resistance_slows_a_rolling_sphere_as_predicted() {
+    let (t1, t2) = (0.05, 0.25);
+    let (mu_r, g) = (0.01, 9.81);
+    let v = rolling_speeds(
+        &format!("rolling = \"constant_torque\"\nrolling_friction = {mu_r}"),
+        &[t1, t2],
+    );
+    let decel = (v[0] - v[1]) / (t2 - t1);
+    let want = 5.0 / 7.0 * mu_r * g;
+    println!("constant torque: v = {v:?}, deceleration {decel:.6} m/s² (predicted {want:.6})");
+    assert!((decel - want).abs() < 1e-3 * want, "{decel} vs {want}");
+
+    let gamma_r = 2.0;
+    let v = rolling_speeds(
+        &format!("rolling = \"viscous\"\nrolling_damping = {gamma_r}"),
+        &[t1, t2],
+    );
+    let rate = (v[0] / v[1]).ln() / (t2 - t1);
+    let want = 5.0 / 7.0 * gamma_r;
+    println!("viscous: v = {v:?}, decay rate {rate:.6} 1/s (predicted {want:.6})");
+    assert!((rate - want).abs() < 5e-3 * want, "{rate} vs {want}");
+
+    let v = rolling_speeds("", &[t1, t2]);
+    println!("none: v = {v:?}");
+    assert!((v[0] - v[1]).abs() < 1e-4 * v[0], "{v:?}");
 }

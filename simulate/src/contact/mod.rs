@@ -14,7 +14,7 @@
 //! Coulomb-viscous friction) are monomorphized: [`Linear`] compiles to a kernel with
 //! exactly the parts the scene uses and no dispatch. Every other combination runs
 //! through [`Composite`], which picks its parts per contact at run time from small
-//! enums ([`Elastic`], [`Damping`]). The engine is therefore compiled for 4 linear
+//! enums ([`Elastic`], [`Damping`], [`Rolling`]). The engine is therefore compiled for 4 linear
 //! models and 2 composite ones (with and without spins), on each of the 2 side
 //! boundaries: 12 variants, however many parts exist. Adding a part adds a match arm,
 //! not a type parameter.
@@ -22,13 +22,13 @@
 //! # Adding a part
 //!
 //! 1. Write the part in its own file under `contact/` (see `hertz.rs`): a unit struct
-//!    implementing [`ElasticPart`] or [`DampingPart`], with its `NAME` (the scene-file
-//!    spelling) and its force as a pure function of the coefficient and the
-//!    [`Geometry`]. Declare the file with `mod` below.
-//! 2. Add one line to the `elastic_parts!` or `damping_parts!` registration below.
-//!    That line creates the enum variant, its scene-file name (the allowed values of
-//!    `contact.normal` / `contact.damping_model` and `docs/scene.md` list
-//!    [`Elastic::NAMES`] and [`Damping::NAMES`]), and the dispatch in [`Composite`].
+//!    implementing [`ElasticPart`], [`DampingPart`] or [`RollingPart`], with its `NAME`
+//!    (the scene-file spelling) and its force or torque as a pure function of the
+//!    coefficient and the [`Geometry`]. Declare the file with `mod` below.
+//! 2. Add one line to the part kind's `registry!` list below. That line creates the
+//!    enum variant, its scene-file name (the allowed values of `contact.normal`,
+//!    `contact.damping_model`, `contact.rolling` come from [`Elastic::NAMES`],
+//!    [`Damping::NAMES`], [`Rolling::NAMES`]), and the dispatch in [`Composite`].
 //! 3. If the part has parameters, resolve them into the law's coefficient where the
 //!    scene is resolved (`resolve.rs` does it for Hertz) and document the keys in the
 //!    key table; the scene-doc test fails until `docs/scene.md` is regenerated.
@@ -38,10 +38,12 @@
 //! seen from the other end is the exact negation, and the force comes out negated.
 
 use crate::scene::ContactLaw;
+use rolling::RollingPart;
 use serde::{Deserialize, Serialize};
 
 pub mod hertz;
 pub(crate) mod resolve;
+pub mod rolling;
 
 /// Whether the normal force is clamped at zero (never pulls).
 pub trait NormalClamp: Send + Sync + 'static {
@@ -131,6 +133,9 @@ pub struct Geometry {
     pub relative_velocity: [f64; 3],
     /// R_i ω_i + R_j ω_j (the partner's term is zero for a wall), m/s; unused without spins.
     pub spin_sum: [f64; 3],
+    /// ω_i − ω_j (ω_i for a wall), rad/s; only filled for models with rolling
+    /// resistance ([`ContactModel::ROLLING`]).
+    pub spin_difference: [f64; 3],
 }
 
 /// What a contact does to the particle.
@@ -140,6 +145,8 @@ pub struct ContactForce {
     pub force: [f64; 3],
     /// Tangential force on the particle (for the torque −R n × F_t), N.
     pub tangential: [f64; 3],
+    /// Rolling-resistance torque on the particle, N m (zero without rolling resistance).
+    pub rolling: [f64; 3],
     /// Power dissipated by damping and friction in this contact, W.
     pub dissipation: f64,
     /// Elastic energy k δ²/2 stored in the contact, J.
@@ -204,6 +211,7 @@ pub fn contact<C: NormalClamp, T: TangentialForce>(
     ContactForce {
         force,
         tangential,
+        rolling: [0.0; 3],
         dissipation,
         elastic_energy: 0.5 * elastic * g.overlap,
     }
@@ -214,6 +222,9 @@ pub fn contact<C: NormalClamp, T: TangentialForce>(
 pub trait ContactModel: Send + Sync + 'static {
     /// Whether particles carry spins (some part exerts a tangential force).
     const SPINS: bool;
+    /// Whether the model may exert a rolling-resistance torque (the host then fills
+    /// [`Geometry::spin_difference`] and adds [`ContactForce::rolling`]).
+    const ROLLING: bool;
     /// The law's coefficients in the form [`ContactModel::force`] uses.
     type Law: Copy + Send + Sync;
     /// The coefficients of `l`; `clamp` is the scene's no-attraction clamp.
@@ -228,6 +239,7 @@ pub struct Linear<C, T>(std::marker::PhantomData<fn() -> (C, T)>);
 
 impl<C: NormalClamp, T: TangentialForce> ContactModel for Linear<C, T> {
     const SPINS: bool = T::SPINS;
+    const ROLLING: bool = false;
     type Law = Coefficients;
     fn law(l: &ContactLaw, _: bool) -> Coefficients {
         Coefficients::from(l)
@@ -317,6 +329,14 @@ registry! {
     }
 }
 registry! {
+    /// The rolling-resistance part of a law.
+    Rolling: RollingPart, fn torque(c: f64, f_n: f64, w: [f64; 3]) -> [f64; 3] = (c, f_n, w) {
+        None => rolling::NoRolling,
+        ConstantTorque => rolling::ConstantTorque,
+        Viscous => rolling::ViscousRolling,
+    }
+}
+registry! {
     /// The normal damping part of a law.
     Damping: DampingPart, fn force(c: f64, g: &Geometry, v_n: f64) -> f64 = (c, g, v_n) {
         Viscous => Viscous,
@@ -340,6 +360,9 @@ pub struct PartsLaw {
     /// γ_t m_eff, kg/s.
     pub c_t: f64,
     pub mu: f64,
+    pub rolling: Rolling,
+    /// The rolling part's coefficient (see each part).
+    pub c_r: f64,
 }
 
 impl PartsLaw {
@@ -354,6 +377,8 @@ impl PartsLaw {
             tangential: l.has_tangential(),
             c_t: c.c_t,
             mu: c.mu,
+            rolling: l.rolling,
+            c_r: l.rolling_coefficient,
         }
     }
 }
@@ -376,6 +401,7 @@ pub struct Composite<S>(std::marker::PhantomData<fn() -> S>);
 
 impl<S: SpinFlag> ContactModel for Composite<S> {
     const SPINS: bool = S::ON;
+    const ROLLING: bool = S::ON;
     type Law = PartsLaw;
     fn law(l: &ContactLaw, clamp: bool) -> PartsLaw {
         PartsLaw::new(l, clamp)
@@ -401,9 +427,20 @@ impl<S: SpinFlag> ContactModel for Composite<S> {
                 force[d] += tangential[d];
             }
         }
+        let mut rolling = [0.0; 3];
+        if S::ON && law.rolling != Rolling::None {
+            let w = g.spin_difference;
+            let w_n = dot(w, n);
+            let w_roll = [w[0] - w_n * n[0], w[1] - w_n * n[1], w[2] - w_n * n[2]];
+            rolling = law.rolling.torque(law.c_r, f_n, w_roll);
+            // Power of the torque on the particle against the relative rolling; the
+            // partner's end adds its equal share.
+            dissipation -= dot(rolling, w_roll);
+        }
         ContactForce {
             force,
             tangential,
+            rolling,
             dissipation,
             elastic_energy: energy,
         }

@@ -12,7 +12,7 @@
 //! `contact_time` or `restitution`, which are met at the calibration speed.
 
 use super::hertz;
-use super::{Damping, Elastic};
+use super::{Damping, Elastic, Rolling};
 use crate::defaults::DEFAULTS as D;
 use crate::scene::{Check, ContactLaw, RawContact, RawWallContact};
 
@@ -165,6 +165,8 @@ fn law(
         hertz_stiffness: k_h,
         hertz_damping: hertz::coefficient(damping, d, effective_mass, k_h, v),
         calibration_speed: v,
+        rolling: Rolling::None,
+        rolling_coefficient: 0.0,
     }
 }
 
@@ -183,6 +185,8 @@ fn nan_law(effective_mass: f64, damping: Damping, v: f64) -> ContactLaw {
         hertz_stiffness: f64::NAN,
         hertz_damping: f64::NAN,
         calibration_speed: v,
+        rolling: Rolling::None,
+        rolling_coefficient: 0.0,
     }
 }
 
@@ -334,5 +338,62 @@ pub(crate) fn hertz_laws(
         pair,
         plates,
         side_wall,
+    }
+}
+
+/// Validates `contact.rolling` and its coefficient and sets the rolling part of every
+/// law, each given with its effective radius (pair R/2, walls R).
+pub(crate) fn rolling(
+    c: &mut Check,
+    ct: &RawContact,
+    no_tangential: bool,
+    laws: [(Option<&mut ContactLaw>, f64); 3],
+) {
+    let name = c.choice("contact.rolling", &ct.rolling, D.rolling, Rolling::NAMES);
+    let part = Rolling::from_name(name).unwrap_or(Rolling::None);
+    let (needed, unused) = match part {
+        Rolling::None => (
+            None,
+            [
+                ("contact.rolling_friction", ct.rolling_friction),
+                ("contact.rolling_damping", ct.rolling_damping),
+            ],
+        ),
+        Rolling::ConstantTorque => (
+            Some(("contact.rolling_friction", ct.rolling_friction)),
+            [("contact.rolling_damping", ct.rolling_damping), ("", None)],
+        ),
+        Rolling::Viscous => (
+            Some(("contact.rolling_damping", ct.rolling_damping)),
+            [
+                ("contact.rolling_friction", ct.rolling_friction),
+                ("", None),
+            ],
+        ),
+    };
+    for (key, v) in unused {
+        if let Some(v) = v {
+            c.fail(key, v, format!("not used by contact.rolling = \"{name}\""));
+        }
+    }
+    let Some((key, value)) = needed else {
+        return;
+    };
+    if no_tangential {
+        c.fail(
+            "contact.rolling",
+            format!("\"{name}\""),
+            "rolling resistance needs spins: contact.tangential = \"coulomb_viscous\"",
+        );
+    }
+    let coefficient = c.required(key, value, |x| x >= 0.0, "≥ 0");
+    for (law, r_eff) in laws {
+        if let Some(law) = law {
+            law.rolling = part;
+            law.rolling_coefficient = match part {
+                Rolling::ConstantTorque => coefficient * r_eff,
+                _ => coefficient * law.effective_mass * r_eff * r_eff,
+            };
+        }
     }
 }

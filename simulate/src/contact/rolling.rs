@@ -1,0 +1,56 @@
+//! Rolling resistance: a torque against the relative rolling of two surfaces,
+//! ω_roll = (ω_i − ω_j) − ((ω_i − ω_j)·n) n (for a wall, ω_j = 0).
+//!
+//! - Constant torque (model A of Ai et al. 2011, Powder Technol. 206, 269):
+//!   M = −μ_r R_eff |F_n| ω̂_roll. A sphere rolling on a plane then decelerates at
+//!   (5/7) μ_r g whatever its speed.
+//! - Viscous: M = −γ_r m_eff R_eff² ω_roll. A sphere rolling on a plane slows as
+//!   exp(−(5/7) γ_r t).
+//!
+//! Each end of a pair evaluates its own torque; ω_roll is odd in the exchange of the
+//! two spheres, so the torques are equal and opposite.
+
+use super::dot;
+
+/// A rolling-resistance part: the torque on the particle for coefficient `c` (in the
+/// part's unit), normal force `f_n` (N) and rolling angular velocity `w` (rad/s).
+pub trait RollingPart {
+    /// Spelling in `contact.rolling`.
+    const NAME: &'static str;
+    fn torque(c: f64, f_n: f64, w: [f64; 3]) -> [f64; 3];
+}
+
+/// No rolling resistance.
+pub struct NoRolling;
+impl RollingPart for NoRolling {
+    const NAME: &'static str = "none";
+    #[inline(always)]
+    fn torque(_: f64, _: f64, _: [f64; 3]) -> [f64; 3] {
+        [0.0; 3]
+    }
+}
+
+/// M = −c |F_n| ω̂_roll with c = μ_r R_eff (m); zero when the surfaces do not roll.
+pub struct ConstantTorque;
+impl RollingPart for ConstantTorque {
+    const NAME: &'static str = "constant_torque";
+    #[inline(always)]
+    fn torque(c: f64, f_n: f64, w: [f64; 3]) -> [f64; 3] {
+        let speed = dot(w, w).sqrt();
+        if speed == 0.0 {
+            return [0.0; 3];
+        }
+        let s = -c * f_n.abs() / speed;
+        [s * w[0], s * w[1], s * w[2]]
+    }
+}
+
+/// M = −c ω_roll with c = γ_r m_eff R_eff² (kg m²/s).
+pub struct ViscousRolling;
+impl RollingPart for ViscousRolling {
+    const NAME: &'static str = "viscous";
+    #[inline(always)]
+    fn torque(c: f64, _: f64, w: [f64; 3]) -> [f64; 3] {
+        [-c * w[0], -c * w[1], -c * w[2]]
+    }
+}
