@@ -289,7 +289,9 @@ fn number_after(text: &str, key: &str) -> f64 {
         .find(key)
         .unwrap_or_else(|| panic!("no {key:?} in {text}"))
         + key.len()..];
-    rest.split_whitespace().next().unwrap().parse().unwrap()
+    // A number may end a clause ("e = 0.9500,", "v = 0.01 m/s:").
+    let word = rest.split_whitespace().next().unwrap();
+    word.trim_end_matches([',', ':']).parse().unwrap()
 }
 
 #[test]
@@ -319,4 +321,44 @@ fn check_estimates_the_cost_from_a_timing_of_the_scene_here() {
         (estimate - expect).abs() <= 0.06 + 0.01 * expect,
         "{estimate} vs {expect}\n{text}"
     );
+}
+
+/// `check` states each law's restitution and contact time at 0.01 m/s, the plates' peak
+/// speed Aω and 0.3 m/s; for the soft Hertz scene the Tsuji restitution is the
+/// calibrated 0.95 at all three, and the contact time falls with speed as v^{-1/5}
+/// (to the 4 printed digits).
+#[test]
+fn check_prints_restitution_and_contact_time_at_the_typical_impact_speeds() {
+    let out = succeed(
+        Command::new(BIN)
+            .args(["check", "data/scenes/soft-hertz.toml"])
+            .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/..")),
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    let line = text
+        .lines()
+        .find(|l| l.contains("impacts (unclamped)"))
+        .unwrap_or_else(|| panic!("no impact line\n{text}"));
+    let parts: Vec<&str> = line.split("   v = ").skip(1).collect();
+    assert_eq!(parts.len(), 3, "{line}");
+    assert!(parts[1].contains("m/s = Aω"), "{line}");
+    let mut speeds_times = Vec::new();
+    for p in &parts {
+        let v = number_after(&format!("v = {p}"), "v = ");
+        assert!((number_after(p, "e = ") - 0.95).abs() < 1e-4, "{line}");
+        speeds_times.push((v, number_after(p, "t_c = ")));
+    }
+    assert_eq!(
+        (speeds_times[0].0, speeds_times[2].0),
+        (0.01, 0.3),
+        "{line}"
+    );
+    let (v0, t0) = speeds_times[0];
+    for &(v, t) in &speeds_times[1..] {
+        let want = t0 * (v / v0).powf(-0.2);
+        assert!(
+            (t - want).abs() < 1e-3 * want,
+            "t_c {t} at {v} m/s, want {want}\n{line}"
+        );
+    }
 }
