@@ -7,6 +7,7 @@ pub mod check;
 pub use vlayer_cli as cli;
 pub mod collision;
 pub mod contact;
+pub mod defaults;
 pub mod engine;
 pub mod init;
 pub mod lock;

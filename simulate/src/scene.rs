@@ -5,6 +5,10 @@
 //! `steps_per_contact`, `skin_diameters`, …). Unknown keys are errors (typos).
 //! Every key is listed in [`KEYS`], from which `docs/scene.md` is generated.
 
+use crate::contact::resolve as resolve_contact;
+pub use crate::contact::{Damping, Elastic, Rolling};
+pub use crate::defaults::{DEFAULTS, DocDefault};
+use DocDefault::{Choice, Flag, ForHertz, Integer, Number, Text};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use std::fmt;
@@ -12,6 +16,12 @@ use std::path::Path;
 
 /// √3/2: area factor of a hexagonally close-packed monolayer, N_max = A_p / (√3/2 σ²).
 pub const HEX_AREA_FACTOR: f64 = 0.866_025_403_784_438_6;
+
+/// Largest particle count N a scene may ask for.
+pub const MAX_COUNT: i64 = 10_000_000;
+
+/// Shorthand for the defaults in the key table and the resolver.
+const D: crate::defaults::Defaults = DEFAULTS;
 
 /// Fewest integration steps per contact a scene may ask for.
 pub const MIN_STEPS_PER_CONTACT: f64 = 10.0;
@@ -70,6 +80,16 @@ pub struct RawContact {
     pub friction: Option<f64>,
     pub tangential_damping: Option<f64>,
     pub no_attraction: Option<bool>,
+    pub normal: Option<String>,
+    pub damping_model: Option<String>,
+    pub young_modulus: Option<f64>,
+    pub poisson_ratio: Option<f64>,
+    pub hertz_stiffness: Option<f64>,
+    pub viscoelastic_constant: Option<f64>,
+    pub calibration_speed: Option<f64>,
+    pub rolling: Option<String>,
+    pub rolling_friction: Option<f64>,
+    pub rolling_damping: Option<f64>,
     pub plates: RawWallContact,
     pub side_wall: RawWallContact,
 }
@@ -139,7 +159,7 @@ pub struct KeyDoc {
     /// Dotted path, e.g. `container.gap_diameters`.
     pub key: &'static str,
     pub unit: &'static str,
-    pub default: &'static str,
+    pub default: DocDefault,
     pub allowed: &'static str,
     pub meaning: &'static str,
 }
@@ -162,406 +182,476 @@ pub const KEYS: &[KeyDoc] = &[
     key!(
         "gravity",
         "m/s²",
-        "9.81",
+        Number(D.gravity),
         "≥ 0",
         "gravitational acceleration, pointing down (−z)"
     ),
     key!(
         "particles.count",
         "",
-        "required",
+        Text("required"),
         "1 … 10⁷",
         "number of spheres N"
     ),
     key!(
         "particles.diameter",
         "m",
-        "1.5875e-3",
+        Number(D.diameter),
         "> 0",
         "sphere diameter σ"
     ),
     key!(
         "particles.density",
         "kg/m³",
-        "7900",
+        Number(D.density),
         "> 0",
         "material density; m = ρ_s π σ³/6"
     ),
     key!(
         "container.gap_diameters",
         "σ",
-        "1.75",
+        Number(D.gap_diameters),
         "1 < h ≤ 10",
         "plate-to-plate gap h in diameters"
     ),
     key!(
         "container.side",
         "",
-        "\"periodic\"",
+        Choice(D.side),
         "\"periodic\", \"circular\"",
         "side boundary"
     ),
     key!(
         "container.packing_fraction",
         "",
-        "—",
+        Text("—"),
         "0 < ρ ≤ ρ_max(h)",
         "ρ = N/N_max, N_max = A_p/((√3/2)σ²); fixes the box (periodic) or the cell diameter (circular)"
     ),
     key!(
         "container.box_x",
         "m",
-        "—",
+        Text("—"),
         "≥ 2(σ+skin)",
         "periodic box side in x (with box_y, instead of packing_fraction)"
     ),
     key!(
         "container.box_y",
         "m",
-        "—",
+        Text("—"),
         "≥ 2(σ+skin)",
         "periodic box side in y"
     ),
     key!(
         "container.aspect",
         "",
-        "1",
+        Number(D.aspect),
         "> 0",
         "L_y/L_x of a periodic box sized from packing_fraction"
     ),
     key!(
         "container.cell_diameter",
         "m",
-        "—",
+        Text("—"),
         "> σ",
         "circular side wall diameter (instead of packing_fraction)"
     ),
     key!(
         "drive.frequency",
         "Hz",
-        "60",
+        Number(D.frequency),
         "> 0",
         "drive frequency ν; plates move as A sin(2πνt + φ)"
     ),
     key!(
         "drive.phase",
         "rad",
-        "0",
+        Number(D.phase),
         "any finite",
         "drive phase φ at t = 0"
     ),
     key!(
         "contact.stiffness",
         "N/m",
-        "from contact_time",
+        Text("from contact_time"),
         "> 0",
         "normal spring k_n (give this or contact_time)"
     ),
     key!(
         "contact.contact_time",
         "s",
-        "5e-4",
+        Number(D.contact_time),
         "> 0",
-        "duration t_c of a pair contact (damped); sets k_n"
+        "duration t_c of a pair contact (damped); sets k_n (hertz: at calibration_speed; sets k_h)"
     ),
     key!(
         "contact.damping",
         "1/s",
-        "200",
+        Number(D.damping),
         "≥ 0, not overdamped",
         "normal damping γ_n (F = k_n δ − γ_n m_eff v_n); give this or restitution"
     ),
     key!(
         "contact.restitution",
         "",
-        "—",
+        ForHertz(D.hertz_restitution),
         "0 < e ≤ 1",
-        "pair restitution e; sets γ_n"
+        "pair restitution e; sets γ_n (hertz: at calibration_speed; sets α or A)"
     ),
     key!(
         "contact.tangential",
         "",
-        "\"coulomb_viscous\"",
+        Choice(D.tangential),
         "\"none\", \"coulomb_viscous\"",
         "tangential force: none, or F_t = −min(γ_t m_eff |v_t|, μ|F_n|) v̂_t"
     ),
     key!(
         "contact.friction",
         "",
-        "0.5",
+        Number(D.friction),
         "≥ 0",
         "Coulomb coefficient μ"
     ),
     key!(
         "contact.tangential_damping",
         "1/s",
-        "damping/2",
+        Text("damping/2"),
         "≥ 0",
         "tangential viscous coefficient γ_t"
     ),
     key!(
         "contact.no_attraction",
         "",
-        "false",
+        Flag(D.no_attraction),
         "true, false",
         "clamp the normal force at zero so a contact never pulls"
     ),
     key!(
+        "contact.normal",
+        "",
+        Choice(D.normal),
+        "\"linear\", \"hertz\"",
+        "normal elastic force: linear F = k_n δ, or Hertz F = k_h δ^{3/2} with k_h = (4/3) E* √R_eff"
+    ),
+    key!(
+        "contact.damping_model",
+        "",
+        Text("\"viscous\" (linear), \"tsuji\" (hertz)"),
+        "\"viscous\" (linear); \"tsuji\", \"viscoelastic\" (hertz)",
+        "normal damping: viscous −γ_n m_eff v_n; Tsuji −α√(m_eff k_h) δ^{1/4} v_n (e independent of speed); viscoelastic −(3/2) A k_h √δ v_n (e falls with speed)"
+    ),
+    key!(
+        "contact.young_modulus",
+        "Pa",
+        Text("—"),
+        "> 0",
+        "hertz: Young's modulus E of the spheres and walls, with poisson_ratio; E* = E/(2(1−ν²)) (give this, hertz_stiffness or contact_time)"
+    ),
+    key!(
+        "contact.poisson_ratio",
+        "",
+        Text("required with young_modulus"),
+        "−1 < ν < 0.5",
+        "hertz: Poisson ratio ν"
+    ),
+    key!(
+        "contact.hertz_stiffness",
+        "N/m^{3/2}",
+        Text("—"),
+        "> 0",
+        "hertz: pair k_h directly; walls get k_h √2 (same E*, R_eff = R)"
+    ),
+    key!(
+        "contact.viscoelastic_constant",
+        "s",
+        Text("—"),
+        "≥ 0",
+        "viscoelastic: the material time A directly (instead of restitution; needs young_modulus or hertz_stiffness)"
+    ),
+    key!(
+        "contact.calibration_speed",
+        "m/s",
+        Number(D.calibration_speed),
+        "> 0",
+        "hertz: impact speed at which contact_time and restitution (pair and walls) are met"
+    ),
+    key!(
+        "contact.rolling",
+        "",
+        Choice(D.rolling),
+        "\"none\", \"constant_torque\", \"viscous\"",
+        "rolling resistance against ω_roll = (ω_i − ω_j) − ((ω_i − ω_j)·n) n: constant torque −μ_r R_eff |F_n| ω̂_roll, or viscous −γ_r m_eff R_eff² ω_roll (walls: R_eff = R, m_eff = m); needs a tangential force"
+    ),
+    key!(
+        "contact.rolling_friction",
+        "",
+        Text("required (constant_torque)"),
+        "≥ 0",
+        "rolling friction coefficient μ_r"
+    ),
+    key!(
+        "contact.rolling_damping",
+        "1/s",
+        Text("required (viscous rolling)"),
+        "≥ 0",
+        "viscous rolling coefficient γ_r"
+    ),
+    key!(
         "contact.plates.stiffness",
         "N/m",
-        "pair k_n",
+        Text("pair k_n"),
         "> 0",
         "plate contact spring"
     ),
     key!(
         "contact.plates.contact_time",
         "s",
-        "—",
+        Text("—"),
         "> 0",
         "duration of a plate contact (m_eff = m); sets the plate k_n"
     ),
     key!(
         "contact.plates.damping",
         "1/s",
-        "pair γ_n",
+        Text("pair γ_n"),
         "≥ 0, not overdamped",
         "plate normal damping"
     ),
     key!(
         "contact.plates.restitution",
         "",
-        "—",
+        Text("—"),
         "0 < e ≤ 1",
         "restitution of a plate collision (m_eff = m); sets the plate γ_n"
     ),
     key!(
         "contact.plates.friction",
         "",
-        "pair μ",
+        Text("pair μ"),
         "≥ 0",
         "plate Coulomb coefficient"
     ),
     key!(
         "contact.plates.tangential_damping",
         "1/s",
-        "pair γ_t",
+        Text("pair γ_t"),
         "≥ 0",
         "plate tangential viscous coefficient"
     ),
     key!(
         "contact.side_wall.stiffness",
         "N/m",
-        "pair k_n",
+        Text("pair k_n"),
         "> 0",
         "side-wall contact spring (circular cell)"
     ),
     key!(
         "contact.side_wall.contact_time",
         "s",
-        "—",
+        Text("—"),
         "> 0",
         "duration of a side-wall contact (m_eff = m)"
     ),
     key!(
         "contact.side_wall.damping",
         "1/s",
-        "pair γ_n",
+        Text("pair γ_n"),
         "≥ 0, not overdamped",
         "side-wall normal damping"
     ),
     key!(
         "contact.side_wall.restitution",
         "",
-        "—",
+        Text("—"),
         "0 < e ≤ 1",
         "restitution of a side-wall collision"
     ),
     key!(
         "contact.side_wall.friction",
         "",
-        "pair μ",
+        Text("pair μ"),
         "≥ 0",
         "side-wall Coulomb coefficient"
     ),
     key!(
         "contact.side_wall.tangential_damping",
         "1/s",
-        "pair γ_t",
+        Text("pair γ_t"),
         "≥ 0",
         "side-wall tangential viscous coefficient"
     ),
     key!(
         "integration.dt",
         "s",
-        "from steps_per_contact",
+        Text("from steps_per_contact"),
         "> 0, ≥ 10 steps per contact",
         "time step (give this or steps_per_contact)"
     ),
     key!(
         "integration.steps_per_contact",
         "",
-        "50",
+        Number(D.steps_per_contact),
         "≥ 10",
         "dt = (shortest contact time)/steps_per_contact"
     ),
     key!(
         "integration.skin_diameters",
         "σ",
-        "0.2",
+        Number(D.skin_diameters),
         "0 < skin ≤ 2",
         "Verlet-list skin; the list is rebuilt when a particle has moved skin/2 in x–y"
     ),
     key!(
         "integration.max_overlap_diameters",
         "σ",
-        "0.1",
+        Number(D.max_overlap_diameters),
         "0 < · ≤ 0.5",
         "a run stops with an error when any overlap exceeds this"
     ),
     key!(
         "initial.kind",
         "",
-        "\"random\"",
+        Choice(D.initial_kind),
         "\"random\", \"square_bilayer\", \"hexagonal\"",
         "initial condition: random non-overlapping, or an ordered lattice with jitter"
     ),
     key!(
         "initial.seed",
         "",
-        "1",
+        Integer(D.seed),
         "0 … 2⁶³−1",
         "random seed of the initial condition"
     ),
     key!(
         "initial.velocity_rms",
         "m/s",
-        "0.02",
+        Number(D.velocity_rms),
         "≥ 0",
         "rms of each initial velocity component (Gaussian)"
     ),
     key!(
         "initial.jitter_diameters",
         "σ",
-        "0.02",
+        Number(D.jitter_diameters),
         "0 ≤ · ≤ 0.2",
         "rms random displacement of an ordered start"
     ),
     key!(
         "protocol.kind",
         "",
-        "\"fixed\"",
+        Choice(D.protocol_kind),
         "\"fixed\", \"step\", \"ramp\"",
         "run protocol"
     ),
     key!(
         "protocol.gamma",
         "",
-        "required",
+        Text("required"),
         "0 ≤ Γ ≤ 50",
         "Γ of a fixed run, first Γ of a step, start Γ of a ramp"
     ),
     key!(
         "protocol.duration",
         "s",
-        "required (fixed, step)",
+        Text("required (fixed, step)"),
         "> 0",
         "run length (fixed) or time before the step (step)"
     ),
     key!(
         "protocol.gamma_after",
         "",
-        "required (step)",
+        Text("required (step)"),
         "0 ≤ Γ ≤ 50",
         "Γ after the step"
     ),
     key!(
         "protocol.duration_after",
         "s",
-        "required (step)",
+        Text("required (step)"),
         "> 0",
         "time after the step"
     ),
     key!(
         "protocol.gamma_end",
         "",
-        "required (ramp)",
+        Text("required (ramp)"),
         "0 ≤ Γ ≤ 50",
         "last Γ level of a ramp"
     ),
     key!(
         "protocol.gamma_step",
         "",
-        "0.025",
+        Number(D.gamma_step),
         "> 0",
         "ramp increment ΔΓ (sign taken from gamma_end − gamma)"
     ),
     key!(
         "protocol.settle_min",
         "s",
-        "1",
+        Number(D.settle_min),
         "≥ 0",
         "shortest wait for a steady state at each Γ (every protocol kind)"
     ),
     key!(
         "protocol.settle_max",
         "s",
-        "10",
+        Number(D.settle_max),
         "≥ settle_min",
         "longest wait; reached without steady state, the event log says so"
     ),
     key!(
         "protocol.measure",
         "s",
-        "2",
+        Number(D.measure),
         "> 0",
         "measurement window at each ramp level once steady"
     ),
     key!(
         "protocol.steady_window_periods",
         "",
-        "25",
+        Integer(D.steady_window_periods),
         "2 … 10⁶",
         "drive periods per averaging window of the steady-state test (every protocol kind)"
     ),
     key!(
         "protocol.steady_tolerance",
         "",
-        "2",
+        Number(D.steady_tolerance),
         "> 0",
         "steady when two consecutive window means of T = T_xy + T_z differ by less than this many combined standard errors (every protocol kind)"
     ),
     key!(
         "output.precision",
         "",
-        "\"f32\"",
+        Choice(D.precision),
         "\"f32\", \"f64\"",
         "precision of particle frames"
     ),
     key!(
         "output.frame_every_periods",
         "",
-        "1",
+        Integer(D.frame_every_periods),
         "1 … 10⁶",
         "one particle frame every this many drive periods"
     ),
     key!(
         "output.frame_phase",
         "rad",
-        "drive.phase",
+        Text("drive.phase"),
         "0 ≤ · < 2π",
         "drive phase ωt+φ at which frames are taken"
     ),
     key!(
         "output.plate_samples_per_period",
         "",
-        "20",
+        Integer(D.plate_samples_per_period),
         "4 … 10⁴",
         "plate-state samples per drive period"
     ),
     key!(
         "output.checkpoint_every",
         "s",
-        "5",
+        Number(D.checkpoint_every),
         "> 0",
         "simulated time between checkpoints"
     ),
@@ -646,9 +736,57 @@ pub struct ContactLaw {
     pub contact_time: f64,
     /// Normal restitution e = exp(−γ_n t_c/2) of an unclamped linear contact.
     pub restitution: f64,
+    /// Normal elastic part. With Hertz, `stiffness` is the secant stiffness F/δ at the
+    /// deepest overlap, `damping` the linear γ_n = −2 ln e/t_c, and `contact_time`,
+    /// `restitution` hold, all at the calibration speed.
+    pub elastic: Elastic,
+    pub damping_model: Damping,
+    /// Hertz k_h = (4/3) E* √R_eff, N/m^{3/2} (0 for a linear law).
+    pub hertz_stiffness: f64,
+    /// Coefficient of a Tsuji (α √(m_eff k_h)) or viscoelastic ((3/2) A k_h) damping
+    /// (0 for a viscous one).
+    pub hertz_damping: f64,
+    /// Impact speed at which `contact_time` and `restitution` hold, m/s (any for a
+    /// linear law, whose impacts do not depend on speed).
+    pub calibration_speed: f64,
+    /// Rolling-resistance part and its coefficient: μ_r R_eff (m) for a constant
+    /// torque, γ_r m_eff R_eff² (kg m²/s) for a viscous one, 0 for none.
+    pub rolling: Rolling,
+    pub rolling_coefficient: f64,
 }
 
 impl ContactLaw {
+    /// The elastic part's stiffness: k_n (N/m) or k_h (N/m^{3/2}).
+    pub fn elastic_stiffness(&self) -> f64 {
+        match self.elastic {
+            Elastic::Linear => self.stiffness,
+            Elastic::Hertz => self.hertz_stiffness,
+        }
+    }
+
+    /// The damping part's coefficient: γ_n m_eff (kg/s) for viscous damping.
+    pub fn damping_coefficient(&self) -> f64 {
+        match self.damping_model {
+            Damping::Viscous => self.damping * self.effective_mass,
+            _ => self.hertz_damping,
+        }
+    }
+
+    /// Restitution and duration (s) of an isolated unclamped collision at relative
+    /// normal speed `v` (m/s); `None` if it sticks.
+    pub fn impact(&self, v: f64) -> Option<(f64, f64)> {
+        match self.elastic {
+            Elastic::Linear => Some((self.restitution, self.contact_time)),
+            Elastic::Hertz => crate::contact::hertz::restitution_and_time(
+                self.damping_model,
+                self.hertz_damping,
+                self.effective_mass,
+                self.hertz_stiffness,
+                v,
+            ),
+        }
+    }
+
     /// Whether this contact exerts any tangential force.
     pub fn has_tangential(&self) -> bool {
         self.friction > 0.0 && self.tangential_damping > 0.0
@@ -907,12 +1045,12 @@ impl Scene {
 // ------------------------------------------------------------------ resolution
 
 /// Collects problems while resolving.
-struct Check {
-    problems: Vec<Problem>,
+pub(crate) struct Check {
+    pub(crate) problems: Vec<Problem>,
 }
 
 impl Check {
-    fn fail(&mut self, key: &str, value: impl fmt::Display, allowed: impl Into<String>) {
+    pub(crate) fn fail(&mut self, key: &str, value: impl fmt::Display, allowed: impl Into<String>) {
         self.problems.push(Problem {
             key: key.to_string(),
             value: value.to_string(),
@@ -921,7 +1059,7 @@ impl Check {
     }
 
     /// A finite number within `ok`, or the default.
-    fn num(
+    pub(crate) fn num(
         &mut self,
         key: &str,
         v: Option<f64>,
@@ -939,7 +1077,7 @@ impl Check {
         }
     }
 
-    fn opt(
+    pub(crate) fn opt(
         &mut self,
         key: &str,
         v: Option<f64>,
@@ -955,7 +1093,7 @@ impl Check {
         }
     }
 
-    fn required(
+    pub(crate) fn required(
         &mut self,
         key: &str,
         v: Option<f64>,
@@ -971,7 +1109,7 @@ impl Check {
         }
     }
 
-    fn int(&mut self, key: &str, v: Option<i64>, default: i64, lo: i64, hi: i64) -> i64 {
+    pub(crate) fn int(&mut self, key: &str, v: Option<i64>, default: i64, lo: i64, hi: i64) -> i64 {
         match v {
             None => default,
             Some(x) if (lo..=hi).contains(&x) => x,
@@ -982,7 +1120,7 @@ impl Check {
         }
     }
 
-    fn choice<'a>(
+    pub(crate) fn choice<'a>(
         &mut self,
         key: &str,
         v: &Option<String>,
@@ -1009,7 +1147,7 @@ impl Check {
         }
     }
 
-    fn exclusive(&mut self, a: (&str, bool), b: (&str, bool)) {
+    pub(crate) fn exclusive(&mut self, a: (&str, bool), b: (&str, bool)) {
         if a.1 && b.1 {
             self.fail(
                 a.0,
@@ -1059,7 +1197,7 @@ fn contact_law(
     let mut contact_time = c.opt(&t_key, contact_time, |x| x > 0.0, "> 0 s");
     if fallback.is_none() && stiffness.is_none() && contact_time.is_none() {
         // The steel calibration of docs/physics.md §2: a 0.5 ms pair contact.
-        contact_time = Some(5e-4);
+        contact_time = Some(D.contact_time);
     }
     let damping = c.opt(&g_key, damping, |x| x >= 0.0, "≥ 0 1/s");
     let restitution = c.opt(&e_key, restitution, |x| x > 0.0 && x <= 1.0, "0 < e ≤ 1");
@@ -1067,7 +1205,7 @@ fn contact_law(
     // Default contact time and damping are the steel calibration (docs/physics.md §2).
     let (default_k, default_gamma) = match fallback {
         Some(f) => (f.stiffness, f.damping),
-        None => (f64::NAN, 200.0),
+        None => (f64::NAN, D.damping),
     };
     let (k, gamma) = match (stiffness, contact_time, damping, restitution) {
         (Some(k), _, Some(g), _) => (k, g),
@@ -1118,6 +1256,13 @@ fn contact_law(
         omega0: (k / effective_mass).sqrt(),
         contact_time: t_c,
         restitution: e,
+        elastic: Elastic::Linear,
+        damping_model: Damping::Viscous,
+        hertz_stiffness: 0.0,
+        hertz_damping: 0.0,
+        calibration_speed: D.calibration_speed,
+        rolling: Rolling::None,
+        rolling_coefficient: 0.0,
     }
 }
 
@@ -1125,35 +1270,35 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
     let mut c = Check {
         problems: Vec::new(),
     };
-    let gravity = c.num("gravity", raw.gravity, 9.81, |x| x >= 0.0, "≥ 0 m/s²");
+    let gravity = c.num("gravity", raw.gravity, D.gravity, |x| x >= 0.0, "≥ 0 m/s²");
 
     // Particles.
     let p = &raw.particles;
     // Checks that depend on N are skipped when N itself is missing or invalid, so the
     // report names only what is wrong in the file.
-    let count_known = p.count.is_some_and(|n| (1..=10_000_000).contains(&n));
+    let count_known = p.count.is_some_and(|n| (1..=MAX_COUNT).contains(&n));
     let count = match p.count {
         None => {
             c.fail(
                 "particles.count",
                 "(missing)",
-                "required; an integer from 1 to 10000000",
+                format!("required; an integer from 1 to {MAX_COUNT}"),
             );
             1
         }
-        Some(_) => c.int("particles.count", p.count, 1, 1, 10_000_000),
+        Some(_) => c.int("particles.count", p.count, 1, 1, MAX_COUNT),
     } as usize;
     let diameter = c.num(
         "particles.diameter",
         p.diameter,
-        1.5875e-3,
+        D.diameter,
         |x| x > 0.0,
         "> 0 m",
     );
     let material_density = c.num(
         "particles.density",
         p.density,
-        7900.0,
+        D.density,
         |x| x > 0.0,
         "> 0 kg/m³",
     );
@@ -1165,7 +1310,7 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
     let skin_d = c.num(
         "integration.skin_diameters",
         i.skin_diameters,
-        0.2,
+        D.skin_diameters,
         |x| x > 0.0 && x <= 2.0,
         "0 < skin ≤ 2 diameters",
     );
@@ -1174,7 +1319,7 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
         * c.num(
             "integration.max_overlap_diameters",
             i.max_overlap_diameters,
-            0.1,
+            D.max_overlap_diameters,
             |x| x > 0.0 && x <= 0.5,
             "0 < max overlap ≤ 0.5 diameters",
         );
@@ -1184,17 +1329,12 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
     let gap_d = c.num(
         "container.gap_diameters",
         k.gap_diameters,
-        1.75,
+        D.gap_diameters,
         |x| x > 1.0 && x <= 10.0,
         "1 < h/σ ≤ 10 (the gap must hold a sphere)",
     );
     let gap = gap_d * diameter;
-    let side = c.choice(
-        "container.side",
-        &k.side,
-        "periodic",
-        &["periodic", "circular"],
-    );
+    let side = c.choice("container.side", &k.side, D.side, &["periodic", "circular"]);
     let rho_max = max_packing_fraction(gap_d);
     let rho_allowed = format!("0 < ρ ≤ {rho_max:.4} (densest packing a {gap_d} σ gap holds)");
     let rho = c.opt(
@@ -1212,7 +1352,7 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
             let min_side = 2.0 * (diameter + skin);
             let box_allowed =
                 format!("≥ 2(σ + skin) = {min_side:.6e} m, so minimum-image distances are unique");
-            let aspect = c.num("container.aspect", k.aspect, 1.0, |x| x > 0.0, "> 0");
+            let aspect = c.num("container.aspect", k.aspect, D.aspect, |x| x > 0.0, "> 0");
             let (lx, ly) = match (rho, k.box_x, k.box_y, k.packing_fraction.is_some()) {
                 (_, Some(_), Some(_), true) => {
                     c.fail(
@@ -1321,14 +1461,14 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
     let frequency = c.num(
         "drive.frequency",
         raw.drive.frequency,
-        60.0,
+        D.frequency,
         |x| x > 0.0,
         "> 0 Hz",
     );
     let phase = c.num(
         "drive.phase",
         raw.drive.phase,
-        0.0,
+        D.phase,
         |_| true,
         "any finite angle in rad",
     );
@@ -1339,12 +1479,18 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
     let tangential = c.choice(
         "contact.tangential",
         &ct.tangential,
-        "coulomb_viscous",
+        D.tangential,
         &["none", "coulomb_viscous"],
     );
-    let mut friction = c.num("contact.friction", ct.friction, 0.5, |x| x >= 0.0, "≥ 0");
-    let no_attraction = ct.no_attraction.unwrap_or(false);
-    let pair_gamma_guess = ct.damping.filter(|x| x.is_finite()).unwrap_or(200.0);
+    let mut friction = c.num(
+        "contact.friction",
+        ct.friction,
+        D.friction,
+        |x| x >= 0.0,
+        "≥ 0",
+    );
+    let no_attraction = ct.no_attraction.unwrap_or(D.no_attraction);
+    let pair_gamma_guess = ct.damping.filter(|x| x.is_finite()).unwrap_or(D.damping);
     let mut tangential_damping = c.num(
         "contact.tangential_damping",
         ct.tangential_damping,
@@ -1364,34 +1510,49 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
         friction = 0.0;
         tangential_damping = 0.0;
     }
-    let mut pair = contact_law(
-        &mut c,
-        "contact",
-        mass / 2.0,
-        ct.stiffness,
-        ct.contact_time,
-        ct.damping,
-        ct.restitution,
-        None,
-        friction,
-        tangential_damping,
-    );
+    let (elastic, damping_model) = resolve_contact::normal_parts(&mut c, ct);
+    let hertz = (elastic == Elastic::Hertz).then(|| {
+        let circular = matches!(boundary, Boundary::Circular { .. });
+        resolve_contact::hertz_laws(&mut c, ct, damping_model, mass, diameter / 2.0, circular)
+    });
+    let mut pair = match &hertz {
+        Some(h) => ContactLaw {
+            friction,
+            tangential_damping,
+            ..h.pair
+        },
+        None => contact_law(
+            &mut c,
+            "contact",
+            mass / 2.0,
+            ct.stiffness,
+            ct.contact_time,
+            ct.damping,
+            ct.restitution,
+            None,
+            friction,
+            tangential_damping,
+        ),
+    };
     if ct.tangential_damping.is_none() && tangential != "none" {
         pair.tangential_damping = pair.damping / 2.0;
     }
-    let wall = |c: &mut Check, prefix: &str, w: &RawWallContact| {
-        let mut law = contact_law(
-            c,
-            prefix,
-            mass,
-            w.stiffness,
-            w.contact_time,
-            w.damping,
-            w.restitution,
-            Some(&pair),
-            0.0,
-            0.0,
-        );
+    let wall = |c: &mut Check, prefix: &str, w: &RawWallContact, h: Option<ContactLaw>| {
+        let mut law = match h {
+            Some(h) => h,
+            None => contact_law(
+                c,
+                prefix,
+                mass,
+                w.stiffness,
+                w.contact_time,
+                w.damping,
+                w.restitution,
+                Some(&pair),
+                0.0,
+                0.0,
+            ),
+        };
         if tangential == "none" {
             for (key, v) in [
                 ("friction", w.friction),
@@ -1423,9 +1584,19 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
         }
         law
     };
-    let plates = wall(&mut c, "contact.plates", &ct.plates);
+    let plates = wall(
+        &mut c,
+        "contact.plates",
+        &ct.plates,
+        hertz.map(|h| h.plates),
+    );
     let side_wall = match boundary {
-        Boundary::Circular { .. } => Some(wall(&mut c, "contact.side_wall", &ct.side_wall)),
+        Boundary::Circular { .. } => Some(wall(
+            &mut c,
+            "contact.side_wall",
+            &ct.side_wall,
+            hertz.and_then(|h| h.side_wall),
+        )),
         Boundary::Periodic { .. } => {
             let w = &ct.side_wall;
             let any = [
@@ -1448,10 +1619,29 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
             None
         }
     };
+    let mut plates = plates;
+    let mut side_wall = side_wall;
+    resolve_contact::rolling(
+        &mut c,
+        ct,
+        tangential == "none",
+        [
+            (Some(&mut pair), diameter / 4.0),
+            (Some(&mut plates), diameter / 2.0),
+            (side_wall.as_mut(), diameter / 2.0),
+        ],
+    );
     // A model part that does nothing is left out: no spins without a tangential force.
     let any_tangential = pair.has_tangential()
         || plates.has_tangential()
         || side_wall.as_ref().is_some_and(ContactLaw::has_tangential);
+    if !any_tangential && tangential != "none" && pair.rolling != Rolling::None {
+        c.fail(
+            "contact.rolling",
+            format!("\"{}\"", pair.rolling.name()),
+            "rolling resistance needs spins, which need a tangential force: friction > 0 and tangential_damping > 0",
+        );
+    }
     let tangential = if any_tangential {
         Tangential::CoulombViscous
     } else {
@@ -1495,7 +1685,7 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
             let n = c.num(
                 "integration.steps_per_contact",
                 spc,
-                50.0,
+                D.steps_per_contact,
                 |x| x >= MIN_STEPS_PER_CONTACT,
                 &spc_allowed,
             );
@@ -1509,7 +1699,7 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
     let kind = match c.choice(
         "initial.kind",
         &ini.kind,
-        "random",
+        D.initial_kind,
         &["random", "square_bilayer", "hexagonal"],
     ) {
         "square_bilayer" => InitialKind::SquareBilayer,
@@ -1518,11 +1708,11 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
     };
     let initial = Initial {
         kind,
-        seed: c.int("initial.seed", ini.seed, 1, 0, i64::MAX) as u64,
+        seed: c.int("initial.seed", ini.seed, D.seed, 0, i64::MAX) as u64,
         velocity_rms: c.num(
             "initial.velocity_rms",
             ini.velocity_rms,
-            0.02,
+            D.velocity_rms,
             |x| x >= 0.0,
             "≥ 0 m/s",
         ),
@@ -1530,7 +1720,7 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
             * c.num(
                 "initial.jitter_diameters",
                 ini.jitter_diameters,
-                0.02,
+                D.jitter_diameters,
                 |x| (0.0..=0.2).contains(&x),
                 "0 ≤ jitter ≤ 0.2 diameters",
             ),
@@ -1550,7 +1740,7 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
     let pkind = c.choice(
         "protocol.kind",
         &pr.kind,
-        "fixed",
+        D.protocol_kind,
         &["fixed", "step", "ramp"],
     );
     let not_for = |c: &mut Check, keys: &[(&str, Option<f64>)]| {
@@ -1574,21 +1764,21 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
         settle_min: c.num(
             "protocol.settle_min",
             pr.settle_min,
-            1.0,
+            D.settle_min,
             |x| x >= 0.0,
             "≥ 0 s",
         ),
         window_periods: c.int(
             "protocol.steady_window_periods",
             pr.steady_window_periods,
-            25,
+            D.steady_window_periods,
             2,
             1_000_000,
         ) as u32,
         tolerance: c.num(
             "protocol.steady_tolerance",
             pr.steady_tolerance,
-            2.0,
+            D.steady_tolerance,
             |x| x > 0.0,
             "> 0 standard errors",
         ),
@@ -1631,7 +1821,7 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
             let settle_max = c.num(
                 "protocol.settle_max",
                 pr.settle_max,
-                10.0f64.max(settle_min),
+                D.settle_max.max(settle_min),
                 |x| x >= settle_min,
                 "≥ settle_min s",
             );
@@ -1641,12 +1831,18 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
                 gamma_step: c.num(
                     "protocol.gamma_step",
                     pr.gamma_step,
-                    0.025,
+                    D.gamma_step,
                     |x| x > 0.0,
                     "> 0",
                 ),
                 settle_max,
-                measure: c.num("protocol.measure", pr.measure, 2.0, |x| x > 0.0, "> 0 s"),
+                measure: c.num(
+                    "protocol.measure",
+                    pr.measure,
+                    D.measure,
+                    |x| x > 0.0,
+                    "> 0 s",
+                ),
             }
         }
     };
@@ -1654,14 +1850,19 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
     // Output.
     let o = &raw.output;
     let output = Output {
-        precision: match c.choice("output.precision", &o.precision, "f32", &["f32", "f64"]) {
+        precision: match c.choice(
+            "output.precision",
+            &o.precision,
+            D.precision,
+            &["f32", "f64"],
+        ) {
             "f64" => Precision::F64,
             _ => Precision::F32,
         },
         frame_every_periods: c.int(
             "output.frame_every_periods",
             o.frame_every_periods,
-            1,
+            D.frame_every_periods,
             1,
             1_000_000,
         ) as u32,
@@ -1675,14 +1876,14 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
         plate_samples_per_period: c.int(
             "output.plate_samples_per_period",
             o.plate_samples_per_period,
-            20,
+            D.plate_samples_per_period,
             4,
             10_000,
         ) as u32,
         checkpoint_every: c.num(
             "output.checkpoint_every",
             o.checkpoint_every,
-            5.0,
+            D.checkpoint_every,
             |x| x > 0.0,
             "> 0 s",
         ),
@@ -1732,10 +1933,16 @@ pub fn reference_markdown() -> String {
          setting both is an error.\n\n\
          | key | unit | default | allowed | meaning |\n|---|---|---|---|---|\n",
     );
+    // A `|` inside a cell (|F_n|) would end the cell: escape it.
+    let cell = |t: String| t.replace('|', "\\|");
     for k in KEYS {
         s.push_str(&format!(
             "| `{}` | {} | {} | {} | {} |\n",
-            k.key, k.unit, k.default, k.allowed, k.meaning
+            k.key,
+            cell(k.unit.to_string()),
+            cell(k.default.to_string()),
+            cell(k.allowed.to_string()),
+            cell(k.meaning.to_string())
         ));
     }
     s
