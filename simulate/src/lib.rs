@@ -9,6 +9,7 @@ pub mod contact;
 pub mod engine;
 pub mod init;
 pub mod neighbors;
+pub mod overrides;
 pub mod progress;
 pub mod protocol;
 pub mod run;

@@ -37,13 +37,31 @@ struct RunArgs {
     stop_after: Option<f64>,
 }
 
+#[derive(clap::Args)]
+struct SetArgs {
+    /// Override a scene key, validated like the file: `--set contact.damping=262.5`
+    /// (dotted key, TOML value; a bare word is a string). Repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_override)]
+    overrides: Vec<simulate::overrides::Override>,
+}
+
+fn parse_override(s: &str) -> Result<simulate::overrides::Override, String> {
+    simulate::overrides::Override::parse(s).map_err(|e| e.to_string())
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Validate a scene and print its resolved constants and the run's cost.
-    Check { scene: PathBuf },
+    Check {
+        scene: PathBuf,
+        #[command(flatten)]
+        set: SetArgs,
+    },
     /// Run a scene into an archive.
     Run {
         scene: PathBuf,
+        #[command(flatten)]
+        set: SetArgs,
         #[command(flatten)]
         args: RunArgs,
     },
@@ -59,6 +77,7 @@ enum Command {
 
 fn execute(
     args: &RunArgs,
+    overrides: Vec<simulate::overrides::Override>,
     job: impl FnOnce(&RunOptions) -> Result<RunSummary, simulate::run::RunError> + Send,
 ) -> anyhow::Result<()> {
     let interrupt = Arc::new(AtomicBool::new(false));
@@ -70,6 +89,7 @@ fn execute(
         overwrite: args.overwrite,
         stop_after: args.stop_after,
         interrupt: Some(interrupt),
+        overrides,
     };
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(t) = args.threads {
@@ -97,21 +117,27 @@ fn execute(
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: anyhow::Result<()> = match cli.command {
-        Command::Check { scene } => simulate::scene::Scene::from_file(&scene)
-            .map_err(anyhow::Error::from)
-            .and_then(|(s, _)| {
-                let report = simulate::check::report(&s, &scene.display().to_string())
-                    .map_err(anyhow::Error::msg)?;
-                print!("{report}");
-                Ok(())
-            }),
-        Command::Run { scene, args } => {
+        Command::Check { scene, set } => {
+            simulate::overrides::scene_from_file(&scene, &set.overrides)
+                .map_err(anyhow::Error::from)
+                .and_then(|(s, _)| {
+                    let report = simulate::check::report(&s, &scene.display().to_string())
+                        .map_err(anyhow::Error::msg)?;
+                    print!("{report}");
+                    Ok(())
+                })
+        }
+        Command::Run { scene, set, args } => {
             let out = args.output.clone();
-            execute(&args, |o| simulate::run::run(&scene, &out, o))
+            execute(&args, set.overrides, |o| {
+                simulate::run::run(&scene, &out, o)
+            })
         }
         Command::Resume { archive, args } => {
             let out = args.output.clone();
-            execute(&args, |o| simulate::run::resume(&archive, &out, o))
+            execute(&args, Vec::new(), |o| {
+                simulate::run::resume(&archive, &out, o)
+            })
         }
         Command::SceneDoc => {
             print!("{}", simulate::scene::reference_markdown());

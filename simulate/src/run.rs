@@ -58,6 +58,9 @@ pub struct RunOptions {
     pub stop_after: Option<f64>,
     /// Set to stop the run at the next period end (signal handlers set it).
     pub interrupt: Option<Arc<AtomicBool>>,
+    /// Scene overrides (`--set`) applied to a fresh run's scene file before validation;
+    /// the archive embeds the overridden text and its run_started event names them.
+    pub overrides: Vec<crate::overrides::Override>,
 }
 
 /// What a finished (or interrupted) run did.
@@ -335,7 +338,7 @@ fn open_output(
 
 /// Runs the scene file `scene_path` into the archive `out`.
 pub fn run(scene_path: &Path, out: &Path, options: &RunOptions) -> Result<RunSummary, RunError> {
-    let (scene, text) = Scene::from_file(scene_path)?;
+    let (scene, text) = crate::overrides::scene_from_file(scene_path, &options.overrides)?;
     let name = scene_path.display().to_string();
     let state = initial_state(&scene).map_err(|source| RunError::Init {
         path: name.clone(),
@@ -372,8 +375,15 @@ pub fn run(scene_path: &Path, out: &Path, options: &RunOptions) -> Result<RunSum
         0,
         EventKind::RunStarted,
         format!(
-            "scene {name}: N = {}, ρ = {:.4}, seed {}",
-            scene.count, scene.packing_fraction, scene.initial.seed
+            "scene {name}: N = {}, ρ = {:.4}, seed {}{}",
+            scene.count,
+            scene.packing_fraction,
+            scene.initial.seed,
+            if options.overrides.is_empty() {
+                String::new()
+            } else {
+                format!("; --set {}", crate::overrides::describe(&options.overrides))
+            }
         ),
     )?;
     drive(&scene, rec, engine.as_mut(), protocol, 0, options)

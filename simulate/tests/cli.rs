@@ -320,3 +320,73 @@ fn check_estimates_the_cost_from_a_timing_of_the_scene_here() {
         "{estimate} vs {expect}\n{text}"
     );
 }
+
+#[test]
+fn set_overrides_a_scene_key_and_the_archive_records_it() {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
+    let out = scratch("set.mcap");
+    succeed(
+        Command::new(BIN)
+            .args(["run", "data/scenes/quick.toml", "--quiet", "--overwrite"])
+            .args(["--set", "contact.damping=262.5", "--set", "initial.seed=11"])
+            .args(["--stop-after", "0.02", "-o"])
+            .arg(&out)
+            .current_dir(root),
+    );
+    let reader = ArchiveReader::open(&out).unwrap();
+    let scene: serde_json::Value =
+        serde_json::from_str(&reader.run_metadata().unwrap().scene_json).unwrap();
+    assert_eq!(scene["pair"]["damping"], 262.5, "{scene}");
+    assert_eq!(scene["initial"]["seed"], 11, "{scene}");
+    let text = reader.scene().unwrap().unwrap();
+    assert!(
+        text.contains("#   contact.damping=262.5") && text.contains("damping = 262.5"),
+        "{text}"
+    );
+    let started = reader
+        .messages()
+        .unwrap()
+        .find_map(|m| match m {
+            Ok(Message::Event(e)) if e.kind == 0 => Some(e.detail),
+            _ => None,
+        })
+        .unwrap();
+    assert!(
+        started.contains("--set contact.damping=262.5, initial.seed=11"),
+        "{started}"
+    );
+    // An unknown key is a usage error naming the key and --set; a bad value is
+    // refused by the scene's own validation, marked as coming from --set.
+    let bad = Command::new(BIN)
+        .args([
+            "check",
+            "data/scenes/quick.toml",
+            "--set",
+            "contact.dampin=1",
+        ])
+        .current_dir(root)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert_eq!(bad.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("contact.dampin") && err.contains("--set"),
+        "{err}"
+    );
+    let bad = Command::new(BIN)
+        .args([
+            "check",
+            "data/scenes/quick.toml",
+            "--set",
+            "contact.damping=-1",
+        ])
+        .current_dir(root)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert_eq!(bad.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("quick.toml") && err.contains("contact.damping = -1 (from --set)"),
+        "{err}"
+    );
+}
