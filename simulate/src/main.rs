@@ -7,6 +7,8 @@ use std::process::ExitCode;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
+mod sweep_cli;
+
 #[derive(Parser)]
 #[command(
     name = "simulate",
@@ -22,19 +24,19 @@ struct Cli {
 struct RunArgs {
     /// Output archive (MCAP).
     #[arg(short, long)]
-    output: PathBuf,
+    pub output: PathBuf,
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long, value_parser = simulate::cli::thread_count)]
-    threads: Option<usize>,
+    pub threads: Option<usize>,
     /// No progress display.
     #[arg(short, long)]
-    quiet: bool,
+    pub quiet: bool,
     /// Replace the output file if it exists.
     #[arg(long)]
-    overwrite: bool,
+    pub overwrite: bool,
     /// Stop, as if interrupted, at the first drive-period end after this simulated time (s).
     #[arg(long)]
-    stop_after: Option<f64>,
+    pub stop_after: Option<f64>,
 }
 
 #[derive(clap::Args)]
@@ -42,7 +44,7 @@ struct SetArgs {
     /// Override a scene key, validated like the file: `--set contact.damping=262.5`
     /// (dotted key, TOML value; a bare word is a string). Repeatable.
     #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_override)]
-    overrides: Vec<simulate::overrides::Override>,
+    pub overrides: Vec<simulate::overrides::Override>,
 }
 
 fn parse_override(s: &str) -> Result<simulate::overrides::Override, String> {
@@ -71,6 +73,12 @@ enum Command {
         #[command(flatten)]
         args: RunArgs,
     },
+    /// Expand a sweep file into one scene per run, and run it here or as a Slurm job
+    /// array; `sweep status DIR` says where each run is.
+    Sweep(sweep_cli::SweepArgs),
+    /// Run (or resume, or skip if finished) one run of a sweep directory: what each
+    /// local worker and each Slurm array task executes.
+    SweepTask(sweep_cli::TaskArgs),
     /// Print the scene-file reference (docs/scene.md).
     SceneDoc,
 }
@@ -139,6 +147,8 @@ fn main() -> ExitCode {
                 simulate::run::resume(&archive, &out, o)
             })
         }
+        Command::Sweep(a) => sweep_cli::sweep(a),
+        Command::SweepTask(a) => sweep_cli::sweep_task(a),
         Command::SceneDoc => {
             print!("{}", simulate::scene::reference_markdown());
             Ok(())

@@ -1,0 +1,243 @@
+//! Command line of `simulate sweep`, `simulate sweep status` and `simulate sweep-task`
+//! (part of the binary: argument parsing and printing; the work is in `simulate::sweep`).
+
+use crate::{RunArgs, SetArgs, execute};
+use anyhow::Context;
+use clap::{Subcommand, ValueEnum};
+use simulate::sweep::slurm::{self, SlurmOptions};
+use simulate::sweep::task::{self, Action};
+use simulate::sweep::{Sweep, SweepDir, cost, local, status};
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+#[derive(clap::Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+pub struct SweepArgs {
+    #[command(subcommand)]
+    sub: Option<SweepSub>,
+    /// Sweep file (base scene, axes, [[zip]] groups, seeds; see docs/sweeps.md).
+    #[arg(required = true)]
+    file: Option<PathBuf>,
+    /// Sweep directory: runs/<id>/scene.toml, manifest.csv, archives.
+    #[arg(short, long, required = true)]
+    output: Option<PathBuf>,
+    /// Print the number of runs and their cost in core-hours (the engine timed once per
+    /// particle count), and write nothing.
+    #[arg(long)]
+    check: bool,
+    #[command(flatten)]
+    set: SetArgs,
+    /// Run the sweep here, or write (and with --submit submit) a Slurm job array.
+    /// Without a backend the sweep is only expanded.
+    #[arg(long, value_enum)]
+    backend: Option<Backend>,
+    /// Local backend: runs at once.
+    #[arg(short = 'j', long, default_value_t = 1, value_parser = simulate::cli::thread_count)]
+    jobs: usize,
+    /// Threads per run (local backend; Slurm: --cpus-per-task) [default: 1].
+    #[arg(long, value_parser = simulate::cli::thread_count)]
+    threads: Option<usize>,
+    /// Resume runs whose archive ends with run_failed too (otherwise they are skipped).
+    #[arg(long)]
+    retry_failed: bool,
+    /// Slurm: submit the script with sbatch.
+    #[arg(long)]
+    submit: bool,
+    /// Slurm partition.
+    #[arg(long)]
+    partition: Option<String>,
+    /// Slurm time limit per task (e.g. 02:00:00).
+    #[arg(long)]
+    time: Option<String>,
+    /// Slurm memory per task (e.g. 2G).
+    #[arg(long)]
+    mem: Option<String>,
+    /// Slurm account.
+    #[arg(long)]
+    account: Option<String>,
+    /// Slurm: most array tasks running at once (--array=…%N).
+    #[arg(long)]
+    throttle: Option<usize>,
+    /// Slurm: seconds before the time limit at which the task gets SIGTERM (default 120).
+    #[arg(long)]
+    signal_seconds: Option<u32>,
+}
+
+#[derive(Subcommand)]
+enum SweepSub {
+    /// Where each run of a sweep is: done / running / failed / interrupted / pending.
+    Status { dir: PathBuf },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Backend {
+    Local,
+    Slurm,
+}
+
+#[derive(clap::Args)]
+pub struct TaskArgs {
+    /// Sweep directory.
+    dir: PathBuf,
+    /// Run id (as in manifest.csv).
+    id: String,
+    /// Worker threads (default: all cores).
+    #[arg(long, value_parser = simulate::cli::thread_count)]
+    threads: Option<usize>,
+    /// No progress display.
+    #[arg(short, long)]
+    quiet: bool,
+    /// Resume a run whose archive ends with run_failed.
+    #[arg(long)]
+    retry_failed: bool,
+    /// Stop, as if interrupted, at the first drive-period end after this simulated time (s).
+    #[arg(long)]
+    stop_after: Option<f64>,
+}
+
+pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
+    if let Some(SweepSub::Status { dir }) = a.sub {
+        let rows = status::status(&SweepDir::new(dir))?;
+        print!("{}", status::report(&rows));
+        return Ok(());
+    }
+    let (Some(file), Some(out)) = (a.file, a.output) else {
+        anyhow::bail!("a sweep file and -o DIR are required");
+    };
+    let sweep = Sweep::from_file(&file, &a.set.overrides)?;
+    let runs = sweep.expand()?;
+    if a.check {
+        println!(
+            "sweep {}: {} runs of {} ({} swept key(s): {})",
+            file.display(),
+            runs.len(),
+            sweep.scene_path.display(),
+            sweep.keys().len(),
+            sweep.keys().join(", ")
+        );
+        let rows = cost::estimate(&runs).map_err(anyhow::Error::msg)?;
+        print!("{}", cost::report(&rows));
+        return Ok(());
+    }
+    let dir = SweepDir::new(&out);
+    simulate::sweep::write(&dir, &sweep, &runs)?;
+    eprintln!(
+        "sweep {}: {} runs in {}",
+        file.display(),
+        runs.len(),
+        out.display()
+    );
+    let ids: Vec<String> = runs.iter().map(|r| r.id.clone()).collect();
+    match a.backend {
+        None => Ok(()),
+        Some(Backend::Local) => {
+            let interrupt = Arc::new(AtomicBool::new(false));
+            let flag = interrupt.clone();
+            ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed))?;
+            let options = local::LocalOptions {
+                jobs: a.jobs,
+                threads: a.threads.unwrap_or(1),
+                retry_failed: a.retry_failed,
+                interrupt,
+                exe: std::env::current_exe().context("cannot find this simulate binary")?,
+            };
+            let (_, not_started) = local::run_all(&dir, &ids, &options)
+                .with_context(|| format!("running the sweep in {}", out.display()))?;
+            let rows = status::status(&dir)?;
+            print!("{}", status::report(&rows));
+            let unfinished = rows
+                .iter()
+                .filter(|r| r.status != status::RunStatus::Done)
+                .count();
+            if unfinished > 0 {
+                anyhow::bail!(
+                    "{unfinished} of {} runs are not done ({} not started); each run's log.txt says why; \
+                     run the same command again to resume them",
+                    rows.len(),
+                    not_started.len()
+                );
+            }
+            Ok(())
+        }
+        Some(Backend::Slurm) => {
+            let table = match &sweep.slurm {
+                Some(t) => SlurmOptions::from_table(t, &file)?,
+                None => SlurmOptions::default(),
+            };
+            let options = table.overridden_by(SlurmOptions {
+                partition: a.partition,
+                time: a.time,
+                cpus_per_task: a.threads,
+                mem: a.mem,
+                account: a.account,
+                throttle: a.throttle,
+                signal_seconds: a.signal_seconds,
+                ..Default::default()
+            });
+            let rows = status::status(&dir)?;
+            let todo: Vec<usize> = runs
+                .iter()
+                .zip(&rows)
+                .filter(|(_, s)| {
+                    !matches!(
+                        s.status,
+                        status::RunStatus::Done | status::RunStatus::Running
+                    ) && s.slurm.is_none()
+                        && (a.retry_failed || s.status != status::RunStatus::Failed)
+                })
+                .map(|(r, _)| r.index)
+                .collect();
+            if todo.is_empty() {
+                eprintln!("every run is done, queued, running or failed: nothing to submit");
+                return Ok(());
+            }
+            let exe = std::env::current_exe().context("cannot find this simulate binary")?;
+            let script = slurm::script(&dir, &exe, &todo, &options);
+            let path = slurm::script_path(&dir);
+            std::fs::create_dir_all(dir.root.join("logs"))
+                .with_context(|| format!("cannot create {}/logs", out.display()))?;
+            std::fs::write(&path, script)
+                .with_context(|| format!("cannot write {}", path.display()))?;
+            eprintln!("{} tasks in {}", todo.len(), path.display());
+            if a.submit {
+                let job = slurm::submit(&dir).map_err(anyhow::Error::msg)?;
+                println!("{job}");
+            }
+            Ok(())
+        }
+    }
+}
+
+pub fn sweep_task(a: TaskArgs) -> anyhow::Result<()> {
+    let dir = SweepDir::new(&a.dir);
+    let action = task::plan(&dir, &a.id, a.retry_failed)?;
+    let args = |output: PathBuf| RunArgs {
+        output,
+        threads: a.threads,
+        quiet: a.quiet,
+        overwrite: false,
+        stop_after: a.stop_after,
+    };
+    match action {
+        Action::Done { archive } => {
+            eprintln!("run {}: finished already ({})", a.id, archive.display());
+            Ok(())
+        }
+        Action::Fresh { scene, out } => {
+            eprintln!("run {}: starting {}", a.id, out.display());
+            let args = args(out.clone());
+            execute(&args, Vec::new(), |o| simulate::run::run(&scene, &out, o))
+        }
+        Action::Resume { from, out } => {
+            eprintln!(
+                "run {}: resuming {} into {}",
+                a.id,
+                from.display(),
+                out.display()
+            );
+            let args = args(out.clone());
+            execute(&args, Vec::new(), |o| simulate::run::resume(&from, &out, o))
+        }
+    }
+}

@@ -1,0 +1,323 @@
+//! `simulate sweep`: expansion of a sweep file into runs (product of axes, zip groups,
+//! seeds), its manifest, validation before anything is written, and the local backend's
+//! idempotence: finished runs are skipped, interrupted ones resumed into a chain whose
+//! messages are those of an uninterrupted run; `sweep status` reads it all back.
+
+use schemas::{ArchiveReader, Message, ReadError};
+use simulate::sweep::task::{self, Action};
+use simulate::sweep::{Sweep, SweepDir};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_simulate");
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir()
+        .join(format!("vlayer-sweep-{}", std::process::id()))
+        .join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A sweep directory with `quick.toml` and the sweep file `body` (after `scene = …`).
+fn sweep_file(dir: &Path, body: &str) -> PathBuf {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
+    std::fs::copy(
+        Path::new(root).join("data/scenes/quick.toml"),
+        dir.join("quick.toml"),
+    )
+    .unwrap();
+    let path = dir.join("sweep.toml");
+    std::fs::write(&path, format!("scene = \"quick.toml\"\n{body}")).unwrap();
+    path
+}
+
+/// `simulate sweep FILE -o OUT EXTRA…`.
+fn simulate_sweep(file: &Path, out: &Path, extra: &[&str]) -> (Option<i32>, String) {
+    run(Command::new(BIN)
+        .arg("sweep")
+        .arg(file)
+        .arg("-o")
+        .arg(out)
+        .args(extra))
+}
+
+fn run(cmd: &mut Command) -> (Option<i32>, String) {
+    let out = cmd.output().unwrap();
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    (out.status.code(), text)
+}
+
+#[test]
+fn axes_zip_groups_and_seeds_expand_as_a_product_in_file_order() {
+    let dir = scratch("expand");
+    let file = sweep_file(
+        &dir,
+        "seeds = [1, 2]\n[axes]\n\"contact.damping\" = [150.0, 200.0, 250.0]\n\
+         [[zip]]\nparticles.count = [100, 200]\ncontainer.packing_fraction = [0.7, 0.8]\n",
+    );
+    let sweep = Sweep::from_file(&file, &[]).unwrap();
+    assert_eq!(sweep.len(), 3 * 2 * 2);
+    let runs = sweep.expand().unwrap();
+    // Seeds vary fastest, then the zip group (count and packing fraction together).
+    let r = &runs[5];
+    assert_eq!(r.id, "0005");
+    assert_eq!(r.scene.pair.damping, 200.0);
+    assert_eq!(r.scene.count, 100);
+    assert!((r.scene.packing_fraction - 0.7).abs() < 1e-12);
+    assert_eq!(r.scene.initial.seed, 2);
+    assert_eq!(runs[11].scene.count, 200);
+    let manifest = simulate::sweep::manifest_csv(&sweep, &runs);
+    let lines: Vec<&str> = manifest.lines().collect();
+    assert_eq!(
+        lines[0],
+        "id,contact.damping,particles.count,container.packing_fraction,initial.seed"
+    );
+    assert_eq!(lines[6], "0005,200.0,100,0.7,2");
+    assert_eq!(lines.len(), 13);
+
+    // Written once; the same sweep again is a no-op, another sweep is refused.
+    let out = dir.join("out");
+    let (code, text) = simulate_sweep(&file, &out, &[]);
+    assert_eq!(code, Some(0), "{text}");
+    assert_eq!(
+        std::fs::read_to_string(out.join("manifest.csv")).unwrap(),
+        manifest
+    );
+    let scene = std::fs::read_to_string(out.join("runs/0005/scene.toml")).unwrap();
+    assert!(scene.contains("#   initial.seed=2"), "{scene}");
+    let (code, text) = simulate_sweep(&file, &out, &[]);
+    assert_eq!(code, Some(0), "{text}");
+    let (code, text) = simulate_sweep(&file, &out, &["--set", "protocol.duration=0.4"]);
+    assert_eq!(code, Some(1), "{text}");
+    assert!(text.contains("holds another sweep"), "{text}");
+}
+
+#[test]
+fn every_scene_is_validated_before_anything_is_written() {
+    let dir = scratch("invalid");
+    // A packing fraction of 0 is refused; the error names the run and its values.
+    let file = sweep_file(
+        &dir,
+        "[axes]\n\"container.packing_fraction\" = [0.8, 0.0]\n",
+    );
+    let out = dir.join("out");
+    let (code, text) = simulate_sweep(&file, &out, &[]);
+    assert_eq!(code, Some(1), "{text}");
+    assert!(
+        text.contains("run 0001 (container.packing_fraction=0.0)")
+            && text.contains("container.packing_fraction = 0"),
+        "{text}"
+    );
+    assert!(!out.exists());
+    // Bad sweep files: an unknown scene key, a zip group of unequal lengths, an unknown
+    // top-level key.
+    for (body, want) in [
+        ("[axes]\n\"contact.dampin\" = [1.0]\n", "contact.damping"),
+        (
+            "[[zip]]\n\"particles.count\" = [1, 2]\n\"initial.seed\" = [1]\n",
+            "vary together",
+        ),
+        ("seed = [1]\n", "unknown key"),
+        ("[axes]\n\"particles.count\" = []\n", "non-empty list"),
+    ] {
+        let file = sweep_file(&dir, body);
+        let (code, text) = simulate_sweep(&file, &out, &[]);
+        assert_eq!(code, Some(1), "{body}: {text}");
+        assert!(
+            text.contains(want) && text.contains("sweep.toml"),
+            "{body}: {text}"
+        );
+    }
+}
+
+#[test]
+fn check_prints_the_runs_and_their_core_hours_without_writing() {
+    let dir = scratch("check");
+    let file = sweep_file(
+        &dir,
+        "seeds = [1, 2, 3]\n[axes]\nparticles.count = [100, 200]\n",
+    );
+    let out = dir.join("out");
+    let (code, text) = simulate_sweep(&file, &out, &["--check"]);
+    assert_eq!(code, Some(0), "{text}");
+    assert!(text.contains("6 runs"), "{text}");
+    // One timing per N: a row each, 3 runs each, 0.5 s × 60 Hz... particle-steps exact.
+    let sweep = Sweep::from_file(&file, &[]).unwrap();
+    let runs = sweep.expand().unwrap();
+    let steps = |n: usize| {
+        runs.iter()
+            .filter(|r| r.scene.count == n)
+            .map(simulate::sweep::cost::particle_steps)
+            .sum::<f64>()
+    };
+    for n in [100usize, 200] {
+        let row = text
+            .lines()
+            .find(|l| l.split_whitespace().next() == Some(&n.to_string()))
+            .unwrap_or_else(|| panic!("no row for N = {n}:\n{text}"));
+        let f: Vec<&str> = row.split_whitespace().collect();
+        assert_eq!(f[1], "3", "{row}");
+        let printed: f64 = f[2].parse().unwrap();
+        assert!((printed / steps(n) - 1.0).abs() < 1e-3, "{row}");
+    }
+    assert!(text.contains("total"), "{text}");
+    assert!(!out.exists());
+}
+
+/// Every particle frame, plate sample and diagnostics record of a chain of archives, as
+/// bytes without wall-clock fields, deduplicated by time (a resumed run repeats what its
+/// killed predecessor wrote after its last checkpoint).
+fn physics(chain: &[PathBuf]) -> Vec<(u8, u64, String)> {
+    let mut out: Vec<(u8, u64, String)> = Vec::new();
+    for path in chain {
+        for m in ArchiveReader::open(path).unwrap().messages().unwrap() {
+            let item = match m {
+                Ok(Message::Frame32(f)) => (0, f.time.to_bits(), format!("{f:?}")),
+                Ok(Message::Plate(p)) => (1, p.time.to_bits(), format!("{p:?}")),
+                Ok(Message::Diagnostics(mut d)) => {
+                    d.wall_seconds = 0.0;
+                    d.particle_steps_per_second = 0.0;
+                    (2, d.time.to_bits(), format!("{d:?}"))
+                }
+                Ok(_) => continue,
+                Err(ReadError::Truncated { .. }) => break,
+                Err(e) => panic!("{e}"),
+            };
+            out.push(item);
+        }
+    }
+    out.sort_by(|a, b| {
+        (a.0, f64::from_bits(a.1))
+            .partial_cmp(&(b.0, f64::from_bits(b.1)))
+            .unwrap()
+    });
+    out.dedup();
+    out
+}
+
+#[test]
+fn the_local_backend_skips_finished_runs_and_resumes_interrupted_ones() {
+    let dir = scratch("local");
+    let file = sweep_file(
+        &dir,
+        "seeds = [3, 4]\n[set]\n\"protocol.duration\" = 0.3\n\"output.checkpoint_every\" = 0.05\n",
+    );
+    let out = dir.join("out");
+    let (code, text) = simulate_sweep(&file, &out, &[]);
+    assert_eq!(code, Some(0), "{text}");
+    let sd = SweepDir::new(&out);
+    // Run 0000 is stopped part-way, as a requeued or preempted task would be.
+    let (_, text) = run(Command::new(BIN).arg("sweep-task").arg(&out).args([
+        "0000",
+        "--quiet",
+        "--stop-after",
+        "0.12",
+    ]));
+    assert_eq!(
+        task::final_state(&sd.archive("0000", 0)).unwrap().name(),
+        "interrupted",
+        "{text}"
+    );
+    let (code, text) = run(Command::new(BIN).args(["sweep", "status"]).arg(&out));
+    assert_eq!(code, Some(0), "{text}");
+    assert!(
+        text.contains("0000   interrupted") && text.contains("0001   pending"),
+        "{text}"
+    );
+    // Run 0001 has an archive killed before its first checkpoint: it is replaced.
+    std::fs::write(sd.archive("0001", 0), b"not an archive yet").unwrap();
+    std::fs::write(sd.archive("0001", 0), {
+        let full = std::fs::read(sd.archive("0000", 0)).unwrap();
+        full[..600].to_vec()
+    })
+    .unwrap();
+    assert_eq!(
+        task::plan(&sd, "0001", false).unwrap(),
+        Action::Fresh {
+            scene: sd.scene("0001"),
+            out: sd.archive("0001", 0)
+        }
+    );
+
+    let (code, text) = simulate_sweep(
+        &file,
+        &out,
+        &["--backend", "local", "-j", "2", "--threads", "1"],
+    );
+    assert_eq!(code, Some(0), "{text}");
+    assert!(text.contains("2 runs: 2 done"), "{text}");
+    assert_eq!(sd.chain("0000").len(), 2);
+    assert_eq!(sd.chain("0001").len(), 1);
+    assert!(matches!(
+        task::plan(&sd, "0000", false).unwrap(),
+        Action::Done { .. }
+    ));
+
+    // The resumed chain carries exactly the messages of an uninterrupted run.
+    let whole = dir.join("whole.mcap");
+    let (code, text) = run(Command::new(BIN)
+        .arg("run")
+        .arg(sd.scene("0000"))
+        .args(["--quiet", "--threads", "2", "-o"])
+        .arg(&whole));
+    assert_eq!(code, Some(0), "{text}");
+    let resumed = physics(&sd.chain("0000"));
+    assert!(resumed.len() > 100);
+    assert!(resumed == physics(&[whole]), "the resumed chain differs");
+
+    // Again: nothing to do, every task returns at once.
+    let t0 = Instant::now();
+    let (code, text) = simulate_sweep(&file, &out, &["--backend", "local", "-j", "2"]);
+    assert_eq!(code, Some(0), "{text}");
+    assert_eq!(sd.chain("0000").len(), 2);
+    assert!(t0.elapsed() < Duration::from_secs(30));
+    let log = std::fs::read_to_string(sd.run_dir("0000").join("log.txt")).unwrap();
+    assert!(log.contains("finished already"), "{log}");
+}
+
+#[test]
+fn status_reports_a_running_run_from_its_lock_and_a_signal_interrupts_it() {
+    let dir = scratch("running");
+    let file = sweep_file(
+        &dir,
+        "[set]\n\"protocol.duration\" = 60.0\n\"particles.count\" = 1000\n",
+    );
+    let out = dir.join("out");
+    let (code, text) = simulate_sweep(&file, &out, &[]);
+    assert_eq!(code, Some(0), "{text}");
+    let mut child = Command::new(BIN)
+        .arg("sweep-task")
+        .arg(&out)
+        .args(["0000", "--quiet", "--threads", "1"])
+        .spawn()
+        .unwrap();
+    let lock = simulate::lock::lock_path(&SweepDir::new(&out).archive("0000", 0));
+    let t0 = Instant::now();
+    while !std::fs::read_to_string(&lock).is_ok_and(|t| !t.is_empty()) {
+        assert!(t0.elapsed() < Duration::from_secs(60));
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let (_, text) = run(Command::new(BIN).args(["sweep", "status"]).arg(&out));
+    assert!(
+        text.contains("0000   running") && text.contains(&format!("PID {}", child.id())),
+        "{text}"
+    );
+    // A second task of the same run is refused while the first writes.
+    let (code, text) = run(Command::new(BIN).arg("sweep-task").arg(&out).arg("0000"));
+    assert_eq!(code, Some(1), "{text}");
+    assert!(text.contains("is being written by PID"), "{text}");
+    Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .unwrap();
+    child.wait().unwrap();
+    let (_, text) = run(Command::new(BIN).args(["sweep", "status"]).arg(&out));
+    assert!(text.contains("0000   interrupted"), "{text}");
+}
