@@ -102,6 +102,9 @@ pub enum Error {
         path: PathBuf,
         allowed: &'static str,
     },
+    /// A sweep directory (its manifest, or one of its runs) could not be analysed.
+    #[error("sweep {}: {reason}", path.display())]
+    Sweep { path: PathBuf, reason: String },
     /// A plot could not be drawn or saved.
     #[error("plot {}: {reason}", path.display())]
     Plot { path: PathBuf, reason: String },

@@ -26,6 +26,7 @@ pub mod profile;
 pub mod ramp;
 pub mod read;
 pub mod report;
+pub mod sweep;
 pub mod table;
 pub mod temperature;
 pub mod voronoi;

@@ -63,6 +63,29 @@ enum Command {
         #[command(flatten)]
         analysis: AnalysisArgs,
     },
+    /// Analyse every finished run of a sweep directory (`simulate sweep`), in parallel and
+    /// incrementally (unchanged runs are not read again), into one table of run × Γ
+    /// level with the swept values (`levels`), a per-run summary with nucleation and
+    /// melting Γ (`runs`), and a phase diagram.
+    Sweep {
+        /// Sweep directory (holds manifest.csv and runs/).
+        dir: PathBuf,
+        /// Output directory.
+        #[arg(long, short)]
+        out: PathBuf,
+        /// Swept key on the phase diagram's x axis [default: the first numeric swept key
+        /// other than particles.count and initial.seed].
+        #[arg(long)]
+        x: Option<String>,
+        /// Skip the figure.
+        #[arg(long)]
+        no_plots: bool,
+        /// Mean A_c/A_p above which a level counts as crystalline (nucleation/melting Γ).
+        #[arg(long, default_value_t = 0.05)]
+        transition_threshold: f64,
+        #[command(flatten)]
+        analysis: AnalysisArgs,
+    },
     /// Write the particles (positions, velocities, phase, ψ₄, ψ₆, layer, cluster, …) of
     /// selected frames, streaming frame by frame: a Parquet or CSV table, or extended
     /// XYZ (one block per frame) for OVITO and ASE.
@@ -341,6 +364,52 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 result.levels.len()
             );
             for p in written {
+                println!("{}", p.display());
+            }
+        }
+        Command::Sweep {
+            dir,
+            out,
+            x,
+            no_plots,
+            transition_threshold,
+            analysis,
+        } => {
+            let sweep = simulate::sweep::SweepDir::new(&dir);
+            let first = sweep
+                .ids()?
+                .iter()
+                .find_map(|id| sweep.chain(id).into_iter().next())
+                .ok_or_else(|| {
+                    anyhow::anyhow!("sweep {}: no run has an archive yet", dir.display())
+                })?;
+            let options = analyze::sweep::SweepOptions {
+                run: analysis.options(&[first])?,
+                transition_threshold,
+                x_key: x,
+                plots: !no_plots,
+            };
+            let report = analyze::sweep::analyze_sweep(&dir, &out, &options)?;
+            eprintln!(
+                "{} runs analysed, {} unchanged since the last analysis, {} not finished{}",
+                report.analysed.len(),
+                report.cached.len(),
+                report.skipped.len(),
+                if report.skipped.is_empty() {
+                    String::new()
+                } else {
+                    format!(
+                        " ({})",
+                        report
+                            .skipped
+                            .iter()
+                            .map(|(id, s)| format!("{id}: {s}"))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )
+                }
+            );
+            for p in report.written {
                 println!("{}", p.display());
             }
         }

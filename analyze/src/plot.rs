@@ -560,3 +560,124 @@ pub fn plot_loglog(
         path,
     )
 }
+
+/// One particle count's points on the phase diagram: (swept value, Γ) of each run.
+#[derive(Debug, Clone)]
+pub struct PhaseSeries {
+    pub label: String,
+    pub nucleation: Vec<(f64, f64)>,
+    pub melting: Vec<(f64, f64)>,
+}
+
+struct PhaseDiagramFigure<'a> {
+    series: &'a [PhaseSeries],
+    x_desc: &'a str,
+}
+
+/// The mean Γ at each distinct x, in x order (the line through several seeds).
+fn means_by_x(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let mut sorted = points.to_vec();
+    sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut out: Vec<(f64, f64, usize)> = Vec::new();
+    for (x, y) in sorted {
+        match out.last_mut() {
+            Some(last) if last.0 == x => {
+                last.1 += y;
+                last.2 += 1;
+            }
+            _ => out.push((x, y, 1)),
+        }
+    }
+    out.into_iter().map(|(x, s, n)| (x, s / n as f64)).collect()
+}
+
+fn padded(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+    if !lo.is_finite() {
+        return 0.0..1.0;
+    }
+    let pad = ((hi - lo) * 0.1).max(lo.abs() * 0.05).max(1e-3);
+    (lo - pad)..(hi + pad)
+}
+
+impl Figure for PhaseDiagramFigure<'_> {
+    fn size(&self) -> (u32, u32) {
+        (900, 620)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
+        root.fill(&WHITE)?;
+        let all = || {
+            self.series
+                .iter()
+                .flat_map(|s| s.nucleation.iter().chain(&s.melting))
+        };
+        let xs = padded(all().map(|p| p.0));
+        let ys = padded(all().map(|p| p.1));
+        let mut chart = ChartBuilder::on(root)
+            .caption("Square crystal: nucleation and melting Γ", (FONT, 22))
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(60)
+            .build_cartesian_2d(xs, ys)?;
+        chart
+            .configure_mesh()
+            .x_desc(self.x_desc)
+            .y_desc("Γ")
+            .label_style((FONT, 15))
+            .draw()?;
+        for (k, s) in self.series.iter().enumerate() {
+            let color = PALETTE[k % PALETTE.len()];
+            if !s.nucleation.is_empty() {
+                chart
+                    .draw_series(LineSeries::new(
+                        means_by_x(&s.nucleation),
+                        color.stroke_width(2),
+                    ))?
+                    .label(format!("{}: nucleation", s.label))
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+                chart.draw_series(
+                    s.nucleation
+                        .iter()
+                        .map(|&p| Circle::new(p, 5, color.filled())),
+                )?;
+            }
+            if !s.melting.is_empty() {
+                chart
+                    .draw_series(DashedLineSeries::new(
+                        means_by_x(&s.melting),
+                        8,
+                        5,
+                        color.stroke_width(2),
+                    ))?
+                    .label(format!("{}: melting", s.label))
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 8, y), (x + 12, y), (x + 20, y)], color)
+                    });
+                chart.draw_series(
+                    s.melting
+                        .iter()
+                        .map(|&p| TriangleMarker::new(p, 6, color.filled())),
+                )?;
+            }
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font((FONT, 14))
+            .draw()?;
+        Ok(())
+    }
+}
+
+/// Nucleation Γ (solid, circles) and melting Γ (dashed, triangles) against a swept
+/// parameter, one colour per particle count; lines join the means over runs (seeds) at
+/// each value.
+pub fn plot_phase_diagram(series: &[PhaseSeries], x_desc: &str, path: &Path) -> Result<()> {
+    render(&PhaseDiagramFigure { series, x_desc }, path)
+}

@@ -1,0 +1,400 @@
+//! `analyze sweep DIR -o OUT`: every finished run of a sweep directory (see
+//! `simulate::sweep`) analysed with the same pipeline as `analyze run` (its ramp levels
+//! and Lindemann ratios), merged into one tidy table with the swept values of the
+//! manifest, a per-run summary with the nucleation and melting Γ, and a phase-diagram
+//! figure.
+//!
+//! Runs are analysed in parallel (rayon, one run per task; each run's result does not
+//! depend on the thread count) and incrementally: a run's results are cached in
+//! `OUT/runs/<id>.parquet` (its level rows) and `OUT/runs/<id>.json` (its summary and
+//! the key it was made from: the name, size and modification time of every archive of
+//! its chain, and the analysis options). A run whose key is unchanged is not read again.
+//!
+//! Outputs: `OUT/levels.{parquet,csv}` (one row per run × Γ level), `OUT/runs.{parquet,
+//! csv}` (one row per run of the manifest, with its state), `OUT/phase_diagram.{png,svg}`.
+
+use std::collections::{BTreeMap, HashSet};
+use std::path::{Path, PathBuf};
+
+use polars::prelude::*;
+use rayon::prelude::*;
+use schemas::{ArchiveReader, EventKind, Message, ReadError};
+use serde::{Deserialize, Serialize};
+use simulate::sweep::SweepDir;
+use simulate::sweep::task::{RunState, final_state};
+
+use crate::error::{Error, Result};
+use crate::pipeline::{RunOptions, analyze_run};
+use crate::plot::{PhaseSeries, plot_phase_diagram};
+use crate::ramp::transition_gammas;
+use crate::table::{lindemann_table, ramp_table, write_table};
+
+/// Options of a sweep analysis.
+#[derive(Debug, Clone)]
+pub struct SweepOptions {
+    /// The analysis of each run (as `analyze run`).
+    pub run: RunOptions,
+    /// Mean A_c/A_p above which a level counts as crystalline (nucleation/melting Γ).
+    pub transition_threshold: f64,
+    /// The swept key on the phase diagram's x axis (default: the first numeric swept key
+    /// other than particles.count and initial.seed).
+    pub x_key: Option<String>,
+    pub plots: bool,
+}
+
+/// The cached summary of one analysed run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunResult {
+    /// What the cache was made from.
+    pub key: String,
+    pub particles: u64,
+    pub levels: usize,
+    pub nucleation_gamma: Option<f64>,
+    pub melting_gamma: Option<f64>,
+    pub frames_read: u64,
+    pub warnings: Vec<String>,
+}
+
+/// What a sweep analysis did.
+#[derive(Debug, Clone, Default)]
+pub struct SweepReport {
+    /// Runs analysed now.
+    pub analysed: Vec<String>,
+    /// Runs whose cached results were still valid.
+    pub cached: Vec<String>,
+    /// Runs not analysed, with their state (pending, interrupted, …).
+    pub skipped: Vec<(String, String)>,
+    pub written: Vec<PathBuf>,
+}
+
+fn sweep_err(path: &Path, reason: impl ToString) -> Error {
+    Error::Sweep {
+        path: path.to_owned(),
+        reason: reason.to_string(),
+    }
+}
+
+/// The cache key of a run: its archives' names, sizes and modification times, and the
+/// options.
+fn cache_key(chain: &[PathBuf], options: &SweepOptions) -> Result<String> {
+    let mut key = String::new();
+    for p in chain {
+        let m = std::fs::metadata(p).map_err(|source| Error::Io {
+            path: p.clone(),
+            source,
+        })?;
+        let mtime = m
+            .modified()
+            .ok()
+            .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
+            .map_or(0, |d| d.as_nanos());
+        let name = p.file_name().unwrap_or_default().to_string_lossy();
+        key.push_str(&format!("{name}:{}:{mtime};", m.len()));
+    }
+    key.push_str(&format!(
+        "{:?};threshold={}",
+        options.run, options.transition_threshold
+    ));
+    Ok(key)
+}
+
+/// The protocol stages whose steady state was reached (a `steady_state_reached` event).
+fn steady_stages(chain: &[PathBuf]) -> Result<HashSet<u32>> {
+    let mut stages = HashSet::new();
+    for p in chain {
+        for m in ArchiveReader::open(p)?.messages()? {
+            match m {
+                Ok(Message::Event(e)) if e.kind == EventKind::SteadyStateReached.code() => {
+                    stages.insert(e.stage);
+                }
+                Ok(_) => {}
+                Err(ReadError::Truncated { .. }) => break,
+                Err(e) => return Err(e.into()),
+            }
+        }
+    }
+    Ok(stages)
+}
+
+fn particle_count(chain: &[PathBuf]) -> Result<u64> {
+    let meta = ArchiveReader::open(&chain[0])?.run_metadata()?;
+    let scene: serde_json::Value =
+        serde_json::from_str(&meta.scene_json).map_err(|e| Error::Scene {
+            path: chain[0].clone(),
+            reason: format!("is not valid JSON ({e})"),
+        })?;
+    scene
+        .get("count")
+        .and_then(serde_json::Value::as_u64)
+        .ok_or_else(|| Error::Scene {
+            path: chain[0].clone(),
+            reason: "has no `count`".into(),
+        })
+}
+
+/// Analyses one run and writes its cache files.
+fn analyse_one(
+    chain: &[PathBuf],
+    key: String,
+    options: &SweepOptions,
+    table_path: &Path,
+    json_path: &Path,
+) -> Result<RunResult> {
+    let analysis = analyze_run(chain, &options.run, |_| {})?;
+    let steady = steady_stages(chain)?;
+    let levels = &analysis.levels;
+    let mut df = ramp_table(levels, &options.run.phase)?;
+    let lindemann = lindemann_table(levels)?;
+    let table = |source| Error::Table {
+        table: table_path.display().to_string(),
+        source,
+    };
+    for name in ["lindemann_classic", "lindemann_relative"] {
+        let c = lindemann.column(name).map_err(table)?.clone();
+        df.with_column(c).map_err(table)?;
+    }
+    let flags: Vec<bool> = levels
+        .iter()
+        .map(|l| l.stage.is_some_and(|s| steady.contains(&s)))
+        .collect();
+    df.with_column(Column::new("steady".into(), flags))
+        .map_err(table)?;
+    write_table(&mut df, table_path)?;
+    let (nucleation, melting) = transition_gammas(levels, options.transition_threshold);
+    let result = RunResult {
+        key,
+        particles: particle_count(chain)?,
+        levels: levels.len(),
+        nucleation_gamma: nucleation,
+        melting_gamma: melting,
+        frames_read: analysis.frames_read,
+        warnings: analysis.warnings.clone(),
+    };
+    let text = serde_json::to_string_pretty(&result).expect("a plain struct serializes");
+    std::fs::write(json_path, text + "\n").map_err(|source| Error::Io {
+        path: json_path.to_owned(),
+        source,
+    })?;
+    Ok(result)
+}
+
+/// A manifest column as a table column: integers if every value is one, else real
+/// numbers if every value is one, else text.
+fn manifest_column(name: &str, values: &[&str]) -> Column {
+    let integers: Option<Vec<i64>> = values.iter().map(|v| v.parse().ok()).collect();
+    let reals: Option<Vec<f64>> = values.iter().map(|v| v.parse().ok()).collect();
+    match (integers, reals) {
+        (Some(n), _) => Column::new(name.into(), n),
+        (None, Some(x)) => Column::new(name.into(), x),
+        _ => Column::new(
+            name.into(),
+            values.iter().map(|v| v.to_string()).collect::<Vec<_>>(),
+        ),
+    }
+}
+
+/// Analyses the sweep in `dir` into `out`.
+pub fn analyze_sweep(dir: &Path, out: &Path, options: &SweepOptions) -> Result<SweepReport> {
+    let sd = SweepDir::new(dir);
+    let (header, rows) = sd
+        .read_manifest()
+        .map_err(|e| sweep_err(&sd.manifest(), e))?;
+    let cache = out.join("runs");
+    simulate::cli::make_dir(&cache).map_err(|source| Error::Io {
+        path: cache.clone(),
+        source,
+    })?;
+    let mut report = SweepReport::default();
+    // (id, chain, key) of the finished runs, in manifest order.
+    let mut finished = Vec::new();
+    let mut states = BTreeMap::new();
+    for row in &rows {
+        let id = row[0].clone();
+        let chain = sd.chain(&id);
+        let state = match chain.last() {
+            None => "pending".to_string(),
+            Some(last) => match final_state(last) {
+                Ok(s) => s.name().to_string(),
+                Err(e) => format!("unreadable ({e})"),
+            },
+        };
+        if state == RunState::Finished.name() {
+            let key = cache_key(&chain, options)?;
+            finished.push((id.clone(), chain, key));
+        } else {
+            report.skipped.push((id.clone(), state.clone()));
+        }
+        states.insert(id, state);
+    }
+    let paths = |id: &str| {
+        (
+            cache.join(format!("{id}.parquet")),
+            cache.join(format!("{id}.json")),
+        )
+    };
+    let results: Vec<(String, bool, Result<RunResult>)> = finished
+        .par_iter()
+        .map(|(id, chain, key)| {
+            let (table, json) = paths(id);
+            let cached = std::fs::read_to_string(&json)
+                .ok()
+                .and_then(|t| serde_json::from_str::<RunResult>(&t).ok())
+                .filter(|r| &r.key == key && table.is_file());
+            match cached {
+                Some(r) => (id.clone(), true, Ok(r)),
+                None => (
+                    id.clone(),
+                    false,
+                    analyse_one(chain, key.clone(), options, &table, &json),
+                ),
+            }
+        })
+        .collect();
+    let mut by_id = BTreeMap::new();
+    for (id, cached, r) in results {
+        let r = r.map_err(|e| sweep_err(&sd.run_dir(&id), e))?;
+        if cached {
+            report.cached.push(id.clone());
+        } else {
+            report.analysed.push(id.clone());
+        }
+        by_id.insert(id, r);
+    }
+
+    let swept = &header[1..];
+    let index_of: BTreeMap<&str, usize> = rows
+        .iter()
+        .enumerate()
+        .map(|(i, r)| (r[0].as_str(), i))
+        .collect();
+    // The tidy table: one row per run × level.
+    let mut levels: Option<DataFrame> = None;
+    for (id, _, _) in &finished {
+        let (path, _) = paths(id);
+        let file = std::fs::File::open(&path).map_err(|source| Error::Io {
+            path: path.clone(),
+            source,
+        })?;
+        let table = |source| Error::Table {
+            table: path.display().to_string(),
+            source,
+        };
+        let df = ParquetReader::new(file).finish().map_err(table)?;
+        let row = &rows[index_of[id.as_str()]];
+        let n = df.height();
+        let mut columns = vec![Column::new("id".into(), vec![id.clone(); n])];
+        for (k, name) in swept.iter().enumerate() {
+            let v = row.get(k + 1).map_or("", String::as_str);
+            columns.push(manifest_column(name, &vec![v; n]));
+        }
+        let df = DataFrame::new_infer_height(columns)
+            .and_then(|ids| ids.hstack(df.columns()))
+            .map_err(table)?;
+        match levels.as_mut() {
+            None => levels = Some(df),
+            Some(all) => {
+                all.vstack_mut_owned(df).map_err(table)?;
+            }
+        }
+    }
+    let write_both = |df: &mut DataFrame, name: &str, written: &mut Vec<PathBuf>| {
+        for ext in ["parquet", "csv"] {
+            let path = out.join(format!("{name}.{ext}"));
+            write_table(df, &path)?;
+            written.push(path);
+        }
+        Ok::<(), Error>(())
+    };
+    if let Some(mut df) = levels {
+        df.rechunk_mut();
+        write_both(&mut df, "levels", &mut report.written)?;
+    }
+
+    // The per-run summary: every run of the manifest.
+    let mut columns = vec![Column::new(
+        "id".into(),
+        rows.iter().map(|r| r[0].clone()).collect::<Vec<_>>(),
+    )];
+    for (k, name) in swept.iter().enumerate() {
+        let values: Vec<&str> = rows
+            .iter()
+            .map(|r| r.get(k + 1).map_or("", String::as_str))
+            .collect();
+        columns.push(manifest_column(name, &values));
+    }
+    let get = |f: &dyn Fn(&RunResult) -> Option<f64>| -> Vec<Option<f64>> {
+        rows.iter().map(|r| by_id.get(&r[0]).and_then(f)).collect()
+    };
+    let count = |f: &dyn Fn(&RunResult) -> u64| -> Vec<Option<u64>> {
+        rows.iter().map(|r| by_id.get(&r[0]).map(f)).collect()
+    };
+    columns.extend([
+        Column::new(
+            "state".into(),
+            rows.iter()
+                .map(|r| states[&r[0]].clone())
+                .collect::<Vec<_>>(),
+        ),
+        Column::new("particles".into(), count(&|r| r.particles)),
+        Column::new("levels".into(), count(&|r| r.levels as u64)),
+        Column::new("nucleation_gamma".into(), get(&|r| r.nucleation_gamma)),
+        Column::new("melting_gamma".into(), get(&|r| r.melting_gamma)),
+        Column::new("frames_read".into(), count(&|r| r.frames_read)),
+    ]);
+    let summary_err = |source| Error::Table {
+        table: "runs".into(),
+        source,
+    };
+    let mut summary = DataFrame::new_infer_height(columns).map_err(summary_err)?;
+    write_both(&mut summary, "runs", &mut report.written)?;
+
+    if options.plots && !by_id.is_empty() {
+        let x_key = match &options.x_key {
+            Some(k) if swept.contains(k) => Some(k.clone()),
+            Some(k) => {
+                return Err(sweep_err(
+                    &sd.manifest(),
+                    format!(
+                        "--x {k}: not a swept key; the swept keys are {}",
+                        swept.join(", ")
+                    ),
+                ));
+            }
+            None => swept
+                .iter()
+                .enumerate()
+                .find(|(k, name)| {
+                    !matches!(name.as_str(), "particles.count" | "initial.seed")
+                        && rows.iter().all(|r| r[k + 1].parse::<f64>().is_ok())
+                })
+                .map(|(_, n)| n.clone()),
+        };
+        if let Some(x_key) = x_key {
+            let col = 1 + swept.iter().position(|k| *k == x_key).expect("found above");
+            let mut series: BTreeMap<u64, PhaseSeries> = BTreeMap::new();
+            for row in &rows {
+                let (Some(r), Ok(x)) = (by_id.get(&row[0]), row[col].parse::<f64>()) else {
+                    continue;
+                };
+                let s = series.entry(r.particles).or_insert_with(|| PhaseSeries {
+                    label: format!("N = {}", r.particles),
+                    nucleation: Vec::new(),
+                    melting: Vec::new(),
+                });
+                if let Some(g) = r.nucleation_gamma {
+                    s.nucleation.push((x, g));
+                }
+                if let Some(g) = r.melting_gamma {
+                    s.melting.push((x, g));
+                }
+            }
+            let series: Vec<PhaseSeries> = series.into_values().collect();
+            for ext in ["png", "svg"] {
+                let path = out.join(format!("phase_diagram.{ext}"));
+                plot_phase_diagram(&series, &x_key, &path)?;
+                report.written.push(path);
+            }
+        }
+    }
+    Ok(report)
+}
