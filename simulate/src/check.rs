@@ -11,6 +11,32 @@ use std::fmt::Write;
 /// Wall time `check` spends timing the scene's engine for its cost estimate, s.
 pub const TIMING_SECONDS: f64 = 0.5;
 
+/// Most particles `check` builds and times: a larger scene is timed on a sample of this
+/// many at the same packing fraction and box shape (the cost per particle-step does not
+/// depend on N once the cell list is much larger than the caches), so that `check`
+/// answers in seconds at any allowed N.
+pub const TIMING_SAMPLE_MAX: usize = 20_000;
+
+/// The scene shrunk to `n` particles at the same density, box shape and everything
+/// else (lengths in the plane scaled by √(n/N)).
+pub fn sample_of(scene: &Scene, n: usize) -> Scene {
+    let f = (n as f64 / scene.count as f64).sqrt();
+    let mut s = scene.clone();
+    s.count = n;
+    s.boundary = match scene.boundary {
+        Boundary::Periodic { lx, ly } => Boundary::Periodic {
+            lx: lx * f,
+            ly: ly * f,
+        },
+        Boundary::Circular { diameter } => Boundary::Circular {
+            diameter: diameter * f,
+        },
+    };
+    s.plate_area = scene.plate_area * f * f;
+    s.n_max = scene.n_max * f * f;
+    s
+}
+
 /// The engine's cost on this machine: ns per particle-step over the first steps of the
 /// scene from its initial condition, in a pool of the default size (what `run` uses
 /// without `--threads`), after untimed steps for a fifth of the budget.
@@ -20,6 +46,8 @@ pub struct Timing {
     pub steps: u64,
     pub seconds: f64,
     pub threads: usize,
+    /// Particles timed: N, or [`TIMING_SAMPLE_MAX`] for a larger scene.
+    pub particles: usize,
 }
 
 /// Times the scene's engine for about `budget` seconds of wall time (at least 50 steps)
@@ -33,7 +61,21 @@ pub fn time_engine(scene: &Scene, budget: f64) -> Result<Timing, String> {
 }
 
 fn time_in_pool(scene: &Scene, budget: f64) -> Result<Timing, String> {
-    let state = initial_state(scene).map_err(|e| format!("the initial condition failed: {e}"))?;
+    let sample;
+    let scene = if scene.count > TIMING_SAMPLE_MAX {
+        sample = sample_of(scene, TIMING_SAMPLE_MAX);
+        &sample
+    } else {
+        scene
+    };
+    let state = initial_state(scene).map_err(|e| {
+        let of = if scene.count == TIMING_SAMPLE_MAX {
+            format!(" (made for a timing sample of {TIMING_SAMPLE_MAX} particles)")
+        } else {
+            String::new()
+        };
+        format!("the initial condition failed{of}: {e}")
+    })?;
     let start = Start::Fresh {
         state: &state,
         step: 0,
@@ -58,6 +100,7 @@ fn time_in_pool(scene: &Scene, budget: f64) -> Result<Timing, String> {
         steps,
         seconds,
         threads: rayon::current_num_threads(),
+        particles: scene.count,
     })
 }
 
@@ -228,9 +271,17 @@ pub fn report(scene: &Scene, path: &str) -> Result<String, String> {
     );
     let _ = writeln!(
         out,
-        "  timed on this machine: {} steps of this scene from its initial condition in {:.2} s on {} thread{} \
+        "  timed on this machine: {} steps of this scene{} from its initial condition in {:.2} s on {} thread{} \
          (the first steps: the cost drifts as the layer settles, and with the machine's load)",
         timing.steps,
+        if timing.particles < s.count {
+            format!(
+                " (a sample of {} particles at the same density and box shape)",
+                timing.particles
+            )
+        } else {
+            String::new()
+        },
         timing.seconds,
         timing.threads,
         if timing.threads == 1 { "" } else { "s" }

@@ -16,6 +16,37 @@ pub const HEX_AREA_FACTOR: f64 = 0.866_025_403_784_438_6;
 /// Fewest integration steps per contact a scene may ask for.
 pub const MIN_STEPS_PER_CONTACT: f64 = 10.0;
 
+/// Fewest integration steps per drive period (the plate's sine must be resolved, and
+/// every plate sample needs a step of its own).
+pub const MIN_STEPS_PER_PERIOD: f64 = 20.0;
+
+/// Most integration steps per drive period (a drive so slow that its period is counted
+/// in more steps than this is not a vibrated layer).
+pub const MAX_STEPS_PER_PERIOD: f64 = 1e9;
+
+/// Most integration steps a protocol may take (step counts stay far from u64's limit).
+pub const MAX_RUN_STEPS: f64 = 1e13;
+
+/// Longest line of a scene file quoted in a parse error, characters.
+const QUOTED_LINE_CHARS: usize = 200;
+
+/// `message` with every line longer than [`QUOTED_LINE_CHARS`] cut, saying how much was
+/// left out (toml quotes the offending line whole, and one line can be megabytes).
+fn truncate_long_lines(message: &str) -> String {
+    message
+        .lines()
+        .map(|line| match line.char_indices().nth(QUOTED_LINE_CHARS) {
+            Some((cut, _)) => format!(
+                "{}… ({} more characters left out)",
+                &line[..cut],
+                line[cut..].chars().count()
+            ),
+            None => line.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
 // ------------------------------------------------------------------ raw file layout
 
 #[derive(Debug, Default, Clone, Serialize, Deserialize)]
@@ -163,7 +194,7 @@ pub const KEYS: &[KeyDoc] = &[
         "gravity",
         "m/s²",
         "9.81",
-        "≥ 0",
+        "≥ 0; > 0 when any Γ > 0",
         "gravitational acceleration, pointing down (−z)"
     ),
     key!(
@@ -177,14 +208,14 @@ pub const KEYS: &[KeyDoc] = &[
         "particles.diameter",
         "m",
         "1.5875e-3",
-        "> 0",
+        "1e-9 … 1",
         "sphere diameter σ"
     ),
     key!(
         "particles.density",
         "kg/m³",
         "7900",
-        "> 0",
+        "1e-3 … 1e5",
         "material density; m = ρ_s π σ³/6"
     ),
     key!(
@@ -240,7 +271,7 @@ pub const KEYS: &[KeyDoc] = &[
         "drive.frequency",
         "Hz",
         "60",
-        "> 0",
+        "> 0; 20 (and ≥ output.plate_samples_per_period) to 1e9 steps per period",
         "drive frequency ν; plates move as A sin(2πνt + φ)"
     ),
     key!(
@@ -492,8 +523,8 @@ pub const KEYS: &[KeyDoc] = &[
         "protocol.gamma_step",
         "",
         "0.025",
-        "> 0",
-        "ramp increment ΔΓ (sign taken from gamma_end − gamma)"
+        "> 0; at most 10000 levels",
+        "ramp increment ΔΓ (sign taken from gamma_end − gamma); levels are exact decimals of the grid"
     ),
     key!(
         "protocol.settle_min",
@@ -740,6 +771,25 @@ impl Protocol {
         }
     }
 
+    /// The number of Γ levels, computed without building them (a ramp's count is
+    /// bounded by [`MAX_RAMP_LEVELS`] when the scene is validated).
+    pub fn level_count(&self) -> u64 {
+        match *self {
+            Protocol::Fixed { .. } => 1,
+            Protocol::Step { .. } => 2,
+            Protocol::Ramp {
+                gamma_start,
+                gamma_end,
+                gamma_step,
+                ..
+            } => {
+                let intervals = RampGrid::new(gamma_start, gamma_end, gamma_step).intervals;
+                // Saturates for absurd steps (refused by validation).
+                (intervals + 1.0).min(u64::MAX as f64) as u64
+            }
+        }
+    }
+
     /// The Γ levels of a ramp (inclusive of both ends), or the levels of the other kinds.
     pub fn levels(&self) -> Vec<f64> {
         match *self {
@@ -753,13 +803,9 @@ impl Protocol {
                 gamma_step,
                 ..
             } => {
-                let span = gamma_end - gamma_start;
-                let n = (span.abs() / gamma_step + 1e-9).floor() as usize;
-                let sign = if span < 0.0 { -1.0 } else { 1.0 };
-                // Levels from the integer index, never by summing steps.
-                (0..=n)
-                    .map(|i| gamma_start + sign * gamma_step * i as f64)
-                    .collect()
+                let grid = RampGrid::new(gamma_start, gamma_end, gamma_step);
+                let n = self.level_count().min(MAX_RAMP_LEVELS);
+                (0..n).map(|i| grid.level(i)).collect()
             }
         }
     }
@@ -782,7 +828,63 @@ impl Protocol {
                 settle_max,
                 measure,
                 ..
-            } => self.levels().len() as f64 * (settle_max + measure),
+            } => self.level_count() as f64 * (settle_max + measure),
+        }
+    }
+}
+
+/// Most Γ levels a ramp may have (each level is at least settle_min + measure long).
+pub const MAX_RAMP_LEVELS: u64 = 10_000;
+
+/// The levels of a ramp as exact decimals of its grid: level i is
+/// (start·K ± i·step·K)/K for the smallest decimal scale K = 10^d (d ≤ 9) at which start
+/// and step are whole numbers, so that 1.8 + 4 × 0.025 is the Γ written 1.9, not
+/// 1.9000000000000001. Ends or steps of more digits fall back to start ± i·step.
+#[derive(Debug, Clone, Copy)]
+struct RampGrid {
+    start: f64,
+    step: f64,
+    sign: f64,
+    /// Number of steps from start to end (not rounded to a whole number when huge).
+    intervals: f64,
+    /// (start·K, step·K, K) when both are decimals of at most 9 digits.
+    decimal: Option<(f64, f64, f64)>,
+}
+
+impl RampGrid {
+    fn new(start: f64, end: f64, step: f64) -> Self {
+        let span = end - start;
+        let sign = if span < 0.0 { -1.0 } else { 1.0 };
+        let whole = |x: f64, k: f64| {
+            let xk = (x * k).round();
+            (xk.abs() < 2f64.powi(52) && xk / k == x).then_some(xk)
+        };
+        let decimal = (0..=9).find_map(|d| {
+            let k = 10f64.powi(d);
+            Some((whole(start, k)?, whole(step, k)?, k))
+        });
+        let intervals = match decimal.and_then(|(_, step_k, k)| Some((whole(end, k)?, step_k))) {
+            // Exact on the grid: whole numbers of at most 2^52.
+            Some((end_k, step_k)) if step_k > 0.0 => {
+                let start_k = decimal.map_or(0.0, |(s, _, _)| s);
+                ((end_k - start_k).abs() / step_k).floor()
+            }
+            _ => (span.abs() / step + 1e-9).floor(),
+        };
+        RampGrid {
+            start,
+            step,
+            sign,
+            intervals,
+            decimal,
+        }
+    }
+
+    /// Level i, from the integer index (never by summing steps).
+    fn level(&self, i: u64) -> f64 {
+        match self.decimal {
+            Some((start_k, step_k, k)) => (start_k + self.sign * step_k * i as f64) / k,
+            None => self.start + self.sign * self.step * i as f64,
         }
     }
 }
@@ -890,7 +992,7 @@ impl Scene {
     pub fn from_toml(text: &str, name: &str) -> Result<Scene, SceneError> {
         let raw: RawScene = toml::from_str(text).map_err(|e| SceneError::Parse {
             path: name.to_string(),
-            message: e.to_string(),
+            message: truncate_long_lines(&e.to_string()),
         })?;
         Scene::from_raw(&raw, name)
     }
@@ -905,6 +1007,16 @@ impl Scene {
 }
 
 // ------------------------------------------------------------------ resolution
+
+/// A number as a problem quotes it: exactly (shortest round trip), in exponent form when
+/// the plain form would be long (1e300 is not 301 digits).
+fn shown(x: f64) -> String {
+    if x != 0.0 && x.is_finite() && !(1e-5..1e15).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        x.to_string()
+    }
+}
 
 /// Collects problems while resolving.
 struct Check {
@@ -933,7 +1045,7 @@ impl Check {
             None => default,
             Some(x) if x.is_finite() && ok(x) => x,
             Some(x) => {
-                self.fail(key, x, allowed);
+                self.fail(key, shown(x), allowed);
                 default
             }
         }
@@ -948,7 +1060,7 @@ impl Check {
     ) -> Option<f64> {
         match v {
             Some(x) if !(x.is_finite() && ok(x)) => {
-                self.fail(key, x, allowed);
+                self.fail(key, shown(x), allowed);
                 None
             }
             other => other,
@@ -1143,19 +1255,21 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
         }
         Some(_) => c.int("particles.count", p.count, 1, 1, 10_000_000),
     } as usize;
+    // Bounded so that the mass, the stiffness and ω₀ derived from them stay finite (an
+    // overflow there was once blamed on contact.damping).
     let diameter = c.num(
         "particles.diameter",
         p.diameter,
         1.5875e-3,
-        |x| x > 0.0,
-        "> 0 m",
+        |x| (1e-9..=1.0).contains(&x),
+        "> 0 m, within 1e-9 … 1 m",
     );
     let material_density = c.num(
         "particles.density",
         p.density,
         7900.0,
-        |x| x > 0.0,
-        "> 0 kg/m³",
+        |x| (1e-3..=1e5).contains(&x),
+        "> 0 kg/m³, within 1e-3 … 1e5 kg/m³",
     );
     let mass = material_density * PI / 6.0 * diameter.powi(3);
     let inertia = mass * diameter * diameter / 10.0;
@@ -1196,7 +1310,8 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
         &["periodic", "circular"],
     );
     let rho_max = max_packing_fraction(gap_d);
-    let rho_allowed = format!("0 < ρ ≤ {rho_max:.4} (densest packing a {gap_d} σ gap holds)");
+    // The bound exactly as compared (a rounded one can print as the rejected value).
+    let rho_allowed = format!("0 < ρ ≤ {rho_max} (densest packing a {gap_d} σ gap holds)");
     let rho = c.opt(
         "container.packing_fraction",
         k.packing_fraction,
@@ -1650,6 +1765,32 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
             }
         }
     };
+    if let Protocol::Ramp {
+        gamma_start,
+        gamma_end,
+        gamma_step,
+        ..
+    } = protocol
+        && gamma_start.is_finite()
+        && gamma_end.is_finite()
+    {
+        let levels = RampGrid::new(gamma_start, gamma_end, gamma_step).intervals + 1.0;
+        if levels > MAX_RAMP_LEVELS as f64 {
+            let smallest = (gamma_end - gamma_start).abs() / (MAX_RAMP_LEVELS - 1) as f64;
+            let levels = if levels < 1e12 {
+                format!("{levels:.0}")
+            } else {
+                format!("{levels:.3e}")
+            };
+            c.fail(
+                "protocol.gamma_step",
+                shown(gamma_step),
+                format!(
+                    "makes {levels} levels from gamma = {gamma_start} to gamma_end = {gamma_end}, more than the {MAX_RAMP_LEVELS} allowed; use a gamma_step of at least {smallest}"
+                ),
+            );
+        }
+    }
 
     // Output.
     let o = &raw.output;
@@ -1687,6 +1828,48 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
             "> 0 s",
         ),
     };
+
+    if gravity == 0.0 && protocol.max_gamma() > 0.0 {
+        c.fail(
+            "gravity",
+            0,
+            "> 0 m/s² when the protocol commands Γ > 0: the drive amplitude A = Γg/ω² would be 0 (give gravity, or Γ = 0 for an undriven layer)",
+        );
+    }
+    // Counts derived from the drive and the protocol, bounded before anything is sized
+    // from them.
+    let steps_per_period = 1.0 / (frequency * dt);
+    let fewest = MIN_STEPS_PER_PERIOD.max(output.plate_samples_per_period as f64);
+    if dt.is_finite() && steps_per_period < fewest {
+        c.fail(
+            "drive.frequency",
+            format!("{frequency} Hz"),
+            format!(
+                "gives {steps_per_period:.3e} integration steps per drive period at dt = {dt:.4e} s; at least {fewest} are needed (to resolve the sine and give each of output.plate_samples_per_period = {} plate samples its own step), i.e. frequency ≤ {:.4e} Hz",
+                output.plate_samples_per_period,
+                1.0 / (fewest * dt)
+            ),
+        );
+    } else if dt.is_finite() && steps_per_period > MAX_STEPS_PER_PERIOD {
+        c.fail(
+            "drive.frequency",
+            format!("{frequency:e} Hz"),
+            format!(
+                "gives {steps_per_period:.3e} integration steps per drive period at dt = {dt:.4e} s; at most {MAX_STEPS_PER_PERIOD:e}, i.e. frequency ≥ {:.4e} Hz",
+                1.0 / (MAX_STEPS_PER_PERIOD * dt)
+            ),
+        );
+    }
+    let run_steps = protocol.max_duration() / dt;
+    if dt.is_finite() && protocol.level_count() <= MAX_RAMP_LEVELS && run_steps > MAX_RUN_STEPS {
+        c.fail(
+            "protocol",
+            format!("{:e} s at most", protocol.max_duration()),
+            format!(
+                "gives {run_steps:.3e} integration steps at dt = {dt:.4e} s; at most {MAX_RUN_STEPS:e}"
+            ),
+        );
+    }
 
     if !c.problems.is_empty() {
         return Err(c.problems);
@@ -1739,4 +1922,57 @@ pub fn reference_markdown() -> String {
         ));
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ramp(start: f64, end: f64, step: f64) -> Protocol {
+        Protocol::Ramp {
+            gamma_start: start,
+            gamma_end: end,
+            gamma_step: step,
+            settle_max: 1.0,
+            measure: 1.0,
+        }
+    }
+
+    #[test]
+    fn ramp_levels_are_the_decimals_of_the_grid() {
+        let levels = ramp(1.8, 1.9, 0.025).levels();
+        assert_eq!(levels, [1.8, 1.825, 1.85, 1.875, 1.9]);
+        // Summed or multiplied in binary, the last would be 1.9000000000000001.
+        assert_ne!(1.8 + 4.0 * 0.025, 1.9);
+        assert_eq!(ramp(2.0, 1.7, 0.1).levels(), [2.0, 1.9, 1.8, 1.7]);
+        assert_eq!(ramp(0.3, 0.6, 0.1).levels(), [0.3, 0.4, 0.5, 0.6]);
+        // A step of more digits than the grid allows still gives the float levels.
+        let odd = ramp(1.0, 1.0 + 3.0 * std::f64::consts::PI, std::f64::consts::PI);
+        assert_eq!(odd.level_count(), 4);
+    }
+
+    #[test]
+    fn a_huge_bad_line_is_not_echoed_whole() {
+        let text = format!(
+            "[particles]\ncount = 10\nname = \"{}\n",
+            "x".repeat(10 << 20)
+        );
+        let message = Scene::from_toml(&text, "huge.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(message.len() < 2000, "{} bytes", message.len());
+        assert!(
+            message.contains("huge.toml") && message.contains("left out"),
+            "{message}"
+        );
+    }
+
+    #[test]
+    fn absurd_ramp_steps_are_counted_without_building_the_levels() {
+        let tiny = ramp(1.8, 1.9, 1e-300);
+        assert_eq!(tiny.level_count(), u64::MAX);
+        // Never more than the bound is built, should one reach here unvalidated.
+        assert_eq!(tiny.levels().len() as u64, MAX_RAMP_LEVELS);
+        assert_eq!(ramp(1.8, 1.9, 1e-9).level_count(), 100_000_001);
+    }
 }

@@ -467,3 +467,21 @@ fn output_that_is_the_input_is_refused() {
         .unwrap();
     refused_as_own_input(&["resume"], &archive, &archive, "is the archive to resume");
 }
+
+#[test]
+fn check_answers_within_30_s_at_the_largest_allowed_n() {
+    let scene = scratch("ten-million.toml");
+    std::fs::write(
+        &scene,
+        "[particles]\ncount = 10000000\n[container]\npacking_fraction = 0.85\n[protocol]\ngamma = 2.0\nduration = 1.0\n",
+    )
+    .unwrap();
+    let t0 = Instant::now();
+    let out = succeed(Command::new(BIN).arg("check").arg(&scene));
+    assert!(t0.elapsed() < Duration::from_secs(30), "{:?}", t0.elapsed());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("N = 10000000") && text.contains("a sample of 20000 particles"),
+        "{text}"
+    );
+}
