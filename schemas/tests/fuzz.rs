@@ -1,0 +1,245 @@
+//! Fuzzing the archive reader: random and mutated bytes (several flips, insertions,
+//! deletions, splices of its own records, lengths overwritten with huge values, random
+//! tails after the magic) must never make any reading method panic. Short in CI; scale
+//! it with `VLAYER_FUZZ_CASES` (see docs/hardening.md for the long run).
+
+use std::io::Cursor;
+use std::path::PathBuf;
+use std::sync::OnceLock;
+
+use proptest::prelude::*;
+use schemas::*;
+
+fn cases() -> u32 {
+    std::env::var("VLAYER_FUZZ_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(256)
+}
+
+/// A small valid archive: every channel, small chunks, a finished summary.
+fn seed_archive() -> &'static [u8] {
+    static BYTES: OnceLock<Vec<u8>> = OnceLock::new();
+    BYTES.get_or_init(|| {
+        let meta = RunMetadata {
+            format_version: FORMAT_VERSION,
+            tool: "simulate".into(),
+            tool_version: "fuzz".into(),
+            seed: 7,
+            start_time: "2026-12-18T00:00:00Z".into(),
+            units: "SI".into(),
+            scene_json: r#"{"count": 3}"#.into(),
+            frame_precision: "f32".into(),
+        };
+        let mut w = ArchiveWriter::new(
+            Cursor::new(Vec::new()),
+            &WriterOptions::new(),
+            &meta,
+            "[particles]\ncount = 3\n",
+        )
+        .unwrap();
+        let event = |kind: EventKind, step| ProtocolEvent {
+            time: step as f64 * 1e-3,
+            step,
+            kind: kind.code(),
+            stage: 0,
+            gamma: 2.0,
+            detail: kind.name().into(),
+        };
+        w.write_event(&event(EventKind::RunStarted, 0)).unwrap();
+        for k in 0..6u64 {
+            w.write_frame32(&ParticleFrame32 {
+                time: k as f64 * 1e-3,
+                step: k,
+                drive_phase: 0.5,
+                gamma: 2.0,
+                plate_z: 0.0,
+                ids: vec![0, 1, 2],
+                position: vec![k as f32; 9],
+                velocity: vec![0.5; 9],
+                spin: Vec::new(),
+            })
+            .unwrap();
+            w.write_plate(&PlateSample {
+                time: k as f64 * 1e-3,
+                step: k,
+                position: 0.0,
+                velocity: 0.0,
+                acceleration: 1.0,
+                gamma: 2.0,
+            })
+            .unwrap();
+            if k % 2 == 1 {
+                w.write_checkpoint(&Checkpoint {
+                    time: k as f64 * 1e-3,
+                    step: k,
+                    ids: vec![2, 0, 1],
+                    position: vec![1.0; 9],
+                    velocity: vec![0.0; 9],
+                    spin: Vec::new(),
+                    force: vec![0.0; 9],
+                    torque: Vec::new(),
+                    protocol_state: "{}".into(),
+                })
+                .unwrap();
+                w.flush().unwrap();
+            }
+        }
+        w.write_event(&event(EventKind::RunFinished, 6)).unwrap();
+        w.finish().unwrap().into_inner()
+    })
+}
+
+/// One way of damaging a file.
+#[derive(Debug, Clone)]
+enum Mutation {
+    Flip {
+        at: usize,
+        mask: u8,
+    },
+    /// Overwrite 8 bytes with a little-endian u64 (a length field, often).
+    Word {
+        at: usize,
+        value: u64,
+    },
+    Insert {
+        at: usize,
+        bytes: Vec<u8>,
+    },
+    Delete {
+        at: usize,
+        len: usize,
+    },
+    /// Copy a range of the file over another place (a record where another belongs).
+    Splice {
+        from: usize,
+        to: usize,
+        len: usize,
+    },
+    Truncate {
+        at: usize,
+    },
+}
+
+fn mutation() -> impl Strategy<Value = Mutation> {
+    let at = any::<usize>();
+    let huge = prop_oneof![
+        Just(u64::MAX),
+        Just(u64::MAX - 8),
+        Just(1u64 << 32),
+        Just(1u64 << 40),
+        0u64..4096,
+        any::<u64>()
+    ];
+    prop_oneof![
+        4 => (at, 1u8..=255).prop_map(|(at, mask)| Mutation::Flip { at, mask }),
+        2 => (at, huge).prop_map(|(at, value)| Mutation::Word { at, value }),
+        1 => (at, prop::collection::vec(any::<u8>(), 1..64))
+            .prop_map(|(at, bytes)| Mutation::Insert { at, bytes }),
+        1 => (at, 1usize..256).prop_map(|(at, len)| Mutation::Delete { at, len }),
+        1 => (at, at, 1usize..512)
+            .prop_map(|(from, to, len)| Mutation::Splice { from, to, len }),
+        1 => at.prop_map(|at| Mutation::Truncate { at }),
+    ]
+}
+
+fn apply(bytes: &mut Vec<u8>, m: &Mutation) {
+    let n = bytes.len().max(1);
+    match *m {
+        Mutation::Flip { at, mask } => {
+            if let Some(b) = bytes.get_mut(at % n) {
+                *b ^= mask;
+            }
+        }
+        Mutation::Word { at, value } => {
+            let at = at % n;
+            for (i, b) in value.to_le_bytes().iter().enumerate() {
+                if let Some(slot) = bytes.get_mut(at + i) {
+                    *slot = *b;
+                }
+            }
+        }
+        Mutation::Insert { at, bytes: ref new } => {
+            let at = at % (bytes.len() + 1);
+            bytes.splice(at..at, new.iter().copied());
+        }
+        Mutation::Delete { at, len } => {
+            let at = at % n;
+            let end = (at + len).min(bytes.len());
+            bytes.drain(at.min(end)..end);
+        }
+        Mutation::Splice { from, to, len } => {
+            let (from, to) = (from % n, to % n);
+            let len = len.min(bytes.len().saturating_sub(from.max(to)));
+            let piece = bytes[from..from + len].to_vec();
+            bytes[to..to + len].copy_from_slice(&piece);
+        }
+        Mutation::Truncate { at } => bytes.truncate(at % n),
+    }
+}
+
+/// Every reading method over the file; errors are fine, panics are not.
+fn read_everything(bytes: &[u8]) {
+    static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let dir = std::env::temp_dir().join(format!("vlayer-fuzz-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let k = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let path: PathBuf = dir.join(format!("case-{k}.mcap"));
+    std::fs::write(&path, bytes).unwrap();
+    if let Ok(reader) = ArchiveReader::open(&path) {
+        if let Ok(messages) = reader.messages() {
+            // The stream ends after its first error.
+            for m in messages.flatten() {
+                let _ = m.into_frame64();
+            }
+        }
+        let _ = reader.run_metadata();
+        let _ = reader.scene();
+        let _ = reader.summary();
+        let _ = reader.final_state();
+    }
+    let _ = std::fs::remove_file(&path);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: cases(), failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn mutated_archives_never_panic_the_reader(
+        mutations in prop::collection::vec(mutation(), 1..6),
+    ) {
+        let mut bytes = seed_archive().to_vec();
+        for m in &mutations {
+            apply(&mut bytes, m);
+        }
+        read_everything(&bytes);
+    }
+
+    #[test]
+    fn random_bytes_after_the_magic_never_panic_the_reader(
+        tail in prop::collection::vec(any::<u8>(), 0..4096),
+    ) {
+        let mut bytes = mcap::MAGIC.to_vec();
+        bytes.extend(tail);
+        read_everything(&bytes);
+    }
+}
+
+#[test]
+fn the_seed_archive_reads_back_finished() {
+    // The fuzzing starts from a file that really exercises every reader path.
+    let dir = std::env::temp_dir().join(format!("vlayer-fuzz-seed-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("seed.mcap");
+    std::fs::write(&path, seed_archive()).unwrap();
+    let reader = ArchiveReader::open(&path).unwrap();
+    let n = reader
+        .messages()
+        .unwrap()
+        .collect::<Result<Vec<_>, _>>()
+        .unwrap()
+        .len();
+    assert_eq!(n, 2 + 6 + 6 + 3);
+    assert_eq!(reader.final_state().unwrap(), RunState::Finished);
+    assert!(reader.summary().unwrap().is_finished_cleanly());
+}

@@ -1,0 +1,144 @@
+//! Fuzzing the scene parser and validator: mutated scene text (characters changed,
+//! lines dropped or repeated) and every documented key given an extreme or ill-typed
+//! value must give a scene or an error, never a panic; an accepted scene's derived
+//! counts (levels, steps per period, duration) must be usable. Short in CI; scale it
+//! with `VLAYER_FUZZ_CASES` (see docs/hardening.md for the long run).
+
+use proptest::prelude::*;
+use simulate::scene::{KEYS, MAX_RAMP_LEVELS, Scene};
+
+fn cases() -> u32 {
+    std::env::var("VLAYER_FUZZ_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(256)
+}
+
+const BASE: &str = include_str!("../../data/scenes/quick.toml");
+const RAMP: &str = include_str!("../../data/scenes/ramp.toml");
+
+/// What an accepted scene promises: bounded, finite derived quantities.
+fn use_scene(text: &str) {
+    if let Ok(scene) = Scene::from_toml(text, "fuzz.toml") {
+        assert!(scene.protocol.level_count() <= MAX_RAMP_LEVELS);
+        let levels = scene.protocol.levels();
+        assert!(levels.iter().all(|g| g.is_finite()), "{levels:?}");
+        assert!(scene.dt.is_finite() && scene.dt > 0.0);
+        assert!(scene.steps_per_period().is_finite() && scene.steps_per_period() >= 1.0);
+        assert!(scene.mass.is_finite() && scene.mass > 0.0);
+        assert!(scene.protocol.max_duration().is_finite());
+    }
+}
+
+/// Values that have broken validators before: extremes, non-finite spellings, wrong
+/// types, huge integers.
+fn value() -> impl Strategy<Value = String> {
+    prop_oneof![
+        Just("0".to_string()),
+        Just("-0.0".to_string()),
+        Just("1e308".to_string()),
+        Just("-1e308".to_string()),
+        Just("1e-300".to_string()),
+        Just("5e-324".to_string()),
+        Just("nan".to_string()),
+        Just("inf".to_string()),
+        Just("-inf".to_string()),
+        Just("9223372036854775807".to_string()),
+        Just("-9223372036854775808".to_string()),
+        Just("true".to_string()),
+        Just("\"\"".to_string()),
+        Just("[]".to_string()),
+        Just("{}".to_string()),
+        any::<f64>().prop_map(|x| format!("{x:e}")),
+        any::<i64>().prop_map(|x| x.to_string()),
+        "[a-z_\"]{0,12}".prop_map(|s| format!("\"{s}\"")),
+    ]
+}
+
+/// A scene with one documented key set to `value` (its table made if missing).
+fn with_key(base: &str, key: &str, value: &str) -> String {
+    let (table, name) = match key.rsplit_once('.') {
+        Some((t, n)) => (Some(t), n),
+        None => (None, key),
+    };
+    let mut out = String::new();
+    let mut placed = false;
+    let mut current: Option<&str> = None;
+    for line in base.lines() {
+        let trimmed = line.trim();
+        if let Some(t) = trimmed.strip_prefix('[').and_then(|t| t.strip_suffix(']')) {
+            if !placed && current == table && table.is_some() {
+                out.push_str(&format!("{name} = {value}\n"));
+                placed = true;
+            }
+            current = Some(t);
+        }
+        let is_key = trimmed.split('=').next().map(str::trim) == Some(name);
+        if is_key && current == table {
+            if !placed {
+                out.push_str(&format!("{name} = {value}\n"));
+                placed = true;
+            }
+            continue;
+        }
+        out.push_str(line);
+        out.push('\n');
+    }
+    if !placed {
+        match table {
+            Some(t) if current == Some(t) => out.push_str(&format!("{name} = {value}\n")),
+            Some(t) => out.push_str(&format!("[{t}]\n{name} = {value}\n")),
+            None => out = format!("{name} = {value}\n{out}"),
+        }
+    }
+    out
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: cases(), failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn extreme_values_of_documented_keys_never_panic(
+        edits in prop::collection::vec((any::<prop::sample::Index>(), value()), 1..4),
+        ramp in any::<bool>(),
+    ) {
+        let mut text = if ramp { RAMP } else { BASE }.to_string();
+        for (key, v) in &edits {
+            text = with_key(&text, KEYS[key.index(KEYS.len())].key, v);
+        }
+        use_scene(&text);
+    }
+
+    #[test]
+    fn mutated_scene_text_never_panics(
+        edits in prop::collection::vec((any::<prop::sample::Index>(), any::<char>(), 0u8..3), 1..8),
+    ) {
+        let mut chars: Vec<char> = BASE.chars().collect();
+        for (at, c, op) in &edits {
+            let at = at.index(chars.len().max(1)).min(chars.len());
+            match op {
+                0 if at < chars.len() => chars[at] = *c,
+                1 => chars.insert(at, *c),
+                _ if at < chars.len() => { chars.remove(at); }
+                _ => {}
+            }
+        }
+        use_scene(&chars.into_iter().collect::<String>());
+    }
+
+    #[test]
+    fn random_text_never_panics(text in "\\PC{0,400}") {
+        use_scene(&text);
+    }
+}
+
+#[test]
+fn the_key_editor_reaches_the_validator() {
+    // The edits land where the parser reads them, so the fuzzing tests validation.
+    let text = with_key(BASE, "particles.density", "0");
+    let err = Scene::from_toml(&text, "x.toml").unwrap_err().to_string();
+    assert!(err.contains("particles.density = 0"), "{err}");
+    let text = with_key(BASE, "gravity", "-1");
+    let err = Scene::from_toml(&text, "x.toml").unwrap_err().to_string();
+    assert!(err.contains("gravity = -1"), "{err}");
+}
