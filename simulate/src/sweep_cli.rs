@@ -4,12 +4,13 @@
 use crate::{RunArgs, SetArgs, execute};
 use anyhow::Context;
 use clap::{Subcommand, ValueEnum};
+use simulate::run::RunEnd;
 use simulate::sweep::slurm::{self, SlurmOptions};
 use simulate::sweep::task::{self, Action};
 use simulate::sweep::{Sweep, SweepDir, cost, local, status};
 use std::path::PathBuf;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 
 #[derive(clap::Args)]
 #[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
@@ -96,11 +97,12 @@ pub struct TaskArgs {
     stop_after: Option<f64>,
 }
 
-pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
+/// `simulate sweep`; a sweep that leaves runs unfinished is an error.
+pub fn sweep(a: SweepArgs) -> anyhow::Result<RunEnd> {
     if let Some(SweepSub::Status { dir }) = a.sub {
         let rows = status::status(&SweepDir::new(dir))?;
         print!("{}", status::report(&rows));
-        return Ok(());
+        return Ok(RunEnd::Finished);
     }
     let (Some(file), Some(out)) = (a.file, a.output) else {
         anyhow::bail!("a sweep file and -o DIR are required");
@@ -118,7 +120,7 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
         );
         let rows = cost::estimate(&runs).map_err(anyhow::Error::msg)?;
         print!("{}", cost::report(&rows));
-        return Ok(());
+        return Ok(RunEnd::Finished);
     }
     let dir = SweepDir::new(&out);
     simulate::sweep::write(&dir, &sweep, &runs)?;
@@ -130,11 +132,12 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
     );
     let ids: Vec<String> = runs.iter().map(|r| r.id.clone()).collect();
     match a.backend {
-        None => Ok(()),
+        None => Ok(RunEnd::Finished),
         Some(Backend::Local) => {
             let interrupt = Arc::new(AtomicBool::new(false));
-            let flag = interrupt.clone();
-            ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed))?;
+            for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+                signal_hook::flag::register(signal, interrupt.clone())?;
+            }
             let options = local::LocalOptions {
                 jobs: a.jobs,
                 threads: a.threads.unwrap_or(1),
@@ -158,7 +161,7 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
                     not_started.len()
                 );
             }
-            Ok(())
+            Ok(RunEnd::Finished)
         }
         Some(Backend::Slurm) => {
             let table = match &sweep.slurm {
@@ -190,7 +193,7 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
                 .collect();
             if todo.is_empty() {
                 eprintln!("every run is done, queued, running or failed: nothing to submit");
-                return Ok(());
+                return Ok(RunEnd::Finished);
             }
             let exe = std::env::current_exe().context("cannot find this simulate binary")?;
             let script = slurm::script(&dir, &exe, &todo, &options);
@@ -204,12 +207,13 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
                 let job = slurm::submit(&dir).map_err(anyhow::Error::msg)?;
                 println!("{job}");
             }
-            Ok(())
+            Ok(RunEnd::Finished)
         }
     }
 }
 
-pub fn sweep_task(a: TaskArgs) -> anyhow::Result<()> {
+/// `simulate sweep-task`: ends as the run does (exit 0 only when it is finished).
+pub fn sweep_task(a: TaskArgs) -> anyhow::Result<RunEnd> {
     let dir = SweepDir::new(&a.dir);
     let action = task::plan(&dir, &a.id, a.retry_failed)?;
     let args = |output: PathBuf| RunArgs {
@@ -222,7 +226,7 @@ pub fn sweep_task(a: TaskArgs) -> anyhow::Result<()> {
     match action {
         Action::Done { archive } => {
             eprintln!("run {}: finished already ({})", a.id, archive.display());
-            Ok(())
+            Ok(RunEnd::Finished)
         }
         Action::Fresh { scene, out } => {
             eprintln!("run {}: starting {}", a.id, out.display());

@@ -317,7 +317,8 @@ fn status_reports_a_running_run_from_its_lock_and_a_signal_interrupts_it() {
         .args(["-TERM", &child.id().to_string()])
         .status()
         .unwrap();
-    child.wait().unwrap();
+    let exit = child.wait().unwrap();
+    assert_eq!(exit.code(), Some(143), "{exit}");
     let (_, text) = run(Command::new(BIN).args(["sweep", "status"]).arg(&out));
     assert!(text.contains("0000   interrupted"), "{text}");
 }

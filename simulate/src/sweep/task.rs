@@ -13,26 +13,8 @@ use schemas::{ArchiveReader, Message, ReadError};
 use std::path::{Path, PathBuf};
 
 /// How the run written to one archive ended (the shared interface's final state).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum RunState {
-    Finished,
-    Interrupted,
-    Failed,
-    Incomplete,
-}
+pub use schemas::RunState;
 
-impl RunState {
-    pub fn name(self) -> &'static str {
-        match self {
-            RunState::Finished => "finished",
-            RunState::Interrupted => "interrupted",
-            RunState::Failed => "failed",
-            RunState::Incomplete => "incomplete",
-        }
-    }
-}
-
-/// What a sweep task does next.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Action {
     /// The run is finished; nothing to do.
@@ -70,21 +52,7 @@ pub enum TaskError {
 
 /// The final state of one archive.
 pub fn final_state(path: &Path) -> Result<RunState, ReadError> {
-    let mut last = None;
-    for m in ArchiveReader::open(path)?.messages()? {
-        match m {
-            Ok(Message::Event(e)) => last = Some(e),
-            Ok(_) => {}
-            Err(ReadError::Truncated { .. }) => return Ok(RunState::Incomplete),
-            Err(e) => return Err(e),
-        }
-    }
-    Ok(match last.map(|e| (e.kind, e.detail)) {
-        Some((6, _)) => RunState::Finished,
-        Some((7, d)) if d.starts_with("run failed") => RunState::Failed,
-        Some((7, _)) => RunState::Interrupted,
-        _ => RunState::Incomplete,
-    })
+    ArchiveReader::open(path)?.final_state()
 }
 
 /// Whether an archive holds at least one complete checkpoint.
