@@ -322,3 +322,25 @@ fn status_reports_a_running_run_from_its_lock_and_a_signal_interrupts_it() {
     let (_, text) = run(Command::new(BIN).args(["sweep", "status"]).arg(&out));
     assert!(text.contains("0000   interrupted"), "{text}");
 }
+
+#[test]
+fn the_example_sweeps_expand_into_valid_scenes() {
+    let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../data/sweeps"));
+    let mut seen = 0;
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let sweep = Sweep::from_file(&path, &[]).unwrap_or_else(|e| panic!("{e}"));
+            let runs = sweep.expand().unwrap_or_else(|e| panic!("{e}"));
+            assert_eq!(runs.len(), sweep.len());
+            if let Some(table) = &sweep.slurm {
+                simulate::sweep::slurm::SlurmOptions::from_table(table, &path)
+                    .unwrap_or_else(|e| panic!("{e}"));
+            }
+            seen += 1;
+        }
+    }
+    assert!(seen >= 2);
+    let tiny = Sweep::from_file(&dir.join("tiny.toml"), &[]).unwrap();
+    assert_eq!(tiny.len(), 4);
+}
