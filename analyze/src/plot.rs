@@ -618,6 +618,8 @@ impl Figure for PhaseDiagramFigure<'_> {
         };
         let xs = padded(all().map(|p| p.0));
         let ys = padded(all().map(|p| p.1));
+        // Room above the points for the legend.
+        let ys = ys.start..(ys.end + 0.6 * (ys.end - ys.start));
         let mut chart = ChartBuilder::on(root)
             .caption("Square crystal: nucleation and melting Γ", (FONT, 22))
             .margin(15)
@@ -670,6 +672,7 @@ impl Figure for PhaseDiagramFigure<'_> {
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .label_font((FONT, 14))
+            .position(SeriesLabelPosition::UpperLeft)
             .draw()?;
         Ok(())
     }
