@@ -105,6 +105,9 @@ pub enum Error {
     /// The viewer file could not be written.
     #[error("viewer file {}: {reason}", path.display())]
     Viewer { path: PathBuf, reason: String },
+    /// A sweep directory (its manifest, or one of its runs) could not be analysed.
+    #[error("sweep {}: {reason}", path.display())]
+    Sweep { path: PathBuf, reason: String },
     /// A plot could not be drawn or saved.
     #[error("plot {}: {reason}", path.display())]
     Plot { path: PathBuf, reason: String },

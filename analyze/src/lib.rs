@@ -28,6 +28,7 @@ pub mod ramp;
 pub mod read;
 pub mod report;
 pub mod step;
+pub mod sweep;
 pub mod table;
 pub mod temperature;
 pub mod view;

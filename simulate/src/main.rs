@@ -7,6 +7,8 @@ use std::process::ExitCode;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicUsize};
 
+mod sweep_cli;
+
 #[derive(Parser)]
 #[command(
     name = "simulate",
@@ -22,29 +24,47 @@ struct Cli {
 struct RunArgs {
     /// Output archive (MCAP).
     #[arg(short, long)]
-    output: PathBuf,
+    pub output: PathBuf,
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long, value_parser = simulate::cli::thread_count)]
-    threads: Option<usize>,
+    pub threads: Option<usize>,
     /// No progress display.
     #[arg(short, long)]
-    quiet: bool,
+    pub quiet: bool,
     /// Replace the output file if it exists.
     #[arg(long)]
-    overwrite: bool,
+    pub overwrite: bool,
     /// Stop, as if interrupted, at the first drive-period end after this simulated time
     /// (s); the exit status is then 3.
     #[arg(long, allow_negative_numbers = true, value_parser = simulate::cli::stop_after_seconds)]
-    stop_after: Option<f64>,
+    pub stop_after: Option<f64>,
+}
+
+#[derive(clap::Args)]
+struct SetArgs {
+    /// Override a scene key, validated like the file: `--set contact.damping=262.5`
+    /// (dotted key, TOML value; a bare word is a string). Repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_override)]
+    pub overrides: Vec<simulate::overrides::Override>,
+}
+
+fn parse_override(s: &str) -> Result<simulate::overrides::Override, String> {
+    simulate::overrides::Override::parse(s).map_err(|e| e.to_string())
 }
 
 #[derive(Subcommand)]
 enum Command {
     /// Validate a scene and print its resolved constants and the run's cost.
-    Check { scene: PathBuf },
+    Check {
+        scene: PathBuf,
+        #[command(flatten)]
+        set: SetArgs,
+    },
     /// Run a scene into an archive.
     Run {
         scene: PathBuf,
+        #[command(flatten)]
+        set: SetArgs,
         #[command(flatten)]
         args: RunArgs,
     },
@@ -54,6 +74,12 @@ enum Command {
         #[command(flatten)]
         args: RunArgs,
     },
+    /// Expand a sweep file into one scene per run, and run it here or as a Slurm job
+    /// array; `sweep status DIR` says where each run is.
+    Sweep(sweep_cli::SweepArgs),
+    /// Run (or resume, or skip if finished) one run of a sweep directory: what each
+    /// local worker and each Slurm array task executes.
+    SweepTask(sweep_cli::TaskArgs),
     /// Print the scene-file reference (docs/scene.md).
     SceneDoc,
 }
@@ -62,6 +88,7 @@ enum Command {
 /// the run ended.
 fn execute(
     args: &RunArgs,
+    overrides: Vec<simulate::overrides::Override>,
     job: impl FnOnce(&RunOptions) -> Result<RunSummary, simulate::run::RunError> + Send,
 ) -> anyhow::Result<RunEnd> {
     // Installed before the pool starts. The first SIGINT or SIGTERM finishes the archive
@@ -80,6 +107,7 @@ fn execute(
         overwrite: args.overwrite,
         stop_after: args.stop_after,
         interrupt: Some(interrupt),
+        overrides,
     };
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(t) = args.threads {
@@ -109,22 +137,30 @@ fn execute(
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: anyhow::Result<RunEnd> = match cli.command {
-        Command::Check { scene } => simulate::scene::Scene::from_file(&scene)
-            .map_err(anyhow::Error::from)
-            .and_then(|(s, _)| {
-                let report = simulate::check::report(&s, &scene.display().to_string())
-                    .map_err(anyhow::Error::msg)?;
-                print!("{report}");
-                Ok(RunEnd::Finished)
-            }),
-        Command::Run { scene, args } => {
+        Command::Check { scene, set } => {
+            simulate::overrides::scene_from_file(&scene, &set.overrides)
+                .map_err(anyhow::Error::from)
+                .and_then(|(s, _)| {
+                    let report = simulate::check::report(&s, &scene.display().to_string())
+                        .map_err(anyhow::Error::msg)?;
+                    print!("{report}");
+                    Ok(RunEnd::Finished)
+                })
+        }
+        Command::Run { scene, set, args } => {
             let out = args.output.clone();
-            execute(&args, |o| simulate::run::run(&scene, &out, o))
+            execute(&args, set.overrides, |o| {
+                simulate::run::run(&scene, &out, o)
+            })
         }
         Command::Resume { archive, args } => {
             let out = args.output.clone();
-            execute(&args, |o| simulate::run::resume(&archive, &out, o))
+            execute(&args, Vec::new(), |o| {
+                simulate::run::resume(&archive, &out, o)
+            })
         }
+        Command::Sweep(a) => sweep_cli::sweep(a),
+        Command::SweepTask(a) => sweep_cli::sweep_task(a),
         Command::SceneDoc => {
             print!("{}", simulate::scene::reference_markdown());
             Ok(RunEnd::Finished)

@@ -70,6 +70,9 @@ pub struct RunOptions {
     /// Set by the signal handlers to the number of the signal received (0: none); the
     /// run then stops at the next period end.
     pub interrupt: Option<Arc<AtomicUsize>>,
+    /// Scene overrides (`--set`) applied to a fresh run's scene file before validation;
+    /// the archive embeds the overridden text and its run_started event names them.
+    pub overrides: Vec<crate::overrides::Override>,
 }
 
 /// Why a run that did not fail ended.
@@ -412,7 +415,7 @@ fn open_output<'s>(
 
 /// Runs the scene file `scene_path` into the archive `out`.
 pub fn run(scene_path: &Path, out: &Path, options: &RunOptions) -> Result<RunSummary, RunError> {
-    let (scene, text) = Scene::from_file(scene_path)?;
+    let (scene, text) = crate::overrides::scene_from_file(scene_path, &options.overrides)?;
     let name = scene_path.display().to_string();
     let state = initial_state(&scene).map_err(|source| RunError::Init {
         path: name.clone(),
@@ -447,8 +450,15 @@ pub fn run(scene_path: &Path, out: &Path, options: &RunOptions) -> Result<RunSum
         0,
         EventKind::RunStarted,
         format!(
-            "scene {name}: N = {}, ρ = {:.4}, seed {}",
-            scene.count, scene.packing_fraction, scene.initial.seed
+            "scene {name}: N = {}, ρ = {:.4}, seed {}{}",
+            scene.count,
+            scene.packing_fraction,
+            scene.initial.seed,
+            if options.overrides.is_empty() {
+                String::new()
+            } else {
+                format!("; --set {}", crate::overrides::describe(&options.overrides))
+            }
         ),
     )?;
     drive(&scene, rec, engine.as_mut(), protocol, 0, options)
