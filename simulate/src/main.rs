@@ -48,9 +48,14 @@ enum Command {
         #[command(flatten)]
         args: RunArgs,
     },
-    /// Continue a run from the last checkpoint of its archive (finished or truncated).
+    /// Continue an interrupted or killed run from the last checkpoint of its archive
+    /// (from the start if it was killed before its first); a finished run only with
+    /// --extend.
     Resume {
         archive: PathBuf,
+        /// Continue a finished run this many more simulated seconds at its last Γ.
+        #[arg(long, value_parser = simulate::cli::stop_after_seconds)]
+        extend: Option<f64>,
         #[command(flatten)]
         args: RunArgs,
     },
@@ -80,6 +85,7 @@ fn execute(
         overwrite: args.overwrite,
         stop_after: args.stop_after,
         interrupt: Some(interrupt),
+        extend: None,
     };
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(t) = args.threads {
@@ -121,9 +127,19 @@ fn main() -> ExitCode {
             let out = args.output.clone();
             execute(&args, |o| simulate::run::run(&scene, &out, o))
         }
-        Command::Resume { archive, args } => {
+        Command::Resume {
+            archive,
+            extend,
+            args,
+        } => {
             let out = args.output.clone();
-            execute(&args, |o| simulate::run::resume(&archive, &out, o))
+            execute(&args, |o| {
+                let o = RunOptions {
+                    extend,
+                    ..o.clone()
+                };
+                simulate::run::resume(&archive, &out, &o)
+            })
         }
         Command::SceneDoc => {
             print!("{}", simulate::scene::reference_markdown());

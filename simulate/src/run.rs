@@ -11,10 +11,10 @@ use crate::engine::{Dynamics, Loads, Snapshot, Start, State, Unstable, build};
 use crate::init::{InitError, initial_state};
 use crate::lock::{LockError, OutputLock};
 use crate::protocol::{Phase, ProtocolState};
-use crate::scene::{Precision, Scene, SceneError};
+use crate::scene::{Precision, Protocol, Scene, SceneError};
 use schemas::{
     ArchiveReader, ArchiveWriter, Checkpoint, Diagnostics, EventKind, Message, ParticleFrame,
-    PlateSample, ProtocolEvent, ReadError, RunMetadata, WriteError, WriterOptions,
+    PlateSample, ProtocolEvent, ReadError, RunMetadata, RunState, WriteError, WriterOptions,
 };
 use std::f64::consts::TAU;
 use std::fs::File;
@@ -67,6 +67,9 @@ pub struct RunOptions {
     /// Stop (as if interrupted) at the first drive-period end at or after this simulated
     /// time, s.
     pub stop_after: Option<f64>,
+    /// `simulate resume --extend`: continue a finished run this many simulated seconds
+    /// more at its last Γ.
+    pub extend: Option<f64>,
     /// Set by the signal handlers to the number of the signal received (0: none); the
     /// run then stops at the next period end.
     pub interrupt: Option<Arc<AtomicUsize>>,
@@ -458,13 +461,17 @@ pub fn run(scene_path: &Path, out: &Path, options: &RunOptions) -> Result<RunSum
 pub struct ResumePoint {
     pub scene: Scene,
     pub scene_text: String,
-    pub checkpoint: Checkpoint,
+    /// The last complete checkpoint; `None` for a run killed before its first one.
+    pub checkpoint: Option<Checkpoint>,
     /// The file was cut short (its writer was killed); the checkpoint is the last one in
     /// its complete chunks.
     pub truncated: bool,
+    /// How the run written to the file ended.
+    pub state: RunState,
 }
 
-/// Finds the last checkpoint in an archive (streaming, constant memory).
+/// Finds the last checkpoint in an archive (streaming, constant memory), after checking
+/// the scene its metadata holds.
 pub fn resume_point(path: &Path) -> Result<ResumePoint, RunError> {
     let reader = ArchiveReader::open(path)?;
     let bad = |reason: String| RunError::Resume {
@@ -477,12 +484,19 @@ pub fn resume_point(path: &Path) -> Result<ResumePoint, RunError> {
             "its scene_json metadata does not describe a scene of this version: {e}"
         ))
     })?;
+    scene.check_resolved().map_err(|why| {
+        bad(format!(
+            "its scene_json metadata is not a usable scene: {why}"
+        ))
+    })?;
     let scene_text = reader.scene()?.unwrap_or_default();
     let mut last = None;
+    let mut last_event = None;
     let mut truncated = false;
     for m in reader.messages()? {
         match m {
             Ok(Message::Checkpoint(c)) => last = Some(c),
+            Ok(Message::Event(e)) => last_event = Some(e),
             Ok(_) => {}
             Err(ReadError::Truncated { .. }) => {
                 truncated = true;
@@ -491,56 +505,89 @@ pub fn resume_point(path: &Path) -> Result<ResumePoint, RunError> {
             Err(e) => return Err(e.into()),
         }
     }
-    let checkpoint = last.ok_or_else(|| bad("it holds no complete checkpoint".into()))?;
     Ok(ResumePoint {
         scene,
         scene_text,
-        checkpoint,
+        checkpoint: last,
         truncated,
+        state: RunState::from_events(last_event.as_ref(), truncated),
     })
 }
 
-/// Continues the run of archive `from` from its last checkpoint into archive `out`.
-pub fn resume(from: &Path, out: &Path, options: &RunOptions) -> Result<RunSummary, RunError> {
-    let point = resume_point(from)?;
-    if point.truncated && !options.quiet {
-        eprintln!(
-            "warning: {} is truncated (its writer was killed); resuming from its last complete checkpoint, step {}",
-            from.display(),
-            point.checkpoint.step
-        );
-    }
-    let scene = point.scene;
-    let c = &point.checkpoint;
-    let bad = |reason: String| RunError::Resume {
-        path: from.to_owned(),
-        reason,
-    };
-    let protocol: ProtocolState = serde_json::from_str(&c.protocol_state).map_err(|e| {
-        bad(format!(
-            "its checkpoint's protocol state is unreadable: {e}"
-        ))
-    })?;
+/// Refuses a checkpoint that cannot be the state of this scene: arrays of the wrong
+/// length, ids that are not a permutation of 0..N (a duplicated id would mislabel
+/// particles), or a value that is not finite.
+fn check_checkpoint(c: &Checkpoint, scene: &Scene) -> Result<(), String> {
     let n = c.ids.len();
+    let spins_ok = |v: &[f64]| v.len() == 3 * n || v.is_empty();
     if c.position.len() != 3 * n
         || c.velocity.len() != 3 * n
         || c.force.len() != 3 * n
+        || !spins_ok(&c.spin)
+        || !spins_ok(&c.torque)
         || n != scene.count
     {
-        return Err(bad(format!(
-            "its checkpoint holds {n} ids but arrays of {} / {} / {} values for a scene of {} particles",
+        return Err(format!(
+            "its checkpoint holds {n} ids but arrays of {} / {} / {} / {} / {} values (position / velocity / force / spin / torque) for a scene of {} particles",
             c.position.len(),
             c.velocity.len(),
             c.force.len(),
+            c.spin.len(),
+            c.torque.len(),
             scene.count
-        )));
+        ));
     }
+    let mut slot_of = vec![None; n];
+    for (slot, &id) in c.ids.iter().enumerate() {
+        match slot_of.get_mut(id as usize) {
+            None => {
+                return Err(format!(
+                    "its checkpoint (step {}) has particle id {id} in slot {slot}, but ids run from 0 to {}",
+                    c.step,
+                    n - 1
+                ));
+            }
+            Some(Some(first)) => {
+                return Err(format!(
+                    "its checkpoint (step {}) has particle id {id} twice (slots {first} and {slot}); ids must each appear once",
+                    c.step
+                ));
+            }
+            Some(seen) => *seen = Some(slot),
+        }
+    }
+    let arrays = [
+        ("position", &c.position),
+        ("velocity", &c.velocity),
+        ("spin", &c.spin),
+        ("force", &c.force),
+        ("torque", &c.torque),
+    ];
+    for (name, values) in arrays {
+        if let Some(k) = values.iter().position(|v| !v.is_finite()) {
+            return Err(format!(
+                "its checkpoint (step {}) has a {name} of particle id {} that is {} (component {}); a checkpoint holds finite values only",
+                c.step,
+                c.ids[k / 3],
+                values[k],
+                ["x", "y", "z"][k % 3]
+            ));
+        }
+    }
+    if !(c.time.is_finite() && c.time >= 0.0) {
+        return Err(format!("its checkpoint's time is {}", c.time));
+    }
+    Ok(())
+}
+
+/// The engine's starting point for a continuation.
+fn snapshot_of(c: &Checkpoint) -> Snapshot {
     let [x, y, z] = split3(&c.position);
     let [vx, vy, vz] = split3(&c.velocity);
     let [wx, wy, wz] = split3(&c.spin);
     let [fx, fy, fz] = split3(&c.force);
     let [tx, ty, tz] = split3(&c.torque);
-    let snapshot = Snapshot {
+    Snapshot {
         step: c.step,
         ids: c.ids.clone(),
         state: State {
@@ -562,27 +609,121 @@ pub fn resume(from: &Path, out: &Path, options: &RunOptions) -> Result<RunSummar
             ty,
             tz,
         },
+    }
+}
+
+/// Continues the run of archive `from` from its last checkpoint into archive `out`: an
+/// interrupted or killed run from where it stopped (from its initial condition, which
+/// the embedded scene and seed reproduce, if it was killed before its first
+/// checkpoint); a finished run only with `options.extend`, for that many more seconds
+/// at its last Γ.
+pub fn resume(from: &Path, out: &Path, options: &RunOptions) -> Result<RunSummary, RunError> {
+    let point = resume_point(from)?;
+    let bad = |reason: String| RunError::Resume {
+        path: from.to_owned(),
+        reason,
     };
+    let mut scene = point.scene;
+    let (start, protocol, from_step, detail) = match (&point.checkpoint, options.extend) {
+        (Some(c), None) if point.state == RunState::Finished => {
+            return Err(bad(format!(
+                "nothing to resume: the run finished (its last event is run_finished, at t = {} s); pass --extend SECONDS to run it longer at its last Γ",
+                c.time
+            )));
+        }
+        (_, Some(_)) if point.state != RunState::Finished => {
+            return Err(bad(format!(
+                "--extend continues a finished run, and this one is {}; resume it without --extend",
+                point.state
+            )));
+        }
+        (Some(c), extend) => {
+            check_checkpoint(c, &scene).map_err(bad)?;
+            let mut protocol: ProtocolState =
+                serde_json::from_str(&c.protocol_state).map_err(|e| {
+                    bad(format!(
+                        "its checkpoint's protocol state is unreadable: {e}"
+                    ))
+                })?;
+            let mut detail = format!("from {} at step {}", from.display(), c.step);
+            if let Some(seconds) = extend {
+                // The continuation is a fixed-Γ run at the last level up to the new end;
+                // its metadata says so.
+                scene.protocol = Protocol::Fixed {
+                    gamma: protocol.gamma,
+                    duration: c.time + seconds,
+                };
+                protocol = ProtocolState {
+                    phase: Phase::Running,
+                    phase_start: c.step,
+                    history: Vec::new(),
+                    last_checkpoint: c.step,
+                    measuring: false,
+                    ..protocol
+                };
+                detail.push_str(&format!(
+                    ", extended by {seconds} s at Γ = {}",
+                    protocol.gamma
+                ));
+            }
+            (
+                Begin::Checkpoint(snapshot_of(c)),
+                protocol,
+                c.step + 1,
+                detail,
+            )
+        }
+        (None, Some(_)) => {
+            return Err(bad("--extend needs a checkpoint, and it holds none".into()));
+        }
+        (None, None) => {
+            if !options.quiet {
+                eprintln!(
+                    "warning: {} holds no complete checkpoint (its writer was killed before the first); starting again from the initial condition, which its scene and seed reproduce",
+                    from.display()
+                );
+            }
+            let state = initial_state(&scene).map_err(|source| RunError::Init {
+                path: from.display().to_string(),
+                source,
+            })?;
+            let protocol = ProtocolState::new(&scene);
+            let detail = format!(
+                "from {} at step 0 (it holds no checkpoint: started again from its scene and seed)",
+                from.display()
+            );
+            (Begin::Fresh(state), protocol, 0, detail)
+        }
+    };
+    if point.truncated && from_step > 0 && !options.quiet {
+        eprintln!(
+            "warning: {} is truncated (its writer was killed); resuming from its last complete checkpoint, step {}",
+            from.display(),
+            from_step - 1
+        );
+    }
     let meta = metadata(&scene);
     let input = Input {
         path: from,
         what: "archive to resume",
     };
     let mut rec = open_output(out, input, options, &meta, &scene, &point.scene_text)?;
-    let mut engine = build(&scene, Start::Resume(&snapshot), protocol.gamma).map_err(|source| {
-        RunError::Unstable {
-            path: out.to_owned(),
-            source,
-        }
+    let engine = match &start {
+        Begin::Checkpoint(snapshot) => build(&scene, Start::Resume(snapshot), protocol.gamma),
+        Begin::Fresh(state) => build(&scene, Start::Fresh { state, step: 0 }, protocol.gamma),
+    };
+    let mut engine = engine.map_err(|source| RunError::Unstable {
+        path: out.to_owned(),
+        source,
     })?;
-    let stage = protocol.stage;
-    rec.event(
-        engine.as_ref(),
-        stage,
-        EventKind::Resumed,
-        format!("from {} at step {}", from.display(), c.step),
-    )?;
-    drive(&scene, rec, engine.as_mut(), protocol, c.step + 1, options)
+    rec.event(engine.as_ref(), protocol.stage, EventKind::Resumed, detail)?;
+    drive(&scene, rec, engine.as_mut(), protocol, from_step, options)
+}
+
+/// Where a continuation's engine starts.
+enum Begin {
+    Checkpoint(Snapshot),
+    Fresh(State),
 }
 
 /// Runs the loop from step `from` (inclusive) on and finishes the archive. A failure of

@@ -972,6 +972,77 @@ impl Scene {
         self.period() / self.dt
     }
 
+    /// Checks a resolved scene read back from an archive's metadata (which no validator
+    /// saw when it was written by hand or damaged): every derived constant finite, the
+    /// counts within the validator's bounds, and the box consistent with N and ρ.
+    pub fn check_resolved(&self) -> Result<(), String> {
+        let (box_area, sides) = match self.boundary {
+            Boundary::Periodic { lx, ly } => (lx * ly, vec![("lx", lx), ("ly", ly)]),
+            Boundary::Circular { diameter } => {
+                (PI / 4.0 * diameter * diameter, vec![("diameter", diameter)])
+            }
+        };
+        let positive = [
+            ("diameter", self.diameter),
+            ("mass", self.mass),
+            ("gap", self.gap),
+            ("plate_area", self.plate_area),
+            ("n_max", self.n_max),
+            ("packing_fraction", self.packing_fraction),
+            ("frequency", self.frequency),
+            ("omega", self.omega),
+            ("dt", self.dt),
+        ];
+        for (key, v) in positive.iter().chain(&sides) {
+            if !(v.is_finite() && *v > 0.0) {
+                return Err(format!("`{key}` = {v} is not a positive finite number"));
+            }
+        }
+        if !(1..=10_000_000).contains(&self.count) {
+            return Err(format!(
+                "`count` = {} is not from 1 to 10000000",
+                self.count
+            ));
+        }
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs());
+        let hex = HEX_AREA_FACTOR * self.diameter * self.diameter;
+        if !close(box_area, self.plate_area)
+            || !close(self.n_max, self.plate_area / hex)
+            || !close(self.packing_fraction, self.count as f64 / self.n_max)
+        {
+            return Err(format!(
+                "its box ({}) does not hold N = {} spheres of σ = {:e} m at ρ = {}: plate_area = {:e} m², n_max = {:e}",
+                sides
+                    .iter()
+                    .map(|(k, v)| format!("{k} = {v:e} m"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                self.count,
+                self.diameter,
+                self.packing_fraction,
+                self.plate_area,
+                self.n_max
+            ));
+        }
+        let rho_max = max_packing_fraction(self.gap / self.diameter);
+        if self.packing_fraction > rho_max {
+            return Err(format!(
+                "ρ = {} is above the densest packing, {rho_max}",
+                self.packing_fraction
+            ));
+        }
+        let spp = self.steps_per_period();
+        if !(MIN_STEPS_PER_PERIOD..=MAX_STEPS_PER_PERIOD).contains(&spp) {
+            return Err(format!(
+                "{spp:e} steps per drive period is outside the allowed range"
+            ));
+        }
+        if self.protocol.level_count() > MAX_RAMP_LEVELS {
+            return Err(format!("its ramp has more than {MAX_RAMP_LEVELS} levels"));
+        }
+        Ok(())
+    }
+
     /// Whether particles carry spins (some contact has a tangential force).
     pub fn has_spins(&self) -> bool {
         self.tangential == Tangential::CoulombViscous

@@ -197,3 +197,167 @@ fn describe(x: &Message, y: &Message) -> String {
         _ => format!("{:?} vs {:?}", x.kind(), y.kind()),
     }
 }
+
+/// A finished run of `SCENE` into `name.mcap` (made once per test).
+fn finished_run(name: &str) -> (PathBuf, PathBuf) {
+    let scene = scratch(&format!("{name}.toml"));
+    std::fs::write(&scene, SCENE).unwrap();
+    let out = scratch(&format!("{name}.mcap"));
+    run(&scene, &out, &quiet()).unwrap();
+    (scene, out)
+}
+
+fn quiet() -> RunOptions {
+    RunOptions {
+        quiet: true,
+        overwrite: true,
+        ..Default::default()
+    }
+}
+
+#[test]
+fn a_finished_run_has_nothing_to_resume_unless_extended() {
+    let (_, full) = finished_run("done");
+    let err = resume(&full, &scratch("nothing.mcap"), &quiet()).unwrap_err();
+    let text = err.to_string();
+    assert!(
+        text.contains("nothing to resume") && text.contains("--extend"),
+        "{text}"
+    );
+    assert!(
+        !scratch("nothing.mcap").exists(),
+        "no empty archive is written"
+    );
+
+    let last = messages(&full);
+    let end = last.iter().map(Message::time).fold(0.0, f64::max);
+    let gamma = last
+        .iter()
+        .rev()
+        .find_map(|m| match m {
+            Message::Frame64(f) => Some(f.gamma),
+            _ => None,
+        })
+        .unwrap();
+    let extended = scratch("extended.mcap");
+    let summary = resume(
+        &full,
+        &extended,
+        &RunOptions {
+            extend: Some(0.1),
+            ..quiet()
+        },
+    )
+    .unwrap();
+    assert_eq!(summary.end, RunEnd::Finished);
+    assert!(
+        (summary.time - (end + 0.1)).abs() < 0.02,
+        "{} vs {end}",
+        summary.time
+    );
+    let more = messages(&extended);
+    let frames: Vec<_> = more
+        .iter()
+        .filter_map(|m| match m {
+            Message::Frame64(f) => Some(f),
+            _ => None,
+        })
+        .collect();
+    assert!(frames.len() >= 5, "{} frames", frames.len());
+    assert!(frames.iter().all(|f| f.gamma == gamma && f.time > end));
+    assert_eq!(
+        schemas::ArchiveReader::open(&extended)
+            .unwrap()
+            .final_state()
+            .unwrap(),
+        schemas::RunState::Finished
+    );
+}
+
+#[test]
+fn a_run_killed_before_its_first_checkpoint_resumes_from_the_start() {
+    let (_, full) = finished_run("early");
+    let bytes = std::fs::read(&full).unwrap();
+    // The first checkpoint comes after 0.05 s of a 0.4 s run: a twentieth of the file
+    // holds complete chunks but none with a checkpoint.
+    let killed = scratch("killed-early.mcap");
+    std::fs::write(&killed, &bytes[..bytes.len() / 20]).unwrap();
+    let point = simulate::run::resume_point(&killed).unwrap();
+    assert!(point.checkpoint.is_none() && point.truncated);
+    let continued = scratch("from-start.mcap");
+    resume(&killed, &continued, &quiet()).unwrap();
+    let all = messages(&full);
+    let again = messages(&continued);
+    assert!(matches!(&again[0], Message::Event(e) if e.kind == schemas::EventKind::Resumed.code()));
+    // Everything but the first event (run_started there, resumed here) is the same.
+    assert_eq!(all.len(), again.len());
+    for (k, (x, y)) in all[1..].iter().zip(&again[1..]).enumerate() {
+        assert!(x == y, "message {k} differs: {}", describe(x, y));
+    }
+}
+
+/// Rewrites archive `from` into `to` with its last checkpoint and metadata changed.
+fn tampered(
+    from: &Path,
+    to: &Path,
+    checkpoint: impl Fn(&mut schemas::Checkpoint),
+    meta: impl Fn(&mut schemas::RunMetadata),
+) {
+    let reader = schemas::ArchiveReader::open(from).unwrap();
+    let mut metadata = reader.run_metadata().unwrap();
+    meta(&mut metadata);
+    let scene = reader.scene().unwrap().unwrap();
+    let mut all: Vec<Message> = reader.messages().unwrap().map(Result::unwrap).collect();
+    let last = all
+        .iter_mut()
+        .rev()
+        .find_map(|m| match m {
+            Message::Checkpoint(c) => Some(c),
+            _ => None,
+        })
+        .unwrap();
+    checkpoint(last);
+    // Drop the final event, so the file reads as interrupted-then-killed.
+    all.pop();
+    let mut w =
+        schemas::ArchiveWriter::create(to, &schemas::WriterOptions::new(), &metadata, &scene)
+            .unwrap();
+    for m in &all {
+        w.write_message(m).unwrap();
+    }
+    w.finish().unwrap();
+}
+
+#[test]
+fn tampered_checkpoints_and_metadata_are_refused() {
+    let (_, full) = finished_run("tamper");
+    let bad = scratch("tampered.mcap");
+    let refused = |what: &str,
+                   checkpoint: &dyn Fn(&mut schemas::Checkpoint),
+                   meta: &dyn Fn(&mut schemas::RunMetadata)| {
+        tampered(&full, &bad, checkpoint, meta);
+        let err = resume(&bad, &scratch("tampered-out.mcap"), &quiet())
+            .err()
+            .unwrap_or_else(|| panic!("{what}: accepted"));
+        err.to_string()
+    };
+    let text = refused("duplicated id", &|c| c.ids[1] = c.ids[0], &|_| {});
+    assert!(
+        text.contains("twice") && text.contains("tampered.mcap"),
+        "{text}"
+    );
+    let text = refused("NaN position", &|c| c.position[7] = f64::NAN, &|_| {});
+    assert!(
+        text.contains("position") && text.contains("NaN") && !text.contains("dt"),
+        "{text}"
+    );
+    let text = refused("absurd box", &|_| {}, &|m| {
+        let mut scene: serde_json::Value = serde_json::from_str(&m.scene_json).unwrap();
+        scene["boundary"]["Periodic"]["lx"] = serde_json::json!(1e300);
+        m.scene_json = scene.to_string();
+    });
+    assert!(
+        text.contains("not a usable scene") && text.contains("lx = 1e300"),
+        "{text}"
+    );
+}
