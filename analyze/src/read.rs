@@ -152,6 +152,10 @@ impl std::fmt::Display for ArchiveInfo {
             self.state.meaning()
         )?;
         match (s.finished_cleanly, s.truncated_at) {
+            (true, _) if s.damaged_summary => writeln!(
+                f,
+                "  file            complete, but its summary section is damaged (CRC mismatch): summarized from the messages, which are intact"
+            )?,
             (true, _) => writeln!(f, "  file            complete (summary section present)")?,
             (false, Some(at)) => writeln!(
                 f,
@@ -218,6 +222,12 @@ pub struct RunFrames {
     truncated: bool,
     /// The end of the last file has been seen (and its state warned about).
     ended: bool,
+    /// Steps of the checkpoints of the previous file and of the current one: a file after
+    /// the first must resume from one of its predecessor's.
+    previous_checkpoints: Vec<u64>,
+    checkpoints: Vec<u64>,
+    /// No event of the current file has been seen yet.
+    first_event: bool,
 }
 
 impl RunFrames {
@@ -229,15 +239,26 @@ impl RunFrames {
                 reason: "no input file was given",
             });
         };
-        let geometry =
-            RunGeometry::of_metadata(first, &ArchiveReader::open(first)?.run_metadata()?)?;
+        let first_meta = ArchiveReader::open(first)?.run_metadata()?;
+        let geometry = RunGeometry::of_metadata(first, &first_meta)?;
         for p in &paths[1..] {
-            let g = RunGeometry::of_metadata(p, &ArchiveReader::open(p)?.run_metadata()?)?;
+            let meta = ArchiveReader::open(p)?.run_metadata()?;
+            let g = RunGeometry::of_metadata(p, &meta)?;
             if g != geometry {
                 return Err(Error::NotOneRun {
                     first: first.clone(),
                     second: p.clone(),
                     reason: format!("geometry {g:?} differs from {geometry:?}"),
+                });
+            }
+            if meta.seed != first_meta.seed {
+                return Err(Error::NotOneRun {
+                    first: first.clone(),
+                    second: p.clone(),
+                    reason: format!(
+                        "its seed {} differs from {}: it is another run",
+                        meta.seed, first_meta.seed
+                    ),
                 });
             }
         }
@@ -255,6 +276,9 @@ impl RunFrames {
             last_event: None,
             truncated: false,
             ended: false,
+            previous_checkpoints: Vec::new(),
+            checkpoints: Vec::new(),
+            first_event: true,
         })
     }
 
@@ -291,6 +315,37 @@ impl RunFrames {
 }
 
 impl RunFrames {
+    /// Whether a file whose first event is `event` continues the previous file: it must
+    /// begin with a `resumed` event at one of the previous file's checkpoints (or at step
+    /// 0, a run started again from its scene and seed).
+    fn continues(&self, event: &ProtocolEvent) -> std::result::Result<(), String> {
+        let order = "give a run's files in the order they were written: the original first, then each continuation";
+        match event.event_kind() {
+            Some(EventKind::Resumed)
+                if event.step == 0 || self.previous_checkpoints.contains(&event.step) =>
+            {
+                Ok(())
+            }
+            Some(EventKind::Resumed) => Err(format!(
+                "it resumes from a checkpoint at step {}, and the file before it has none there (its checkpoints: {}): it continues another file; {order}",
+                event.step,
+                match self.previous_checkpoints.as_slice() {
+                    [] => "none".to_string(),
+                    steps => format!("steps {} … {}", steps[0], steps[steps.len() - 1]),
+                }
+            )),
+            Some(EventKind::RunStarted) => Err(format!(
+                "it starts a run of its own (its first event is run_started), so it continues no file; {order}"
+            )),
+            _ => Err(format!(
+                "its first event is {}, not resumed: it is not a continuation; {order}",
+                event
+                    .event_kind()
+                    .map_or_else(|| format!("code {}", event.kind), |k| k.name().to_string())
+            )),
+        }
+    }
+
     /// Warns when the last file's run did not finish: its last level then holds fewer
     /// frames than the protocol asked for.
     fn warn_if_unfinished(&mut self) {
@@ -331,6 +386,8 @@ impl Iterator for RunFrames {
                 self.next_file += 1;
                 self.last_event = None;
                 self.truncated = false;
+                self.previous_checkpoints = std::mem::take(&mut self.checkpoints);
+                self.first_event = true;
                 match ArchiveReader::open(path).and_then(|r| r.messages()) {
                     Ok(m) => self.current = Some(m),
                     Err(e) => {
@@ -354,11 +411,26 @@ impl Iterator for RunFrames {
                     self.truncated = true;
                     self.current = None;
                 }
+                Some(Err(e @ ReadError::SummaryDamaged { .. })) => {
+                    self.warnings.push(e.to_string());
+                    self.current = None;
+                }
                 Some(Err(e)) => {
                     self.fused = true;
                     return Some(Err(e.into()));
                 }
                 Some(Ok(Message::Event(event))) => {
+                    if std::mem::take(&mut self.first_event)
+                        && self.next_file > 1
+                        && let Err(reason) = self.continues(&event)
+                    {
+                        self.fused = true;
+                        return Some(Err(Error::NotOneRun {
+                            first: self.paths[self.next_file - 2].clone(),
+                            second: self.paths[self.next_file - 1].clone(),
+                            reason,
+                        }));
+                    }
                     match event.event_kind() {
                         Some(
                             EventKind::GammaChanged | EventKind::RunStarted | EventKind::Resumed,
@@ -374,6 +446,7 @@ impl Iterator for RunFrames {
                     }
                     self.last_event = Some(event);
                 }
+                Some(Ok(Message::Checkpoint(c))) => self.checkpoints.push(c.step),
                 Some(Ok(message @ (Message::Frame32(_) | Message::Frame64(_)))) => {
                     let m = message.into_frame64().expect("a particle frame");
                     if self.last_time.is_some_and(|t| m.time <= t) {

@@ -11,7 +11,8 @@ use analyze::{Error, FrameSelection, PhaseParams, RunOptions, analyze_frame, ana
 use common::*;
 use polars::prelude::*;
 use schemas::{
-    ArchiveWriter, EventKind, ParticleFrame32, ProtocolEvent, RunMetadata, WriterOptions,
+    ArchiveWriter, Checkpoint, EventKind, ParticleFrame32, ProtocolEvent, RunMetadata,
+    WriterOptions,
 };
 
 /// σ of the reference spheres, m; the fixtures are written in SI units.
@@ -79,6 +80,19 @@ fn configuration(seed: u64) -> (Vec<[f64; 3]>, usize) {
 }
 
 fn write_fixture(path: &Path, steps: &[Step], with_events: bool, chunk_size: u64) {
+    write_chained_fixture(path, steps, with_events, chunk_size, false, None);
+}
+
+/// As [`write_fixture`], with a checkpoint after every frame (`checkpoints`) and, for a
+/// continuation, a first `resumed` event at step `resumed_from`.
+fn write_chained_fixture(
+    path: &Path,
+    steps: &[Step],
+    with_events: bool,
+    chunk_size: u64,
+    checkpoints: bool,
+    resumed_from: Option<u64>,
+) {
     let (base, _) = configuration(9);
     let mut r = rng(10);
     let options = WriterOptions::new().chunk_size(chunk_size);
@@ -89,6 +103,17 @@ fn write_fixture(path: &Path, steps: &[Step], with_events: bool, chunk_size: u64
         "# fixture scene\n",
     )
     .unwrap();
+    if let Some(from) = resumed_from {
+        w.write_event(&ProtocolEvent {
+            time: steps[0].time,
+            step: from,
+            kind: EventKind::Resumed.code(),
+            stage: 0,
+            gamma: steps[0].gamma,
+            detail: String::new(),
+        })
+        .unwrap();
+    }
     for (k, step) in steps.iter().enumerate() {
         if with_events {
             for &(kind, stage) in &step.events {
@@ -127,6 +152,20 @@ fn write_fixture(path: &Path, steps: &[Step], with_events: bool, chunk_size: u64
             spin: Vec::new(),
         })
         .unwrap();
+        if checkpoints {
+            w.write_checkpoint(&Checkpoint {
+                time: step.time,
+                step: 100 * k as u64,
+                ids: (0..pos.len() as u32).collect(),
+                position: pos.iter().flatten().map(|&c| c * SIGMA_M).collect(),
+                velocity: vec![0.0; 3 * pos.len()],
+                spin: Vec::new(),
+                force: vec![0.0; 3 * pos.len()],
+                torque: Vec::new(),
+                protocol_state: "{}".into(),
+            })
+            .unwrap();
+        }
     }
     w.finish().unwrap();
 }
@@ -253,7 +292,7 @@ fn a_resumed_run_and_a_truncated_file_read_as_one_run() {
     let (first, second) = (dir.join("a.mcap"), dir.join("b.mcap"));
     // The continuation repeats frames 6..9 of the first file, as a resume from a
     // checkpoint would.
-    write_fixture(&first, &steps[..9], true, 1 << 20);
+    write_chained_fixture(&first, &steps[..9], true, 1 << 20, true, None);
     let rest: Vec<Step> = steps[6..]
         .iter()
         .map(|s| Step {
@@ -262,7 +301,8 @@ fn a_resumed_run_and_a_truncated_file_read_as_one_run() {
             events: s.events.clone(),
         })
         .collect();
-    write_fixture(&second, &rest, true, 1 << 20);
+    // It resumes from the checkpoint of frame 6 (step 600).
+    write_chained_fixture(&second, &rest, true, 1 << 20, false, Some(600));
     let all = RunOptions {
         selection: FrameSelection::All,
         ..RunOptions::default()
@@ -270,6 +310,26 @@ fn a_resumed_run_and_a_truncated_file_read_as_one_run() {
     let r = analyze_run(&[first.clone(), second.clone()], &all, |_| {}).unwrap();
     assert_eq!((r.rows.len(), r.repeated_frames), (14, 3));
     assert!(r.rows.windows(2).all(|w| w[0].time < w[1].time));
+
+    // Given out of order, the files are refused, not read with frames dropped as repeats.
+    let err = analyze_run(&[second.clone(), first.clone()], &all, |_| {}).unwrap_err();
+    let text = err.to_string();
+    assert!(matches!(err, Error::NotOneRun { .. }), "{text}");
+    assert!(text.contains("in the order they were written"), "{text}");
+    // A continuation from a step at which the first file has no checkpoint continues
+    // another file.
+    let stray = dir.join("stray.mcap");
+    write_chained_fixture(&stray, &rest, true, 1 << 20, false, Some(650));
+    let err = analyze_run(&[first.clone(), stray], &all, |_| {}).unwrap_err();
+    assert!(err.to_string().contains("step 650"), "{err}");
+    // Another run (another seed) of the same geometry is refused before any frame.
+    let reseeded = dir.join("reseeded.mcap");
+    let mut meta = run_metadata(scene_json());
+    meta.seed += 1;
+    let w = ArchiveWriter::create(&reseeded, &WriterOptions::new(), &meta, "").unwrap();
+    w.finish().unwrap();
+    let err = analyze_run(&[first.clone(), reseeded], &all, |_| {}).unwrap_err();
+    assert!(err.to_string().contains("seed"), "{err}");
 
     // A killed writer: small chunks, file cut in the middle.
     let cut = dir.join("cut.mcap");

@@ -117,6 +117,18 @@ pub enum ReadError {
         offset: u64,
         source: McapError,
     },
+    /// Damage after the data end record: every message (data section, CRC-checked)
+    /// was read; only the summary section (an index of it) is bad.
+    #[error(
+        "{}: its summary section is damaged (found after reading {offset} bytes: {source}); \
+         every message before it was read intact",
+        path.display()
+    )]
+    SummaryDamaged {
+        path: PathBuf,
+        offset: u64,
+        source: McapError,
+    },
     #[error("{}: {source}", path.display())]
     Schema {
         path: PathBuf,
@@ -270,6 +282,7 @@ impl ArchiveReader {
                 Ok(Message::Event(e)) => last = Some(e),
                 Ok(_) => {}
                 Err(ReadError::Truncated { .. }) => truncated = true,
+                Err(ReadError::SummaryDamaged { .. }) => {}
                 Err(e) => return Err(e),
             }
         }
@@ -334,11 +347,51 @@ impl ArchiveReader {
 
     /// What the file holds. A cleanly finished file is summarized from its summary
     /// section (a few reads at its end); any other file by a linear scan of all of it.
+    ///
+    /// A summary section whose CRC fails is not trusted: the file is then summarized
+    /// from its messages too, and [`ArchiveSummary::damaged_summary`] says so.
     pub fn summary(&self) -> Result<ArchiveSummary, ReadError> {
         match self.summary_section() {
-            Some(summary) => Ok(summary),
-            None => self.scan_summary(),
+            Some(summary) if self.summary_crc_ok() => Ok(summary),
+            _ => self.scan_summary(),
         }
+    }
+
+    /// Whether the summary section matches the CRC its footer holds (true when the
+    /// footer holds none, 0). MCAP: the CRC covers the summary section and the footer up
+    /// to its summary_crc field.
+    fn summary_crc_ok(&self) -> bool {
+        let check = || -> std::io::Result<bool> {
+            // Footer record: opcode, u64 length, summary_start, summary_offset_start,
+            // summary_crc; then the 8-byte magic.
+            const FOOTER: u64 = 1 + 8 + 8 + 8 + 4;
+            let end = mcap::MAGIC.len() as u64 + FOOTER;
+            if self.len < end {
+                return Ok(false);
+            }
+            let mut file = File::open(&self.path)?;
+            let footer_at = self.len - end;
+            file.seek(std::io::SeekFrom::Start(footer_at))?;
+            let mut footer = [0u8; FOOTER as usize];
+            file.read_exact(&mut footer)?;
+            let summary_start = u64::from_le_bytes(footer[9..17].try_into().expect("8 bytes"));
+            let crc = u32::from_le_bytes(footer[25..29].try_into().expect("4 bytes"));
+            if crc == 0 {
+                return Ok(true);
+            }
+            if summary_start == 0 || summary_start > footer_at {
+                return Ok(false);
+            }
+            let covered = footer_at + 25 - summary_start;
+            if covered > self.options.max_record_bytes as u64 {
+                return Ok(false);
+            }
+            file.seek(std::io::SeekFrom::Start(summary_start))?;
+            let mut bytes = vec![0u8; covered as usize];
+            file.read_exact(&mut bytes)?;
+            Ok(crc32fast::hash(&bytes) == crc)
+        };
+        check().unwrap_or(false)
     }
 
     /// The summary from the file's summary section, if it has a complete one.
@@ -392,6 +445,7 @@ impl ArchiveReader {
             .collect();
         Some(ArchiveSummary {
             finished_cleanly: true,
+            damaged_summary: false,
             truncated_at: None,
             channels,
             message_count: stats.message_count,
@@ -419,13 +473,16 @@ impl ArchiveReader {
                 .visit(opcode, data)
                 .map_err(|source| corrupt(path, offset, source))
         });
-        let truncated_at = match end {
-            None => None,
-            Some(Err(ReadError::Truncated { offset, .. })) => Some(offset),
+        let (truncated_at, damaged) = match end {
+            None => (None, false),
+            Some(Err(ReadError::Truncated { offset, .. })) => (Some(offset), false),
+            Some(Err(ReadError::SummaryDamaged { .. })) => (None, true),
             Some(Err(err)) => return Err(err),
             Some(Ok(never)) => match never {},
         };
-        Ok(tally.into_summary(truncated_at))
+        let mut summary = tally.into_summary(truncated_at);
+        summary.damaged_summary = damaged;
+        Ok(summary)
     }
 }
 
@@ -434,6 +491,9 @@ impl ArchiveReader {
 pub struct ArchiveSummary {
     /// Whether the writer finished the file (summary, footer and end magic present).
     pub finished_cleanly: bool,
+    /// The summary section is damaged (its CRC fails, or it does not parse); this
+    /// summary was made from the messages, which are intact.
+    pub damaged_summary: bool,
     /// For a truncated file: the `offset` of its [`ReadError::Truncated`]; every
     /// complete record ends before this byte.
     pub truncated_at: Option<u64>,
@@ -583,6 +643,8 @@ struct Scanner {
     fed: u64,
     /// Message records handed to the visitor (all from chunks whose CRC was checked).
     messages_seen: u64,
+    /// The data end record has been read: what follows is the summary section.
+    past_data_end: bool,
     done: bool,
 }
 
@@ -611,6 +673,7 @@ impl Scanner {
             max_record_bytes: options.max_record_bytes,
             fed: 0,
             messages_seen: 0,
+            past_data_end: false,
             done: false,
         })
     }
@@ -709,6 +772,7 @@ impl Scanner {
                     }
                 }
                 LinearReadEvent::Record { opcode, data } => {
+                    self.past_data_end |= opcode == op::DATA_END;
                     if opcode == op::HEADER {
                         match parse(opcode, data) {
                             Ok(Record::Header(header)) if header.profile == PROFILE => {}
@@ -752,6 +816,11 @@ impl Scanner {
                 path: self.path.clone(),
                 offset: self.fed,
                 source,
+            },
+            other if self.past_data_end => ReadError::SummaryDamaged {
+                path: self.path.clone(),
+                offset: self.fed,
+                source: other,
             },
             other => corrupt(&self.path, self.fed, other),
         }
@@ -946,6 +1015,7 @@ impl Tally {
         }
         ArchiveSummary {
             finished_cleanly: truncated_at.is_none(),
+            damaged_summary: false,
             truncated_at,
             channels,
             message_count: self.counts.values().sum(),

@@ -243,3 +243,39 @@ fn the_seed_archive_reads_back_finished() {
     assert_eq!(reader.final_state().unwrap(), RunState::Finished);
     assert!(reader.summary().unwrap().is_finished_cleanly());
 }
+
+/// Flips a byte in the middle of the summary section of a finished archive.
+fn damage_summary(bytes: &mut [u8]) {
+    let footer = bytes.len() - 8 - 29;
+    let start = u64::from_le_bytes(bytes[footer + 9..footer + 17].try_into().unwrap()) as usize;
+    bytes[(start + footer) / 2] ^= 0x5A;
+}
+
+#[test]
+fn a_damaged_summary_is_reported_and_every_message_still_reads() {
+    let dir = std::env::temp_dir().join(format!("vlayer-fuzz-summary-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("damaged-summary.mcap");
+    let mut bytes = seed_archive().to_vec();
+    damage_summary(&mut bytes);
+    std::fs::write(&path, &bytes).unwrap();
+    let reader = ArchiveReader::open(&path).unwrap();
+    let summary = reader.summary().unwrap();
+    assert!(summary.damaged_summary && summary.finished_cleanly);
+    assert_eq!(summary.message_count, 2 + 6 + 6 + 3, "{summary:?}");
+    let mut read = 0;
+    let mut end = None;
+    for m in reader.messages().unwrap() {
+        match m {
+            Ok(_) => read += 1,
+            Err(e) => end = Some(e),
+        }
+    }
+    assert_eq!(read, 2 + 6 + 6 + 3);
+    let end = end.expect("the damage is reported");
+    assert!(
+        matches!(end, ReadError::SummaryDamaged { .. }) && end.to_string().contains("intact"),
+        "{end}"
+    );
+    assert_eq!(reader.final_state().unwrap(), RunState::Finished);
+}

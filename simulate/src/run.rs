@@ -502,6 +502,8 @@ pub fn resume_point(path: &Path) -> Result<ResumePoint, RunError> {
                 truncated = true;
                 break;
             }
+            // Only the index after the messages is bad.
+            Err(ReadError::SummaryDamaged { .. }) => break,
             Err(e) => return Err(e.into()),
         }
     }
