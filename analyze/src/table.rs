@@ -347,16 +347,80 @@ pub fn particles_table(a: &AnalyzedFrame) -> Result<DataFrame> {
 }
 
 /// Writes a whole table to `path` (format from the extension).
+///
+/// The table is written to a hidden partial file beside `path` and renamed into place
+/// once complete, so a failure (a full disk, say) leaves no partial table under the
+/// final name; the error is then the file system's ("No space left on device"), not the
+/// encoder's reading of it.
 pub fn write_table(df: &mut DataFrame, path: &Path) -> Result<()> {
+    write_table_through(df, path, |partial| {
+        create_file(partial).map(|f| Box::new(f) as Box<dyn std::io::Write>)
+    })
+}
+
+/// [`write_table`] through the writer `open` makes for the partial file.
+fn write_table_through(
+    df: &mut DataFrame,
+    path: &Path,
+    open: impl FnOnce(&Path) -> Result<Box<dyn std::io::Write>>,
+) -> Result<()> {
     let format = TableFormat::of_path(path)?;
-    let file = create_file(path)?;
-    let name = path.display().to_string();
-    match format {
-        TableFormat::Csv => CsvWriter::new(file).finish(df).map_err(table_err(name)),
-        TableFormat::Parquet => ParquetWriter::new(file)
-            .finish(df)
-            .map(|_| ())
-            .map_err(table_err(name)),
+    let mut partial_name = std::ffi::OsString::from(".");
+    partial_name.push(path.file_name().unwrap_or_default());
+    partial_name.push(".partial");
+    let partial = path.with_file_name(partial_name);
+    let io = |source| Error::Io {
+        path: path.to_owned(),
+        source,
+    };
+    let mut file = FirstIoError::new(open(&partial)?);
+    let written = match format {
+        TableFormat::Csv => CsvWriter::new(&mut file).finish(df),
+        TableFormat::Parquet => ParquetWriter::new(&mut file).finish(df).map(|_| ()),
+    }
+    .and_then(|()| std::io::Write::flush(&mut file).map_err(PolarsError::from));
+    let outcome = match (written, file.error.take()) {
+        (_, Some(source)) => Err(io(source)),
+        (Err(e), None) => Err(table_err(path.display().to_string())(e)),
+        (Ok(()), None) => {
+            drop(file);
+            std::fs::rename(&partial, path).map_err(io)
+        }
+    };
+    if outcome.is_err() {
+        let _ = std::fs::remove_file(&partial);
+    }
+    outcome
+}
+
+/// A writer that keeps the first I/O error it meets, which encoders tend to report as
+/// a format error of their own.
+struct FirstIoError<W> {
+    inner: W,
+    error: Option<std::io::Error>,
+}
+
+impl<W: std::io::Write> FirstIoError<W> {
+    fn new(inner: W) -> Self {
+        Self { inner, error: None }
+    }
+
+    fn keep<T>(&mut self, r: std::io::Result<T>) -> std::io::Result<T> {
+        r.inspect_err(|e| {
+            let copy = std::io::Error::new(e.kind(), e.to_string());
+            self.error.get_or_insert(copy);
+        })
+    }
+}
+
+impl<W: std::io::Write> std::io::Write for FirstIoError<W> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let r = self.inner.write(buf);
+        self.keep(r)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        let r = self.inner.flush();
+        self.keep(r)
     }
 }
 
@@ -428,5 +492,66 @@ impl TableStream {
             }
         }
         Ok(self.rows)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A disk that fills up after `room` bytes.
+    struct FullAfter {
+        file: File,
+        room: usize,
+    }
+
+    impl std::io::Write for FullAfter {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            if buf.len() > self.room {
+                return Err(std::io::Error::from_raw_os_error(28)); // ENOSPC
+            }
+            self.room -= buf.len();
+            self.file.write(buf)
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            self.file.flush()
+        }
+    }
+
+    #[test]
+    fn a_full_disk_is_named_and_leaves_no_partial_table() {
+        let dir = std::env::temp_dir().join(format!("vlayer-table-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let column = Column::new("x".into(), (0..20_000).map(f64::from).collect::<Vec<_>>());
+        for name in ["t.parquet", "t.csv"] {
+            let path = dir.join(name);
+            let mut df = DataFrame::new_infer_height(vec![column.clone()]).unwrap();
+            let mut partial = None;
+            let err = write_table_through(&mut df, &path, |p| {
+                partial = Some(p.to_owned());
+                let file = File::create(p).map_err(|source| Error::Io {
+                    path: p.to_owned(),
+                    source,
+                })?;
+                Ok(Box::new(FullAfter { file, room: 1000 }))
+            })
+            .unwrap_err();
+            let text = err.to_string();
+            assert!(
+                text.contains("No space left on device") && text.contains(name),
+                "{text}"
+            );
+            assert!(!path.exists(), "a partial {name} under its final name");
+            assert!(!partial.unwrap().exists(), "the partial file is removed");
+            // With room, the same table lands under its name and nothing else is left.
+            write_table(&mut df, &path).unwrap();
+            assert!(path.exists());
+        }
+        let left: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(left.len(), 2, "{left:?}");
+        std::fs::remove_dir_all(dir).unwrap();
     }
 }

@@ -111,23 +111,26 @@ pub enum ReadError {
         offset: u64,
         complete_messages: u64,
     },
-    #[error("{} is corrupt (found after reading {offset} bytes): {source}", path.display())]
+    /// (`error` is not a `source`: its parser's text carries a coloured backtrace, so
+    /// the message quotes it in brief instead, see [`brief`].)
+    #[error("{} is corrupt (found after reading {offset} bytes): {}", path.display(), brief(error))]
     Corrupt {
         path: PathBuf,
         offset: u64,
-        source: McapError,
+        error: McapError,
     },
     /// Damage after the data end record: every message (data section, CRC-checked)
     /// was read; only the summary section (an index of it) is bad.
     #[error(
-        "{}: its summary section is damaged (found after reading {offset} bytes: {source}); \
+        "{}: its summary section is damaged (found after reading {offset} bytes: {}); \
          every message before it was read intact",
-        path.display()
+        path.display(),
+        brief(error)
     )]
     SummaryDamaged {
         path: PathBuf,
         offset: u64,
-        source: McapError,
+        error: McapError,
     },
     #[error("{}: {source}", path.display())]
     Schema {
@@ -187,6 +190,44 @@ pub enum ReadError {
     },
     #[error("{}: the `{ATTACHMENT_SCENE}` attachment is not UTF-8 text", path.display())]
     SceneNotText { path: PathBuf },
+}
+
+/// An MCAP error on one line: the record parser's message carries a decorated, coloured
+/// backtrace of its own (terminal escapes, frames, source paths), which is dropped.
+pub fn brief(error: &McapError) -> String {
+    let mut text = error.to_string();
+    let mut cause = std::error::Error::source(error);
+    while let Some(c) = cause {
+        text.push_str(": ");
+        text.push_str(&c.to_string());
+        cause = c.source();
+    }
+    let mut plain = String::with_capacity(text.len());
+    let mut chars = text.chars();
+    while let Some(c) = chars.next() {
+        if c == '\u{1b}' {
+            // An escape sequence: ESC [ parameters, up to its final letter.
+            for c in chars.by_ref() {
+                if c.is_ascii_alphabetic() {
+                    break;
+                }
+            }
+        } else {
+            plain.push(c);
+        }
+    }
+    let words: Vec<&str> = plain
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.contains('━') && !l.starts_with("at "))
+        .map(|l| {
+            // "0: Error: …" frames of the backtrace.
+            l.split_once(": ")
+                .filter(|(n, _)| n.chars().all(|c| c.is_ascii_digit()))
+                .map_or(l, |(_, rest)| rest)
+        })
+        .collect();
+    words.join(" ")
 }
 
 /// An archive on disk. Each method makes its own pass over the file.
@@ -559,7 +600,7 @@ fn corrupt(path: &Path, offset: u64, source: McapError) -> ReadError {
     ReadError::Corrupt {
         path: path.to_owned(),
         offset,
-        source,
+        error: source,
     }
 }
 
@@ -820,7 +861,7 @@ impl Scanner {
             other if self.past_data_end => ReadError::SummaryDamaged {
                 path: self.path.clone(),
                 offset: self.fed,
-                source: other,
+                error: other,
             },
             other => corrupt(&self.path, self.fed, other),
         }

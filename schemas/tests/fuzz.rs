@@ -90,6 +90,13 @@ fn seed_archive() -> &'static [u8] {
     })
 }
 
+/// A file name in this test run's scratch directory.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("vlayer-fuzz-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
 /// One way of damaging a file.
 #[derive(Debug, Clone)]
 enum Mutation {
@@ -181,10 +188,8 @@ fn apply(bytes: &mut Vec<u8>, m: &Mutation) {
 /// Every reading method over the file; errors are fine, panics are not.
 fn read_everything(bytes: &[u8]) {
     static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-    let dir = std::env::temp_dir().join(format!("vlayer-fuzz-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
     let k = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let path: PathBuf = dir.join(format!("case-{k}.mcap"));
+    let path = scratch(&format!("case-{k}.mcap"));
     std::fs::write(&path, bytes).unwrap();
     if let Ok(reader) = ArchiveReader::open(&path) {
         if let Ok(messages) = reader.messages() {
@@ -228,9 +233,7 @@ proptest! {
 #[test]
 fn the_seed_archive_reads_back_finished() {
     // The fuzzing starts from a file that really exercises every reader path.
-    let dir = std::env::temp_dir().join(format!("vlayer-fuzz-seed-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("seed.mcap");
+    let path = scratch("seed.mcap");
     std::fs::write(&path, seed_archive()).unwrap();
     let reader = ArchiveReader::open(&path).unwrap();
     let n = reader
@@ -253,9 +256,7 @@ fn damage_summary(bytes: &mut [u8]) {
 
 #[test]
 fn a_damaged_summary_is_reported_and_every_message_still_reads() {
-    let dir = std::env::temp_dir().join(format!("vlayer-fuzz-summary-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("damaged-summary.mcap");
+    let path = scratch("damaged-summary.mcap");
     let mut bytes = seed_archive().to_vec();
     damage_summary(&mut bytes);
     std::fs::write(&path, &bytes).unwrap();
@@ -278,4 +279,27 @@ fn a_damaged_summary_is_reported_and_every_message_still_reads() {
         "{end}"
     );
     assert_eq!(reader.final_state().unwrap(), RunState::Finished);
+}
+
+#[test]
+fn broken_utf8_in_the_metadata_is_a_one_line_error() {
+    let path = scratch("broken-utf8.mcap");
+    let mut bytes = seed_archive().to_vec();
+    let at = bytes.windows(4).position(|w| w == b"fuzz").unwrap();
+    bytes[at + 1] = 0xFF;
+    std::fs::write(&path, &bytes).unwrap();
+    let err = ArchiveReader::open(&path)
+        .unwrap()
+        .run_metadata()
+        .unwrap_err();
+    let text = err.to_string();
+    assert!(
+        text.contains("broken-utf8.mcap") && text.contains("utf-8"),
+        "{text}"
+    );
+    assert!(!text.contains('\n') && !text.contains('\u{1b}'), "{text:?}");
+    assert!(
+        std::error::Error::source(&err).is_none(),
+        "no backtrace-laden cause"
+    );
 }

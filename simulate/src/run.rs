@@ -36,6 +36,15 @@ pub enum RunError {
     Panicked { path: PathBuf, message: String },
     #[error("output {}: {source}", path.display())]
     Write { path: PathBuf, source: WriteError },
+    /// Writing failed mid-run (a full disk, say): what the archive kept.
+    #[error("output {}: {source}: {cause}\n({kept})", path.display())]
+    WriteKept {
+        path: PathBuf,
+        source: Box<WriteError>,
+        /// The innermost cause ("No space left on device").
+        cause: String,
+        kept: String,
+    },
     #[error("output {} already exists; choose another name or pass --overwrite", path.display())]
     Exists { path: PathBuf },
     #[error("output {}: {source}", path.display())]
@@ -226,6 +235,9 @@ struct Recorder<'a> {
     writer: ArchiveWriter<BufWriter<File>>,
     path: PathBuf,
     frames: u64,
+    /// Time and step of the last period end whose chunk was flushed, and the step of the
+    /// last checkpoint in it: what a failed write leaves readable.
+    flushed: Option<(f64, u64, u64)>,
     /// Held for the run's lifetime; released (and its file removed) when dropped.
     _lock: OutputLock,
 }
@@ -409,6 +421,7 @@ fn open_output<'s>(
         writer,
         path: path.to_owned(),
         frames: 0,
+        flushed: None,
         _lock: lock,
     })
 }
@@ -758,7 +771,31 @@ fn drive(
             finish(rec)?;
             Err(err)
         }
-        // A write failed: the file holds what was written before (see `RunError::Write`).
+        // A write failed: the file holds every chunk flushed before.
+        Ok(Err(RunError::Write { path, source })) => {
+            let kept = match rec.flushed {
+                Some((t, step, checkpoint)) => format!(
+                    "the archive keeps every message up to t = {t:.6} s (step {step}) in its complete chunks; `simulate resume` continues it once there is room, {}",
+                    if checkpoint > 0 {
+                        format!("from its last checkpoint, step {checkpoint}")
+                    } else {
+                        "from the start (it holds no checkpoint yet)".to_string()
+                    }
+                ),
+                None => "nothing of the run was flushed to the archive before the failure".into(),
+            };
+            let mut cause: &dyn std::error::Error = &source;
+            while let Some(inner) = cause.source() {
+                cause = inner;
+            }
+            let cause = cause.to_string();
+            Err(RunError::WriteKept {
+                path,
+                source: Box::new(source),
+                cause,
+                kept,
+            })
+        }
         Ok(Err(err)) => Err(err),
         Err(panic) => {
             let message = panic
@@ -844,6 +881,7 @@ fn drive_loop(
                 rec.checkpoint(e, protocol)?;
             }
             rec.writer.flush().map_err(rec.err())?;
+            rec.flushed = Some((e.time(), step, protocol.last_checkpoint));
             progress.update(
                 e.time(),
                 e.drive().gamma,

@@ -485,3 +485,38 @@ fn check_answers_within_30_s_at_the_largest_allowed_n() {
         "{text}"
     );
 }
+
+#[test]
+fn a_write_failure_mid_run_says_what_the_archive_kept() {
+    // The file-size limit makes a write fail mid-run as a full disk would (with EFBIG;
+    // SIGXFSZ is ignored so that the write returns the error).
+    let scene = scratch("limited.toml");
+    std::fs::write(
+        &scene,
+        "[particles]\ncount = 1000\n[container]\npacking_fraction = 0.85\n[protocol]\ngamma = 2.0\nduration = 30.0\n[output]\ncheckpoint_every = 0.05\n",
+    )
+    .unwrap();
+    let out = scratch("limited.mcap");
+    let run = Command::new("bash")
+        .arg("-c")
+        .arg(format!(
+            "trap '' XFSZ; ulimit -f 1500; exec {BIN} run -q --overwrite -o {} {}",
+            out.display(),
+            scene.display()
+        ))
+        .output()
+        .unwrap();
+    assert_eq!(run.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(
+        err.contains("File too large") && err.contains("keeps every message up to t ="),
+        "{err}"
+    );
+    assert!(err.contains("from its last checkpoint"), "{err}");
+    // And it does: the complete chunks read back and resume finds the checkpoint.
+    let reader = ArchiveReader::open(&out).unwrap();
+    let kept = reader.messages().unwrap().take_while(Result::is_ok).count();
+    assert!(kept > 100, "{kept} messages kept");
+    let point = simulate::run::resume_point(&out).unwrap();
+    assert!(point.checkpoint.is_some());
+}
