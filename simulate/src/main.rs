@@ -68,9 +68,14 @@ enum Command {
         #[command(flatten)]
         args: RunArgs,
     },
-    /// Continue a run from the last checkpoint of its archive (finished or truncated).
+    /// Continue an interrupted or killed run from the last checkpoint of its archive
+    /// (from the start if it was killed before its first); a finished run only with
+    /// --extend.
     Resume {
         archive: PathBuf,
+        /// Continue a finished run this many more simulated seconds at its last Γ.
+        #[arg(long, value_parser = simulate::cli::stop_after_seconds)]
+        extend: Option<f64>,
         #[command(flatten)]
         args: RunArgs,
     },
@@ -108,6 +113,7 @@ fn execute(
         stop_after: args.stop_after,
         interrupt: Some(interrupt),
         overrides,
+        extend: None,
     };
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(t) = args.threads {
@@ -153,10 +159,18 @@ fn main() -> ExitCode {
                 simulate::run::run(&scene, &out, o)
             })
         }
-        Command::Resume { archive, args } => {
+        Command::Resume {
+            archive,
+            extend,
+            args,
+        } => {
             let out = args.output.clone();
             execute(&args, Vec::new(), |o| {
-                simulate::run::resume(&archive, &out, o)
+                let o = RunOptions {
+                    extend,
+                    ..o.clone()
+                };
+                simulate::run::resume(&archive, &out, &o)
             })
         }
         Command::Sweep(a) => sweep_cli::sweep(a),
