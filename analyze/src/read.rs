@@ -484,7 +484,7 @@ impl Iterator for RunFrames {
                 }
                 Some(Err(e @ ReadError::SummaryDamaged { .. })) => {
                     self.warnings.push(e.to_string());
-                    self.current = None;
+                    self.close_file();
                 }
                 Some(Err(e)) => {
                     self.fused = true;
