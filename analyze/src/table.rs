@@ -365,10 +365,7 @@ fn write_table_through(
     open: impl FnOnce(&Path) -> Result<Box<dyn std::io::Write>>,
 ) -> Result<()> {
     let format = TableFormat::of_path(path)?;
-    let mut partial_name = std::ffi::OsString::from(".");
-    partial_name.push(path.file_name().unwrap_or_default());
-    partial_name.push(".partial");
-    let partial = path.with_file_name(partial_name);
+    let partial = partial_path(path);
     let io = |source| Error::Io {
         path: path.to_owned(),
         source,
@@ -379,7 +376,8 @@ fn write_table_through(
         TableFormat::Parquet => ParquetWriter::new(&mut file).finish(df).map(|_| ()),
     }
     .and_then(|()| std::io::Write::flush(&mut file).map_err(PolarsError::from));
-    let outcome = match (written, file.error.take()) {
+    let first_error = file.take_error();
+    let outcome = match (written, first_error) {
         (_, Some(source)) => Err(io(source)),
         (Err(e), None) => Err(table_err(path.display().to_string())(e)),
         (Ok(()), None) => {
@@ -393,22 +391,42 @@ fn write_table_through(
     outcome
 }
 
+/// The hidden file a table is written to before it is renamed to `path`.
+fn partial_path(path: &Path) -> PathBuf {
+    let mut name = std::ffi::OsString::from(".");
+    name.push(path.file_name().unwrap_or_default());
+    name.push(".partial");
+    path.with_file_name(name)
+}
+
+/// The first I/O error a [`FirstIoError`] met, shared with its owner (the encoder owns
+/// the writer).
+type ErrorSlot = std::sync::Arc<std::sync::Mutex<Option<std::io::Error>>>;
+
 /// A writer that keeps the first I/O error it meets, which encoders tend to report as
 /// a format error of their own.
 struct FirstIoError<W> {
     inner: W,
-    error: Option<std::io::Error>,
+    error: ErrorSlot,
 }
 
 impl<W: std::io::Write> FirstIoError<W> {
     fn new(inner: W) -> Self {
-        Self { inner, error: None }
+        Self {
+            inner,
+            error: ErrorSlot::default(),
+        }
+    }
+
+    fn take_error(&self) -> Option<std::io::Error> {
+        self.error.lock().ok()?.take()
     }
 
     fn keep<T>(&mut self, r: std::io::Result<T>) -> std::io::Result<T> {
         r.inspect_err(|e| {
-            let copy = std::io::Error::new(e.kind(), e.to_string());
-            self.error.get_or_insert(copy);
+            if let Ok(mut slot) = self.error.lock() {
+                slot.get_or_insert(std::io::Error::new(e.kind(), e.to_string()));
+            }
         })
     }
 }
@@ -425,8 +443,8 @@ impl<W: std::io::Write> std::io::Write for FirstIoError<W> {
 }
 
 enum Batched {
-    Csv(CsvBatched<File>),
-    Parquet(Box<ParquetBatched<File>>),
+    Csv(CsvBatched<FirstIoError<File>>),
+    Parquet(Box<ParquetBatched<FirstIoError<File>>>),
 }
 
 /// A table written in batches (one per frame, say) with a fixed schema: the schema of
@@ -436,6 +454,8 @@ pub struct TableStream {
     format: TableFormat,
     writer: Option<Batched>,
     rows: u64,
+    /// The first I/O error of the partial file being written.
+    io_error: ErrorSlot,
 }
 
 impl TableStream {
@@ -451,46 +471,65 @@ impl TableStream {
             path: path.to_owned(),
             writer: None,
             rows: 0,
+            io_error: ErrorSlot::default(),
+        }
+    }
+
+    /// The error of a failed write: the file system's if it had one. The partial file
+    /// is removed, so no partial table is left under any name.
+    fn failed(&self, e: PolarsError) -> Error {
+        let _ = std::fs::remove_file(partial_path(&self.path));
+        match self.io_error.lock().ok().and_then(|mut slot| slot.take()) {
+            Some(source) => Error::Io {
+                path: self.path.clone(),
+                source,
+            },
+            None => table_err(self.path.display().to_string())(e),
         }
     }
 
     pub fn write(&mut self, df: &DataFrame) -> Result<()> {
-        let err = table_err(self.path.display().to_string());
         if self.writer.is_none() {
-            let file = create_file(&self.path)?;
+            let file = FirstIoError::new(create_file(&partial_path(&self.path))?);
+            self.io_error = file.error.clone();
             let schema = df.schema().as_ref().clone();
-            self.writer = Some(match self.format {
-                TableFormat::Csv => Batched::Csv(
-                    CsvWriter::new(file)
-                        .batched(&schema)
-                        .map_err(table_err(self.path.display().to_string()))?,
-                ),
-                TableFormat::Parquet => Batched::Parquet(Box::new(
-                    ParquetWriter::new(file)
-                        .batched(&schema)
-                        .map_err(table_err(self.path.display().to_string()))?,
-                )),
-            });
+            let writer = match self.format {
+                TableFormat::Csv => CsvWriter::new(file).batched(&schema).map(Batched::Csv),
+                TableFormat::Parquet => ParquetWriter::new(file)
+                    .batched(&schema)
+                    .map(|w| Batched::Parquet(Box::new(w))),
+            };
+            self.writer = Some(writer.map_err(|e| self.failed(e))?);
         }
-        match self.writer.as_mut().expect("created above") {
-            Batched::Csv(w) => w.write_batch(df).map_err(err)?,
-            Batched::Parquet(w) => w.write_batch(df).map_err(err)?,
-        }
+        let written = match self.writer.as_mut().expect("created above") {
+            Batched::Csv(w) => w.write_batch(df),
+            Batched::Parquet(w) => w.write_batch(df),
+        };
+        written.map_err(|e| self.failed(e))?;
         self.rows += df.height() as u64;
         Ok(())
     }
 
     /// Closes the file; returns the rows written. A stream that saw no batch writes no
     /// file.
-    pub fn finish(self) -> Result<u64> {
-        let err = table_err(self.path.display().to_string());
-        match self.writer {
-            None => {}
-            Some(Batched::Csv(mut w)) => w.finish().map_err(err)?,
-            Some(Batched::Parquet(w)) => {
-                w.finish().map_err(err)?;
-            }
+    pub fn finish(mut self) -> Result<u64> {
+        let finished = match self.writer.take() {
+            None => return Ok(self.rows),
+            Some(Batched::Csv(mut w)) => w.finish(),
+            Some(Batched::Parquet(w)) => w.finish().map(|_| ()),
+        };
+        finished.map_err(|e| self.failed(e))?;
+        if let Some(source) = self.io_error.lock().ok().and_then(|mut slot| slot.take()) {
+            let _ = std::fs::remove_file(partial_path(&self.path));
+            return Err(Error::Io {
+                path: self.path.clone(),
+                source,
+            });
         }
+        std::fs::rename(partial_path(&self.path), &self.path).map_err(|source| Error::Io {
+            path: self.path.clone(),
+            source,
+        })?;
         Ok(self.rows)
     }
 }

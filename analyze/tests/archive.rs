@@ -1088,3 +1088,38 @@ fn extxyz_of_a_circular_plate_has_a_bounding_lattice_and_no_periodicity() {
     assert!(!empty.exists());
     std::fs::remove_dir_all(dir).unwrap();
 }
+
+#[test]
+fn an_export_that_cannot_be_written_names_the_cause_and_leaves_no_table() {
+    // The file-size limit makes the writes fail as a full disk would (EFBIG; SIGXFSZ is
+    // ignored so that the write returns the error).
+    let dir = scratch("export-limit");
+    let file = dir.join("run.mcap");
+    write_fixture(&file, &ramp_steps(), true, 1 << 20);
+    let bin = env!("CARGO_BIN_EXE_analyze");
+    for name in ["p.parquet", "p.csv"] {
+        let out = dir.join(name);
+        let run = std::process::Command::new("bash")
+            .arg("-c")
+            .arg(format!(
+                "trap '' XFSZ; ulimit -f 8; exec {bin} --threads 1 export --all-frames --square-rule nearest:4 -o {} {}",
+                out.display(),
+                file.display()
+            ))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&run.stderr);
+        assert!(!run.status.success(), "{err}");
+        assert!(
+            err.contains("File too large") && err.contains(name),
+            "{err}"
+        );
+        assert!(!out.exists(), "a partial {name} under its final name");
+    }
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(left, ["run.mcap"], "{left:?}");
+    std::fs::remove_dir_all(dir).unwrap();
+}
