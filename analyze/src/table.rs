@@ -291,35 +291,25 @@ pub fn lindemann_convergence_table(levels: &[LevelSummary]) -> Result<DataFrame>
     let u = |g: &dyn Fn(&crate::ConvergenceRow) -> usize| {
         rows.iter().map(|(_, c)| g(c) as u64).collect::<Vec<_>>()
     };
-    build(
-        "lindemann_convergence",
-        vec![
-            col_u64("level", rows.iter().map(|(l, _)| l.level as u64).collect()),
-            col(
-                "gamma",
-                rows.iter().map(|(l, _)| l.gamma).collect::<Vec<_>>(),
-            ),
-            col(
-                "drive_phase",
-                rows.iter().map(|(l, _)| l.drive_phase).collect::<Vec<_>>(),
-            ),
-            col_u64("window_frames", u(&|c| c.frames)),
-            col(
-                "window_duration",
-                rows.iter().map(|(_, c)| c.duration).collect::<Vec<_>>(),
-            ),
-            col_u64("windows", u(&|c| c.windows)),
-            col_u64("windows_measured", u(&|c| c.measured)),
-            col_opt(
-                "lindemann_classic",
-                rows.iter().map(|(_, c)| c.classic).collect(),
-            ),
-            col_opt(
-                "lindemann_relative",
-                rows.iter().map(|(_, c)| c.relative).collect(),
-            ),
-        ],
-    )
+    let mut columns = row_level_columns(rows.iter().map(|(l, _)| *l));
+    columns.extend([
+        col_u64("window_frames", u(&|c| c.frames)),
+        col(
+            "window_duration",
+            rows.iter().map(|(_, c)| c.duration).collect::<Vec<_>>(),
+        ),
+        col_u64("windows", u(&|c| c.windows)),
+        col_u64("windows_measured", u(&|c| c.measured)),
+        col_opt(
+            "lindemann_classic",
+            rows.iter().map(|(_, c)| c.classic).collect(),
+        ),
+        col_opt(
+            "lindemann_relative",
+            rows.iter().map(|(_, c)| c.relative).collect(),
+        ),
+    ]);
+    build("lindemann_convergence", columns)
 }
 
 /// Per-window, per-particle Lindemann ratios: one row per (level, measured particle).
@@ -332,37 +322,41 @@ pub fn lindemann_particles_table(levels: &[LevelSummary]) -> Result<DataFrame> {
     let f = |g: &dyn Fn(&crate::ParticleLindemann) -> f64| {
         rows.iter().map(|(_, p)| g(p)).collect::<Vec<_>>()
     };
-    build(
-        "lindemann_particles",
-        vec![
-            col_u64("level", rows.iter().map(|(l, _)| l.level as u64).collect()),
-            col(
-                "gamma",
-                rows.iter().map(|(l, _)| l.gamma).collect::<Vec<_>>(),
-            ),
-            col(
-                "drive_phase",
-                rows.iter().map(|(l, _)| l.drive_phase).collect::<Vec<_>>(),
-            ),
-            col_u64("id", rows.iter().map(|(_, p)| p.id as u64).collect()),
-            col_u64(
-                "crystallite",
-                rows.iter().map(|(_, p)| p.crystallite as u64).collect(),
-            ),
-            col("square_share", f(&|p| p.square_share)),
-            col("lindemann_classic", f(&|p| p.classic)),
-            col_opt(
-                "lindemann_relative",
-                rows.iter().map(|(_, p)| p.relative).collect(),
-            ),
-            col_u64("bonds", rows.iter().map(|(_, p)| p.bonds as u64).collect()),
-            col("x", f(&|p| p.position[0])),
-            col("y", f(&|p| p.position[1])),
-        ],
-    )
+    let mut columns = row_level_columns(rows.iter().map(|(l, _)| *l));
+    columns.extend([
+        col_u64("id", rows.iter().map(|(_, p)| p.id as u64).collect()),
+        col_u64(
+            "crystallite",
+            rows.iter().map(|(_, p)| p.crystallite as u64).collect(),
+        ),
+        col("square_share", f(&|p| p.square_share)),
+        col("lindemann_classic", f(&|p| p.classic)),
+        col_opt(
+            "lindemann_relative",
+            rows.iter().map(|(_, p)| p.relative).collect(),
+        ),
+        col_u64("bonds", rows.iter().map(|(_, p)| p.bonds as u64).collect()),
+        col("x", f(&|p| p.position[0])),
+        col("y", f(&|p| p.position[1])),
+    ]);
+    build("lindemann_particles", columns)
 }
 
 /// The columns that identify a level: index, stage, Γ, frames and time span.
+/// The columns that say which level a row of a per-row table (one row per window
+/// length, per particle, …) belongs to: `level`, `gamma`, `drive_phase`.
+fn row_level_columns<'a>(levels: impl Iterator<Item = &'a LevelSummary>) -> Vec<Column> {
+    let levels: Vec<&LevelSummary> = levels.collect();
+    vec![
+        col_u64("level", levels.iter().map(|l| l.level as u64).collect()),
+        col("gamma", levels.iter().map(|l| l.gamma).collect::<Vec<_>>()),
+        col(
+            "drive_phase",
+            levels.iter().map(|l| l.drive_phase).collect::<Vec<_>>(),
+        ),
+    ]
+}
+
 fn level_columns(levels: &[LevelSummary]) -> Vec<Column> {
     vec![
         col_u64("level", levels.iter().map(|l| l.level as u64).collect()),
