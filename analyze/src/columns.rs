@@ -6,6 +6,11 @@
 //! Units are SI, as in the run archive: m, s, kg, J (temperatures m⟨δv²⟩ are
 //! energies), rad. `1` marks a dimensionless number, `count` a number of things, `σ`
 //! lengths in sphere diameters, `text` and `bool` non-numeric columns.
+//!
+//! The same tables in reduced units ([`Units::Reduced`], `--units reduced`): lengths in
+//! σ, times in drive periods 1/ν, velocities in σ per period, areas in σ² and
+//! energies (temperatures) in m g σ. [`REDUCED`] says what each SI unit becomes;
+//! [`Units::divisor`] is the scale a value is divided by.
 
 /// One column: name, unit, meaning.
 pub type ColumnDoc = (&'static str, &'static str, &'static str);
@@ -418,6 +423,174 @@ pub const TABLES: &[TableDoc] = &[
     ),
 ];
 
+/// What each SI unit of a column becomes in reduced units: (SI unit, reduced unit). Units
+/// not listed (`1`, `count`, `rad`, `σ`, `text`, `bool`) are the same in both.
+pub const REDUCED: [(&str, &str); 5] = [
+    ("m", "σ"),
+    ("m²", "σ²"),
+    ("s", "period"),
+    ("m/s", "σ/period"),
+    ("J", "m g σ"),
+];
+
+/// A unit system's name, as `--units` and `analysis.json` spell it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum UnitSystem {
+    /// The archive's SI units (default).
+    #[default]
+    Si,
+    /// σ, drive periods, m g σ.
+    Reduced,
+}
+
+impl UnitSystem {
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Si => "si",
+            Self::Reduced => "reduced",
+        }
+    }
+}
+
+/// The scales of the reduced units of one run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Scales {
+    /// Sphere diameter σ, m.
+    pub sigma: f64,
+    /// Sphere mass m, kg.
+    pub mass: f64,
+    /// Gravitational acceleration g, m/s².
+    pub gravity: f64,
+    /// Drive period 1/ν, s.
+    pub period: f64,
+}
+
+impl Scales {
+    /// The run's scales: σ and m from its geometry, g and the drive frequency ν from
+    /// its resolved scene; every one must be finite and > 0.
+    pub fn new(
+        path: &std::path::Path,
+        sigma: f64,
+        mass: f64,
+        gravity: Option<f64>,
+        frequency: Option<f64>,
+    ) -> crate::Result<Self> {
+        let check = |field: &'static str, v: Option<f64>, allowed: &'static str| match v {
+            Some(v) if v.is_finite() && v > 0.0 => Ok(v),
+            _ => Err(crate::Error::ReducedUnits {
+                path: path.to_owned(),
+                field,
+                value: v.map_or_else(|| "missing".to_owned(), |v| v.to_string()),
+                allowed,
+            }),
+        };
+        Ok(Self {
+            sigma: check("diameter", Some(sigma), "> 0 m")?,
+            mass: check("mass", Some(mass), "> 0 kg")?,
+            gravity: check("gravity", gravity, "> 0 m/s² (energies are in m g σ)")?,
+            period: 1.0
+                / check(
+                    "frequency",
+                    frequency,
+                    "> 0 Hz (times are in drive periods)",
+                )?,
+        })
+    }
+}
+
+/// The units a table or export is written in.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Units {
+    /// SI, as in the archive.
+    #[default]
+    Si,
+    /// σ, drive periods, m g σ of a run.
+    Reduced(Scales),
+}
+
+impl Units {
+    pub fn system(&self) -> UnitSystem {
+        match self {
+            Self::Si => UnitSystem::Si,
+            Self::Reduced(_) => UnitSystem::Reduced,
+        }
+    }
+
+    /// `system` for the run archived in `path`: its scales for reduced units, read from
+    /// its geometry (σ, m) and resolved scene (`gravity`, `frequency`).
+    pub fn of_archive(system: UnitSystem, path: &std::path::Path) -> crate::Result<Self> {
+        if system == UnitSystem::Si {
+            return Ok(Self::Si);
+        }
+        let info = crate::read::inspect(path)?;
+        let scene: serde_json::Value =
+            serde_json::from_str(&info.metadata.scene_json).unwrap_or_default();
+        let number = |key: &str| scene.get(key).and_then(serde_json::Value::as_f64);
+        Scales::new(
+            path,
+            info.geometry.sigma,
+            info.geometry.mass,
+            number("gravity"),
+            number("frequency"),
+        )
+        .map(Self::Reduced)
+    }
+
+    /// The record of these units in `analysis.json`: the system and, for reduced
+    /// units, the SI value of each reduced unit.
+    pub fn json(&self) -> serde_json::Value {
+        match self {
+            Self::Si => serde_json::json!({ "system": "si" }),
+            Self::Reduced(s) => serde_json::json!({
+                "system": "reduced",
+                "sigma_m": s.sigma,
+                "period_s": s.period,
+                "velocity_m_per_s": s.sigma / s.period,
+                "energy_j": s.mass * s.gravity * s.sigma,
+                "mass_kg": s.mass,
+                "gravity_m_per_s2": s.gravity,
+            }),
+        }
+    }
+
+    /// What the SI unit `si` is in these units.
+    pub fn unit(&self, si: &'static str) -> &'static str {
+        match self {
+            Self::Si => si,
+            Self::Reduced(_) => reduced_unit(si),
+        }
+    }
+
+    /// The scale a value in the SI unit `si` is divided by to be in these units (1 for
+    /// SI, and for units that are the same in both).
+    pub fn divisor(&self, si: &str) -> f64 {
+        let Self::Reduced(s) = self else {
+            return 1.0;
+        };
+        match si {
+            "m" => s.sigma,
+            "m²" => s.sigma * s.sigma,
+            "s" => s.period,
+            "m/s" => s.sigma / s.period,
+            "J" => s.mass * s.gravity * s.sigma,
+            _ => 1.0,
+        }
+    }
+
+    /// The value `v` of `column` (in SI) in these units.
+    pub fn value(&self, column: &str, v: f64) -> f64 {
+        v / unit_of(column).map_or(1.0, |u| self.divisor(u)) + 0.0
+    }
+}
+
+/// The reduced unit of the SI unit `si` ([`REDUCED`]).
+pub fn reduced_unit(si: &'static str) -> &'static str {
+    REDUCED
+        .iter()
+        .find(|(s, _)| *s == si)
+        .map_or(si, |(_, r)| r)
+}
+
 /// The unit of a column name (the same in every table that has it).
 pub fn unit_of(column: &str) -> Option<&'static str> {
     TABLES
@@ -427,13 +600,20 @@ pub fn unit_of(column: &str) -> Option<&'static str> {
         .map(|c| c.1)
 }
 
-/// The Parquet key-value metadata of a table with these columns: `unit.<column>` =
-/// unit for every column, and `units` = all of them as a JSON object.
-pub fn unit_metadata<'a>(columns: impl Iterator<Item = &'a str>) -> Vec<(String, String)> {
+/// The Parquet key-value metadata of a table with these columns in `system`:
+/// `unit.<column>` = unit for every column, `units` = all of them as a JSON object, and
+/// `unit_system` = `si` or `reduced`.
+pub fn unit_metadata<'a>(
+    columns: impl Iterator<Item = &'a str>,
+    system: UnitSystem,
+) -> Vec<(String, String)> {
     let mut all = serde_json::Map::new();
-    let mut out = Vec::new();
+    let mut out = vec![("unit_system".to_owned(), system.name().to_owned())];
     for c in columns {
-        let unit = unit_of(c).unwrap_or("undocumented");
+        let unit = unit_of(c).map_or("undocumented", |u| match system {
+            UnitSystem::Si => u,
+            UnitSystem::Reduced => reduced_unit(u),
+        });
         all.insert(c.to_owned(), unit.into());
         out.push((format!("unit.{c}"), unit.to_owned()));
     }
@@ -452,18 +632,56 @@ pub fn tables_markdown() -> String {
          SI as in the run archive: m, s, kg, J (temperatures m⟨δv²⟩ are energies), rad;\n\
          `1` is a dimensionless number, `count` a number of things, `σ` a length in sphere\n\
          diameters. Every Parquet file carries the same units in its key-value metadata:\n\
-         `unit.<column>` for each column and `units`, all of them as a JSON object. Missing\n\
-         values are nulls.\n",
+         `unit.<column>` for each column, `units`, all of them as a JSON object, and\n\
+         `unit_system` (`si` or `reduced`). Missing values are nulls.\n\n\
+         With `--units reduced` (`analyze run` and `analyze export`) every table is in the\n\
+         run's reduced units instead, given in the column `reduced`: lengths in σ, areas in\n\
+         σ², times in drive periods 1/ν (`period`), velocities in σ per period, energies and\n\
+         temperatures in m g σ (m the sphere mass, g gravity); dimensionless numbers,\n\
+         counts and angles are unchanged. A value in reduced units is the SI value divided\n\
+         by σ, σ², 1/ν, σν or m g σ. `analysis.json` records the choice and the scales\n\
+         (`units`). Times inside text (`crystallite_events`) stay in s.\n",
     );
     for (name, rows, columns) in TABLES {
         s.push_str(&format!(
-            "\n## `{name}`\n\n{}{}.\n\n| column | unit | meaning |\n|---|---|---|\n",
+            "\n## `{name}`\n\n{}{}.\n\n| column | unit | reduced | meaning |\n|---|---|---|---|\n",
             rows[..1].to_uppercase(),
             &rows[1..]
         ));
         for (c, unit, meaning) in *columns {
-            s.push_str(&format!("| `{c}` | {unit} | {meaning} |\n"));
+            s.push_str(&format!(
+                "| `{c}` | {unit} | {} | {meaning} |\n",
+                reduced_unit(unit)
+            ));
         }
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reduced_values_are_si_values_over_the_scales() {
+        let s = Scales {
+            sigma: 2e-3,
+            mass: 3e-5,
+            gravity: 9.81,
+            period: 1.0 / 50.0,
+        };
+        let r = Units::Reduced(s);
+        assert_eq!(r.value("time", 0.1), 0.1 / 0.02);
+        assert_eq!(r.value("x", 4e-3), 2.0);
+        assert_eq!(r.value("vx", 0.1), 0.1 / (2e-3 * 50.0));
+        assert_eq!(r.value("t_xy_all", 1e-7), 1e-7 / (3e-5 * 9.81 * 2e-3));
+        assert_eq!(r.value("square_area", 8e-6), 8e-6 / 4e-6);
+        for c in ["gamma", "drive_phase", "distance_sigma", "level"] {
+            assert_eq!(r.value(c, 0.7), 0.7, "{c}");
+        }
+        assert_eq!(Units::Si.value("time", 0.1), 0.1);
+        assert_eq!(r.unit("J"), "m g σ");
+        assert_eq!(Units::Si.unit("J"), "J");
+        assert!(r.value("x", -0.0).is_sign_positive());
+    }
 }

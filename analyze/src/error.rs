@@ -27,6 +27,17 @@ pub enum Error {
         value: f64,
         allowed: &'static str,
     },
+    /// A run whose scales cannot give reduced units.
+    #[error(
+        "{}: reduced units need the run's {field}, which is {value}: must be {allowed}",
+        path.display()
+    )]
+    ReducedUnits {
+        path: PathBuf,
+        field: &'static str,
+        value: String,
+        allowed: &'static str,
+    },
     /// A particle lies outside the circular plate.
     #[error(
         "particle {index} is {distance:.6e} from the plate centre, outside the plate of radius {radius:.6e}"

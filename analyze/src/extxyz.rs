@@ -16,7 +16,9 @@
 //! Lengths are those of the archive (metres, `units=m`, velocities m/s, cell areas m²)
 //! or, with [`LengthUnit::Sigma`], in sphere diameters (`units=sigma`: positions, the
 //! radius, `Lattice` and `Origin` in σ, velocities σ/s, cell areas σ²). `Time` is in
-//! simulated seconds. `Lz` is the gap h and `Origin` the plate's corner at the bottom
+//! simulated seconds. In reduced units ([`Units::Reduced`], `units=reduced`) lengths
+//! are in σ as with `sigma`, velocities in σ per drive period and `Time` in drive
+//! periods. `Lz` is the gap h and `Origin` the plate's corner at the bottom
 //! plate's height. A periodic box is `[0, Lx) × [0, Ly)`, periodic in x and y
 //! (`pbc="T T F"`); a circular plate (centred on the origin) gets its bounding square
 //! and `pbc="F F F"`. `Radius` is σ/2. `type` is the phase as an integer, 1 square, 2
@@ -32,6 +34,7 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use crate::box2d::PlaneBox;
+use crate::columns::Units;
 use crate::error::{Error, Result, create_file};
 use crate::phase::{AnalyzedFrame, Phase};
 
@@ -75,17 +78,20 @@ pub fn phase_type(p: Phase) -> u8 {
 pub struct ExtxyzWriter {
     path: PathBuf,
     unit: LengthUnit,
+    units: Units,
     out: Option<BufWriter<File>>,
     frames: u64,
     line: String,
 }
 
 impl ExtxyzWriter {
-    /// Prepares to write `path` with lengths in `unit`.
-    pub fn new(path: &Path, unit: LengthUnit) -> Self {
+    /// Prepares to write `path` with lengths in `unit`, or in reduced units (which
+    /// override `unit`).
+    pub fn new(path: &Path, unit: LengthUnit, units: Units) -> Self {
         Self {
             path: path.to_owned(),
             unit,
+            units,
             out: None,
             frames: 0,
             line: String::new(),
@@ -99,9 +105,13 @@ impl ExtxyzWriter {
             self.out = Some(BufWriter::new(file));
         }
         let (f, s) = (&a.frame, &a.structure);
-        let scale = match self.unit {
-            LengthUnit::Metre => 1.0,
-            LengthUnit::Sigma => 1.0 / f.sigma,
+        // Multipliers of lengths, velocities and the time, and the header's `units`.
+        let (scale, vscale, tscale, units) = match (self.units, self.unit) {
+            (Units::Reduced(r), _) => {
+                (1.0 / f.sigma, r.period / f.sigma, 1.0 / r.period, "reduced")
+            }
+            (Units::Si, LengthUnit::Metre) => (1.0, 1.0, 1.0, self.unit.name()),
+            (Units::Si, LengthUnit::Sigma) => (1.0 / f.sigma, 1.0 / f.sigma, 1.0, self.unit.name()),
         };
         let line = &mut self.line;
         line.clear();
@@ -124,10 +134,10 @@ impl ExtxyzWriter {
             origin[0],
             origin[1],
             f.plate_z * scale,
-            f.time,
+            f.time * tscale,
             f.step,
             f.gamma,
-            self.unit.name(),
+            units,
         );
         let out = self.out.as_mut().expect("created above");
         let err = |source| Error::Io {
@@ -149,9 +159,9 @@ impl ExtxyzWriter {
                 p[0] * scale,
                 p[1] * scale,
                 p[2] * scale,
-                v[0] * scale,
-                v[1] * scale,
-                v[2] * scale,
+                v[0] * vscale,
+                v[1] * vscale,
+                v[2] * vscale,
                 0.5 * f.sigma * scale,
                 phase_type(s.phase[k]),
                 s.phase[k].name(),

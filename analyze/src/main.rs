@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use analyze::columns::{UnitSystem, Units};
 use analyze::extxyz::LengthUnit;
 use analyze::report::{
     BOTH_FORMATS, ExportFormat, ExportOptions, ReportOptions, export_particles, write_report,
@@ -57,6 +58,10 @@ enum Command {
         /// Mean A_c/A_p above which a level counts as crystalline (nucleation/melting Γ).
         #[arg(long, default_value_t = 0.05)]
         transition_threshold: f64,
+        /// Units of the tables: SI (the archive's) or reduced (lengths in σ, times in
+        /// drive periods, temperatures and energies in m g σ; see docs/tables.md).
+        #[arg(long, value_enum, default_value_t = UnitsArg::Si)]
+        units: UnitsArg,
         #[command(flatten)]
         analysis: AnalysisArgs,
     },
@@ -101,6 +106,11 @@ enum Command {
         /// diameters σ (for OVITO; velocities then σ/s).
         #[arg(long, value_enum, default_value_t = Lengths::M)]
         lengths: Lengths,
+        /// Units of a table or extended-XYZ export and of the viewer file's readings:
+        /// SI or reduced (lengths in σ, times in drive periods, velocities σ per period,
+        /// temperatures in m g σ). The viewer's 3D scene is in σ either way.
+        #[arg(long, value_enum, default_value_t = UnitsArg::Si)]
+        units: UnitsArg,
         #[command(flatten)]
         analysis: AnalysisArgs,
     },
@@ -131,6 +141,24 @@ impl From<ExportFormatArg> for ExportFormat {
             ExportFormatArg::Extxyz => Self::Extxyz,
             ExportFormatArg::Foxglove => Self::Foxglove,
         }
+    }
+}
+
+/// `--units`.
+#[derive(Clone, Copy, ValueEnum)]
+enum UnitsArg {
+    Si,
+    Reduced,
+}
+
+impl UnitsArg {
+    /// These units for the run whose first file is `files[0]`.
+    fn of_run(self, files: &[PathBuf]) -> anyhow::Result<Units> {
+        let system = match self {
+            Self::Si => UnitSystem::Si,
+            Self::Reduced => UnitSystem::Reduced,
+        };
+        Ok(Units::of_archive(system, &files[0])?)
     }
 }
 
@@ -310,8 +338,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             skip,
             no_plots,
             transition_threshold,
+            units,
             analysis,
         } => {
+            let units = units.of_run(&files)?;
             let options = RunOptions {
                 analyses: chosen_analyses(&only, &skip),
                 ..analysis.options(&files)?
@@ -339,6 +369,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 },
                 plots: !no_plots,
                 transition_threshold,
+                units,
             };
             for (figure, why) in analyze::report::figures_not_drawn(&result, &options, &report) {
                 eprintln!("note: figure {figure} not drawn: {why}");
@@ -404,9 +435,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             out,
             format,
             lengths,
+            units,
             analysis,
         } => {
             let options = analysis.options(&files)?;
+            let units = units.of_run(&files)?;
             let export = ExportOptions {
                 format: format.map(ExportFormat::from),
                 selection: options.selection,
@@ -417,6 +450,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     Lengths::M => LengthUnit::Metre,
                     Lengths::Sigma => LengthUnit::Sigma,
                 },
+                units,
             };
             let n = export_particles(&files, &options, &export, &out)?;
             eprintln!("{n} frames exported to {}", out.display());

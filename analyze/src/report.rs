@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 
 use serde_json::json;
 
+use crate::columns::Units;
 use crate::error::{Error, Result};
 use crate::extxyz::{ExtxyzWriter, LengthUnit};
 use crate::phase::analyze_frame;
@@ -16,7 +17,7 @@ use crate::read::{ProtocolKind, RunFrames};
 use crate::step::step_response;
 use crate::table::{
     TableFormat, TableStream, frames_table, lindemann_convergence_table, lindemann_particles_table,
-    lindemann_table, particles_table, profile_table, ramp_table, write_table,
+    lindemann_table, particles_table, profile_table, ramp_table, write_table_in,
 };
 use crate::view::ViewWriter;
 
@@ -32,6 +33,8 @@ pub struct ReportOptions {
     pub plots: bool,
     /// A_c/A_p above which a level counts as crystalline for the transition points.
     pub transition_threshold: f64,
+    /// Units of the tables ([`crate::columns`]). Default SI.
+    pub units: Units,
 }
 
 impl Default for ReportOptions {
@@ -40,6 +43,7 @@ impl Default for ReportOptions {
             formats: BOTH_FORMATS,
             plots: true,
             transition_threshold: 0.05,
+            units: Units::Si,
         }
     }
 }
@@ -106,7 +110,7 @@ pub fn write_report(
     let mut table = |name: &str, mut df: polars::prelude::DataFrame| -> Result<()> {
         for format in report.formats {
             let path = dir.join(format!("{name}.{}", format.extension()));
-            write_table(&mut df, &path)?;
+            write_table_in(&mut df, &path, &report.units)?;
             written.push(path);
         }
         Ok(())
@@ -218,6 +222,8 @@ pub fn write_report(
         "repeated_frames_skipped": analysis.repeated_frames,
         "levels": analysis.levels.len(),
         "table_formats": report.formats.iter().map(|f| f.extension()).collect::<Vec<_>>(),
+        // The tables' units; the rest of this record is in SI.
+        "units": report.units.json(),
         "transition_threshold_area_fraction": report.transition_threshold,
         "transition_criterion": format!(
             "square phase present at a level when its mean A_c/A_p ≥ {}; nucleation Γ: first level where present; melting Γ: first level after the last one where present (null if still present at the end)",
@@ -362,8 +368,11 @@ pub struct ExportOptions {
     /// Time window, s (inclusive).
     pub from: f64,
     pub to: f64,
-    /// Length unit of an extended-XYZ export. Default metres.
+    /// Length unit of an extended-XYZ export in SI units. Default metres.
     pub lengths: LengthUnit,
+    /// Units of a table or extended-XYZ export, and of the viewer file's readings
+    /// (its scene is always in σ). Default SI.
+    pub units: Units,
 }
 
 /// Writes the particles of every exported frame to `out`, streaming frame by frame
@@ -392,12 +401,14 @@ pub fn export_particles(
     if export.lengths != LengthUnit::Metre && format != ExportFormat::Extxyz {
         return Err(Error::OutputFormat {
             path: out.to_owned(),
-            allowed: "extended XYZ (`.xyz`, `.extxyz`) for lengths in σ; tables are in metres and the viewer file always in σ",
+            allowed: "extended XYZ (`.xyz`, `.extxyz`) for lengths in σ; tables take `--units reduced` for σ, and the viewer file's scene is always in σ",
         });
     }
     let mut sink = match format {
-        ExportFormat::Table(f) => Sink::Table(TableStream::with_format(out, f)),
-        ExportFormat::Extxyz => Sink::Extxyz(ExtxyzWriter::new(out, export.lengths)),
+        ExportFormat::Table(f) => {
+            Sink::Table(TableStream::with_format(out, f).in_units(export.units))
+        }
+        ExportFormat::Extxyz => Sink::Extxyz(ExtxyzWriter::new(out, export.lengths, export.units)),
         ExportFormat::Foxglove => {
             if paths.iter().any(|p| p.as_path() == out) {
                 return Err(Error::OutputFormat {
@@ -405,7 +416,7 @@ pub fn export_particles(
                     allowed: "a file other than the run's own archives",
                 });
             }
-            Sink::Foxglove(ViewWriter::new(out)?)
+            Sink::Foxglove(ViewWriter::new(out, export.units)?)
         }
     };
     let (mut selected, mut written) = (0u64, 0u64);

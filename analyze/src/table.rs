@@ -19,6 +19,7 @@ use polars::io::parquet::write::BatchedWriter as ParquetBatched;
 use polars::io::parquet::write::KeyValueMetadata;
 use polars::prelude::*;
 
+use crate::columns::{UnitSystem, Units};
 use crate::error::{Error, Result, create_file};
 use crate::phase::{AnalyzedFrame, PhaseParams};
 use crate::pipeline::FrameRow;
@@ -494,17 +495,55 @@ pub fn particles_table(a: &AnalyzedFrame) -> Result<DataFrame> {
 /// final name; the error is then the file system's ("No space left on device"), not the
 /// encoder's reading of it.
 pub fn write_table(df: &mut DataFrame, path: &Path) -> Result<()> {
-    write_table_through(df, path, |partial| {
+    write_table_in(df, path, &Units::Si)
+}
+
+/// [`write_table`] of the SI table `df` in `units` ([`in_units`]); a Parquet file's
+/// unit metadata states them.
+pub fn write_table_in(df: &mut DataFrame, path: &Path, units: &Units) -> Result<()> {
+    write_table_through(df, path, units, |partial| {
         create_file(partial).map(|f| Box::new(f) as Box<dyn std::io::Write>)
     })
 }
 
-/// [`write_table`] through the writer `open` makes for the partial file.
+/// The SI table `df` in `units`: every real column whose unit ([`crate::columns`])
+/// differs between the systems is divided by its scale ([`Units::divisor`]).
+pub fn in_units(df: &DataFrame, units: &Units) -> Result<DataFrame> {
+    if *units == Units::Si {
+        return Ok(df.clone());
+    }
+    let columns = df
+        .columns()
+        .iter()
+        .map(|c| {
+            let scale =
+                crate::columns::unit_of(c.name().as_str()).map_or(1.0, |u| units.divisor(u));
+            match c.f64() {
+                Ok(values) if scale != 1.0 => values
+                    .apply_values(|v| v / scale + 0.0)
+                    .into_series()
+                    .into_column(),
+                _ => c.clone(),
+            }
+        })
+        .collect();
+    build("units", columns)
+}
+
+/// [`write_table_in`] through the writer `open` makes for the partial file.
 fn write_table_through(
     df: &mut DataFrame,
     path: &Path,
+    units: &Units,
     open: impl FnOnce(&Path) -> Result<Box<dyn std::io::Write>>,
 ) -> Result<()> {
+    let mut converted;
+    let df = if *units == Units::Si {
+        df
+    } else {
+        converted = in_units(df, units)?;
+        &mut converted
+    };
     let format = TableFormat::of_path(path)?;
     let partial = partial_path(path);
     let io = |source| Error::Io {
@@ -514,7 +553,9 @@ fn write_table_through(
     let mut file = FirstIoError::new(open(&partial)?);
     let written = match format {
         TableFormat::Csv => CsvWriter::new(&mut file).finish(df),
-        TableFormat::Parquet => parquet_writer(&mut file, df).finish(df).map(|_| ()),
+        TableFormat::Parquet => parquet_writer(&mut file, df, units.system())
+            .finish(df)
+            .map(|_| ()),
     }
     .and_then(|()| std::io::Write::flush(&mut file).map_err(PolarsError::from));
     let first_error = file.take_error();
@@ -584,9 +625,15 @@ impl<W: std::io::Write> std::io::Write for FirstIoError<W> {
 }
 
 /// A Parquet writer that stores every column's unit ([`crate::columns::unit_metadata`]).
-fn parquet_writer<W: std::io::Write>(file: W, df: &DataFrame) -> ParquetWriter<W> {
-    let units =
-        crate::columns::unit_metadata(df.get_column_names().into_iter().map(|c| c.as_str()));
+fn parquet_writer<W: std::io::Write>(
+    file: W,
+    df: &DataFrame,
+    system: UnitSystem,
+) -> ParquetWriter<W> {
+    let units = crate::columns::unit_metadata(
+        df.get_column_names().into_iter().map(|c| c.as_str()),
+        system,
+    );
     ParquetWriter::new(file).with_key_value_metadata(Some(KeyValueMetadata::from_static(units)))
 }
 
@@ -604,6 +651,8 @@ pub struct TableStream {
     rows: u64,
     /// The first I/O error of the partial file being written.
     io_error: ErrorSlot,
+    /// The units the (SI) batches are written in.
+    units: Units,
 }
 
 impl TableStream {
@@ -620,7 +669,13 @@ impl TableStream {
             writer: None,
             rows: 0,
             io_error: ErrorSlot::default(),
+            units: Units::Si,
         }
+    }
+
+    /// The same stream, writing its SI batches in `units` ([`in_units`]).
+    pub fn in_units(self, units: Units) -> Self {
+        Self { units, ..self }
     }
 
     /// The error of a failed write: the file system's if it had one. The partial file
@@ -637,13 +692,15 @@ impl TableStream {
     }
 
     pub fn write(&mut self, df: &DataFrame) -> Result<()> {
+        let converted = in_units(df, &self.units)?;
+        let df = &converted;
         if self.writer.is_none() {
             let file = FirstIoError::new(create_file(&partial_path(&self.path))?);
             self.io_error = file.error.clone();
             let schema = df.schema().as_ref().clone();
             let writer = match self.format {
                 TableFormat::Csv => CsvWriter::new(file).batched(&schema).map(Batched::Csv),
-                TableFormat::Parquet => parquet_writer(file, df)
+                TableFormat::Parquet => parquet_writer(file, df, self.units.system())
                     .batched(&schema)
                     .map(|w| Batched::Parquet(Box::new(w))),
             };
@@ -726,7 +783,7 @@ mod tests {
             let path = dir.join(name);
             let mut df = DataFrame::new_infer_height(vec![column.clone()]).unwrap();
             let mut partial = None;
-            let err = write_table_through(&mut df, &path, |p| {
+            let err = write_table_through(&mut df, &path, &Units::Si, |p| {
                 partial = Some(p.to_owned());
                 let file = File::create(p).map_err(|source| Error::Io {
                     path: p.to_owned(),

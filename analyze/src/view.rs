@@ -16,7 +16,9 @@
 //!     plate heights joined by vertical lines.
 //! - `/readings` (JSON, with a JSON schema), for the Plot panel: time (s), Γ, A_c/A_p,
 //!   the phase fractions, and T_xy, T_z (J) of all, square and liquid particles (null
-//!   for an empty group).
+//!   for an empty group); in reduced units ([`Units::Reduced`]) the time is in drive
+//!   periods and the temperatures in m g σ, as the schema's descriptions say (the log
+//!   time stays the simulated time).
 
 use std::fs::File;
 use std::io::BufWriter;
@@ -32,6 +34,7 @@ use foxglove::{Channel, Context, McapWriterHandle, PartialMetadata, RawChannel, 
 use serde_json::json;
 
 use crate::box2d::PlaneBox;
+use crate::columns::Units;
 use crate::error::{Error, Result, create_file};
 use crate::phase::{AnalyzedFrame, Phase};
 
@@ -66,6 +69,19 @@ const READINGS_SCHEMA: &str = r#"{"type":"object","properties":{
 "t_xy_square":{"type":["number","null"],"description":"J"},"t_z_square":{"type":["number","null"],"description":"J"},
 "t_xy_liquid":{"type":["number","null"],"description":"J"},"t_z_liquid":{"type":["number","null"],"description":"J"}}}"#;
 
+/// The readings' JSON schema, with the units of `units` in its descriptions.
+fn readings_schema(units: &Units) -> String {
+    READINGS_SCHEMA
+        .replace(
+            "simulated time, s",
+            &format!("simulated time, {}", units.unit("s")),
+        )
+        .replace(
+            r#""description":"J""#,
+            &format!(r#""description":"{}""#, units.unit("J")),
+        )
+}
+
 /// Streams analysed frames into a viewer file.
 pub struct ViewWriter {
     path: PathBuf,
@@ -74,6 +90,7 @@ pub struct ViewWriter {
     handle: McapWriterHandle<BufWriter<File>>,
     scene: Channel<SceneUpdate>,
     readings: Arc<RawChannel>,
+    units: Units,
     frames: u64,
 }
 
@@ -85,8 +102,8 @@ fn viewer_error(path: &Path) -> impl Fn(foxglove::FoxgloveError) -> Error + '_ {
 }
 
 impl ViewWriter {
-    /// Creates (or truncates) `path`.
-    pub fn new(path: &Path) -> Result<Self> {
+    /// Creates (or truncates) `path`, with readings in `units`.
+    pub fn new(path: &Path, units: Units) -> Result<Self> {
         let file = create_file(path)?;
         // A context of its own: channels of the process-wide one would be shared with
         // any other writer.
@@ -96,13 +113,14 @@ impl ViewWriter {
             .create(BufWriter::new(file))
             .map_err(viewer_error(path))?;
         let scene = context.channel_builder("/scene").build::<SceneUpdate>();
+        let schema = readings_schema(&units);
         let readings = context
             .channel_builder("/readings")
             .message_encoding("json")
             .schema(Schema::new(
                 "vlayer.Readings",
                 "jsonschema",
-                READINGS_SCHEMA.as_bytes(),
+                schema.into_bytes(),
             ))
             .build_raw()
             .map_err(viewer_error(path))?;
@@ -112,6 +130,7 @@ impl ViewWriter {
             handle,
             scene,
             readings,
+            units,
             frames: 0,
         })
     }
@@ -234,10 +253,12 @@ impl ViewWriter {
             meta,
         );
         let sm = &s.summary;
-        let t =
-            |g: Option<crate::GroupTemperature>, z: bool| g.map(|t| if z { t.t_z } else { t.t_xy });
+        let t = |g: Option<crate::GroupTemperature>, z: bool| {
+            g.map(|t| if z { t.t_z } else { t.t_xy })
+                .map(|t| self.units.value("t_xy_all", t))
+        };
         let readings = json!({
-            "time": f.time,
+            "time": self.units.value("time", f.time),
             "gamma": f.gamma,
             "square_area_fraction": sm.square_area_fraction,
             "square_fraction": sm.square_fraction,
@@ -333,4 +354,25 @@ fn outline(points: &[[f64; 2]], bottom: f64, top: f64) -> Vec<LinePrimitive> {
             .collect(),
     ));
     lines
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_readings_schema_states_the_chosen_units() {
+        assert_eq!(readings_schema(&Units::Si), READINGS_SCHEMA);
+        let reduced = Units::Reduced(crate::columns::Scales {
+            sigma: 1e-3,
+            mass: 1e-5,
+            gravity: 9.81,
+            period: 0.02,
+        });
+        let text = readings_schema(&reduced);
+        assert!(text.contains("simulated time, period"), "{text}");
+        assert_eq!(text.matches(r#""description":"m g σ""#).count(), 6);
+        assert!(!text.contains(r#""J""#));
+        serde_json::from_str::<serde_json::Value>(&text).unwrap();
+    }
 }

@@ -442,15 +442,9 @@ fn reports_and_exports_round_trip_through_csv_and_parquet() {
             formats,
             plots: format == TableFormat::Csv,
             transition_threshold: 0.05,
+            units: analyze::columns::Units::Si,
         };
-        let written = write_report(
-            &result,
-            std::slice::from_ref(&file),
-            &options,
-            &report,
-            &out,
-        )
-        .unwrap();
+        let written = report_of_one_file(&result, &file, &options, &report, &out);
         let frames_path = out.join(format!("frames.{}", format.extension()));
         assert!(written.contains(&frames_path));
         let frames = match format {
@@ -529,6 +523,7 @@ fn reports_and_exports_round_trip_through_csv_and_parquet() {
         from: 0.0,
         to: f64::INFINITY,
         lengths: analyze::extxyz::LengthUnit::Metre,
+        units: analyze::columns::Units::Si,
     };
     assert_eq!(
         export_particles(std::slice::from_ref(&file), &options, &export, &particles).unwrap(),
@@ -769,14 +764,7 @@ fn a_report_writes_the_issue_tables_in_both_formats_with_the_same_columns() {
         &out,
     )
     .unwrap();
-    for name in [
-        "frames",
-        "profile",
-        "lindemann",
-        "lindemann_convergence",
-        "lindemann_particles",
-        "ramp",
-    ] {
+    for name in RUN_TABLES {
         let (csv, parquet) = (
             out.join(format!("{name}.csv")),
             out.join(format!("{name}.parquet")),
@@ -1111,6 +1099,7 @@ fn extxyz_export_reads_back_with_the_parquet_values() {
             from: 0.0,
             to: f64::INFINITY,
             lengths,
+            units: analyze::columns::Units::Si,
         };
         export_particles(std::slice::from_ref(&file), &options, &export, out).unwrap()
     };
@@ -1256,6 +1245,7 @@ fn extxyz_export_reads_back_with_the_parquet_values() {
         from: 0.0,
         to: f64::INFINITY,
         lengths: LengthUnit::Sigma,
+        units: analyze::columns::Units::Si,
     };
     assert!(matches!(
         export_particles(std::slice::from_ref(&file), &options, &refused, &parquet),
@@ -1286,7 +1276,11 @@ fn extxyz_of_a_circular_plate_has_a_bounding_lattice_and_no_periodicity() {
     }
     let n = f.len();
     let analyzed = analyze_frame(f, &PhaseParams::default()).unwrap();
-    let mut w = analyze::extxyz::ExtxyzWriter::new(&path, analyze::extxyz::LengthUnit::Metre);
+    let mut w = analyze::extxyz::ExtxyzWriter::new(
+        &path,
+        analyze::extxyz::LengthUnit::Metre,
+        analyze::columns::Units::Si,
+    );
     w.write(&analyzed).unwrap();
     w.write(&analyzed).unwrap();
     assert_eq!(w.finish().unwrap(), 2);
@@ -1306,9 +1300,13 @@ fn extxyz_of_a_circular_plate_has_a_bounding_lattice_and_no_periodicity() {
     // A writer that saw no frame leaves no file.
     let empty = dir.join("empty.xyz");
     assert_eq!(
-        analyze::extxyz::ExtxyzWriter::new(&empty, analyze::extxyz::LengthUnit::Metre)
-            .finish()
-            .unwrap(),
+        analyze::extxyz::ExtxyzWriter::new(
+            &empty,
+            analyze::extxyz::LengthUnit::Metre,
+            analyze::columns::Units::Si,
+        )
+        .finish()
+        .unwrap(),
         0
     );
     assert!(!empty.exists());
@@ -1547,5 +1545,205 @@ fn an_export_that_cannot_be_written_names_the_cause_and_leaves_no_table() {
         .map(|e| e.unwrap().file_name())
         .collect();
     assert_eq!(left, ["run.mcap"], "{left:?}");
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+/// The tables of `analyze run`, in order.
+const RUN_TABLES: [&str; 6] = [
+    "frames",
+    "profile",
+    "lindemann",
+    "lindemann_convergence",
+    "lindemann_particles",
+    "ramp",
+];
+
+/// [`write_report`] of a run of one file, which must succeed.
+fn report_of_one_file(
+    result: &analyze::RunAnalysis,
+    file: &Path,
+    options: &RunOptions,
+    report: &ReportOptions,
+    out: &Path,
+) -> Vec<PathBuf> {
+    write_report(result, &[file.to_owned()], options, report, out).unwrap()
+}
+
+/// A Parquet file's key-value metadata entry `key`.
+fn parquet_key(path: &Path, key: &str) -> Option<String> {
+    let mut reader = ParquetReader::new(std::fs::File::open(path).unwrap());
+    let meta = reader.get_metadata().unwrap();
+    meta.key_value_metadata()
+        .as_ref()?
+        .iter()
+        .find(|kv| kv.key == key)
+        .and_then(|kv| kv.value.clone())
+}
+
+/// Checks that the table `reduced` is `si` with every real column divided by the
+/// scale of its documented SI unit, and that its Parquet metadata states the reduced
+/// units: the scales are written out here, apart from the code's own.
+fn assert_reduced(name: &str, si_path: &Path, reduced_path: &Path, gravity: f64) {
+    let scale = |u: &str| match u {
+        "m" => SIGMA_M,
+        "m²" => SIGMA_M * SIGMA_M,
+        "s" => 1.0 / 60.0,
+        "m/s" => SIGMA_M * 60.0,
+        "J" => MASS * gravity * SIGMA_M,
+        _ => 1.0,
+    };
+    let reduced_unit = |u: &'static str| match u {
+        "m" => "σ",
+        "m²" => "σ²",
+        "s" => "period",
+        "m/s" => "σ/period",
+        "J" => "m g σ",
+        u => u,
+    };
+    let (si, red) = (read_parquet(si_path), read_parquet(reduced_path));
+    assert_eq!(column_names(&si), column_names(&red), "{name}");
+    assert_eq!(si.height(), red.height(), "{name}");
+    assert!(si.height() > 0, "{name}");
+    let units = parquet_units(reduced_path);
+    assert_eq!(
+        parquet_key(reduced_path, "unit_system").as_deref(),
+        Some("reduced")
+    );
+    assert_eq!(parquet_key(si_path, "unit_system").as_deref(), Some("si"));
+    let doc = analyze::columns::TABLES
+        .iter()
+        .find(|t| t.0 == name)
+        .unwrap();
+    for (c, unit, _) in doc.2 {
+        assert_eq!(
+            units.get(*c).map(String::as_str),
+            Some(reduced_unit(unit)),
+            "{name}.{c}"
+        );
+        let (a, b) = (si.column(c).unwrap(), red.column(c).unwrap());
+        match (a.f64(), b.f64()) {
+            (Ok(a), Ok(b)) => {
+                for (x, y) in a.iter().zip(b.iter()) {
+                    match (x, y) {
+                        (Some(x), Some(y)) => {
+                            let want = x / scale(unit);
+                            assert!(
+                                (y - want).abs() <= 1e-12 * want.abs()
+                                    || (x.is_nan() && y.is_nan()),
+                                "{name}.{c}: {y} against {x} / {}",
+                                scale(unit)
+                            );
+                        }
+                        (x, y) => assert_eq!(x, y, "{name}.{c}: nulls in the same rows"),
+                    }
+                }
+            }
+            _ => assert!(a.equals_missing(b), "{name}.{c} is the same in both"),
+        }
+    }
+}
+
+/// `--units reduced`: every table of `analyze run` and the particles export equal the
+/// SI ones divided, column by column, by σ, σ², the drive period, σ per period or
+/// m g σ, with the units in the Parquet metadata and the choice in `analysis.json`;
+/// extended XYZ takes σ, σ per period and periods; a run without gravity is refused.
+#[test]
+fn reduced_units_are_the_si_values_over_the_run_scales() {
+    use analyze::columns::{UnitSystem, Units};
+    let dir = scratch("reduced");
+    let file = dir.join("run.mcap");
+    let gravity = 9.81;
+    let mut scene: serde_json::Value = serde_json::from_str(&scene_json()).unwrap();
+    scene["gravity"] = gravity.into();
+    write_fixture_of(&file, &ramp_steps(), true, 1 << 20, scene.to_string());
+    let units = Units::of_archive(UnitSystem::Reduced, &file).unwrap();
+    let Units::Reduced(s) = units else {
+        panic!("reduced units")
+    };
+    assert_eq!((s.sigma, s.mass, s.gravity), (SIGMA_M, MASS, gravity));
+    assert!((s.period - 1.0 / 60.0).abs() < 1e-15);
+    let options = RunOptions::default();
+    let result = analyze_run(std::slice::from_ref(&file), &options, |_| {}).unwrap();
+    let mut outs = Vec::new();
+    for (sub, units) in [("si", Units::Si), ("reduced", units)] {
+        let report = ReportOptions {
+            plots: false,
+            units,
+            ..ReportOptions::default()
+        };
+        let out = dir.join(sub);
+        report_of_one_file(&result, &file, &options, &report, &out);
+        outs.push(out);
+    }
+    for name in RUN_TABLES {
+        let path = |k: usize| outs[k].join(format!("{name}.parquet"));
+        assert_reduced(name, &path(0), &path(1), gravity);
+        // The CSV holds the same reduced values.
+        let csv = read_csv(&outs[1].join(format!("{name}.csv")));
+        assert_eq!(column_names(&csv), column_names(&read_parquet(&path(1))));
+    }
+    // Times in periods: the fixture's frames are 1/60 s apart, one period.
+    let frames = read_parquet(&outs[1].join("frames.parquet"));
+    let time = frames.column("time").unwrap().f64().unwrap();
+    assert!((time.get(1).unwrap() - time.get(0).unwrap() - 1.0).abs() < 1e-9);
+    let record = |k: usize| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(outs[k].join("analysis.json")).unwrap())
+            .unwrap()
+    };
+    assert_eq!(record(0)["units"], serde_json::json!({ "system": "si" }));
+    let red = record(1)["units"].clone();
+    assert_eq!(red["system"], "reduced");
+    assert_eq!(red["sigma_m"], SIGMA_M);
+    assert!((red["energy_j"].as_f64().unwrap() - MASS * gravity * SIGMA_M).abs() < 1e-20);
+
+    // The particles export, as a table and as extended XYZ.
+    let export = |units, out: &Path| {
+        let export = ExportOptions {
+            format: None,
+            selection: FrameSelection::Measured,
+            every: 3,
+            from: 0.0,
+            to: f64::INFINITY,
+            lengths: analyze::extxyz::LengthUnit::Metre,
+            units,
+        };
+        export_particles(std::slice::from_ref(&file), &options, &export, out).unwrap()
+    };
+    let (si_p, red_p) = (dir.join("p.parquet"), dir.join("p-reduced.parquet"));
+    export(Units::Si, &si_p);
+    export(units, &red_p);
+    assert_reduced("particles", &si_p, &red_p, gravity);
+    let xyz = dir.join("p.xyz");
+    export(units, &xyz);
+    let table = read_parquet(&si_p);
+    let text = std::fs::read_to_string(&xyz).unwrap();
+    let mut lines = text.lines();
+    lines.next();
+    let header = extxyz_header(lines.next().unwrap());
+    assert_eq!(header["units"], "reduced");
+    let t0 = table.column("time").unwrap().f64().unwrap().get(0).unwrap();
+    let time: f64 = header["Time"].parse().unwrap();
+    assert!((time - t0 * 60.0).abs() < 1e-9, "{time} against {t0} s");
+    let first: Vec<f64> = lines
+        .next()
+        .unwrap()
+        .split_whitespace()
+        .map(|v| v.parse().unwrap_or(f64::NAN))
+        .collect();
+    let get = |c: &str| table.column(c).unwrap().f64().unwrap().get(0).unwrap();
+    assert!((first[1] - get("x") / SIGMA_M).abs() < 1e-9);
+    assert!((first[4] - get("vx") / (SIGMA_M * 60.0)).abs() < 1e-9);
+    assert!((first[7] - 0.5).abs() < 1e-12, "radius σ/2");
+
+    // A scene without gravity has no m g σ: refused, naming the file and the field.
+    let bare = dir.join("bare.mcap");
+    write_fixture(&bare, &ramp_steps(), true, 1 << 20);
+    let err = Units::of_archive(UnitSystem::Reduced, &bare).unwrap_err();
+    let text = err.to_string();
+    assert!(
+        text.contains("bare.mcap") && text.contains("gravity") && text.contains("missing"),
+        "{text}"
+    );
+    assert_eq!(Units::of_archive(UnitSystem::Si, &bare).unwrap(), Units::Si);
     std::fs::remove_dir_all(dir).unwrap();
 }
