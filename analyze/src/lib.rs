@@ -45,7 +45,10 @@ pub use order::BondOrder;
 pub use phase::{
     AnalyzedFrame, Cluster, FrameStructure, FrameSummary, Phase, PhaseParams, analyze_frame,
 };
-pub use pipeline::{Analyses, FrameRow, FrameSelection, RunAnalysis, RunOptions, analyze_run};
+pub use pipeline::{
+    Analyses, FrameRow, FrameSelection, RunAnalysis, RunOptions, TimePoint, analyze_run,
+    gamma_changes,
+};
 pub use profile::{EdgeProfile, ProfileParams, ProfileTable};
 pub use ramp::{LevelSummary, MeanSe};
 pub use read::{ProtocolKind, RunFrames, RunGeometry, StampedFrame};

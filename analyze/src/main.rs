@@ -344,8 +344,14 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let units = units.of_run(&files)?;
             let options = RunOptions {
                 analyses: chosen_analyses(&only, &skip),
+                timeline: !no_plots,
                 ..analysis.options(&files)?
             };
+            if options.selection == FrameSelection::Measured {
+                eprintln!(
+                    "note: the tables use the frames of measurement windows (steady state; --all-frames for every frame); the time plot shows every frame"
+                );
+            }
             let mut count = 0usize;
             let result = analyze_run(&files, &options, |row| {
                 count += 1;
@@ -401,7 +407,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     anyhow::anyhow!("sweep {}: no run has an archive yet", dir.display())
                 })?;
             let options = analyze::sweep::SweepOptions {
-                run: analysis.options(&[first])?,
+                // A sweep draws no time plot.
+                run: RunOptions {
+                    timeline: false,
+                    ..analysis.options(&[first])?
+                },
                 transition_threshold,
                 x_key: x,
                 plots: !no_plots,

@@ -105,6 +105,9 @@ pub struct RunOptions {
     pub to: f64,
     /// Which analyses to run. Default all.
     pub analyses: Analyses,
+    /// Whether to collect [`RunAnalysis::timeline`], the readings of every frame for the
+    /// time plot, transients included (with the `frames` analysis). Default `true`.
+    pub timeline: bool,
 }
 
 impl Default for RunOptions {
@@ -118,6 +121,7 @@ impl Default for RunOptions {
             from: f64::NEG_INFINITY,
             to: f64::INFINITY,
             analyses: Analyses::ALL,
+            timeline: true,
         }
     }
 }
@@ -137,6 +141,29 @@ pub struct FrameRow {
     pub summary: FrameSummary,
 }
 
+/// The readings of one frame on the time plot ([`RunAnalysis::timeline`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TimePoint {
+    pub time: f64,
+    pub gamma: f64,
+    /// Drive phase of the frame, rad in [0, 2π).
+    pub drive_phase: f64,
+    pub stage: Option<u32>,
+    /// Whether the frame lies in a measurement window.
+    pub measuring: bool,
+    pub summary: FrameSummary,
+}
+
+/// The times at which Γ (or the protocol stage) changes along a timeline, with the new
+/// Γ: the first point of every stretch after the first.
+pub fn gamma_changes(timeline: &[TimePoint]) -> Vec<(f64, f64)> {
+    timeline
+        .windows(2)
+        .filter(|w| w[0].gamma != w[1].gamma || w[0].stage != w[1].stage)
+        .map(|w| (w[1].time, w[1].gamma))
+        .collect()
+}
+
 /// Everything a run analysis produces.
 #[derive(Debug, Clone)]
 pub struct RunAnalysis {
@@ -149,6 +176,11 @@ pub struct RunAnalysis {
     pub pooled_profile: Option<ProfileTable>,
     /// The analysed frame with the largest square area (for a snapshot plot).
     pub largest_crystal: Option<AnalyzedFrame>,
+    /// The readings of every frame in the `from`..`to` window (each `every`-th of them),
+    /// measured or not, transients included: the time plot's data. The tables use
+    /// `rows`, the frames of the selection. Empty unless [`RunOptions::timeline`] and
+    /// the `frames` analysis are chosen.
+    pub timeline: Vec<TimePoint>,
     /// Frames read from the files (selected or not, repeats excluded).
     pub frames_read: u64,
     /// Frames skipped as repeats of already-read times (resumed runs).
@@ -188,7 +220,9 @@ pub fn analyze_run(
     let mut pooled = EdgeProfile::new(options.profile)?;
     let mut current: Option<LevelAccumulator> = None;
     let mut largest: Option<AnalyzedFrame> = None;
-    let (mut read, mut selected) = (0u64, 0u64);
+    let (mut read, mut selected, mut in_window) = (0u64, 0u64, 0u64);
+    let mut timeline = Vec::new();
+    let with_timeline = options.timeline && analyses.frames;
     let close = |acc: LevelAccumulator,
                  levels: &mut Vec<LevelSummary>,
                  profiles: &mut Vec<_>|
@@ -207,15 +241,30 @@ pub fn analyze_run(
         if t < options.from || t > options.to {
             continue;
         }
-        if options.selection == FrameSelection::Measured && !stamped.measuring {
-            continue;
-        }
-        selected += 1;
-        if (selected - 1) % options.every as u64 != 0 {
+        in_window += 1;
+        let on_timeline = with_timeline && (in_window - 1) % options.every as u64 == 0;
+        let for_tables = (options.selection == FrameSelection::All || stamped.measuring) && {
+            selected += 1;
+            (selected - 1) % options.every as u64 == 0
+        };
+        if !(on_timeline || for_tables) {
             continue;
         }
         let analyzed = analyze_frame(stamped.frame, &options.phase)?;
         let gamma = analyzed.frame.gamma;
+        if on_timeline {
+            timeline.push(TimePoint {
+                time: analyzed.frame.time,
+                gamma,
+                drive_phase: analyzed.frame.drive_phase,
+                stage: stamped.stage,
+                measuring: stamped.measuring,
+                summary: analyzed.structure.summary,
+            });
+        }
+        if !for_tables {
+            continue;
+        }
         if !current
             .as_ref()
             .is_some_and(|l| l.holds(stamped.stage, gamma))
@@ -293,6 +342,7 @@ pub fn analyze_run(
         profiles,
         pooled_profile: pooled.finish().ok(),
         largest_crystal: largest,
+        timeline,
         frames_read: read,
         repeated_frames: frames.repeated_frames(),
         warnings,

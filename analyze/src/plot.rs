@@ -15,7 +15,7 @@ use plotters::style::FontStyle;
 
 use crate::error::{Error, Result};
 use crate::phase::{AnalyzedFrame, Phase};
-use crate::pipeline::FrameRow;
+use crate::pipeline::TimePoint;
 use crate::profile::ProfileTable;
 use crate::ramp::LevelSummary;
 
@@ -81,6 +81,63 @@ fn range(values: impl Iterator<Item = f64>, fallback: (f64, f64)) -> std::ops::R
     (lo - pad)..(hi + pad)
 }
 
+/// What a figure says about the drive phase of its frames (temperatures at a fixed
+/// phase differ by 20–40 % between mid-stroke and the plate's lowest point): the phase,
+/// or how far the frames' phases spread.
+pub fn drive_phase_note(phases: &[f64]) -> String {
+    let spread = crate::ramp::phase_spread(phases);
+    match phases.first() {
+        None => "drive phase: no frame".to_owned(),
+        Some(p) if spread < 1e-9 => format!("frames at drive phase {p:.3} rad"),
+        Some(p) => format!(
+            "frames at drive phases within {} rad of {p:.3} rad",
+            short_angle(spread)
+        ),
+    }
+}
+
+/// An angle for a subtitle: two decimals, or two significant digits below 0.01.
+fn short_angle(a: f64) -> String {
+    if a < 0.01 {
+        format!("{a:.1e}")
+    } else {
+        format!("{a:.2}")
+    }
+}
+
+/// Γ for a label: at most six decimals, trailing zeros dropped (1.9000000000000001 is
+/// 1.9).
+fn short_gamma(g: f64) -> String {
+    let s = format!("{g:.6}");
+    s.trim_end_matches('0').trim_end_matches('.').to_owned()
+}
+
+/// `root` below a title and smaller subtitle lines.
+fn titled<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    subtitles: &[&str],
+) -> std::result::Result<DrawingArea<DB, Shift>, DrawingAreaErrorKind<DB::ErrorType>> {
+    let mut area = root.titled(title, (FONT, 24))?;
+    for line in subtitles {
+        area = area.titled(line, (FONT, 15).into_font().color(&RGBColor(70, 70, 70)))?;
+    }
+    Ok(area)
+}
+
+/// A legend box in the upper-left corner of a chart.
+fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+) -> DrawResult<DB> {
+    chart
+        .configure_series_labels()
+        .label_font((FONT, 15))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperLeft)
+        .draw()
+}
+
 /// (mean, standard error) of one quantity of a level.
 type MeanOf = dyn Fn(&LevelSummary) -> (f64, f64);
 
@@ -94,6 +151,17 @@ impl Figure for LevelsFigure<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
         root.fill(&WHITE)?;
         let levels = self.0;
+        let phases: Vec<f64> = levels.iter().map(|l| l.drive_phase).collect();
+        let within = levels
+            .iter()
+            .map(|l| l.drive_phase_spread)
+            .fold(0.0, f64::max);
+        let subtitle = format!(
+            "level means; levels' first {}; within a level up to {} rad",
+            drive_phase_note(&phases),
+            short_angle(within)
+        );
+        let area = titled(root, "Square phase across Γ levels", &[&subtitle])?;
         let x = range(levels.iter().map(|l| l.gamma), (0.0, 1.0));
         let top = levels
             .iter()
@@ -106,8 +174,7 @@ impl Figure for LevelsFigure<'_> {
             })
             .filter(|v| v.is_finite())
             .fold(0.05, f64::max);
-        let mut chart = ChartBuilder::on(root)
-            .caption("Square phase across Γ levels", (FONT, 24))
+        let mut chart = ChartBuilder::on(&area)
             .margin(15)
             .x_label_area_size(45)
             .y_label_area_size(60)
@@ -119,16 +186,16 @@ impl Figure for LevelsFigure<'_> {
             .label_style((FONT, 15))
             .draw()?;
         let series: [(&str, RGBColor, &MeanOf); 3] = [
-            ("A_c / A_p", RGBColor(200, 30, 30), &|l| {
+            ("A_c / A_p", RED_LINE, &|l| {
                 (
                     l.square_area_fraction.mean,
                     l.square_area_fraction.std_error,
                 )
             }),
-            ("square fraction", RGBColor(30, 60, 200), &|l| {
+            ("square fraction", SQUARE_LINE, &|l| {
                 (l.square_fraction.mean, l.square_fraction.std_error)
             }),
-            ("hexagonal fraction", RGBColor(20, 140, 60), &|l| {
+            ("hexagonal fraction", HEXAGONAL_LINE, &|l| {
                 (l.hexagonal_fraction.mean, l.hexagonal_fraction.std_error)
             }),
         ];
@@ -147,196 +214,258 @@ impl Figure for LevelsFigure<'_> {
                     .then(|| PathElement::new(vec![(l.gamma, m - se), (l.gamma, m + se)], color))
             }))?;
         }
-        chart
-            .configure_series_labels()
-            .label_font((FONT, 15))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperLeft)
-            .draw()?;
-        Ok(())
+        legend(&mut chart)
     }
 }
 
-/// One quantity of a frame row.
-type FrameValue = dyn Fn(&FrameRow) -> f64;
+const RED_LINE: RGBColor = RGBColor(200, 30, 30);
+const SQUARE_LINE: RGBColor = RGBColor(30, 60, 200);
+const HEXAGONAL_LINE: RGBColor = RGBColor(20, 140, 60);
+/// Fill of the measurement windows on the time plot.
+const WINDOW_FILL: RGBColor = RGBColor(225, 232, 245);
 
-struct FramesFigure<'a>(&'a [FrameRow]);
+/// One quantity of a timeline point.
+type PointValue = dyn Fn(&TimePoint) -> f64;
 
-impl Figure for FramesFigure<'_> {
+/// The stretches of consecutive measured points of a timeline: (first, last) times.
+pub fn measurement_windows(timeline: &[TimePoint]) -> Vec<(f64, f64)> {
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    let mut open = false;
+    for p in timeline {
+        match (p.measuring, open) {
+            (true, true) => out.last_mut().expect("open").1 = p.time,
+            (true, false) => out.push((p.time, p.time)),
+            _ => {}
+        }
+        open = p.measuring;
+    }
+    out
+}
+
+struct TimelineFigure<'a>(&'a [TimePoint]);
+
+impl Figure for TimelineFigure<'_> {
     fn size(&self) -> (u32, u32) {
-        (900, 600)
+        (900, 620)
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
         root.fill(&WHITE)?;
-        let rows = self.0;
-        let x = range(rows.iter().map(|r| r.time), (0.0, 1.0));
-        let top = rows
+        let points = self.0;
+        let phases: Vec<f64> = points.iter().map(|p| p.drive_phase).collect();
+        let lines = [
+            format!(
+                "all {} frames, transients included; dashed: Γ changes; shaded: measurement windows",
+                points.len()
+            ),
+            format!(
+                "(the tables' frames by default); {}",
+                drive_phase_note(&phases)
+            ),
+        ];
+        let area = titled(root, "Square phase against time", &[&lines[0], &lines[1]])?;
+        let x = range(points.iter().map(|p| p.time), (0.0, 1.0));
+        let top = points
             .iter()
-            .flat_map(|r| {
+            .flat_map(|p| {
                 [
-                    r.summary.square_area_fraction,
-                    r.summary.square_fraction,
-                    r.summary.hexagonal_fraction,
+                    p.summary.square_area_fraction,
+                    p.summary.square_fraction,
+                    p.summary.hexagonal_fraction,
                 ]
             })
             .filter(|v| v.is_finite())
             .fold(0.05, f64::max);
-        let mut chart = ChartBuilder::on(root)
-            .caption("Square phase against time", (FONT, 24))
+        // Room above the curves for the Γ labels and, below them, the legend.
+        let y_top = 1.6 * top;
+        let mut chart = ChartBuilder::on(&area)
             .margin(15)
             .x_label_area_size(45)
             .y_label_area_size(60)
-            .build_cartesian_2d(x, 0.0..1.1 * top)?;
+            .build_cartesian_2d(x, 0.0..y_top)?;
         chart
             .configure_mesh()
             .x_desc("t / s")
             .y_desc("fraction")
             .label_style((FONT, 15))
             .draw()?;
-        let series: [(&str, RGBColor, &FrameValue); 3] = [
-            ("A_c / A_p", RGBColor(200, 30, 30), &|r| {
-                r.summary.square_area_fraction
+        chart
+            .draw_series(
+                measurement_windows(points)
+                    .into_iter()
+                    .map(|(a, b)| Rectangle::new([(a, 0.0), (b, y_top)], WINDOW_FILL.filled())),
+            )?
+            .label("measurement window")
+            .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], WINDOW_FILL.filled()));
+        let changes = crate::pipeline::gamma_changes(points);
+        let grey = RGBColor(90, 90, 90);
+        chart
+            .draw_series(changes.iter().map(|&(t, _)| {
+                plotters::element::DashedPathElement::new(
+                    vec![(t, 0.0), (t, y_top)],
+                    6,
+                    4,
+                    grey.stroke_width(1),
+                )
+            }))?
+            .label("Γ change")
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], grey));
+        let label_y = 0.97 * y_top;
+        let first = points.first().map(|p| (p.time, p.gamma));
+        chart.draw_series(
+            first
+                .into_iter()
+                .chain(changes.iter().copied())
+                .map(|(t, g)| {
+                    Text::new(
+                        format!(" Γ = {}", short_gamma(g)),
+                        (t, label_y),
+                        (FONT, 13).into_font(),
+                    )
+                }),
+        )?;
+        let series: [(&str, RGBColor, &PointValue); 3] = [
+            ("A_c / A_p", RED_LINE, &|p| p.summary.square_area_fraction),
+            ("square fraction", SQUARE_LINE, &|p| {
+                p.summary.square_fraction
             }),
-            ("square fraction", RGBColor(30, 60, 200), &|r| {
-                r.summary.square_fraction
-            }),
-            ("hexagonal fraction", RGBColor(20, 140, 60), &|r| {
-                r.summary.hexagonal_fraction
+            ("hexagonal fraction", HEXAGONAL_LINE, &|p| {
+                p.summary.hexagonal_fraction
             }),
         ];
         for (name, color, get) in series {
-            // A line per level, so that the gaps between measurement windows stay gaps.
-            let mut start = 0;
-            while start < rows.len() {
-                let level = rows[start].level;
-                let end = start
-                    + rows[start..]
-                        .iter()
-                        .take_while(|r| r.level == level)
-                        .count();
-                let points: Vec<(f64, f64)> =
-                    rows[start..end].iter().map(|r| (r.time, get(r))).collect();
-                let drawn = chart.draw_series(LineSeries::new(points, color.stroke_width(2)))?;
-                if start == 0 {
-                    drawn.label(name).legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                    });
-                }
-                start = end;
-            }
+            let line: Vec<(f64, f64)> = points.iter().map(|p| (p.time, get(p))).collect();
+            chart
+                .draw_series(LineSeries::new(line, color.stroke_width(2)))?
+                .label(name)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                });
         }
         chart
             .configure_series_labels()
-            .label_font((FONT, 15))
-            .background_style(WHITE.mix(0.85))
+            .label_font((FONT, 14))
+            .background_style(WHITE.mix(0.9))
             .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperLeft)
-            .draw()?;
-        Ok(())
+            .position(SeriesLabelPosition::Coordinate(10, 28))
+            .draw()
     }
 }
 
-struct ProfileFigure<'a>(&'a ProfileTable, &'a str);
+/// The edge profiles of the levels that have one, one curve per level in each of four
+/// panels: T_xy, T_z, local density, |ψ₄|.
+struct ProfilesFigure<'a> {
+    profiles: &'a [(usize, f64, ProfileTable)],
+    subtitle: &'a str,
+}
 
-impl Figure for ProfileFigure<'_> {
+/// One binned quantity of an edge profile.
+type BinValues = dyn Fn(&ProfileTable) -> &[f64];
+
+impl Figure for ProfilesFigure<'_> {
     fn size(&self) -> (u32, u32) {
-        (900, 800)
+        (1200, 900)
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
         root.fill(&WHITE)?;
-        let p = self.0;
-        let root = root.titled(self.1, (FONT, 24))?;
-        let (upper, lower) = root.split_vertically(400);
-        let populated = p
-            .distance
-            .iter()
-            .zip(&p.count)
-            .filter(|(_, n)| **n > 0)
-            .map(|(d, _)| *d);
-        let x = range(populated, (-1.0, 1.0));
-        let lines = |chart: &mut ChartContext<
-            '_,
-            DB,
-            Cartesian2d<
-                plotters::coord::types::RangedCoordf64,
-                plotters::coord::types::RangedCoordf64,
-            >,
-        >,
-                     ys: &[f64],
-                     name: &str,
-                     color: RGBColor|
-         -> DrawResult<DB> {
-            let points: Vec<(f64, f64)> = p
-                .distance
+        let area = titled(root, "Edge profile per Γ level", &[self.subtitle])?;
+        let panels = area.split_evenly((2, 2));
+        let populated = self.profiles.iter().flat_map(|(_, _, p)| {
+            p.distance
                 .iter()
-                .zip(ys)
-                .filter(|(_, y)| y.is_finite())
-                .map(|(&x, &y)| (x, y))
-                .collect();
+                .zip(&p.count)
+                .filter(|(_, n)| **n > 0)
+                .map(|(d, _)| *d)
+        });
+        let x = range(populated, (-1.0, 1.0));
+        let quantities: [(&str, &BinValues, bool); 4] = [
+            ("T_xy / J", &|p| &p.t_xy, true),
+            ("T_z / J", &|p| &p.t_z, true),
+            ("local ρ / packing fraction", &|p| &p.density, false),
+            ("|ψ₄|", &|p| &p.psi4, false),
+        ];
+        for (k, (panel, (name, get, exponent))) in panels.iter().zip(quantities).enumerate() {
+            let y = range(
+                self.profiles
+                    .iter()
+                    .flat_map(|(_, _, p)| get(p).iter().copied()),
+                (0.0, 1.0),
+            );
+            let mut chart = ChartBuilder::on(panel)
+                .margin(12)
+                .x_label_area_size(40)
+                .y_label_area_size(80)
+                .build_cartesian_2d(x.clone(), y)?;
             chart
-                .draw_series(points.iter().map(|&q| Circle::new(q, 3, color.filled())))?
-                .label(name.to_owned())
-                .legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled()));
-            Ok(())
-        };
-        let mut t = ChartBuilder::on(&upper)
-            .margin(15)
-            .x_label_area_size(40)
-            .y_label_area_size(80)
-            .build_cartesian_2d(
-                x.clone(),
-                range(p.t_xy.iter().chain(&p.t_z).copied(), (0.0, 1.0)),
-            )?;
-        t.configure_mesh()
-            .x_desc("signed distance to the crystal edge / σ")
-            .y_desc("temperature (run units, J for SI)")
-            .y_label_formatter(&|v| format!("{v:.2e}"))
-            .label_style((FONT, 14))
-            .draw()?;
-        lines(&mut t, &p.t_xy, "T_xy", RGBColor(200, 30, 30))?;
-        lines(&mut t, &p.t_z, "T_z", RGBColor(30, 60, 200))?;
-        t.configure_series_labels()
-            .label_font((FONT, 14))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()?;
-        let mut d = ChartBuilder::on(&lower)
-            .margin(15)
-            .x_label_area_size(40)
-            .y_label_area_size(80)
-            .build_cartesian_2d(
-                x,
-                range(p.density.iter().chain(&p.psi4).copied(), (0.0, 1.0)),
-            )?;
-        d.configure_mesh()
-            .x_desc("signed distance to the crystal edge / σ")
-            .y_desc("ρ_local, |ψ₄|")
-            .label_style((FONT, 14))
-            .draw()?;
-        lines(&mut d, &p.density, "local ρ", RGBColor(20, 140, 60))?;
-        lines(&mut d, &p.psi4, "|ψ₄|", RGBColor(120, 60, 160))?;
-        d.configure_series_labels()
-            .label_font((FONT, 14))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()?;
+                .configure_mesh()
+                .x_desc("signed distance to the crystal edge / σ (negative inside)")
+                .y_desc(name)
+                .y_label_formatter(&|v| {
+                    if exponent {
+                        format!("{v:.2e}")
+                    } else {
+                        format!("{v:.2}")
+                    }
+                })
+                .label_style((FONT, 13))
+                .draw()?;
+            for (n, (level, gamma, p)) in self.profiles.iter().enumerate() {
+                let color = PALETTE[n % PALETTE.len()];
+                let points: Vec<(f64, f64)> = p
+                    .distance
+                    .iter()
+                    .zip(get(p))
+                    .filter(|(_, y)| y.is_finite())
+                    .map(|(&x, &y)| (x, y))
+                    .collect();
+                let drawn = chart.draw_series(LineSeries::new(points, color.stroke_width(2)))?;
+                if k == 0 {
+                    let label = format!("level {level}, Γ = {}", short_gamma(*gamma));
+                    drawn.label(label).legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                    });
+                }
+            }
+            if k == 0 {
+                chart
+                    .configure_series_labels()
+                    .label_font((FONT, 13))
+                    .background_style(WHITE.mix(0.85))
+                    .border_style(BLACK)
+                    .position(SeriesLabelPosition::UpperLeft)
+                    .draw()?;
+            }
+        }
         Ok(())
     }
 }
 
+/// Colour of a particle on the snapshot, with its legend text.
+pub const SNAPSHOT_COLOURS: [(&str, RGBColor); 4] = [
+    ("square, lower layer", RGBColor(190, 20, 20)),
+    ("square, upper layer", RGBColor(240, 140, 20)),
+    ("hexagonal", RGBColor(20, 140, 60)),
+    ("liquid", RGBColor(150, 150, 150)),
+];
+
+/// Height of the snapshot's legend strip below the chart, px.
+const LEGEND_STRIP: u32 = 40;
+
 struct SnapshotFigure<'a>(&'a AnalyzedFrame);
 
 impl SnapshotFigure<'_> {
-    /// Plot extent in units of σ.
+    /// Plot extent in units of σ: the region and half a sphere around it, so that no
+    /// sphere reaches into the tick labels.
     fn extent(&self) -> ((f64, f64), (f64, f64)) {
         let sigma = self.0.frame.sigma;
+        let pad = 0.6;
         match self.0.frame.region {
-            crate::PlaneBox::Periodic { lx, ly } => ((0.0, lx / sigma), (0.0, ly / sigma)),
+            crate::PlaneBox::Periodic { lx, ly } => {
+                ((-pad, lx / sigma + pad), (-pad, ly / sigma + pad))
+            }
             crate::PlaneBox::Disk { diameter } => {
-                let r = 0.5 * diameter / sigma;
+                let r = 0.5 * diameter / sigma + pad;
                 ((-r, r), (-r, r))
             }
         }
@@ -349,7 +478,7 @@ impl Figure for SnapshotFigure<'_> {
         let width = 900u32;
         (
             width,
-            ((width - 75) as f64 * (y1 - y0) / (x1 - x0)) as u32 + 125,
+            ((width - 75) as f64 * (y1 - y0) / (x1 - x0)) as u32 + 150 + LEGEND_STRIP,
         )
     }
 
@@ -357,15 +486,22 @@ impl Figure for SnapshotFigure<'_> {
         root.fill(&WHITE)?;
         let (f, s) = (&self.0.frame, &self.0.structure);
         let ((x0, x1), (y0, y1)) = self.extent();
-        let caption = format!(
-            "t = {:.3} s, Γ = {:.3}: square {:.1} %, A_c/A_p = {:.3}",
-            f.time,
-            f.gamma,
-            100.0 * s.summary.square_fraction,
-            s.summary.square_area_fraction
+        // Adding 0.0 turns a −0.0 into 0.0.
+        let title = format!(
+            "t = {:.3} s, Γ = {}: square {:.1} %, A_c/A_p = {:.3}",
+            f.time + 0.0,
+            short_gamma(f.gamma),
+            100.0 * s.summary.square_fraction + 0.0,
+            s.summary.square_area_fraction + 0.0
         );
-        let mut chart = ChartBuilder::on(root)
-            .caption(caption, (FONT, 20))
+        let subtitle = format!(
+            "the analysed frame of largest square area; {}",
+            drive_phase_note(&[f.drive_phase])
+        );
+        let area = titled(root, &title, &[&subtitle])?;
+        let (h, w) = (area.dim_in_pixel().1, area.dim_in_pixel().0);
+        let (plot, strip) = area.split_vertically(h.saturating_sub(LEGEND_STRIP));
+        let mut chart = ChartBuilder::on(&plot)
             .margin(15)
             .x_label_area_size(45)
             .y_label_area_size(60)
@@ -380,37 +516,54 @@ impl Figure for SnapshotFigure<'_> {
         let width_px = chart.plotting_area().dim_in_pixel().0 as f64;
         let radius = ((0.5 / (x1 - x0) * width_px).round() as i32).max(1);
         let color = |i: usize| match (s.phase[i], s.layer[i]) {
-            (Phase::Square, l) if l > 0 => RGBColor(240, 140, 20),
-            (Phase::Square, _) => RGBColor(190, 20, 20),
-            (Phase::Hexagonal, _) => RGBColor(20, 140, 60),
-            (Phase::Liquid, _) => RGBColor(150, 150, 150),
+            (Phase::Square, l) if l > 0 => SNAPSHOT_COLOURS[1].1,
+            (Phase::Square, _) => SNAPSHOT_COLOURS[0].1,
+            (Phase::Hexagonal, _) => SNAPSHOT_COLOURS[2].1,
+            (Phase::Liquid, _) => SNAPSHOT_COLOURS[3].1,
         };
         chart.draw_series((0..f.len()).map(|i| {
             let p = f.region.wrap_point([f.positions[i][0], f.positions[i][1]]);
             Circle::new((p[0] / f.sigma, p[1] / f.sigma), radius, color(i).filled())
         }))?;
+        // The legend, in its own strip below the axes: a disc and a name per colour.
+        let step = (w as i32 - 120) / SNAPSHOT_COLOURS.len() as i32;
+        for (k, (name, c)) in SNAPSHOT_COLOURS.iter().enumerate() {
+            let x = 90 + k as i32 * step;
+            let y = (LEGEND_STRIP / 2) as i32;
+            strip.draw(&Circle::new((x, y), 7, c.filled()))?;
+            strip.draw(&Text::new(*name, (x + 14, y - 8), (FONT, 15).into_font()))?;
+        }
         Ok(())
     }
 }
 
-/// A_c/A_p, square and hexagonal fractions against Γ, with standard-error bars.
+/// A_c/A_p, square and hexagonal fractions against Γ, with standard-error bars; the
+/// subtitle states the levels' drive phases.
 pub fn plot_levels(levels: &[LevelSummary], path: &Path) -> Result<()> {
     render(&LevelsFigure(levels), path)
 }
 
-/// A_c/A_p, square and hexagonal fractions of every analysed frame against time, one
-/// line per level.
-pub fn plot_frames(rows: &[FrameRow], path: &Path) -> Result<()> {
-    render(&FramesFigure(rows), path)
+/// A_c/A_p, square and hexagonal fractions of every frame of the timeline against time
+/// ([`crate::RunAnalysis::timeline`]: transients included), the measurement windows
+/// shaded and each Γ change marked by a dashed vertical line labelled with the new Γ.
+pub fn plot_timeline(timeline: &[TimePoint], path: &Path) -> Result<()> {
+    render(&TimelineFigure(timeline), path)
 }
 
-/// Temperatures (top), local density and |ψ₄| (bottom) across the crystal edge.
-pub fn plot_profile(profile: &ProfileTable, title: &str, path: &Path) -> Result<()> {
-    render(&ProfileFigure(profile, title), path)
+/// Temperatures T_xy and T_z, local density and |ψ₄| across the crystal edge, one curve
+/// per level (level index, Γ) in each of four panels; `subtitle` states the frames'
+/// drive phase.
+pub fn plot_profiles(
+    profiles: &[(usize, f64, ProfileTable)],
+    subtitle: &str,
+    path: &Path,
+) -> Result<()> {
+    render(&ProfilesFigure { profiles, subtitle }, path)
 }
 
-/// The particles of one frame seen from above: square phase red (lower layer) and
-/// orange (upper), hexagonal green, liquid grey.
+/// The particles of one frame seen from above, coloured by [`SNAPSHOT_COLOURS`] with a
+/// legend below the axes: square phase red (lower layer) and orange (upper), hexagonal
+/// green, liquid grey.
 pub fn plot_snapshot(analyzed: &AnalyzedFrame, path: &Path) -> Result<()> {
     render(&SnapshotFigure(analyzed), path)
 }

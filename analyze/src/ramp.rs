@@ -167,14 +167,7 @@ impl LevelAccumulator {
             time_start,
             time_end,
             drive_phase: self.phases[0],
-            drive_phase_spread: self
-                .phases
-                .iter()
-                .map(|p| {
-                    let d = (p - self.phases[0]).rem_euclid(std::f64::consts::TAU);
-                    d.min(std::f64::consts::TAU - d)
-                })
-                .fold(0.0, f64::max),
+            drive_phase_spread: phase_spread(&self.phases),
             square_fraction: each(&|f| f.square_fraction),
             hexagonal_fraction: each(&|f| f.hexagonal_fraction),
             liquid_fraction: each(&|f| f.liquid_fraction),
@@ -246,6 +239,21 @@ pub fn disappearance(levels: &[LevelSummary], threshold: f64) -> Option<Disappea
         width: levels[gone].gamma - levels[top].gamma,
         levels: gone - top + 1,
     })
+}
+
+/// The largest angular distance of a drive phase from the first one, rad in [0, π]
+/// (0 when every phase is the first; 0 for no phase).
+pub fn phase_spread(phases: &[f64]) -> f64 {
+    let Some(&first) = phases.first() else {
+        return 0.0;
+    };
+    phases
+        .iter()
+        .map(|p| {
+            let d = (p - first).rem_euclid(std::f64::consts::TAU);
+            d.min(std::f64::consts::TAU - d)
+        })
+        .fold(0.0, f64::max)
 }
 
 #[cfg(test)]

@@ -11,7 +11,7 @@ use crate::error::{Error, Result};
 use crate::extxyz::{ExtxyzWriter, LengthUnit};
 use crate::phase::analyze_frame;
 use crate::pipeline::{FrameSelection, RunAnalysis, RunOptions};
-use crate::plot::{plot_frames, plot_levels, plot_profile, plot_snapshot};
+use crate::plot::{drive_phase_note, plot_levels, plot_profiles, plot_snapshot, plot_timeline};
 use crate::ramp::{disappearance, transition_gammas};
 use crate::read::{ProtocolKind, RunFrames};
 use crate::step::step_response;
@@ -217,6 +217,8 @@ pub fn write_report(
         "geometry": { "sigma": g.sigma, "mass": g.mass, "gap": g.gap, "region": region },
         "protocol": g.protocol.name(),
         "options": options_json(options),
+        "tables_frames": selection_note(options.selection),
+        "time_plot_frames": "every frame of the time window (each `every`-th), transients included",
         "frames_read": analysis.frames_read,
         "frames_analysed": analysis.rows.len(),
         "repeated_frames_skipped": analysis.repeated_frames,
@@ -250,20 +252,35 @@ pub fn write_report(
     written.push(path);
 
     if report.plots {
+        let not_drawn = figures_not_drawn(analysis, options, report);
+        let drawn = |figure: &str| !not_drawn.iter().any(|(f, _)| *f == figure);
+        // The profile's frames are the tables' frames of the levels with an edge.
+        let profile_phases: Vec<f64> = analysis
+            .rows
+            .iter()
+            .filter(|r| analysis.profiles.iter().any(|p| p.0 == r.level))
+            .map(|r| r.drive_phase)
+            .collect();
+        let profile_note = format!(
+            "{} frames of the tables' selection ({}); {}",
+            profile_phases.len(),
+            selection_note(options.selection),
+            drive_phase_note(&profile_phases)
+        );
         for ext in ["png", "svg"] {
-            if chosen.frames {
+            if chosen.frames && drawn("area_vs_time") {
                 let path = dir.join(format!("area_vs_time.{ext}"));
-                plot_frames(&analysis.rows, &path)?;
+                plot_timeline(&analysis.timeline, &path)?;
                 written.push(path);
             }
-            if chosen.ramp && area_vs_gamma_reason(analysis).is_none() {
+            if chosen.ramp && drawn("area_vs_gamma") {
                 let path = dir.join(format!("area_vs_gamma.{ext}"));
                 plot_levels(&analysis.levels, &path)?;
                 written.push(path);
             }
-            if let Some(p) = analysis.pooled_profile.as_ref().filter(|_| chosen.profile) {
+            if chosen.profile && drawn("profile") {
                 let path = dir.join(format!("profile.{ext}"));
-                plot_profile(p, "Edge profile, all analysed frames", &path)?;
+                plot_profiles(&analysis.profiles, &profile_note, &path)?;
                 written.push(path);
             }
             if let Some(a) = &analysis.largest_crystal {
@@ -302,13 +319,35 @@ pub fn figures_not_drawn(
     report: &ReportOptions,
 ) -> Vec<(&'static str, String)> {
     let mut out = Vec::new();
-    if report.plots
-        && options.analyses.ramp
+    if !report.plots {
+        return out;
+    }
+    if options.analyses.frames && analysis.timeline.is_empty() {
+        out.push((
+            "area_vs_time",
+            "the run was analysed without its timeline (RunOptions::timeline off)".to_owned(),
+        ));
+    }
+    if options.analyses.ramp
         && let Some(why) = area_vs_gamma_reason(analysis)
     {
         out.push(("area_vs_gamma", why));
     }
+    if options.analyses.profile && analysis.profiles.is_empty() {
+        out.push((
+            "profile",
+            "no level had a crystal edge (no square cluster with a boundary)".to_owned(),
+        ));
+    }
     out
+}
+
+/// Which frames the tables use, in words.
+fn selection_note(selection: FrameSelection) -> &'static str {
+    match selection {
+        FrameSelection::Measured => "measurement windows only, the steady state",
+        FrameSelection::All => "every frame (--all-frames)",
+    }
 }
 
 /// Replaces every −0.0 in a JSON value by 0.0.

@@ -54,6 +54,7 @@ fn scene_json() -> String {
 }
 
 /// What a fixture frame is: its time, Γ, and whether to write events before it.
+#[derive(Clone)]
 struct Step {
     time: f64,
     gamma: f64,
@@ -1746,4 +1747,137 @@ fn reduced_units_are_the_si_values_over_the_run_scales() {
     );
     assert_eq!(Units::of_archive(UnitSystem::Si, &bare).unwrap(), Units::Si);
     std::fs::remove_dir_all(dir).unwrap();
+}
+
+/// The figures of a ramp, a step and a one-level run: each written, or left out with
+/// its reason printed in `analysis.json`; every figure states the frames' drive phase;
+/// the time plot's data (the timeline) holds every frame, transients included, while
+/// the tables keep the measurement windows, and its Γ changes are where Γ changed.
+#[test]
+fn figures_of_a_ramp_a_step_and_a_one_level_run() {
+    let dir = scratch("figures");
+    let mut step_scene: serde_json::Value = serde_json::from_str(&scene_json()).unwrap();
+    let mut step_steps = ramp_steps();
+    for s in &mut step_steps[7..] {
+        s.gamma = 3.0;
+    }
+    step_scene["protocol"] = serde_json::json!({ "Step": {
+        "gamma": 2.0, "duration": step_steps[7].time, "gamma_after": 3.0, "duration_after": 1.0 } });
+    let cases = [
+        ("ramp", ramp_steps(), scene_json(), vec![]),
+        (
+            "step",
+            step_steps,
+            step_scene.to_string(),
+            vec!["area_vs_gamma"],
+        ),
+        (
+            "one-level",
+            ramp_steps()[..7].to_vec(),
+            scene_json(),
+            vec!["area_vs_gamma"],
+        ),
+    ];
+    for (name, steps, scene, left_out) in cases {
+        let file = dir.join(format!("{name}.mcap"));
+        write_fixture_of(&file, &steps, true, 1 << 20, scene);
+        let options = RunOptions::default();
+        let result = analyze_run(std::slice::from_ref(&file), &options, |_| {}).unwrap();
+        // The timeline: every frame; the tables: the 4 measured frames of each level.
+        let times: Vec<f64> = result.timeline.iter().map(|p| p.time).collect();
+        assert_eq!(
+            times,
+            steps.iter().map(|s| s.time).collect::<Vec<_>>(),
+            "{name}"
+        );
+        assert_eq!(result.rows.len(), 4 * steps.len() / 7, "{name}");
+        assert!(
+            result.timeline.iter().any(|p| !p.measuring),
+            "{name}: transients"
+        );
+        let changes = analyze::gamma_changes(&result.timeline);
+        let expected: Vec<(f64, f64)> = steps
+            .windows(2)
+            .filter(|w| w[0].gamma != w[1].gamma)
+            .map(|w| (w[1].time, w[1].gamma))
+            .collect();
+        assert_eq!(changes, expected, "{name}");
+        assert_eq!(changes.len(), usize::from(steps.len() > 7), "{name}");
+        assert_eq!(
+            analyze::plot::measurement_windows(&result.timeline).len(),
+            steps.len() / 7,
+            "{name}: one measurement window per level"
+        );
+
+        let out = dir.join(name);
+        let written = report_of_one_file(&result, &file, &options, &ReportOptions::default(), &out);
+        let record: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("analysis.json")).unwrap())
+                .unwrap();
+        let not_drawn: Vec<&str> = record["figures_not_drawn"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|f| f["figure"].as_str().unwrap())
+            .collect();
+        assert_eq!(not_drawn, left_out, "{name}");
+        for figure in ["area_vs_time", "area_vs_gamma", "profile", "snapshot"] {
+            for ext in ["png", "svg"] {
+                let path = out.join(format!("{figure}.{ext}"));
+                assert_eq!(
+                    written.contains(&path) && path.exists(),
+                    !left_out.contains(&figure),
+                    "{name}: {figure}.{ext}"
+                );
+            }
+            let svg = out.join(format!("{figure}.svg"));
+            if svg.exists() {
+                let text = std::fs::read_to_string(&svg).unwrap();
+                assert!(
+                    text.contains("drive phase"),
+                    "{name}: {figure} states the drive phase"
+                );
+            }
+        }
+        if name == "one-level" {
+            let reason = record["figures_not_drawn"][0]["reason"].as_str().unwrap();
+            assert!(reason.contains("1 Γ value"), "{reason}");
+        }
+        assert!(
+            record["tables_frames"]
+                .as_str()
+                .unwrap()
+                .contains("measurement windows"),
+            "{name}"
+        );
+        // The snapshot names its colours; the profile has a curve per level.
+        let snapshot = std::fs::read_to_string(out.join("snapshot.svg")).unwrap();
+        for (label, _) in analyze::plot::SNAPSHOT_COLOURS {
+            assert!(snapshot.contains(label), "{name}: snapshot legend {label}");
+        }
+        let profile = std::fs::read_to_string(out.join("profile.svg")).unwrap();
+        for level in &result.levels {
+            assert!(
+                profile.contains(&format!("level {}, Γ = {}", level.level, level.gamma)),
+                "{name}: profile of level {}",
+                level.level
+            );
+        }
+    }
+    // Without the timeline there is no time plot, and the reason is given.
+    let file = dir.join("ramp.mcap");
+    let options = RunOptions {
+        timeline: false,
+        ..RunOptions::default()
+    };
+    let result = analyze_run(std::slice::from_ref(&file), &options, |_| {}).unwrap();
+    assert!(result.timeline.is_empty());
+    let report = ReportOptions::default();
+    let why = analyze::report::figures_not_drawn(&result, &options, &report);
+    assert_eq!(why.len(), 1);
+    assert_eq!(why[0].0, "area_vs_time");
+    // KEEP_FIGURES=1 keeps them for a look.
+    if std::env::var_os("KEEP_FIGURES").is_none() {
+        std::fs::remove_dir_all(dir).unwrap();
+    }
 }
