@@ -324,10 +324,12 @@ pub fn analyze_frame(frame: Frame, params: &PhaseParams) -> Result<AnalyzedFrame
     );
     let nf = n.max(1) as f64;
     let plate_area = frame.region.area();
+    // + 0.0: an empty float sum is −0.0.
     let square_area: f64 = (0..n)
         .filter(|&i| phase[i] == Phase::Square)
         .map(|i| voronoi.areas[i])
-        .sum();
+        .sum::<f64>()
+        + 0.0;
     let largest = clusters.first().copied();
     let summary = FrameSummary {
         particles: n,

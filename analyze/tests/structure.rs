@@ -83,6 +83,10 @@ fn perfect_triangular_monolayer_is_all_hexagonal_with_unit_psi6() {
         assert!(s.phase.iter().all(|&p| p == Phase::Hexagonal), "{rule:?}");
         assert_eq!(s.summary.hexagonal_fraction, 1.0);
         assert_eq!(s.summary.square_area, 0.0);
+        // No square particle: +0.0, not the −0.0 of an empty float sum (the viewer file
+        // and the figures print it as it is).
+        assert!(s.summary.square_area.is_sign_positive());
+        assert!(s.summary.square_area_fraction.is_sign_positive());
         // The ρ convention: a close-packed monolayer has ρ = 1.
         assert!((result.frame.packing_fraction() - 1.0).abs() < 1e-12);
     }
