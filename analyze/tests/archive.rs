@@ -19,6 +19,7 @@ use schemas::{
 const SIGMA_M: f64 = 1.5875e-3;
 const MASS: f64 = 1.65e-5;
 const SIDE: f64 = 24.0;
+const GRAVITY: f64 = 9.81;
 
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("analyze-archive-{}-{name}", std::process::id()));
@@ -47,6 +48,7 @@ fn scene_json() -> String {
         "mass": MASS,
         "gap": GAP * SIGMA_M,
         "frequency": 60.0,
+        "gravity": GRAVITY,
         "boundary": { "Periodic": { "lx": SIDE * SIGMA_M, "ly": SIDE * SIGMA_M } },
         "protocol": { "Ramp": { "gamma_start": 2.0, "gamma_end": 2.025, "gamma_step": 0.025, "settle_max": 1.0, "measure": 1.0 } },
     })
@@ -1314,6 +1316,17 @@ fn extxyz_of_a_circular_plate_has_a_bounding_lattice_and_no_periodicity() {
     std::fs::remove_dir_all(dir).unwrap();
 }
 
+/// Runs `command`, which must succeed (else its standard error is shown).
+fn succeeds(command: &mut std::process::Command) -> std::process::Output {
+    let out = command.output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
 /// Whether `python3` can import what `tests/python/read_view.py` needs; otherwise the
 /// test prints a note and passes, except under CI (the `CI` variable set), where it
 /// fails naming the packages.
@@ -1353,16 +1366,11 @@ fn foxglove_export_decodes_in_python_with_the_phase_counts_and_colours() {
     let bin = env!("CARGO_BIN_EXE_analyze");
     let (view, csv) = (dir.join("run.view.mcap"), dir.join("particles.csv"));
     for (out, format) in [(&view, "foxglove"), (&csv, "csv")] {
-        let run = std::process::Command::new(bin)
-            .args(["export", "--all-frames", "--format", format, "-o"])
-            .arg(out)
-            .arg(&file)
-            .output()
-            .unwrap();
-        assert!(
-            run.status.success(),
-            "{}",
-            String::from_utf8_lossy(&run.stderr)
+        succeeds(
+            std::process::Command::new(bin)
+                .args(["export", "--all-frames", "--format", format, "-o"])
+                .arg(out)
+                .arg(&file),
         );
     }
     // Written twice: the second export truncates the first.
@@ -1392,25 +1400,39 @@ fn foxglove_export_decodes_in_python_with_the_phase_counts_and_colours() {
         .map(|(p, c)| (p.name().to_owned(), serde_json::json!(c)))
         .collect();
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/python/read_view.py");
-    let out = std::process::Command::new("python3")
-        .arg(script)
-        .arg(&view)
-        .arg(&csv)
-        .arg(SIGMA_M.to_string())
-        .arg(serde_json::Value::Object(colours).to_string())
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let colours = serde_json::Value::Object(colours).to_string();
+    let check = |view: &Path, csv: &Path, extra: &[String]| {
+        let out = succeeds(
+            std::process::Command::new("python3")
+                .arg(&script)
+                .arg(view)
+                .arg(csv)
+                .args(extra),
+        );
+        let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        println!("{summary}");
+        assert_eq!(summary["frames"], 14);
+        // The fixture is a square patch in a liquid: both phases really drawn.
+        assert!(summary["spheres"]["square"].as_u64().unwrap() > 14 * 100);
+        assert!(summary["spheres"]["liquid"].as_u64().unwrap() > 14 * 100);
+    };
+    check(&view, &csv, &[SIGMA_M.to_string(), colours.clone()]);
+    // In reduced units the readings' times are in drive periods, as the CSV export's
+    // (lengths in σ there), and the log times stay in s.
+    let (view, csv) = (dir.join("reduced.view.mcap"), dir.join("reduced.csv"));
+    for out in [&view, &csv] {
+        succeeds(
+            std::process::Command::new(bin)
+                .args(["export", "--all-frames", "--units", "reduced", "-o"])
+                .arg(out)
+                .arg(&file),
+        );
+    }
+    check(
+        &view,
+        &csv,
+        &["1".to_owned(), colours, (1.0 / 60.0).to_string()],
     );
-    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    println!("{summary}");
-    assert_eq!(summary["frames"], 14);
-    // The fixture is a square patch in a liquid: both phases really drawn.
-    assert!(summary["spheres"]["square"].as_u64().unwrap() > 14 * 100);
-    assert!(summary["spheres"]["liquid"].as_u64().unwrap() > 14 * 100);
 }
 
 /// A step protocol (Γ 2 → 3 at the second level's first frame): no nucleation or
@@ -1653,10 +1675,8 @@ fn reduced_units_are_the_si_values_over_the_run_scales() {
     use analyze::columns::{UnitSystem, Units};
     let dir = scratch("reduced");
     let file = dir.join("run.mcap");
-    let gravity = 9.81;
-    let mut scene: serde_json::Value = serde_json::from_str(&scene_json()).unwrap();
-    scene["gravity"] = gravity.into();
-    write_fixture_of(&file, &ramp_steps(), true, 1 << 20, scene.to_string());
+    let gravity = GRAVITY;
+    write_fixture(&file, &ramp_steps(), true, 1 << 20);
     let units = Units::of_archive(UnitSystem::Reduced, &file).unwrap();
     let Units::Reduced(s) = units else {
         panic!("reduced units")
@@ -1738,7 +1758,9 @@ fn reduced_units_are_the_si_values_over_the_run_scales() {
 
     // A scene without gravity has no m g σ: refused, naming the file and the field.
     let bare = dir.join("bare.mcap");
-    write_fixture(&bare, &ramp_steps(), true, 1 << 20);
+    let mut scene: serde_json::Value = serde_json::from_str(&scene_json()).unwrap();
+    scene.as_object_mut().unwrap().remove("gravity");
+    write_fixture_of(&bare, &ramp_steps(), true, 1 << 20, scene.to_string());
     let err = Units::of_archive(UnitSystem::Reduced, &bare).unwrap_err();
     let text = err.to_string();
     assert!(

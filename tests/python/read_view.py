@@ -1,10 +1,12 @@
 """Decode an `analyze export --format foxglove` viewer file with the Foxglove protobuf
 schemas and check it against a CSV particle export of the same frames.
 
-Usage: read_view.py VIEW.mcap PARTICLES.csv SIGMA COLOURS_JSON
+Usage: read_view.py VIEW.mcap PARTICLES.csv SIGMA COLOURS_JSON [PERIOD]
 
-COLOURS_JSON maps a phase name to its [r, g, b, a]. Needs `pip install mcap
-foxglove-schemas-protobuf protobuf`. Prints a JSON summary; exits non-zero (with the
+COLOURS_JSON maps a phase name to its [r, g, b, a]. SIGMA is σ in the CSV's length
+unit (1 for an export in reduced units). PERIOD, for exports in reduced units, is the
+drive period in s: the CSV's and the readings' times are then in periods, the log
+times still in s. Needs `pip install mcap foxglove-schemas-protobuf protobuf`. Prints a JSON summary; exits non-zero (with the
 reason) on the first mismatch.
 """
 
@@ -27,6 +29,7 @@ def fail(message):
 def main():
     view, particles, sigma, colours = sys.argv[1:5]
     sigma = float(sigma)
+    period = float(sys.argv[5]) if len(sys.argv) > 5 else 1.0
     colours = json.loads(colours)
 
     # The CSV export: per frame time, the particles of each phase.
@@ -58,7 +61,9 @@ def main():
         fail(f"{len(scenes)} scenes and {len(readings)} readings for {len(times)} exported frames")
     counts = defaultdict(int)
     for (log_time, update), (reading_time, reading), time in zip(scenes, readings, times):
-        if log_time != round(time * 1e9) or reading_time != log_time:
+        # Exact in s; within a nanosecond of rounding when the times are in periods.
+        slack = 0 if period == 1.0 else 1
+        if abs(log_time - round(time * period * 1e9)) > slack or reading_time != log_time:
             fail(f"log times {log_time}, {reading_time} for a frame at {time} s")
         if abs(reading["time"] - time) > 1e-12:
             fail(f"readings time {reading['time']} for {time}")
