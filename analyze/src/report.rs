@@ -6,17 +6,18 @@ use std::path::{Path, PathBuf};
 
 use serde_json::json;
 
+use crate::columns::Units;
 use crate::error::{Error, Result};
 use crate::extxyz::{ExtxyzWriter, LengthUnit};
 use crate::phase::analyze_frame;
 use crate::pipeline::{FrameSelection, RunAnalysis, RunOptions};
-use crate::plot::{plot_frames, plot_levels, plot_profile, plot_snapshot};
+use crate::plot::{drive_phase_note, plot_levels, plot_profiles, plot_snapshot, plot_timeline};
 use crate::ramp::{disappearance, transition_gammas};
 use crate::read::{ProtocolKind, RunFrames};
 use crate::step::step_response;
 use crate::table::{
     TableFormat, TableStream, frames_table, lindemann_convergence_table, lindemann_particles_table,
-    lindemann_table, particles_table, profile_table, ramp_table, write_table,
+    lindemann_table, particles_table, profile_table, ramp_table, write_table_in,
 };
 use crate::view::ViewWriter;
 
@@ -32,6 +33,8 @@ pub struct ReportOptions {
     pub plots: bool,
     /// A_c/A_p above which a level counts as crystalline for the transition points.
     pub transition_threshold: f64,
+    /// Units of the tables ([`crate::columns`]). Default SI.
+    pub units: Units,
 }
 
 impl Default for ReportOptions {
@@ -40,6 +43,7 @@ impl Default for ReportOptions {
             formats: BOTH_FORMATS,
             plots: true,
             transition_threshold: 0.05,
+            units: Units::Si,
         }
     }
 }
@@ -106,7 +110,7 @@ pub fn write_report(
     let mut table = |name: &str, mut df: polars::prelude::DataFrame| -> Result<()> {
         for format in report.formats {
             let path = dir.join(format!("{name}.{}", format.extension()));
-            write_table(&mut df, &path)?;
+            write_table_in(&mut df, &path, &report.units)?;
             written.push(path);
         }
         Ok(())
@@ -213,11 +217,15 @@ pub fn write_report(
         "geometry": { "sigma": g.sigma, "mass": g.mass, "gap": g.gap, "region": region },
         "protocol": g.protocol.name(),
         "options": options_json(options),
+        "tables_frames": selection_note(options.selection),
+        "time_plot_frames": "every frame of the time window (each `every`-th), transients included",
         "frames_read": analysis.frames_read,
         "frames_analysed": analysis.rows.len(),
         "repeated_frames_skipped": analysis.repeated_frames,
         "levels": analysis.levels.len(),
         "table_formats": report.formats.iter().map(|f| f.extension()).collect::<Vec<_>>(),
+        // The tables' units; the rest of this record is in SI.
+        "units": report.units.json(),
         "transition_threshold_area_fraction": report.transition_threshold,
         "transition_criterion": format!(
             "square phase present at a level when its mean A_c/A_p ≥ {}; nucleation Γ: first level where present; melting Γ: first level after the last one where present (null if still present at the end)",
@@ -244,20 +252,35 @@ pub fn write_report(
     written.push(path);
 
     if report.plots {
+        let not_drawn = figures_not_drawn(analysis, options, report);
+        let drawn = |figure: &str| !not_drawn.iter().any(|(f, _)| *f == figure);
+        // The profile's frames are the tables' frames of the levels with an edge.
+        let profile_phases: Vec<f64> = analysis
+            .rows
+            .iter()
+            .filter(|r| analysis.profiles.iter().any(|p| p.0 == r.level))
+            .map(|r| r.drive_phase)
+            .collect();
+        let profile_note = format!(
+            "{} frames of the tables' selection ({}); {}",
+            profile_phases.len(),
+            selection_note(options.selection),
+            drive_phase_note(&profile_phases)
+        );
         for ext in ["png", "svg"] {
-            if chosen.frames {
+            if chosen.frames && drawn("area_vs_time") {
                 let path = dir.join(format!("area_vs_time.{ext}"));
-                plot_frames(&analysis.rows, &path)?;
+                plot_timeline(&analysis.timeline, &path)?;
                 written.push(path);
             }
-            if chosen.ramp && area_vs_gamma_reason(analysis).is_none() {
+            if chosen.ramp && drawn("area_vs_gamma") {
                 let path = dir.join(format!("area_vs_gamma.{ext}"));
                 plot_levels(&analysis.levels, &path)?;
                 written.push(path);
             }
-            if let Some(p) = analysis.pooled_profile.as_ref().filter(|_| chosen.profile) {
+            if chosen.profile && drawn("profile") {
                 let path = dir.join(format!("profile.{ext}"));
-                plot_profile(p, "Edge profile, all analysed frames", &path)?;
+                plot_profiles(&analysis.profiles, &profile_note, &path)?;
                 written.push(path);
             }
             if let Some(a) = &analysis.largest_crystal {
@@ -296,13 +319,35 @@ pub fn figures_not_drawn(
     report: &ReportOptions,
 ) -> Vec<(&'static str, String)> {
     let mut out = Vec::new();
-    if report.plots
-        && options.analyses.ramp
+    if !report.plots {
+        return out;
+    }
+    if options.analyses.frames && analysis.timeline.is_empty() {
+        out.push((
+            "area_vs_time",
+            "the run was analysed without its timeline (RunOptions::timeline off)".to_owned(),
+        ));
+    }
+    if options.analyses.ramp
         && let Some(why) = area_vs_gamma_reason(analysis)
     {
         out.push(("area_vs_gamma", why));
     }
+    if options.analyses.profile && analysis.profiles.is_empty() {
+        out.push((
+            "profile",
+            "no level had a crystal edge (no square cluster with a boundary)".to_owned(),
+        ));
+    }
     out
+}
+
+/// Which frames the tables use, in words.
+fn selection_note(selection: FrameSelection) -> &'static str {
+    match selection {
+        FrameSelection::Measured => "measurement windows only, the steady state",
+        FrameSelection::All => "every frame (--all-frames)",
+    }
 }
 
 /// Replaces every −0.0 in a JSON value by 0.0.
@@ -362,8 +407,11 @@ pub struct ExportOptions {
     /// Time window, s (inclusive).
     pub from: f64,
     pub to: f64,
-    /// Length unit of an extended-XYZ export. Default metres.
+    /// Length unit of an extended-XYZ export in SI units. Default metres.
     pub lengths: LengthUnit,
+    /// Units of a table or extended-XYZ export, and of the viewer file's readings
+    /// (its scene is always in σ). Default SI.
+    pub units: Units,
 }
 
 /// Writes the particles of every exported frame to `out`, streaming frame by frame
@@ -392,12 +440,14 @@ pub fn export_particles(
     if export.lengths != LengthUnit::Metre && format != ExportFormat::Extxyz {
         return Err(Error::OutputFormat {
             path: out.to_owned(),
-            allowed: "extended XYZ (`.xyz`, `.extxyz`) for lengths in σ; tables are in metres and the viewer file always in σ",
+            allowed: "extended XYZ (`.xyz`, `.extxyz`) for lengths in σ; tables take `--units reduced` for σ, and the viewer file's scene is always in σ",
         });
     }
     let mut sink = match format {
-        ExportFormat::Table(f) => Sink::Table(TableStream::with_format(out, f)),
-        ExportFormat::Extxyz => Sink::Extxyz(ExtxyzWriter::new(out, export.lengths)),
+        ExportFormat::Table(f) => {
+            Sink::Table(TableStream::with_format(out, f).in_units(export.units))
+        }
+        ExportFormat::Extxyz => Sink::Extxyz(ExtxyzWriter::new(out, export.lengths, export.units)),
         ExportFormat::Foxglove => {
             if paths.iter().any(|p| p.as_path() == out) {
                 return Err(Error::OutputFormat {
@@ -405,7 +455,7 @@ pub fn export_particles(
                     allowed: "a file other than the run's own archives",
                 });
             }
-            Sink::Foxglove(ViewWriter::new(out)?)
+            Sink::Foxglove(ViewWriter::new(out, export.units)?)
         }
     };
     let (mut selected, mut written) = (0u64, 0u64);
