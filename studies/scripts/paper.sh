@@ -1,0 +1,91 @@
+#!/usr/bin/env bash
+# Regenerates the figures and numbers of docs/paper.md. Long (about 2.5 hours of one core
+# for everything): not run in CI.
+#
+#   bash studies/scripts/paper.sh OUT [a|b|c|d|e ...]     (default: every section)
+#
+# OUT receives the archives, tables and full-size figures; with Pillow installed
+# (`pip install pillow`) the figures docs/paper.md shows are written, reduced, to
+# docs/figures/paper/. Sections (a), (d) and (e) read the model study's reference row
+# (seed 1), which this script runs first if OUT/model-study does not hold it.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+out=${1:?usage: paper.sh OUT [a|b|c|d|e ...]}
+shift
+sections=${*:-a b c d e}
+mkdir -p "$out"
+cargo build --release -q -p simulate -p analyze -p studies
+bin=target/release
+figs=docs/figures/paper
+
+reference_run() {
+  local run="$out/model-study/reference/seed-1/run.mcap"
+  if [ ! -f "$run" ]; then
+    "$bin/studies" model data/studies/model-study.toml --row reference -o "$out/model-study" >&2
+  fi
+  echo "$run"
+}
+
+shrink() { # full-size PNG → reduced copy for the docs (needs Pillow; skipped without it)
+  local from=$1 to=$2
+  mkdir -p "$figs"
+  python3 - "$from" "$to" <<'PY' || echo "Pillow missing: $to not written (pip install pillow)" >&2
+import sys
+from PIL import Image
+im = Image.open(sys.argv[1]).convert("RGB")
+im = im.resize((im.width * 2 // 3, im.height * 2 // 3), Image.LANCZOS).quantize(colors=64)
+im.save(sys.argv[2], optimize=True)
+PY
+}
+
+ramp() { # ramp γ_n → OUT/ramp-g<γ_n>.mcap and its analysis
+  local g=$1 run="$out/ramp-g$1.mcap"
+  if [ ! -f "$run" ]; then
+    "$bin/simulate" run data/scenes/paper.toml --set protocol.gamma_step=0.1 \
+      --set contact.damping="$g" -q -o "$run"
+  fi
+  "$bin/analyze" run "$run" -o "$out/ramp-g$g" >&2
+}
+
+for s in $sections; do
+  case $s in
+    a) # snapshots: the last second at Γ = 1.85, about 3 s after the step, the end at 3.5
+      run=$(reference_run)
+      for w in "before 9.0 10.0" "after3 12.9 13.1" "end 17.5 18.5"; do
+        set -- $w
+        "$bin/analyze" run "$run" --all-frames --from "$2" --to "$3" --only frames \
+          -o "$out/a-$1" >&2
+        shrink "$out/a-$1/snapshot.png" "$figs/a-snapshot-$1.png"
+      done ;;
+    b) # A_c/A_p against Γ on the ramp, γ_n = 200 and 262.5 s⁻¹
+      for g in 200 262.5; do
+        ramp "$g"
+        shrink "$out/ramp-g$g/area_vs_gamma.png" "$figs/b-area-vs-gamma-g$g.png"
+      done ;;
+    c) # nucleation and melting Γ against γ_n at N = 2000 (the rest: data/sweeps/reference.toml),
+       # and the standard model beyond Γ = 4: a coarse ramp Γ = 2 → 10 at γ_n = 200
+      for g in 100 200 262.5 350; do ramp "$g"; done
+      for g in 100 200 262.5 350; do
+        python3 -c 'import json,sys; a=json.load(open(sys.argv[1])); print("gamma_n", sys.argv[2], "nucleation", a["nucleation_gamma"], "melting", a["melting_gamma"])' \
+          "$out/ramp-g$g/analysis.json" "$g"
+      done
+      high="$out/ramp-high.mcap"
+      if [ ! -f "$high" ]; then
+        "$bin/simulate" run data/scenes/paper.toml --set protocol.gamma=2.0 \
+          --set protocol.gamma_end=10.0 --set protocol.gamma_step=0.5 \
+          --set protocol.settle_min=2.0 --set protocol.settle_max=4.0 --set protocol.measure=1.0 \
+          --set integration.max_overlap_diameters=0.25 -q -o "$high"
+      fi
+      "$bin/analyze" run "$high" --only ramp,frames -o "$out/ramp-high" >&2
+      shrink "$out/ramp-high/area_vs_gamma.png" "$figs/c-area-vs-gamma-high.png" ;;
+    d) # the temperature profile across the crystal edge, the last second at Γ = 1.85
+      run=$(reference_run)
+      "$bin/analyze" run "$run" --all-frames --from 9.0 --to 10.0 --only profile -o "$out/d" >&2
+      shrink "$out/d/profile.png" "$figs/d-profile.png" ;;
+    e) # Lindemann ratios of the crystal at 1.85 and at 3.5, against window length
+      run=$(reference_run)
+      "$bin/analyze" run "$run" --only lindemann -o "$out/e" >&2
+      cat "$out/e/lindemann_convergence.csv" ;;
+    *) echo "unknown section $s (a, b, c, d or e)" >&2; exit 2 ;;
+  esac
+done
