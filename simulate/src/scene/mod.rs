@@ -1,0 +1,348 @@
+//! Scene files: parse a TOML scene, validate every value, and resolve it once into a
+//! [`Scene`] holding every derived constant the engine and the archive need.
+//!
+//! Units are SI unless a key's name says otherwise (`gap_diameters`,
+//! `steps_per_contact`, `skin_diameters`, …). Unknown keys are errors (typos).
+//! Every key is listed in [`KEYS`], from which `docs/scene.md` is generated.
+//!
+//! One file per table resolves it (`particles`, `container`, `drive`, `contact`,
+//! `walls`, `integration`, `initial`, `protocol`, `output`), in the order of
+//! `resolve`, which is the order problems are reported in; `raw` is the file layout,
+//! `keys` the key table, `problems` the error values, `law` and `spring_dashpot` the
+//! resolved contact law and its formulas.
+
+mod contact;
+mod container;
+mod drive;
+mod initial;
+mod integration;
+mod keys;
+mod law;
+mod output;
+mod particles;
+mod problems;
+mod protocol;
+mod raw;
+mod spring_dashpot;
+mod walls;
+
+pub use crate::contact::{Damping, Elastic, Rolling};
+pub use crate::defaults::{DEFAULTS, DocDefault};
+pub use contact::Tangential;
+pub use container::{Boundary, max_packing_fraction};
+pub use initial::{Initial, InitialKind};
+pub use keys::{KEYS, KeyDoc, reference_markdown};
+pub use law::ContactLaw;
+pub use output::{Output, Precision};
+pub(crate) use problems::Check;
+use problems::shown;
+pub use problems::{Problem, SceneError};
+pub use protocol::{MAX_RAMP_LEVELS, Protocol, Steady};
+pub use raw::{
+    RawContact, RawContainer, RawDrive, RawInitial, RawIntegration, RawOutput, RawParticles,
+    RawProtocol, RawScene, RawWallContact,
+};
+use serde::{Deserialize, Serialize};
+pub use spring_dashpot::{damping_for_restitution, spring_dashpot, stiffness_for_contact_time};
+use std::f64::consts::PI;
+use std::path::Path;
+
+/// √3/2: area factor of a hexagonally close-packed monolayer, N_max = A_p / (√3/2 σ²).
+pub const HEX_AREA_FACTOR: f64 = 0.866_025_403_784_438_6;
+
+/// Largest particle count N a scene may ask for.
+pub const MAX_COUNT: i64 = 10_000_000;
+
+/// Shorthand for the defaults in the key table and the resolver.
+const D: crate::defaults::Defaults = DEFAULTS;
+
+/// Fewest integration steps per contact a scene may ask for.
+pub const MIN_STEPS_PER_CONTACT: f64 = 10.0;
+
+/// Fewest integration steps per drive period (the plate's sine must be resolved, and
+/// every plate sample needs a step of its own).
+pub const MIN_STEPS_PER_PERIOD: f64 = 20.0;
+
+/// Most integration steps per drive period (a drive so slow that its period is counted
+/// in more steps than this is not a vibrated layer).
+pub const MAX_STEPS_PER_PERIOD: f64 = 1e9;
+
+/// Most integration steps a protocol may take (step counts stay far from u64's limit).
+pub const MAX_RUN_STEPS: f64 = 1e13;
+
+/// A validated scene with every derived constant. Serialized (JSON) into each run's
+/// archive, so a file tells what was simulated without this code.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Scene {
+    pub count: usize,
+    /// σ, m.
+    pub diameter: f64,
+    /// Material density, kg/m³.
+    pub material_density: f64,
+    /// m, kg.
+    pub mass: f64,
+    /// Moment of inertia of a solid sphere, m σ²/10, kg m².
+    pub inertia: f64,
+    /// Plate-to-plate gap h, m.
+    pub gap: f64,
+    pub boundary: Boundary,
+    /// Plate area A_p, m².
+    pub plate_area: f64,
+    /// N_max = A_p/((√3/2)σ²).
+    pub n_max: f64,
+    /// ρ = N/N_max.
+    pub packing_fraction: f64,
+    /// g, m/s².
+    pub gravity: f64,
+    /// ν, Hz.
+    pub frequency: f64,
+    /// ω = 2πν, rad/s.
+    pub omega: f64,
+    /// φ, rad.
+    pub phase: f64,
+    pub pair: ContactLaw,
+    pub plates: ContactLaw,
+    /// Side-wall contact law (circular cells only).
+    pub side_wall: Option<ContactLaw>,
+    pub tangential: Tangential,
+    pub no_attraction: bool,
+    /// Integration step, s.
+    pub dt: f64,
+    /// Shortest contact time over dt.
+    pub steps_per_contact: f64,
+    /// Verlet skin, m.
+    pub skin: f64,
+    /// Overlap that stops the run, m.
+    pub max_overlap: f64,
+    pub initial: Initial,
+    pub protocol: Protocol,
+    pub steady: Steady,
+    pub output: Output,
+}
+
+impl Scene {
+    /// Drive amplitude A = Γ g/ω², m.
+    pub fn amplitude(&self, gamma: f64) -> f64 {
+        gamma * self.gravity / (self.omega * self.omega)
+    }
+
+    /// Drive period, s.
+    pub fn period(&self) -> f64 {
+        1.0 / self.frequency
+    }
+
+    /// Integration steps per drive period.
+    pub fn steps_per_period(&self) -> f64 {
+        self.period() / self.dt
+    }
+
+    /// Checks a resolved scene read back from an archive's metadata (which no validator
+    /// saw when it was written by hand or damaged): every derived constant finite, the
+    /// counts within the validator's bounds, and the box consistent with N and ρ.
+    pub fn check_resolved(&self) -> Result<(), String> {
+        let (box_area, sides) = match self.boundary {
+            Boundary::Periodic { lx, ly } => (lx * ly, vec![("lx", lx), ("ly", ly)]),
+            Boundary::Circular { diameter } => {
+                (PI / 4.0 * diameter * diameter, vec![("diameter", diameter)])
+            }
+        };
+        let positive = [
+            ("diameter", self.diameter),
+            ("mass", self.mass),
+            ("gap", self.gap),
+            ("plate_area", self.plate_area),
+            ("n_max", self.n_max),
+            ("packing_fraction", self.packing_fraction),
+            ("frequency", self.frequency),
+            ("omega", self.omega),
+            ("dt", self.dt),
+        ];
+        for (key, v) in positive.iter().chain(&sides) {
+            if !(v.is_finite() && *v > 0.0) {
+                return Err(format!("`{key}` = {v} is not a positive finite number"));
+            }
+        }
+        if !(1..=10_000_000).contains(&self.count) {
+            return Err(format!(
+                "`count` = {} is not from 1 to 10000000",
+                self.count
+            ));
+        }
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs());
+        let hex = HEX_AREA_FACTOR * self.diameter * self.diameter;
+        if !close(box_area, self.plate_area)
+            || !close(self.n_max, self.plate_area / hex)
+            || !close(self.packing_fraction, self.count as f64 / self.n_max)
+        {
+            return Err(format!(
+                "its box ({}) does not hold N = {} spheres of σ = {:e} m at ρ = {}: plate_area = {:e} m², n_max = {:e}",
+                sides
+                    .iter()
+                    .map(|(k, v)| format!("{k} = {v:e} m"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                self.count,
+                self.diameter,
+                self.packing_fraction,
+                self.plate_area,
+                self.n_max
+            ));
+        }
+        let rho_max = max_packing_fraction(self.gap / self.diameter);
+        if self.packing_fraction > rho_max {
+            return Err(format!(
+                "ρ = {} is above the densest packing, {rho_max}",
+                self.packing_fraction
+            ));
+        }
+        let spp = self.steps_per_period();
+        if !(MIN_STEPS_PER_PERIOD..=MAX_STEPS_PER_PERIOD).contains(&spp) {
+            return Err(format!(
+                "{spp:e} steps per drive period is outside the allowed range"
+            ));
+        }
+        if self.protocol.level_count() > MAX_RAMP_LEVELS {
+            return Err(format!("its ramp has more than {MAX_RAMP_LEVELS} levels"));
+        }
+        Ok(())
+    }
+
+    /// Whether particles carry spins (some contact has a tangential force).
+    pub fn has_spins(&self) -> bool {
+        self.tangential == Tangential::CoulombViscous
+    }
+
+    /// Reads, validates and resolves a scene file.
+    pub fn from_file(path: &Path) -> Result<(Scene, String), SceneError> {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+            path: name.clone(),
+            source,
+        })?;
+        let scene = Scene::from_toml(&text, &name)?;
+        Ok((scene, text))
+    }
+
+    /// Validates and resolves a scene from TOML text; `name` labels errors.
+    pub fn from_toml(text: &str, name: &str) -> Result<Scene, SceneError> {
+        let raw: RawScene = toml::from_str(text).map_err(|e| SceneError::Parse {
+            path: name.to_string(),
+            message: raw::truncate_long_lines(&e.to_string()),
+        })?;
+        Scene::from_raw(&raw, name)
+    }
+
+    /// Validates and resolves an already-parsed scene; `name` labels errors.
+    pub fn from_raw(raw: &RawScene, name: &str) -> Result<Scene, SceneError> {
+        resolve(raw).map_err(|problems| SceneError::Invalid {
+            path: name.to_string(),
+            problems,
+        })
+    }
+}
+
+/// Resolves every table, in the order problems are reported, then checks the counts that
+/// depend on several tables.
+fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
+    let mut c = Check {
+        problems: Vec::new(),
+    };
+    let gravity = c.num("gravity", raw.gravity, D.gravity, |x| x >= 0.0, "≥ 0 m/s²");
+    let particles = particles::resolve(&mut c, &raw.particles);
+    let diameter = particles.diameter;
+    let (skin, max_overlap) = integration::lengths(&mut c, &raw.integration, diameter);
+    let container = container::resolve(&mut c, &raw.container, &particles, skin);
+    let (frequency, phase, omega) = drive::resolve(&mut c, &raw.drive);
+    let contacts = contact::resolve(
+        &mut c,
+        &raw.contact,
+        particles.mass,
+        diameter,
+        container.boundary,
+    );
+    let (dt, steps_per_contact) = integration::time_step(
+        &mut c,
+        &raw.integration,
+        &contacts.pair,
+        &contacts.plates,
+        contacts.side_wall.as_ref(),
+    );
+    let initial = initial::resolve(&mut c, &raw.initial, diameter, container.packing_fraction);
+    let (protocol, steady) = protocol::resolve(&mut c, &raw.protocol);
+    let output = output::resolve(&mut c, &raw.output, phase);
+
+    if gravity == 0.0 && protocol.max_gamma() > 0.0 {
+        c.fail(
+            "gravity",
+            0,
+            "> 0 m/s² when the protocol commands Γ > 0: the drive amplitude A = Γg/ω² would be 0 (give gravity, or Γ = 0 for an undriven layer)",
+        );
+    }
+    // Counts derived from the drive and the protocol, bounded before anything is sized
+    // from them.
+    let steps_per_period = 1.0 / (frequency * dt);
+    let fewest = MIN_STEPS_PER_PERIOD.max(output.plate_samples_per_period as f64);
+    if dt.is_finite() && steps_per_period < fewest {
+        c.fail(
+            "drive.frequency",
+            format!("{frequency} Hz"),
+            format!(
+                "gives {steps_per_period:.3e} integration steps per drive period at dt = {dt:.4e} s; at least {fewest} are needed (to resolve the sine and give each of output.plate_samples_per_period = {} plate samples its own step), i.e. frequency ≤ {:.4e} Hz",
+                output.plate_samples_per_period,
+                1.0 / (fewest * dt)
+            ),
+        );
+    } else if dt.is_finite() && steps_per_period > MAX_STEPS_PER_PERIOD {
+        c.fail(
+            "drive.frequency",
+            format!("{frequency:e} Hz"),
+            format!(
+                "gives {steps_per_period:.3e} integration steps per drive period at dt = {dt:.4e} s; at most {MAX_STEPS_PER_PERIOD:e}, i.e. frequency ≥ {:.4e} Hz",
+                1.0 / (MAX_STEPS_PER_PERIOD * dt)
+            ),
+        );
+    }
+    let run_steps = protocol.max_duration() / dt;
+    if dt.is_finite() && protocol.level_count() <= MAX_RAMP_LEVELS && run_steps > MAX_RUN_STEPS {
+        c.fail(
+            "protocol",
+            format!("{:e} s at most", protocol.max_duration()),
+            format!(
+                "gives {run_steps:.3e} integration steps at dt = {dt:.4e} s; at most {MAX_RUN_STEPS:e}"
+            ),
+        );
+    }
+
+    if !c.problems.is_empty() {
+        return Err(c.problems);
+    }
+    Ok(Scene {
+        count: particles.count,
+        diameter,
+        material_density: particles.material_density,
+        mass: particles.mass,
+        inertia: particles.inertia,
+        gap: container.gap,
+        boundary: container.boundary,
+        plate_area: container.plate_area,
+        n_max: container.n_max,
+        packing_fraction: container.packing_fraction,
+        gravity,
+        frequency,
+        omega,
+        phase,
+        pair: contacts.pair,
+        plates: contacts.plates,
+        side_wall: contacts.side_wall,
+        tangential: contacts.tangential,
+        no_attraction: contacts.no_attraction,
+        dt,
+        steps_per_contact,
+        skin,
+        max_overlap,
+        initial,
+        protocol,
+        steady,
+        output,
+    })
+}

@@ -1,0 +1,100 @@
+//! The `[contact.plates]` and `[contact.side_wall]` tables: a wall's contact law, each
+//! key defaulting to the pair's (a wall is a partner of infinite mass, m_eff = m).
+
+use super::Check;
+use super::contact::contact_law;
+use super::container::Boundary;
+use super::law::ContactLaw;
+use super::raw::{RawContact, RawWallContact};
+use crate::contact::resolve::HertzLaws;
+
+/// The plates' law and the side wall's (circular cells only). `tangential` is the
+/// `contact.tangential` choice, `hertz` the Hertz laws when the normal part is Hertz.
+pub(super) fn resolve(
+    c: &mut Check,
+    ct: &RawContact,
+    boundary: Boundary,
+    mass: f64,
+    pair: &ContactLaw,
+    tangential: &str,
+    hertz: Option<HertzLaws>,
+) -> (ContactLaw, Option<ContactLaw>) {
+    let wall = |c: &mut Check, prefix: &str, w: &RawWallContact, h: Option<ContactLaw>| {
+        let mut law = match h {
+            Some(h) => h,
+            None => contact_law(
+                c,
+                prefix,
+                mass,
+                w.stiffness,
+                w.contact_time,
+                w.damping,
+                w.restitution,
+                Some(pair),
+                0.0,
+                0.0,
+            ),
+        };
+        if tangential == "none" {
+            for (key, v) in [
+                ("friction", w.friction),
+                ("tangential_damping", w.tangential_damping),
+            ] {
+                if let Some(v) = v {
+                    c.fail(
+                        &format!("{prefix}.{key}"),
+                        v,
+                        "only with contact.tangential = \"coulomb_viscous\"",
+                    );
+                }
+            }
+        } else {
+            law.friction = c.num(
+                &format!("{prefix}.friction"),
+                w.friction,
+                pair.friction,
+                |x| x >= 0.0,
+                "≥ 0",
+            );
+            law.tangential_damping = c.num(
+                &format!("{prefix}.tangential_damping"),
+                w.tangential_damping,
+                pair.tangential_damping,
+                |x| x >= 0.0,
+                "≥ 0 1/s",
+            );
+        }
+        law
+    };
+    let plates = wall(c, "contact.plates", &ct.plates, hertz.map(|h| h.plates));
+    let side_wall = match boundary {
+        Boundary::Circular { .. } => Some(wall(
+            c,
+            "contact.side_wall",
+            &ct.side_wall,
+            hertz.and_then(|h| h.side_wall),
+        )),
+        Boundary::Periodic { .. } => {
+            let w = &ct.side_wall;
+            let any = [
+                w.stiffness,
+                w.contact_time,
+                w.damping,
+                w.restitution,
+                w.friction,
+                w.tangential_damping,
+            ]
+            .iter()
+            .any(Option::is_some);
+            if any {
+                c.fail(
+                    "contact.side_wall",
+                    "(set)",
+                    "only for container.side = \"circular\"",
+                );
+            }
+            None
+        }
+    };
+    (plates, side_wall)
+}
