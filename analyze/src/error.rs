@@ -77,6 +77,9 @@ pub enum Error {
     /// The run's resolved scene (metadata `scene_json`) lacks what the analysis needs.
     #[error("{}: the resolved scene in the `run` metadata {reason}", path.display())]
     Scene { path: PathBuf, reason: String },
+    /// The run's `/geometry` record does not describe a run.
+    #[error("{}: the run's geometry record (channel /geometry) is unusable: {reason}", path.display())]
+    Geometry { path: PathBuf, reason: String },
     /// Two files given as one run describe different runs.
     #[error("{} does not continue {}: {reason}", second.display(), first.display())]
     NotOneRun {

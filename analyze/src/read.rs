@@ -1,9 +1,12 @@
 //! Frames from one or more run archives, in order: the bridge between the archive
 //! format (`schemas`) and the in-memory [`Frame`].
 //!
-//! The geometry a frame needs (σ, m, gap, side boundary) comes from the resolved scene
-//! stored in each file's `run` metadata (`scene_json`, keys `diameter`, `mass`, `gap`,
-//! `boundary` = `{"Periodic": {"lx", "ly"}}` or `{"Circular": {"diameter"}}`, SI units).
+//! The geometry a frame needs (σ, m, gap, side boundary, with N, ρ, ν and the protocol)
+//! comes from each file's `/geometry` record ([`schemas::Geometry`], its first
+//! message). Files written before that record existed (the format-v1 fixture) hold it
+//! only in the resolved scene of their `run` metadata (`scene_json`, keys `diameter`,
+//! `mass`, `gap`, `boundary` = `{"Periodic": {"lx", "ly"}}` or `{"Circular":
+//! {"diameter"}}`, SI units), which is read instead.
 //!
 //! Several files are read as one run in the order given (a run and its resumed
 //! continuations); they must share the geometry. A frame whose time is not later than
@@ -21,9 +24,10 @@
 
 use std::path::{Path, PathBuf};
 
+use schemas::geometry::{Boundary, Protocol};
 use schemas::{
-    ArchiveReader, ArchiveSummary, EventKind, Message, Messages, ProtocolEvent, ReadError,
-    RunMetadata, RunState,
+    ArchiveReader, ArchiveSummary, EventKind, GeometryError, Message, Messages, ProtocolEvent,
+    ReadError, RunMetadata, RunState,
 };
 use serde_json::Value;
 
@@ -43,6 +47,12 @@ pub struct RunGeometry {
     pub region: PlaneBox,
     /// The run's Γ protocol, as far as the readings of a run depend on it.
     pub protocol: ProtocolKind,
+    /// N, when the file says.
+    pub count: Option<u64>,
+    /// ρ = N/N_max, when the file says.
+    pub packing_fraction: Option<f64>,
+    /// Drive frequency ν, Hz, when the file says.
+    pub frequency: Option<f64>,
 }
 
 /// The kind of Γ protocol of a run (from the resolved scene's `protocol`).
@@ -99,7 +109,43 @@ impl ProtocolKind {
 }
 
 impl RunGeometry {
-    /// Extracts the geometry from a resolved scene (JSON); the error says what is missing.
+    /// The geometry of a `/geometry` record, checked; the error says which field is bad.
+    pub fn from_record(g: &schemas::Geometry) -> std::result::Result<Self, String> {
+        g.check().map_err(|e| e.to_string())?;
+        let bad = |e: GeometryError| e.to_string();
+        let region = match g.boundary().map_err(bad)? {
+            Boundary::Periodic { lx, ly } => PlaneBox::periodic(lx, ly),
+            Boundary::Circular { diameter } => PlaneBox::disk(diameter),
+        }
+        .map_err(|e| format!("boundary_size: {e}"))?;
+        let protocol = match g.protocol().map_err(bad)? {
+            Protocol::Fixed { .. } => ProtocolKind::Fixed,
+            Protocol::Step {
+                gamma,
+                duration,
+                gamma_after,
+                ..
+            } => ProtocolKind::Step {
+                gamma,
+                gamma_after,
+                step_time: duration,
+            },
+            Protocol::Ramp => ProtocolKind::Ramp,
+        };
+        Ok(Self {
+            sigma: g.diameter,
+            mass: g.mass,
+            gap: g.gap,
+            region,
+            protocol,
+            count: Some(g.count),
+            packing_fraction: Some(g.packing_fraction),
+            frequency: Some(g.frequency),
+        })
+    }
+
+    /// Extracts the geometry from a resolved scene (JSON), the fallback for files without
+    /// a `/geometry` record; the error says what is missing.
     pub fn from_scene_json(json: &str) -> std::result::Result<Self, String> {
         let scene: Value =
             serde_json::from_str(json).map_err(|e| format!("is not valid JSON ({e})"))?;
@@ -125,6 +171,9 @@ impl RunGeometry {
             gap: number(&scene, "gap")?,
             region,
             protocol: ProtocolKind::of_scene(&scene),
+            count: scene.get("count").and_then(Value::as_u64),
+            packing_fraction: scene.get("packing_fraction").and_then(Value::as_f64),
+            frequency: scene.get("frequency").and_then(Value::as_f64),
         };
         for (key, v) in [
             ("diameter", geometry.sigma),
@@ -138,11 +187,23 @@ impl RunGeometry {
         Ok(geometry)
     }
 
-    fn of_metadata(path: &Path, metadata: &RunMetadata) -> Result<Self> {
-        Self::from_scene_json(&metadata.scene_json).map_err(|reason| Error::Scene {
-            path: path.to_owned(),
-            reason,
-        })
+    /// The geometry of an archive: its `/geometry` record, or for a file without one the
+    /// resolved scene of its `run` metadata.
+    pub(crate) fn of_archive(
+        path: &Path,
+        reader: &ArchiveReader,
+        metadata: &RunMetadata,
+    ) -> Result<Self> {
+        match reader.geometry()? {
+            Some(g) => Self::from_record(&g).map_err(|reason| Error::Geometry {
+                path: path.to_owned(),
+                reason,
+            }),
+            None => Self::from_scene_json(&metadata.scene_json).map_err(|reason| Error::Scene {
+                path: path.to_owned(),
+                reason,
+            }),
+        }
     }
 }
 
@@ -190,16 +251,11 @@ impl std::fmt::Display for ArchiveInfo {
             g.mass,
             g.gap / g.sigma
         )?;
-        if let Ok(scene) = serde_json::from_str::<Value>(&m.scene_json) {
-            let count = scene.get("count").and_then(Value::as_u64);
-            let rho = scene.get("packing_fraction").and_then(Value::as_f64);
-            let nu = scene.get("frequency").and_then(Value::as_f64);
-            if let (Some(n), Some(rho)) = (count, rho) {
-                writeln!(f, "  layer           N = {n}, ρ = N/N_max = {rho:.4}")?;
-            }
-            if let Some(nu) = nu {
-                writeln!(f, "  drive           ν = {nu} Hz")?;
-            }
+        if let (Some(n), Some(rho)) = (g.count, g.packing_fraction) {
+            writeln!(f, "  layer           N = {n}, ρ = N/N_max = {rho:.4}")?;
+        }
+        if let Some(nu) = g.frequency {
+            writeln!(f, "  drive           ν = {nu} Hz")?;
         }
         writeln!(
             f,
@@ -237,7 +293,7 @@ pub fn inspect(path: impl AsRef<Path>) -> Result<ArchiveInfo> {
     let path = path.as_ref();
     let reader = ArchiveReader::open(path)?;
     let metadata = reader.run_metadata()?;
-    let geometry = RunGeometry::of_metadata(path, &metadata)?;
+    let geometry = RunGeometry::of_archive(path, &reader, &metadata)?;
     Ok(ArchiveInfo {
         path: path.to_owned(),
         summary: reader.summary()?,
@@ -295,11 +351,13 @@ impl RunFrames {
                 reason: "no input file was given",
             });
         };
-        let first_meta = ArchiveReader::open(first)?.run_metadata()?;
-        let geometry = RunGeometry::of_metadata(first, &first_meta)?;
+        let first_reader = ArchiveReader::open(first)?;
+        let first_meta = first_reader.run_metadata()?;
+        let geometry = RunGeometry::of_archive(first, &first_reader, &first_meta)?;
         for p in &paths[1..] {
-            let meta = ArchiveReader::open(p)?.run_metadata()?;
-            let g = RunGeometry::of_metadata(p, &meta)?;
+            let reader = ArchiveReader::open(p)?;
+            let meta = reader.run_metadata()?;
+            let g = RunGeometry::of_archive(p, &reader, &meta)?;
             if g != geometry {
                 return Err(Error::NotOneRun {
                     first: first.clone(),
@@ -542,6 +600,58 @@ impl Iterator for RunFrames {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn geometry_is_read_from_the_record() {
+        use schemas::geometry::{Boundary, Protocol};
+        let values = schemas::GeometryValues {
+            time: 0.0,
+            step: 0,
+            count: 48,
+            diameter: 0.0015875,
+            mass: 1.6e-5,
+            gap: 0.00277,
+            packing_fraction: 0.8,
+            gravity: 9.81,
+            frequency: 60.0,
+            drive_phase: 0.0,
+            frame_phase: 0.0,
+            frame_every_periods: 1,
+            units: "SI".into(),
+        };
+        let step = Protocol::Step {
+            gamma: 2.0,
+            duration: 3.0,
+            gamma_after: 3.5,
+            duration_after: 1.0,
+        };
+        let periodic = Boundary::Periodic { lx: 0.05, ly: 0.04 };
+        let record = schemas::Geometry::new(values.clone(), periodic, step, vec![2.0, 3.5]);
+        let g = RunGeometry::from_record(&record).unwrap();
+        assert_eq!(g.region, PlaneBox::Periodic { lx: 0.05, ly: 0.04 });
+        assert_eq!((g.sigma, g.mass, g.gap), (0.0015875, 1.6e-5, 0.00277));
+        assert_eq!(
+            g.protocol,
+            ProtocolKind::Step {
+                gamma: 2.0,
+                gamma_after: 3.5,
+                step_time: 3.0
+            }
+        );
+        assert_eq!(
+            (g.count, g.packing_fraction, g.frequency),
+            (Some(48), Some(0.8), Some(60.0))
+        );
+        let disk = Boundary::Circular { diameter: 0.1 };
+        let ramp = schemas::Geometry::new(values, disk, Protocol::Ramp, vec![1.8, 1.9]);
+        let g = RunGeometry::from_record(&ramp).unwrap();
+        assert_eq!(g.region, PlaneBox::Disk { diameter: 0.1 });
+        assert_eq!(g.protocol, ProtocolKind::Ramp);
+        let mut bad = ramp;
+        bad.gap = -1.0;
+        let err = RunGeometry::from_record(&bad).unwrap_err();
+        assert!(err.contains("`gap` = -1"), "{err}");
+    }
 
     #[test]
     fn geometry_is_read_from_the_resolved_scene() {

@@ -116,22 +116,6 @@ fn steady_stages(chain: &[PathBuf]) -> Result<HashSet<u32>> {
     Ok(stages)
 }
 
-fn particle_count(chain: &[PathBuf]) -> Result<u64> {
-    let meta = ArchiveReader::open(&chain[0])?.run_metadata()?;
-    let scene: serde_json::Value =
-        serde_json::from_str(&meta.scene_json).map_err(|e| Error::Scene {
-            path: chain[0].clone(),
-            reason: format!("is not valid JSON ({e})"),
-        })?;
-    scene
-        .get("count")
-        .and_then(serde_json::Value::as_u64)
-        .ok_or_else(|| Error::Scene {
-            path: chain[0].clone(),
-            reason: "has no `count`".into(),
-        })
-}
-
 /// Analyses one run and writes its cache files.
 fn analyse_one(
     chain: &[PathBuf],
@@ -163,7 +147,10 @@ fn analyse_one(
     let (nucleation, melting) = transition_gammas(levels, options.transition_threshold);
     let result = RunResult {
         key,
-        particles: particle_count(chain)?,
+        particles: analysis.geometry.count.ok_or_else(|| Error::Scene {
+            path: chain[0].clone(),
+            reason: "has no `count`".into(),
+        })?,
         levels: levels.len(),
         nucleation_gamma: nucleation,
         melting_gamma: melting,

@@ -10,9 +10,10 @@ use analyze::table::TableFormat;
 use analyze::{Error, FrameSelection, PhaseParams, RunOptions, analyze_frame, analyze_run};
 use common::*;
 use polars::prelude::*;
+use schemas::geometry::{Boundary, Protocol};
 use schemas::{
-    ArchiveWriter, Checkpoint, EventKind, ParticleFrame32, ProtocolEvent, RunMetadata,
-    WriterOptions,
+    ArchiveWriter, Checkpoint, EventKind, Geometry, GeometryValues, ParticleFrame32, ProtocolEvent,
+    RunMetadata, WriterOptions,
 };
 
 /// σ of the reference spheres, m; the fixtures are written in SI units.
@@ -27,7 +28,7 @@ fn scratch(name: &str) -> PathBuf {
     dir
 }
 
-fn run_metadata(scene_json: String) -> RunMetadata {
+fn run_metadata_with(scene_json: String) -> RunMetadata {
     RunMetadata {
         format_version: schemas::FORMAT_VERSION,
         tool: "analyze-tests".into(),
@@ -40,17 +41,36 @@ fn run_metadata(scene_json: String) -> RunMetadata {
     }
 }
 
-fn scene_json() -> String {
-    serde_json::json!({
-        "count": 0,
-        "diameter": SIGMA_M,
-        "mass": MASS,
-        "gap": GAP * SIGMA_M,
-        "frequency": 60.0,
-        "boundary": { "Periodic": { "lx": SIDE * SIGMA_M, "ly": SIDE * SIGMA_M } },
-        "protocol": { "Ramp": { "gamma_start": 2.0, "gamma_end": 2.025, "gamma_step": 0.025, "settle_max": 1.0, "measure": 1.0 } },
-    })
-    .to_string()
+/// The metadata of a fixture: its geometry is on `/geometry`, so `scene_json` holds none.
+fn run_metadata() -> RunMetadata {
+    run_metadata_with("{}".into())
+}
+
+/// The fixtures' geometry record, with this boundary and protocol.
+fn geometry_of(boundary: Boundary, protocol: Protocol, levels: Vec<f64>) -> Geometry {
+    let values = GeometryValues {
+        time: 0.0,
+        step: 0,
+        count: 0,
+        diameter: SIGMA_M,
+        mass: MASS,
+        gap: GAP * SIGMA_M,
+        packing_fraction: 0.8,
+        gravity: 9.81,
+        frequency: 60.0,
+        drive_phase: 0.0,
+        frame_phase: 0.0,
+        frame_every_periods: 1,
+        units: "SI".into(),
+    };
+    Geometry::new(values, boundary, protocol, levels)
+}
+
+/// A periodic SIDE × SIDE box and a two-level ramp.
+fn geometry() -> Geometry {
+    let side = SIDE * SIGMA_M;
+    let boundary = Boundary::Periodic { lx: side, ly: side };
+    geometry_of(boundary, Protocol::Ramp, vec![2.0, 2.025])
 }
 
 /// What a fixture frame is: its time, Γ, and whether to write events before it.
@@ -89,9 +109,9 @@ fn write_fixture_of(
     steps: &[Step],
     with_events: bool,
     chunk_size: u64,
-    scene: String,
+    geometry: Geometry,
 ) {
-    write_fixture_full(path, steps, with_events, chunk_size, scene, false, None);
+    write_fixture_full(path, steps, with_events, chunk_size, geometry, false, None);
 }
 
 /// As [`write_fixture`], with a checkpoint after every frame (`checkpoints`) and, for a
@@ -109,7 +129,7 @@ fn write_chained_fixture(
         steps,
         with_events,
         chunk_size,
-        scene_json(),
+        geometry(),
         checkpoints,
         resumed_from,
     );
@@ -121,7 +141,7 @@ fn write_fixture_full(
     steps: &[Step],
     with_events: bool,
     chunk_size: u64,
-    scene: String,
+    geometry: Geometry,
     checkpoints: bool,
     resumed_from: Option<u64>,
 ) {
@@ -129,7 +149,13 @@ fn write_fixture_full(
     let mut r = rng(10);
     let options = WriterOptions::new().chunk_size(chunk_size);
     let mut w =
-        ArchiveWriter::create(path, &options, &run_metadata(scene), "# fixture scene\n").unwrap();
+        ArchiveWriter::create(path, &options, &run_metadata(), "# fixture scene\n").unwrap();
+    w.write_geometry(&Geometry {
+        time: steps[0].time,
+        step: resumed_from.unwrap_or(0),
+        ..geometry
+    })
+    .unwrap();
     if let Some(from) = resumed_from {
         w.write_event(&ProtocolEvent {
             time: steps[0].time,
@@ -352,9 +378,10 @@ fn a_resumed_run_and_a_truncated_file_read_as_one_run() {
     assert!(err.to_string().contains("step 650"), "{err}");
     // Another run (another seed) of the same geometry is refused before any frame.
     let reseeded = dir.join("reseeded.mcap");
-    let mut meta = run_metadata(scene_json());
+    let mut meta = run_metadata();
     meta.seed += 1;
-    let w = ArchiveWriter::create(&reseeded, &WriterOptions::new(), &meta, "").unwrap();
+    let mut w = ArchiveWriter::create(&reseeded, &WriterOptions::new(), &meta, "").unwrap();
+    w.write_geometry(&geometry()).unwrap();
     w.finish().unwrap();
     let err = analyze_run(&[first.clone(), reseeded], &all, |_| {}).unwrap_err();
     assert!(err.to_string().contains("seed"), "{err}");
@@ -381,17 +408,12 @@ fn a_resumed_run_and_a_truncated_file_read_as_one_run() {
 
     // Files of different runs are refused.
     let other = dir.join("other.mcap");
-    let mut w = ArchiveWriter::create(
-        &other,
-        &WriterOptions::new(),
-        &run_metadata(
-            scene_json()
-                .replace("\"Periodic\"", "\"Circular\"")
-                .replace("\"lx\"", "\"diameter\""),
-        ),
-        "",
-    )
-    .unwrap();
+    let mut w = ArchiveWriter::create(&other, &WriterOptions::new(), &run_metadata(), "").unwrap();
+    let disk = Boundary::Circular {
+        diameter: SIDE * SIGMA_M,
+    };
+    w.write_geometry(&geometry_of(disk, Protocol::Ramp, vec![2.0, 2.025]))
+        .unwrap();
     w.flush().unwrap();
     w.finish().unwrap();
     let err = analyze_run(&[first, other], &all, |_| {}).unwrap_err();
@@ -406,7 +428,7 @@ fn a_scene_without_geometry_is_named() {
     let w = ArchiveWriter::create(
         &file,
         &WriterOptions::new(),
-        &run_metadata("{\"diameter\": 1.0}".into()),
+        &run_metadata_with("{\"diameter\": 1.0}".into()),
         "",
     )
     .unwrap();
@@ -414,6 +436,31 @@ fn a_scene_without_geometry_is_named() {
     let err = analyze::read::inspect(&file).unwrap_err();
     assert!(matches!(err, Error::Scene { .. }), "{err}");
     assert!(err.to_string().contains("boundary"), "{err}");
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn a_bad_geometry_record_is_named_and_the_scene_json_is_not_consulted() {
+    let dir = scratch("bad-geometry");
+    let file = dir.join("run.mcap");
+    // scene_json would describe a usable run: the record, present, is what counts.
+    let full_scene = serde_json::json!({
+        "diameter": SIGMA_M, "mass": MASS, "gap": GAP * SIGMA_M,
+        "boundary": { "Periodic": { "lx": 0.04, "ly": 0.04 } },
+    });
+    let meta = run_metadata_with(full_scene.to_string());
+    let mut w = ArchiveWriter::create(&file, &WriterOptions::new(), &meta, "").unwrap();
+    let mut g = geometry();
+    g.boundary = 7;
+    w.write_geometry(&g).unwrap();
+    w.finish().unwrap();
+    let err = analyze::read::inspect(&file).unwrap_err();
+    let text = err.to_string();
+    assert!(matches!(err, Error::Geometry { .. }), "{text}");
+    assert!(
+        text.contains("run.mcap") && text.contains("`boundary` = 7") && text.contains("0 periodic"),
+        "{text}"
+    );
     std::fs::remove_dir_all(dir).unwrap();
 }
 
@@ -1427,10 +1474,14 @@ fn a_step_run_gets_its_step_reading_and_no_ramp_readings() {
         s.gamma = 3.0;
     }
     let step_time = steps[7].time;
-    let mut scene: serde_json::Value = serde_json::from_str(&scene_json()).unwrap();
-    scene["protocol"] = serde_json::json!({ "Step": {
-        "gamma": 2.0, "duration": step_time, "gamma_after": 3.0, "duration_after": 1.0 } });
-    write_fixture_of(&file, &steps, true, 1 << 20, scene.to_string());
+    let step = Protocol::Step {
+        gamma: 2.0,
+        duration: step_time,
+        gamma_after: 3.0,
+        duration_after: 1.0,
+    };
+    let geometry = geometry_of(geometry().boundary().unwrap(), step, vec![2.0, 3.0]);
+    write_fixture_of(&file, &steps, true, 1 << 20, geometry);
     let options = RunOptions {
         selection: FrameSelection::All,
         ..RunOptions::default()

@@ -10,9 +10,10 @@
 //! here. Readers of older builds skip the new channel with a warning.
 
 use crate::codec::{CodecError, decode, encode};
+use crate::geometry::{CHANNEL_GEOMETRY, Geometry, SCHEMA_GEOMETRY};
 use crate::layout::{
-    TEXT_CHECKPOINT, TEXT_DIAGNOSTICS, TEXT_EVENT, TEXT_PARTICLES_F32, TEXT_PARTICLES_F64,
-    TEXT_PLATE,
+    TEXT_CHECKPOINT, TEXT_DIAGNOSTICS, TEXT_EVENT, TEXT_GEOMETRY, TEXT_PARTICLES_F32,
+    TEXT_PARTICLES_F64, TEXT_PLATE,
 };
 use crate::messages::*;
 
@@ -135,6 +136,8 @@ channels! {
         schema SCHEMA_DIAGNOSTICS, channel CHANNEL_DIAGNOSTICS, text TEXT_DIAGNOSTICS;
     Checkpoint => Checkpoint(Checkpoint),
         schema SCHEMA_CHECKPOINT, channel CHANNEL_CHECKPOINT, text TEXT_CHECKPOINT;
+    Geometry => Geometry(Geometry),
+        schema SCHEMA_GEOMETRY, channel CHANNEL_GEOMETRY, text TEXT_GEOMETRY;
 }
 
 #[cfg(test)]

@@ -369,6 +369,71 @@ reproduces the uninterrupted run bit for bit.
 "
 );
 
+pub(crate) const TEXT_GEOMETRY: &str = concat!(
+    "vlayer.Geometry/v1 -- the run's geometry and constants
+Channel /geometry: one message, the first message of the file (a resumed run's file
+repeats it at its first step). It holds what a reader needs to analyse the particle
+frames without the scene: the spheres, the gap, the side boundary, the drive and the
+protocol's Gamma levels. Files written before this channel existed lack it; their
+`run` metadata record's `scene_json` holds the same values.
+
+",
+    encoding_rules!(),
+    "
+FIELDS
+B is the number of boundary sizes (2 for a periodic box, 1 for a circular cell), G the
+number of Gamma levels, D the number of stage durations (G for the fixed and step
+protocols, 0 for a ramp) and L the byte length of units. Write P = 57 + 8B for the
+end of `boundary_size`.
+  offset               type      field                 meaning
+  0                    f64       time                  simulated time of the file's first step, s
+  8                    u64       step                  the file's first integration step (0 for a
+                                                       fresh run)
+  16                   u64       count                 number of spheres N
+  24                   f64       diameter              sphere diameter sigma, m
+  32                   f64       mass                  sphere mass m, kg
+  40                   f64       gap                   plate-to-plate gap h, m
+  48                   u8        boundary              side boundary code, see below
+  49                   u64       B                     count of boundary sizes
+  57                   f64 x B   boundary_size         m: lx ly (periodic box [0, lx) x [0, ly)) or
+                                                       the diameter of a circular cell centred on
+                                                       the origin
+  P                    f64       packing_fraction      rho = N / N_max, N_max = A_p / ((sqrt(3)/2)
+                                                       sigma^2), A_p the plate area
+  P + 8                f64       gravity               g, m/s^2
+  P + 16               f64       frequency             drive frequency nu, Hz (omega = 2 pi nu)
+  P + 24               f64       drive_phase           drive phase phi at t = 0, rad
+  P + 32               u8        amplitude_convention  how Gamma gives the plate motion, see below
+  P + 33               f64       frame_phase           drive phase (omega t + phi mod 2 pi) at which
+                                                       particle frames are taken, rad
+  P + 41               u32       frame_every_periods   drive periods between particle frames
+  P + 45               u8        protocol              protocol code, see below
+  P + 46               u64       G                     count of Gamma levels
+  P + 54               f64 x G   levels                the protocol's Gamma levels as the scene
+                                                       wrote them, in order
+  P + 54 + 8G          u64       D                     count of stage durations
+  P + 62 + 8G          f64 x D   stage_durations       scheduled duration of each level, s
+  P + 62 + 8G + 8D     u64       L                     byte length of units
+  P + 70 + 8G + 8D     u8 x L    units                 unit system of every message, UTF-8
+  P + 70 + 8G + 8D + L  (end of message)
+
+BOUNDARY CODES (field `boundary`)
+  0  periodic  boundary_size = lx ly
+  1  circular  boundary_size = diameter
+
+PROTOCOL CODES (field `protocol`)
+  0  fixed  one level for stage_durations[0] s
+  1  step   levels[0] for stage_durations[0] s, then levels[1] for stage_durations[1] s
+  2  ramp   a staircase of levels; each ends when the steady-state rule and the
+            measurement say so (the /events channel marks them), so D = 0
+
+AMPLITUDE CONVENTIONS (field `amplitude_convention`)
+  0  plate z = A sin(omega t + phi), Gamma = A omega^2 / g (A is half the peak-to-peak
+     travel)
+A code outside these tables is not defined by version v1.
+"
+);
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -488,7 +553,8 @@ mod tests {
                     at + 1
                 };
                 let name = *tokens.get(name_at)?;
-                (!["N", "3N", "M", "L", "R"].contains(&name)).then(|| name.to_owned())
+                (!["N", "3N", "M", "L", "R", "B", "G", "D"].contains(&name))
+                    .then(|| name.to_owned())
             })
             .collect()
     }
@@ -532,6 +598,7 @@ mod tests {
             (SchemaKind::ProtocolEvent, json_keys(&event)),
             (SchemaKind::Diagnostics, json_keys(&diagnostics)),
             (SchemaKind::Checkpoint, json_keys(&checkpoint)),
+            (SchemaKind::Geometry, json_keys(&geometry())),
         ];
         for (kind, keys) in cases {
             assert!(keys.len() >= 6, "{kind}: {keys:?}");
@@ -673,6 +740,102 @@ mod tests {
         assert_eq!(u64_at(&bytes, 29), len as u64);
         assert_eq!(&bytes[37..], event.detail.as_bytes());
         assert_eq!(bytes.len(), 37 + len);
+    }
+
+    fn geometry_of(boundary: crate::geometry::Boundary) -> crate::Geometry {
+        crate::Geometry::new(
+            crate::GeometryValues {
+                time: 1.5,
+                step: 150,
+                count: 48,
+                diameter: 1e-3,
+                mass: 2e-6,
+                gap: 1.75e-3,
+                packing_fraction: 0.8,
+                gravity: 9.81,
+                frequency: 60.0,
+                drive_phase: 0.25,
+                frame_phase: 0.5,
+                frame_every_periods: 3,
+                units: "SI".into(),
+            },
+            boundary,
+            crate::geometry::Protocol::Step {
+                gamma: 2.0,
+                duration: 4.0,
+                gamma_after: 3.5,
+                duration_after: 5.0,
+            },
+            vec![2.0, 3.5],
+        )
+    }
+
+    fn geometry() -> crate::Geometry {
+        geometry_of(crate::geometry::Boundary::Periodic { lx: 0.02, ly: 0.03 })
+    }
+
+    #[test]
+    fn geometry_offsets_match_the_text() {
+        for (boundary, size) in [
+            (
+                crate::geometry::Boundary::Periodic { lx: 0.02, ly: 0.03 },
+                2,
+            ),
+            (crate::geometry::Boundary::Circular { diameter: 0.04 }, 1),
+        ] {
+            let g = geometry_of(boundary);
+            let bytes = encode(&g).unwrap();
+            assert_eq!(f64_at(&bytes, 0), 1.5);
+            assert_eq!([8, 16].map(|o| u64_at(&bytes, o)), [150, 48]);
+            assert_eq!(
+                [24, 32, 40].map(|o| f64_at(&bytes, o)),
+                [1e-3, 2e-6, 1.75e-3]
+            );
+            assert_eq!(bytes[48], g.boundary);
+            assert_eq!(u64_at(&bytes, 49), size as u64);
+            assert_eq!(f64_at(&bytes, 57), g.boundary_size[0]);
+            let p = 57 + 8 * size;
+            assert_eq!(
+                [0, 8, 16, 24].map(|o| f64_at(&bytes, p + o)),
+                [0.8, 9.81, 60.0, 0.25]
+            );
+            assert_eq!(bytes[p + 32], 0);
+            assert_eq!(f64_at(&bytes, p + 33), 0.5);
+            assert_eq!(
+                u32::from_le_bytes(bytes[p + 41..p + 45].try_into().unwrap()),
+                3
+            );
+            assert_eq!(bytes[p + 45], 1);
+            assert_eq!(u64_at(&bytes, p + 46), 2);
+            assert_eq!([p + 54, p + 62].map(|o| f64_at(&bytes, o)), [2.0, 3.5]);
+            assert_eq!(u64_at(&bytes, p + 70), 2);
+            assert_eq!([p + 78, p + 86].map(|o| f64_at(&bytes, o)), [4.0, 5.0]);
+            assert_eq!(u64_at(&bytes, p + 94), 2);
+            assert_eq!(&bytes[p + 102..], b"SI");
+            assert!(TEXT_GEOMETRY.contains("P + 54 + 8G          u64       D"));
+            assert!(TEXT_GEOMETRY.contains("P + 70 + 8G + 8D     u8 x L    units"));
+            assert!(TEXT_GEOMETRY.contains("Write P = 57 + 8B"));
+        }
+    }
+
+    #[test]
+    fn geometry_code_tables_list_every_code() {
+        use crate::geometry::{AMPLITUDE_CONVENTIONS, BOUNDARY_CODES, PROTOCOL_CODES};
+        for (code, name, sizes) in BOUNDARY_CODES {
+            let row = format!("  {code}  {name}  boundary_size = {sizes}");
+            assert!(TEXT_GEOMETRY.contains(&row), "{row}");
+        }
+        for (code, name) in PROTOCOL_CODES {
+            assert!(
+                TEXT_GEOMETRY.contains(&format!("  {code}  {name}  ")),
+                "{name}"
+            );
+        }
+        let conventions = TEXT_GEOMETRY.split("AMPLITUDE CONVENTIONS").nth(1).unwrap();
+        let flat = conventions.split_whitespace().collect::<Vec<_>>().join(" ");
+        for (code, meaning) in AMPLITUDE_CONVENTIONS {
+            assert!(flat.contains(&format!("{code} {meaning}")), "{meaning}");
+        }
     }
 
     #[test]

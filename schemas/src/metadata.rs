@@ -44,6 +44,8 @@ METADATA RECORDS (string key -> string value)
               start_time       wall-clock start of the run, RFC 3339
               units            unit system of every message
               scene_json       the resolved scene, every derived constant included, as JSON
+                               (what a resume needs; readers take the geometry from
+                               /geometry, or from here in files that lack it)
               frame_precision  `f32` or `f64`: which particle-frame schema /particles uses
   archive   this text (key `readme`) and the format version (key `format_version`)
 
@@ -60,10 +62,16 @@ message encoding `bincode2-fixint-le`)
   /events       vlayer.ProtocolEvent/v1: protocol events (Gamma steps, steady state, ...)
   /diagnostics  vlayer.Diagnostics/v1: energies, temperatures, contacts, overlap per period
   /checkpoint   vlayer.Checkpoint/v1: full f64 state for resuming the run
+  /geometry     vlayer.Geometry/v1: the run's geometry and constants (sigma, m, gap,
+                side boundary, N, rho, g, drive, Gamma levels, the frames' drive
+                phase); one message, the first of the file
 
 WHAT A READER NEEDS
-  To analyse the run: the `run` metadata (scene_json holds the geometry: diameter,
-  mass, gap, boundary) and /particles. /events marks the measurement windows: a
+  To analyse the run: /geometry and /particles. Files written before /geometry
+  existed hold the geometry in the `run` metadata's scene_json instead (keys
+  diameter, mass, gap, count, packing_fraction, frequency, boundary =
+  {\"Periodic\": {\"lx\", \"ly\"}} or {\"Circular\": {\"diameter\"}}, protocol =
+  {\"Fixed\" | \"Step\" | \"Ramp\": {...}}, SI units). /events marks the measurement windows: a
   window opens with a measurement_started event and closes with measurement_ended (or
   the run's end); each event carries the protocol stage (Gamma level) it belongs to,
   and gamma_changed / run_started / resumed events start a stage. /plate and

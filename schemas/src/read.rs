@@ -314,6 +314,18 @@ impl ArchiveReader {
         })
     }
 
+    /// The run's geometry and constants: the file's first message, when it is on
+    /// `/geometry`. `None` for a file written before that channel existed (its `run`
+    /// metadata's `scene_json` holds them) or one cut before its first complete chunk.
+    /// Only the first chunk is read.
+    pub fn geometry(&self) -> Result<Option<crate::Geometry>, ReadError> {
+        match self.messages()?.next() {
+            Some(Ok(Message::Geometry(g))) => Ok(Some(g)),
+            Some(Ok(_)) | Some(Err(ReadError::Truncated { .. })) | None => Ok(None),
+            Some(Err(e)) => Err(e),
+        }
+    }
+
     /// How the run written to this file ended, from its events (see [`RunState`]); a
     /// truncated file is [`RunState::Incomplete`]. Any other read error is returned.
     pub fn final_state(&self) -> Result<RunState, ReadError> {

@@ -413,6 +413,11 @@ impl<W: Write + Seek> ArchiveWriter<W> {
         self.write_encoded(kind, checkpoint.time, encode(checkpoint))
     }
 
+    /// Writes the run's geometry; the writer of a run makes it the file's first message.
+    pub fn write_geometry(&mut self, geometry: &crate::Geometry) -> Result<(), WriteError> {
+        self.write_encoded(SchemaKind::Geometry, geometry.time, encode(geometry))
+    }
+
     /// Writes any message (dispatching to the typed methods).
     pub fn write_message(&mut self, message: &crate::Message) -> Result<(), WriteError> {
         use crate::Message;
@@ -423,6 +428,7 @@ impl<W: Write + Seek> ArchiveWriter<W> {
             Message::Event(m) => self.write_event(m),
             Message::Diagnostics(m) => self.write_diagnostics(m),
             Message::Checkpoint(m) => self.write_checkpoint(m),
+            Message::Geometry(m) => self.write_geometry(m),
         }
     }
 

@@ -245,7 +245,8 @@ fn complete_archive_reads_back() {
             summary.channels[CHANNEL_PARTICLES].schema,
             frame_kind.name()
         );
-        assert_eq!(summary.channels.len(), 5);
+        // Every channel is registered, but only one of the two frame precisions.
+        assert_eq!(summary.channels.len(), SchemaKind::COUNT - 1);
         assert_eq!(summary.time_span_ns, Some((0, 115_000_000)));
         assert_eq!(
             summary.metadata_names,

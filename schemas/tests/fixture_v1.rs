@@ -29,6 +29,9 @@ fn the_v1_fixture_decodes_whole_with_the_values_it_was_captured_with() {
         "the attached scene is the fixture's"
     );
 
+    // Written before the /geometry channel existed: readers fall back to scene_json.
+    assert_eq!(reader.geometry().expect("first message reads"), None);
+
     let mut counts: BTreeMap<&'static str, u64> = BTreeMap::new();
     let mut events = Vec::new();
     let mut first_frame = None;
@@ -53,6 +56,7 @@ fn the_v1_fixture_decodes_whole_with_the_values_it_was_captured_with() {
                 last_checkpoint_step = c.step;
                 "checkpoint"
             }
+            Message::Geometry(_) => "geometry",
         };
         *counts.entry(channel).or_default() += 1;
     }

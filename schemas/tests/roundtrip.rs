@@ -3,8 +3,8 @@
 
 use proptest::prelude::*;
 use schemas::{
-    Checkpoint, Diagnostics, EventKind, Message, ParticleFrame, PlateSample, ProtocolEvent,
-    SchemaKind,
+    Checkpoint, Diagnostics, EventKind, Geometry, Message, ParticleFrame, PlateSample,
+    ProtocolEvent, SchemaKind,
 };
 
 fn real64() -> impl Strategy<Value = f64> + Clone {
@@ -157,6 +157,49 @@ fn checkpoint() -> impl Strategy<Value = Checkpoint> {
         )
 }
 
+fn geometry() -> impl Strategy<Value = Geometry> {
+    (
+        (real64(), any::<u64>(), any::<u64>()),
+        proptest::collection::vec(real64(), 9),
+        (any::<u8>(), proptest::collection::vec(real64(), 0..3)),
+        (any::<u8>(), any::<u32>(), any::<u8>()),
+        proptest::collection::vec(real64(), 0..12),
+        proptest::collection::vec(real64(), 0..3),
+        "\\PC{0,20}",
+    )
+        .prop_map(
+            |(
+                (time, step, count),
+                v,
+                (boundary, boundary_size),
+                (amplitude_convention, frame_every_periods, protocol),
+                levels,
+                stage_durations,
+                units,
+            )| Geometry {
+                time,
+                step,
+                count,
+                diameter: v[0],
+                mass: v[1],
+                gap: v[2],
+                boundary,
+                boundary_size,
+                packing_fraction: v[3],
+                gravity: v[4],
+                frequency: v[5],
+                drive_phase: v[6],
+                amplitude_convention,
+                frame_phase: v[7],
+                frame_every_periods,
+                protocol,
+                levels,
+                stage_durations,
+                units,
+            },
+        )
+}
+
 fn message() -> impl Strategy<Value = Message> {
     prop_oneof![
         frame(real32()).prop_map(Message::Frame32),
@@ -165,6 +208,7 @@ fn message() -> impl Strategy<Value = Message> {
         event().prop_map(Message::Event),
         diagnostics().prop_map(Message::Diagnostics),
         checkpoint().prop_map(Message::Checkpoint),
+        geometry().prop_map(Message::Geometry),
     ]
 }
 

@@ -11,10 +11,11 @@ use crate::engine::{Dynamics, Loads, Snapshot, Start, State, Unstable, build};
 use crate::init::{InitError, initial_state};
 use crate::lock::{LockError, OutputLock};
 use crate::protocol::{Phase, ProtocolState};
-use crate::scene::{Precision, Protocol, Scene, SceneError};
+use crate::scene::{Boundary, Precision, Protocol, Scene, SceneError};
 use schemas::{
-    ArchiveReader, ArchiveWriter, Checkpoint, Diagnostics, EventKind, Message, ParticleFrame,
-    PlateSample, ProtocolEvent, ReadError, RunMetadata, RunState, WriteError, WriterOptions,
+    ArchiveReader, ArchiveWriter, Checkpoint, Diagnostics, EventKind, Geometry, GeometryValues,
+    Message, ParticleFrame, PlateSample, ProtocolEvent, ReadError, RunMetadata, RunState,
+    WriteError, WriterOptions, geometry,
 };
 use std::f64::consts::TAU;
 use std::fs::File;
@@ -272,6 +273,13 @@ impl Recorder<'_> {
         r.map_err(self.err())
     }
 
+    /// Writes the run's geometry at the engine's first step: the file's first message.
+    fn geometry(&mut self, e: &dyn Dynamics) -> Result<(), RunError> {
+        let g = geometry_of(self.scene, e.time(), e.step());
+        let r = self.writer.write_geometry(&g);
+        r.map_err(self.err())
+    }
+
     fn plate(&mut self, e: &dyn Dynamics) -> Result<(), RunError> {
         let (z, v, a) = e.drive().at(e.time());
         let s = PlateSample {
@@ -361,6 +369,50 @@ pub fn diagnostics(scene: &Scene, e: &mut dyn Dynamics, wall_seconds: f64) -> Di
     }
 }
 
+/// The unit system of every message, as the `run` metadata and `/geometry` state it.
+const UNITS: &str =
+    "SI: m, s, kg, rad, N, J; Γ dimensionless; overlaps in σ where the field says so";
+
+/// The run's geometry and constants, as written on `/geometry` at the file's first
+/// step (`time`, `step`).
+pub fn geometry_of(scene: &Scene, time: f64, step: u64) -> Geometry {
+    let boundary = match scene.boundary {
+        Boundary::Periodic { lx, ly } => geometry::Boundary::Periodic { lx, ly },
+        Boundary::Circular { diameter } => geometry::Boundary::Circular { diameter },
+    };
+    let protocol = match scene.protocol {
+        Protocol::Fixed { gamma, duration } => geometry::Protocol::Fixed { gamma, duration },
+        Protocol::Step {
+            gamma,
+            duration,
+            gamma_after,
+            duration_after,
+        } => geometry::Protocol::Step {
+            gamma,
+            duration,
+            gamma_after,
+            duration_after,
+        },
+        Protocol::Ramp { .. } => geometry::Protocol::Ramp,
+    };
+    let values = GeometryValues {
+        time,
+        step,
+        count: scene.count as u64,
+        diameter: scene.diameter,
+        mass: scene.mass,
+        gap: scene.gap,
+        packing_fraction: scene.packing_fraction,
+        gravity: scene.gravity,
+        frequency: scene.frequency,
+        drive_phase: scene.phase,
+        frame_phase: scene.output.frame_phase,
+        frame_every_periods: scene.output.frame_every_periods,
+        units: UNITS.into(),
+    };
+    Geometry::new(values, boundary, protocol, scene.protocol.levels())
+}
+
 fn metadata(scene: &Scene) -> RunMetadata {
     RunMetadata {
         format_version: schemas::FORMAT_VERSION,
@@ -368,8 +420,7 @@ fn metadata(scene: &Scene) -> RunMetadata {
         tool_version: env!("CARGO_PKG_VERSION").into(),
         seed: scene.initial.seed,
         start_time: humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string(),
-        units: "SI: m, s, kg, rad, N, J; Γ dimensionless; overlaps in σ where the field says so"
-            .into(),
+        units: UNITS.into(),
         scene_json: serde_json::to_string_pretty(scene).expect("scene serializes"),
         frame_precision: match scene.output.precision {
             Precision::F32 => "f32".into(),
@@ -461,6 +512,7 @@ pub fn run(scene_path: &Path, out: &Path, options: &RunOptions) -> Result<RunSum
         }
     };
     let protocol = ProtocolState::new(&scene);
+    rec.geometry(engine.as_ref())?;
     rec.event(
         engine.as_ref(),
         0,
@@ -741,6 +793,7 @@ pub fn resume(from: &Path, out: &Path, options: &RunOptions) -> Result<RunSummar
         path: out.to_owned(),
         source,
     })?;
+    rec.geometry(engine.as_ref())?;
     rec.event(engine.as_ref(), protocol.stage, EventKind::Resumed, detail)?;
     drive(&scene, rec, engine.as_mut(), protocol, from_step, options)
 }

@@ -241,6 +241,24 @@ checkpoint_every = 0.05
     );
     let (tail, truncated) = frames(&resumed);
     assert!(!truncated && !tail.is_empty());
+    // The continuation opens with the run's geometry, at its own first step.
+    let geometry = |p: &PathBuf| ArchiveReader::open(p).unwrap().geometry().unwrap().unwrap();
+    let (g0, g1) = (geometry(&full), geometry(&resumed));
+    assert_eq!((g0.time, g0.step), (0.0, 0));
+    assert!(
+        g1.step > 0 && g1.step < tail[0].step,
+        "{} {}",
+        g1.step,
+        tail[0].step
+    );
+    assert_eq!(
+        schemas::Geometry {
+            time: 0.0,
+            step: 0,
+            ..g1
+        },
+        g0
+    );
     let start = all
         .iter()
         .position(|f| f.step == tail[0].step)
@@ -410,6 +428,43 @@ fn set_overrides_a_scene_key_and_the_archive_records_it() {
         serde_json::from_str(&reader.run_metadata().unwrap().scene_json).unwrap();
     assert_eq!(scene["pair"]["damping"], 262.5, "{scene}");
     assert_eq!(scene["initial"]["seed"], 11, "{scene}");
+    // The geometry record is the first message, and says what scene_json says.
+    let first = reader.messages().unwrap().next().unwrap().unwrap();
+    let Message::Geometry(g) = first else {
+        panic!("the first message is {:?}, not the geometry", first.kind());
+    };
+    assert_eq!(reader.geometry().unwrap().as_ref(), Some(&g));
+    assert_eq!((g.time, g.step, g.count), (0.0, 0, 200));
+    assert_eq!(g.diameter, scene["diameter"].as_f64().unwrap());
+    assert_eq!(g.mass, scene["mass"].as_f64().unwrap());
+    assert_eq!(g.gap, scene["gap"].as_f64().unwrap());
+    assert_eq!(g.frequency, scene["frequency"].as_f64().unwrap());
+    assert_eq!(g.gravity, scene["gravity"].as_f64().unwrap());
+    assert_eq!(
+        g.packing_fraction,
+        scene["packing_fraction"].as_f64().unwrap()
+    );
+    let periodic = &scene["boundary"]["Periodic"];
+    assert_eq!(
+        g.boundary(),
+        Ok(schemas::geometry::Boundary::Periodic {
+            lx: periodic["lx"].as_f64().unwrap(),
+            ly: periodic["ly"].as_f64().unwrap(),
+        })
+    );
+    assert_eq!(
+        g.protocol(),
+        Ok(schemas::geometry::Protocol::Fixed {
+            gamma: 2.0,
+            duration: 0.02
+        })
+    );
+    assert_eq!(g.levels, [2.0]);
+    assert_eq!(
+        g.frame_phase,
+        scene["output"]["frame_phase"].as_f64().unwrap()
+    );
+    assert_eq!(g.check(), Ok(()));
     let text = reader.scene().unwrap().unwrap();
     assert!(
         text.contains("#   contact.damping=262.5") && text.contains("damping = 262.5"),

@@ -80,13 +80,25 @@ fn stopped_and_resumed_run_writes_what_the_uninterrupted_run_wrote() {
     let all = messages(&full);
     let resumed = messages(&second);
     let t_stop = b.time;
-    // The continuation starts with its `resumed` event, then repeats the full run's
-    // messages after the stop, exactly.
+    // The continuation starts with the run's geometry at its first step and its
+    // `resumed` event, then repeats the full run's messages after the stop, exactly.
+    let (Message::Geometry(g0), Message::Geometry(g1)) = (&all[0], &resumed[0]) else {
+        panic!("a run's first message is its geometry");
+    };
+    assert!(g1.time > 0.0 && g1.time <= t_stop, "{} {t_stop}", g1.time);
+    assert_eq!(
+        &schemas::Geometry {
+            time: 0.0,
+            step: 0,
+            ..g1.clone()
+        },
+        g0
+    );
     assert!(
-        matches!(&resumed[0], Message::Event(e) if e.kind == schemas::EventKind::Resumed.code())
+        matches!(&resumed[1], Message::Event(e) if e.kind == schemas::EventKind::Resumed.code())
     );
     let after: Vec<&Message> = all.iter().filter(|m| m.time() > t_stop).collect();
-    let continued: Vec<&Message> = resumed[1..].iter().collect();
+    let continued: Vec<&Message> = resumed[2..].iter().collect();
     assert_eq!(
         after.len(),
         continued.len(),
@@ -288,10 +300,13 @@ fn a_run_killed_before_its_first_checkpoint_resumes_from_the_start() {
     resume(&killed, &continued, &quiet()).unwrap();
     let all = messages(&full);
     let again = messages(&continued);
-    assert!(matches!(&again[0], Message::Event(e) if e.kind == schemas::EventKind::Resumed.code()));
-    // Everything but the first event (run_started there, resumed here) is the same.
+    // The same geometry at step 0, then the first event (run_started there, resumed
+    // here); everything else is the same.
+    assert!(matches!(&again[0], Message::Geometry(g) if g.step == 0));
+    assert_eq!(all[0], again[0]);
+    assert!(matches!(&again[1], Message::Event(e) if e.kind == schemas::EventKind::Resumed.code()));
     assert_eq!(all.len(), again.len());
-    for (k, (x, y)) in all[1..].iter().zip(&again[1..]).enumerate() {
+    for (k, (x, y)) in all[2..].iter().zip(&again[2..]).enumerate() {
         assert!(x == y, "message {k} differs: {}", describe(x, y));
     }
 }
