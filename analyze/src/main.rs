@@ -361,7 +361,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             transition_threshold,
             analysis,
         } => {
-            let sweep = simulate::sweep::SweepDir::new(&dir);
+            let sweep = schemas::sweep_dir::SweepDir::new(&dir);
             let first = sweep
                 .ids()?
                 .iter()

@@ -1,5 +1,5 @@
-//! `analyze sweep DIR -o OUT`: every finished run of a sweep directory (see
-//! `simulate::sweep`) analysed with the same pipeline as `analyze run` (its ramp levels
+//! `analyze sweep DIR -o OUT`: every finished run of a sweep directory (its layout is
+//! `schemas::sweep_dir`'s) analysed with the same pipeline as `analyze run` (its ramp levels
 //! and Lindemann ratios), merged into one tidy table with the swept values of the
 //! manifest, a per-run summary with the nucleation and melting Γ, and a phase-diagram
 //! figure.
@@ -18,10 +18,9 @@ use std::path::{Path, PathBuf};
 
 use polars::prelude::*;
 use rayon::prelude::*;
-use schemas::{ArchiveReader, EventKind, Message, ReadError};
+use schemas::sweep_dir::SweepDir;
+use schemas::{ArchiveReader, EventKind, Message, ReadError, RunState};
 use serde::{Deserialize, Serialize};
-use simulate::sweep::SweepDir;
-use simulate::sweep::task::{RunState, final_state};
 
 use crate::error::{Error, Result};
 use crate::pipeline::{RunOptions, analyze_run};
@@ -187,7 +186,7 @@ pub fn analyze_sweep(dir: &Path, out: &Path, options: &SweepOptions) -> Result<S
         .read_manifest()
         .map_err(|e| sweep_err(&sd.manifest(), e))?;
     let cache = out.join("runs");
-    simulate::cli::make_dir(&cache).map_err(|source| Error::Io {
+    vlayer_cli::make_dir(&cache).map_err(|source| Error::Io {
         path: cache.clone(),
         source,
     })?;
@@ -200,7 +199,7 @@ pub fn analyze_sweep(dir: &Path, out: &Path, options: &SweepOptions) -> Result<S
         let chain = sd.chain(&id);
         let state = match chain.last() {
             None => "pending".to_string(),
-            Some(last) => match final_state(last) {
+            Some(last) => match ArchiveReader::open(last).and_then(|r| r.final_state()) {
                 Ok(s) => s.name().to_string(),
                 Err(e) => format!("unreadable ({e})"),
             },

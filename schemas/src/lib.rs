@@ -23,6 +23,7 @@ pub mod messages;
 pub mod metadata;
 pub mod read;
 pub mod state;
+pub mod sweep_dir;
 pub mod write;
 
 pub use any_message::{Message, ShapeError};

@@ -61,6 +61,8 @@ pub enum SweepError {
     },
     #[error("{path}: {message}")]
     Directory { path: String, message: String },
+    #[error(transparent)]
+    Layout(#[from] schemas::sweep_dir::SweepDirError),
 }
 
 /// One factor of the product: a single axis, or a zip group of axes of equal length.

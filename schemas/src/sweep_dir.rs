@@ -1,0 +1,152 @@
+//! The layout of a sweep directory, which `simulate sweep` writes and `simulate sweep
+//! status` and `analyze sweep` read: where each run's scene and chain of archives are,
+//! and the manifest of swept values.
+//!
+//! ```text
+//! DIR/sweep.toml              copy of the sweep file it was expanded from
+//! DIR/manifest.csv            id, then every swept key (one row per run)
+//! DIR/runs/<id>/scene.toml    the run's resolved scene (overrides applied)
+//! DIR/runs/<id>/run.mcap      its archive; a resumed run continues into run-1.mcap,
+//!                             run-2.mcap, …: the chain, read in that order
+//! DIR/runs/<id>/log.txt       what the local backend's run printed
+//! DIR/sweep.sbatch            the Slurm backend's job-array script
+//! DIR/logs/                   Slurm's per-task output
+//! ```
+
+use std::path::PathBuf;
+
+/// Why a sweep directory's manifest could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepDirError {
+    #[error("cannot read sweep manifest {path}: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("{path}: is not a sweep manifest (its first column must be `id`)")]
+    NotManifest { path: String },
+}
+
+/// The file name of the manifest in a sweep directory.
+pub const MANIFEST: &str = "manifest.csv";
+
+/// A sweep directory.
+#[derive(Debug, Clone)]
+pub struct SweepDir {
+    pub root: PathBuf,
+}
+
+impl SweepDir {
+    pub fn new(root: impl Into<PathBuf>) -> Self {
+        SweepDir { root: root.into() }
+    }
+
+    pub fn manifest(&self) -> PathBuf {
+        self.root.join(MANIFEST)
+    }
+
+    pub fn run_dir(&self, id: &str) -> PathBuf {
+        self.root.join("runs").join(id)
+    }
+
+    pub fn scene(&self, id: &str) -> PathBuf {
+        self.run_dir(id).join("scene.toml")
+    }
+
+    /// The `k`-th archive of run `id`'s chain: `run.mcap`, then `run-k.mcap`.
+    pub fn archive(&self, id: &str, k: usize) -> PathBuf {
+        let name = if k == 0 {
+            "run.mcap".to_string()
+        } else {
+            format!("run-{k}.mcap")
+        };
+        self.run_dir(id).join(name)
+    }
+
+    /// The archives of run `id` that exist, in chain order.
+    pub fn chain(&self, id: &str) -> Vec<PathBuf> {
+        (0..)
+            .map(|k| self.archive(id, k))
+            .take_while(|p| p.exists())
+            .collect()
+    }
+
+    /// The run ids of the manifest, in order.
+    pub fn ids(&self) -> Result<Vec<String>, SweepDirError> {
+        Ok(self
+            .read_manifest()?
+            .1
+            .into_iter()
+            .map(|r| r[0].clone())
+            .collect())
+    }
+
+    /// The manifest's header and rows (each row starts with the run id).
+    pub fn read_manifest(&self) -> Result<(Vec<String>, Vec<Vec<String>>), SweepDirError> {
+        let path = self.manifest();
+        let text = std::fs::read_to_string(&path).map_err(|source| SweepDirError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        let mut lines = text.lines().map(csv_fields);
+        let header = lines.next().unwrap_or_default();
+        if header.first().map(String::as_str) != Some("id") {
+            return Err(SweepDirError::NotManifest {
+                path: path.display().to_string(),
+            });
+        }
+        Ok((header, lines.filter(|r| !r.is_empty()).collect()))
+    }
+}
+
+/// One CSV field: quoted (with `"` doubled) when it holds a comma, a quote or a newline.
+pub fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// Splits one CSV line (fields quoted as [`csv_field`] writes them).
+pub fn csv_fields(line: &str) -> Vec<String> {
+    let mut fields = Vec::new();
+    let mut field = String::new();
+    let mut quoted = false;
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match (c, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                field.push('"');
+                chars.next();
+            }
+            ('"', _) => quoted = !quoted,
+            (',', false) => fields.push(std::mem::take(&mut field)),
+            (c, _) => field.push(c),
+        }
+    }
+    if !line.is_empty() {
+        fields.push(field);
+    }
+    fields
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csv_fields_round_trip() {
+        for row in [
+            vec!["id", "a.b", "x"],
+            vec!["0001", "with, comma", "\"quoted\""],
+        ] {
+            let line = row
+                .iter()
+                .map(|f| csv_field(f))
+                .collect::<Vec<_>>()
+                .join(",");
+            assert_eq!(csv_fields(&line), row);
+        }
+    }
+}
