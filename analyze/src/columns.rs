@@ -466,8 +466,9 @@ pub struct Scales {
 }
 
 impl Scales {
-    /// The run's scales: σ and m from its geometry, g and the drive frequency ν from
-    /// its resolved scene; every one must be finite and > 0.
+    /// The run's scales: σ, m, g and the drive frequency ν from its geometry (the
+    /// `/geometry` record, or the resolved scene of an older file); every one must be
+    /// finite and > 0.
     pub fn new(
         path: &std::path::Path,
         sigma: f64,
@@ -523,16 +524,8 @@ impl Units {
             return Ok(Self::Si);
         }
         let info = crate::read::inspect(path)?;
-        let scene: serde_json::Value =
-            serde_json::from_str(&info.metadata.scene_json).unwrap_or_default();
-        let number = |key: &str| scene.get(key).and_then(serde_json::Value::as_f64);
-        Scales::new(
-            path,
-            info.geometry.sigma,
-            info.geometry.mass,
-            number("gravity"),
-            number("frequency"),
-        )
+        let g = &info.geometry;
+        Scales::new(path, g.sigma, g.mass, g.gravity, g.frequency)
         .map(Self::Reduced)
     }
 

@@ -1,5 +1,5 @@
-//! `analyze sweep DIR -o OUT`: every finished run of a sweep directory (see
-//! `simulate::sweep`) analysed with the same pipeline as `analyze run` (its ramp levels
+//! `analyze sweep DIR -o OUT`: every finished run of a sweep directory (its layout is
+//! `schemas::sweep_dir`'s) analysed with the same pipeline as `analyze run` (its ramp levels
 //! and Lindemann ratios), merged into one tidy table with the swept values of the
 //! manifest, a per-run summary with the nucleation and melting Γ, and a phase-diagram
 //! figure.
@@ -18,10 +18,9 @@ use std::path::{Path, PathBuf};
 
 use polars::prelude::*;
 use rayon::prelude::*;
-use schemas::{ArchiveReader, EventKind, Message, ReadError};
+use schemas::sweep_dir::SweepDir;
+use schemas::{ArchiveReader, EventKind, Message, ReadError, RunState};
 use serde::{Deserialize, Serialize};
-use simulate::sweep::SweepDir;
-use simulate::sweep::task::{RunState, final_state};
 
 use crate::error::{Error, Result};
 use crate::pipeline::{RunOptions, analyze_run};
@@ -116,22 +115,6 @@ fn steady_stages(chain: &[PathBuf]) -> Result<HashSet<u32>> {
     Ok(stages)
 }
 
-fn particle_count(chain: &[PathBuf]) -> Result<u64> {
-    let meta = ArchiveReader::open(&chain[0])?.run_metadata()?;
-    let scene: serde_json::Value =
-        serde_json::from_str(&meta.scene_json).map_err(|e| Error::Scene {
-            path: chain[0].clone(),
-            reason: format!("is not valid JSON ({e})"),
-        })?;
-    scene
-        .get("count")
-        .and_then(serde_json::Value::as_u64)
-        .ok_or_else(|| Error::Scene {
-            path: chain[0].clone(),
-            reason: "has no `count`".into(),
-        })
-}
-
 /// Analyses one run and writes its cache files.
 fn analyse_one(
     chain: &[PathBuf],
@@ -163,7 +146,10 @@ fn analyse_one(
     let (nucleation, melting) = transition_gammas(levels, options.transition_threshold);
     let result = RunResult {
         key,
-        particles: particle_count(chain)?,
+        particles: analysis.geometry.count.ok_or_else(|| Error::Scene {
+            path: chain[0].clone(),
+            reason: "has no `count`".into(),
+        })?,
         levels: levels.len(),
         nucleation_gamma: nucleation,
         melting_gamma: melting,
@@ -200,7 +186,7 @@ pub fn analyze_sweep(dir: &Path, out: &Path, options: &SweepOptions) -> Result<S
         .read_manifest()
         .map_err(|e| sweep_err(&sd.manifest(), e))?;
     let cache = out.join("runs");
-    simulate::cli::make_dir(&cache).map_err(|source| Error::Io {
+    vlayer_cli::make_dir(&cache).map_err(|source| Error::Io {
         path: cache.clone(),
         source,
     })?;
@@ -213,7 +199,7 @@ pub fn analyze_sweep(dir: &Path, out: &Path, options: &SweepOptions) -> Result<S
         let chain = sd.chain(&id);
         let state = match chain.last() {
             None => "pending".to_string(),
-            Some(last) => match final_state(last) {
+            Some(last) => match ArchiveReader::open(last).and_then(|r| r.final_state()) {
                 Ok(s) => s.name().to_string(),
                 Err(e) => format!("unreadable ({e})"),
             },
