@@ -33,7 +33,7 @@ shrink() { # full-size PNG → reduced copy for the docs (needs Pillow; skipped 
 import sys
 from PIL import Image
 im = Image.open(sys.argv[1]).convert("RGB")
-im = im.resize((im.width * 2 // 3, im.height * 2 // 3), Image.LANCZOS).quantize(colors=64)
+im = im.resize((im.width * 2 // 3, im.height * 2 // 3), Image.LANCZOS).quantize(colors=128, method=Image.Quantize.FASTOCTREE)
 im.save(sys.argv[2], optimize=True)
 PY
 }
