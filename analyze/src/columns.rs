@@ -525,8 +525,7 @@ impl Units {
         }
         let info = crate::read::inspect(path)?;
         let g = &info.geometry;
-        Scales::new(path, g.sigma, g.mass, g.gravity, g.frequency)
-        .map(Self::Reduced)
+        Scales::new(path, g.sigma, g.mass, g.gravity, g.frequency).map(Self::Reduced)
     }
 
     /// The record of these units in `analysis.json`: the system and, for reduced

@@ -307,6 +307,20 @@ impl AnalysisArgs {
     }
 }
 
+/// One line on standard output. A reader that went away (`analyze info … | head`) ends
+/// the command quietly with status 0, its output having been what the reader wanted;
+/// any other write error is reported and fails the command.
+fn say(text: impl std::fmt::Display) {
+    use std::io::Write;
+    if let Err(e) = writeln!(std::io::stdout().lock(), "{text}") {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("error: cannot write to standard output: {e}");
+        std::process::exit(1);
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli) {
@@ -327,7 +341,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Info { files } => {
             for f in files {
-                println!("{}", analyze::read::inspect(&f)?);
+                say(analyze::read::inspect(&f)?);
             }
         }
         Command::Run {
@@ -387,7 +401,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 result.levels.len()
             );
             for p in written {
-                println!("{}", p.display());
+                say(p.display());
             }
         }
         Command::Sweep {
@@ -437,7 +451,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 }
             );
             for p in report.written {
-                println!("{}", p.display());
+                say(p.display());
             }
         }
         Command::Export {

@@ -62,3 +62,30 @@ fn the_v1_fixture_still_reads_and_analyses() {
     }
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// `analyze info … | head`: the reader closing the pipe early ends the command quietly
+/// (status 0, no panic), as `ls | head` does. The output (the fixture listed 400
+/// times) is far larger than a pipe's buffer, so the writes after `head` left fail.
+#[test]
+fn info_into_a_closed_pipe_exits_quietly() {
+    use std::io::{BufRead, BufReader};
+    use std::process::Stdio;
+    let fixture = fixture();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_analyze"))
+        .arg("info")
+        .args(std::iter::repeat_n(&fixture, 400))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut first)
+        .unwrap();
+    assert!(first.contains("ramp-tiny.mcap"), "{first}");
+    // The reader is dropped here: the pipe closes with most of the output unread.
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(out.status.success(), "{:?}: {stderr}", out.status);
+}
