@@ -2,7 +2,8 @@
 
 use crate::channels::ChannelMessage;
 use crate::messages::{
-    Checkpoint, Diagnostics, EventKind, ParticleFrame, ParticleFrame64, PlateSample, ProtocolEvent,
+    Checkpoint, ContactHistory, Diagnostics, EventKind, ParticleFrame, ParticleFrame64,
+    PlateSample, ProtocolEvent,
 };
 
 pub use crate::channels::Message;
@@ -127,3 +128,6 @@ impl ChannelMessage for Checkpoint {
 impl ChannelMessage for PlateSample {}
 impl ChannelMessage for ProtocolEvent {}
 impl ChannelMessage for Diagnostics {}
+/// Its arrays count contacts, not particles; a resumed run checks them against the
+/// scene (ids in range, matching lengths, finite values).
+impl ChannelMessage for ContactHistory {}

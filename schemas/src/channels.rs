@@ -11,8 +11,8 @@
 
 use crate::codec::{CodecError, decode, encode};
 use crate::layout::{
-    TEXT_CHECKPOINT, TEXT_DIAGNOSTICS, TEXT_EVENT, TEXT_PARTICLES_F32, TEXT_PARTICLES_F64,
-    TEXT_PLATE,
+    TEXT_CHECKPOINT, TEXT_CONTACT_HISTORY, TEXT_DIAGNOSTICS, TEXT_EVENT, TEXT_PARTICLES_F32,
+    TEXT_PARTICLES_F64, TEXT_PLATE,
 };
 use crate::messages::*;
 
@@ -135,6 +135,8 @@ channels! {
         schema SCHEMA_DIAGNOSTICS, channel CHANNEL_DIAGNOSTICS, text TEXT_DIAGNOSTICS;
     Checkpoint => Checkpoint(Checkpoint),
         schema SCHEMA_CHECKPOINT, channel CHANNEL_CHECKPOINT, text TEXT_CHECKPOINT;
+    ContactHistory => ContactHistory(ContactHistory),
+        schema SCHEMA_CONTACT_HISTORY, channel CHANNEL_CONTACT_HISTORY, text TEXT_CONTACT_HISTORY;
 }
 
 #[cfg(test)]

@@ -369,6 +369,41 @@ reproduces the uninterrupted run bit for bit.
 "
 );
 
+pub(crate) const TEXT_CONTACT_HISTORY: &str = concat!(
+    "vlayer.ContactHistory/v1 -- per-contact history at a checkpoint, for resuming
+Channel /contact_history: written only by runs whose contact law keeps history (the
+tangential spring, contact.tangential = \"spring\"), one message just before each
+checkpoint, with the checkpoint's step. A contact without an entry has no history
+(a zero displacement, the state of a fresh contact).
+
+",
+    encoding_rules!(),
+    "
+FIELDS
+P is the number of pairs with a history, W the number of particle-wall contacts with
+one. Write A = 24 + 8P and B = A + 8 + 24P.
+  offset            type       field         meaning
+  0                 f64        time          simulated time, s
+  8                 u64        step          step of the checkpoint this belongs to
+  16                u64        2P            count of pair ids
+  24                u32 x 2P   pair_ids      ids of each pair, lower id first
+  A                 u64        3P            count of pair values
+  A + 8             f64 x 3P   pair_history  tangential displacement xi of each pair, m,
+                                             as the lower id's end holds it (x y z); the
+                                             other end holds -xi
+  B                 u64        W             count of wall ids
+  B + 8             u32 x W    wall_ids      particle id of each wall contact
+  B + 8 + 4W        u64        W             count of wall codes
+  B + 16 + 4W       u8 x W     walls         0 bottom plate, 1 top plate, 2 side wall
+  B + 16 + 5W       u64        3W            count of wall values
+  B + 24 + 5W       f64 x 3W   wall_history  tangential displacement xi of each, m
+  B + 24 + 29W      (end of message)
+Pairs are sorted by (lower id, higher id), wall contacts by (id, wall). The force of
+a spring is -k_t xi - c_t v_t, capped at mu |F_n| (see the scene's contact law in the
+`run` metadata).
+"
+);
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -476,7 +511,8 @@ mod tests {
             .filter_map(|line| {
                 let tokens: Vec<&str> = line.split_whitespace().collect();
                 let first = *tokens.first()?;
-                if first != "P" && !first.chars().all(|c| c.is_ascii_digit()) {
+                // Offsets start with a number or a named offset (P, A, B).
+                if !["P", "A", "B"].contains(&first) && !first.chars().all(|c| c.is_ascii_digit()) {
                     return None;
                 }
                 let at = tokens
@@ -488,7 +524,8 @@ mod tests {
                     at + 1
                 };
                 let name = *tokens.get(name_at)?;
-                (!["N", "3N", "M", "L", "R"].contains(&name)).then(|| name.to_owned())
+                (!["N", "3N", "M", "L", "R", "2P", "3P", "W", "3W"].contains(&name))
+                    .then(|| name.to_owned())
             })
             .collect()
     }
@@ -532,6 +569,10 @@ mod tests {
             (SchemaKind::ProtocolEvent, json_keys(&event)),
             (SchemaKind::Diagnostics, json_keys(&diagnostics)),
             (SchemaKind::Checkpoint, json_keys(&checkpoint)),
+            (
+                SchemaKind::ContactHistory,
+                json_keys(&contact_history(2, 1)),
+            ),
         ];
         for (kind, keys) in cases {
             assert!(keys.len() >= 6, "{kind}: {keys:?}");
@@ -673,6 +714,43 @@ mod tests {
         assert_eq!(u64_at(&bytes, 29), len as u64);
         assert_eq!(&bytes[37..], event.detail.as_bytes());
         assert_eq!(bytes.len(), 37 + len);
+    }
+
+    fn contact_history(p: usize, w: usize) -> ContactHistory {
+        ContactHistory {
+            time: 1.5,
+            step: 150,
+            pair_ids: (0..2 * p as u32).collect(),
+            pair_history: (0..3 * p).map(|i| i as f64 + 0.5).collect(),
+            wall_ids: (0..w as u32).map(|i| 10 + i).collect(),
+            walls: (0..w).map(|i| (i % 3) as u8).collect(),
+            wall_history: (0..3 * w).map(|i| i as f64 + 100.5).collect(),
+        }
+    }
+
+    #[test]
+    fn contact_history_offsets_match_the_text() {
+        for (p, w) in [(0, 0), (1, 2), (4, 3)] {
+            let h = contact_history(p, w);
+            let bytes = encode(&h).unwrap();
+            let a = 24 + 8 * p;
+            let b = a + 8 + 24 * p;
+            assert_eq!(f64_at(&bytes, 0), 1.5);
+            assert_eq!(u64_at(&bytes, 8), 150);
+            assert_eq!(u64_at(&bytes, 16), 2 * p as u64);
+            assert_eq!(u64_at(&bytes, a), 3 * p as u64);
+            if p > 0 {
+                assert_eq!(f64_at(&bytes, a + 8), 0.5);
+            }
+            assert_eq!(u64_at(&bytes, b), w as u64);
+            assert_eq!(u64_at(&bytes, b + 8 + 4 * w), w as u64);
+            assert_eq!(u64_at(&bytes, b + 16 + 5 * w), 3 * w as u64);
+            if w > 0 {
+                assert_eq!(bytes[b + 16 + 4 * w + 1], 1);
+                assert_eq!(f64_at(&bytes, b + 24 + 5 * w), 100.5);
+            }
+            assert_eq!(bytes.len(), b + 24 + 29 * w);
+        }
     }
 
     #[test]

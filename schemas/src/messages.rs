@@ -16,6 +16,9 @@ pub const CHANNEL_EVENTS: &str = "/events";
 pub const CHANNEL_DIAGNOSTICS: &str = "/diagnostics";
 /// Channel of full-precision checkpoints for resuming.
 pub const CHANNEL_CHECKPOINT: &str = "/checkpoint";
+/// Channel of the per-contact history that goes with each checkpoint (only for contact
+/// laws that keep one).
+pub const CHANNEL_CONTACT_HISTORY: &str = "/contact_history";
 
 /// Metadata record holding the run description (see [`RunMetadata`]).
 pub const METADATA_RUN: &str = "run";
@@ -29,6 +32,7 @@ pub const SCHEMA_PLATE: &str = "vlayer.PlateSample/v1";
 pub const SCHEMA_EVENT: &str = "vlayer.ProtocolEvent/v1";
 pub const SCHEMA_DIAGNOSTICS: &str = "vlayer.Diagnostics/v1";
 pub const SCHEMA_CHECKPOINT: &str = "vlayer.Checkpoint/v1";
+pub const SCHEMA_CONTACT_HISTORY: &str = "vlayer.ContactHistory/v1";
 
 /// Particle states of one frame. `T` is `f32` (default) or `f64`.
 ///
@@ -203,6 +207,26 @@ pub struct Checkpoint {
     pub torque: Vec<f64>,
     /// The protocol's position and the recorder's counters, as JSON.
     pub protocol_state: String,
+}
+
+/// The per-contact history of the engine at a checkpoint's step: the tangential springs'
+/// displacements, keyed by particle ids. Written just before the checkpoint of the same
+/// step, and only by runs whose contact law keeps history.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ContactHistory {
+    pub time: f64,
+    /// Step of the checkpoint this history belongs to.
+    pub step: u64,
+    /// The P pairs with a history, 2P ids: each pair's lower id first.
+    pub pair_ids: Vec<u32>,
+    /// Their displacements ξ as the lower id's end holds it (the other end holds −ξ), 3P, m.
+    pub pair_history: Vec<f64>,
+    /// The W particle–wall contacts with a history: the particle ids.
+    pub wall_ids: Vec<u32>,
+    /// Their walls, W codes: 0 bottom plate, 1 top plate, 2 side wall.
+    pub walls: Vec<u8>,
+    /// Their displacements ξ, 3W, m.
+    pub wall_history: Vec<f64>,
 }
 
 /// The run description stored in the `run` metadata record (string key–value pairs).

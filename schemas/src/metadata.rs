@@ -60,6 +60,8 @@ message encoding `bincode2-fixint-le`)
   /events       vlayer.ProtocolEvent/v1: protocol events (Gamma steps, steady state, ...)
   /diagnostics  vlayer.Diagnostics/v1: energies, temperatures, contacts, overlap per period
   /checkpoint   vlayer.Checkpoint/v1: full f64 state for resuming the run
+  /contact_history  vlayer.ContactHistory/v1: per-contact history at each checkpoint
+                (only when the contact law keeps one: the tangential spring)
 
 WHAT A READER NEEDS
   To analyse the run: the `run` metadata (scene_json holds the geometry: diameter,

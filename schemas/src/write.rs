@@ -3,7 +3,9 @@
 //! The file-level records (the `run` and `archive` metadata and the scene attachment)
 //! are written by the constructor, before any message: writing them closes the open
 //! chunk, so writing them later would leave small chunks behind. Every stream gets
-//! its channel and schema record up front. Messages go into zstd chunks of bounded
+//! its channel and schema record up front, except the [`ON_DEMAND`] ones, which get
+//! theirs with their first message (a run that never writes one has no such channel,
+//! and an older reader has nothing to skip). Messages go into zstd chunks of bounded
 //! size; [`ArchiveWriter::flush`] closes the open chunk, so that a writer killed
 //! afterwards loses only what it wrote since. [`ArchiveWriter::finish`] writes the
 //! summary and footer and must be called: dropping the writer does not report errors.
@@ -19,8 +21,8 @@ use mcap::{Attachment, McapError};
 use crate::codec::{CodecError, MESSAGE_ENCODING, SCHEMA_ENCODING, encode};
 use crate::layout::SchemaKind;
 use crate::messages::{
-    ATTACHMENT_SCENE, Checkpoint, Diagnostics, METADATA_RUN, ParticleFrame32, ParticleFrame64,
-    PlateSample, ProtocolEvent, RunMetadata,
+    ATTACHMENT_SCENE, Checkpoint, ContactHistory, Diagnostics, METADATA_RUN, ParticleFrame32,
+    ParticleFrame64, PlateSample, ProtocolEvent, RunMetadata,
 };
 use crate::metadata::{
     FramePrecision, METADATA_ARCHIVE, MetadataError, PROFILE, SCENE_MEDIA_TYPE, archive_record,
@@ -175,6 +177,10 @@ pub enum WriteError {
     },
 }
 
+/// Streams registered with their first message rather than up front: those that only
+/// some runs write.
+pub const ON_DEMAND: [SchemaKind; 1] = [SchemaKind::ContactHistory];
+
 /// Channel id and next sequence number of one stream.
 #[derive(Debug, Clone, Copy)]
 struct Stream {
@@ -188,8 +194,10 @@ pub struct ArchiveWriter<W: Write + Seek> {
     precision: FramePrecision,
     chunk_size: u64,
     /// Indexed by the position of the kind in [`SchemaKind::ALL`]; `None` for the
-    /// particle-frame schema of the precision this run does not use.
+    /// particle-frame schema of the precision this run does not use, and for an
+    /// [`ON_DEMAND`] stream before its first message.
     streams: [Option<Stream>; SchemaKind::COUNT],
+    unused_frame_kind: SchemaKind,
 }
 
 impl ArchiveWriter<BufWriter<File>> {
@@ -214,6 +222,29 @@ fn mcap_err(action: impl Into<String>) -> impl FnOnce(McapError) -> WriteError {
         action: action.into(),
         source,
     }
+}
+
+/// Adds the schema and channel records of `kind`.
+fn register<W: Write + Seek>(
+    mcap: &mut mcap::Writer<W>,
+    kind: SchemaKind,
+) -> Result<Stream, WriteError> {
+    let action = || format!("registering channel {} ({kind})", kind.channel());
+    let schema_id = mcap
+        .add_schema(kind.name(), SCHEMA_ENCODING, kind.text().as_bytes())
+        .map_err(mcap_err(action()))?;
+    let channel_id = mcap
+        .add_channel(
+            schema_id,
+            kind.channel(),
+            MESSAGE_ENCODING,
+            &BTreeMap::new(),
+        )
+        .map_err(mcap_err(action()))?;
+    Ok(Stream {
+        channel_id,
+        next_sequence: 0,
+    })
 }
 
 /// Room in a chunk for the schema and channel records and the record headers.
@@ -284,31 +315,17 @@ impl<W: Write + Seek> ArchiveWriter<W> {
         };
         let mut streams = [None; SchemaKind::COUNT];
         for (slot, kind) in streams.iter_mut().zip(SchemaKind::ALL) {
-            if kind == unused_frame_kind {
+            if kind == unused_frame_kind || ON_DEMAND.contains(&kind) {
                 continue;
             }
-            let action = || format!("registering channel {} ({kind})", kind.channel());
-            let schema_id = mcap
-                .add_schema(kind.name(), SCHEMA_ENCODING, kind.text().as_bytes())
-                .map_err(mcap_err(action()))?;
-            let channel_id = mcap
-                .add_channel(
-                    schema_id,
-                    kind.channel(),
-                    MESSAGE_ENCODING,
-                    &BTreeMap::new(),
-                )
-                .map_err(mcap_err(action()))?;
-            *slot = Some(Stream {
-                channel_id,
-                next_sequence: 0,
-            });
+            *slot = Some(register(&mut mcap, kind)?);
         }
         Ok(ArchiveWriter {
             mcap,
             precision,
             chunk_size: options.chunk_size,
             streams,
+            unused_frame_kind,
         })
     }
 
@@ -337,9 +354,12 @@ impl<W: Write + Seek> ArchiveWriter<W> {
             });
         }
         let log_time = log_time(kind, time)?;
+        if self.streams[kind.index()].is_none() && kind != self.unused_frame_kind {
+            self.streams[kind.index()] = Some(register(&mut self.mcap, kind)?);
+        }
         let stream = self.streams[kind.index()]
             .as_mut()
-            .expect("the constructor registers every kind but the unused frame precision");
+            .expect("every kind but the unused frame precision is registered by now");
         let header = MessageHeader {
             channel_id: stream.channel_id,
             sequence: stream.next_sequence,
@@ -402,6 +422,10 @@ impl<W: Write + Seek> ArchiveWriter<W> {
         )
     }
 
+    pub fn write_contact_history(&mut self, history: &ContactHistory) -> Result<(), WriteError> {
+        self.write_encoded(SchemaKind::ContactHistory, history.time, encode(history))
+    }
+
     pub fn write_checkpoint(&mut self, checkpoint: &Checkpoint) -> Result<(), WriteError> {
         let kind = SchemaKind::Checkpoint;
         checkpoint
@@ -423,6 +447,7 @@ impl<W: Write + Seek> ArchiveWriter<W> {
             Message::Event(m) => self.write_event(m),
             Message::Diagnostics(m) => self.write_diagnostics(m),
             Message::Checkpoint(m) => self.write_checkpoint(m),
+            Message::ContactHistory(m) => self.write_contact_history(m),
         }
     }
 

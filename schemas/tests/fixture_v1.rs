@@ -53,6 +53,7 @@ fn the_v1_fixture_decodes_whole_with_the_values_it_was_captured_with() {
                 last_checkpoint_step = c.step;
                 "checkpoint"
             }
+            Message::ContactHistory(_) => "contact_history",
         };
         *counts.entry(channel).or_default() += 1;
     }

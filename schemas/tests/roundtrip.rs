@@ -3,8 +3,8 @@
 
 use proptest::prelude::*;
 use schemas::{
-    Checkpoint, Diagnostics, EventKind, Message, ParticleFrame, PlateSample, ProtocolEvent,
-    SchemaKind,
+    Checkpoint, ContactHistory, Diagnostics, EventKind, Message, ParticleFrame, PlateSample,
+    ProtocolEvent, SchemaKind,
 };
 
 fn real64() -> impl Strategy<Value = f64> + Clone {
@@ -157,6 +157,24 @@ fn checkpoint() -> impl Strategy<Value = Checkpoint> {
         )
 }
 
+fn contact_history() -> impl Strategy<Value = ContactHistory> {
+    (
+        real64(),
+        any::<u64>(),
+        proptest::collection::vec((any::<u32>(), any::<u32>(), real64()), 0..20),
+        proptest::collection::vec((any::<u32>(), 0u8..3, real64()), 0..20),
+    )
+        .prop_map(|(time, step, pairs, walls)| ContactHistory {
+            time,
+            step,
+            pair_ids: pairs.iter().flat_map(|p| [p.0, p.1]).collect(),
+            pair_history: pairs.iter().flat_map(|p| [p.2, -p.2, 0.5]).collect(),
+            wall_ids: walls.iter().map(|w| w.0).collect(),
+            walls: walls.iter().map(|w| w.1).collect(),
+            wall_history: walls.iter().flat_map(|w| [w.2, 0.0, -w.2]).collect(),
+        })
+}
+
 fn message() -> impl Strategy<Value = Message> {
     prop_oneof![
         frame(real32()).prop_map(Message::Frame32),
@@ -165,6 +183,7 @@ fn message() -> impl Strategy<Value = Message> {
         event().prop_map(Message::Event),
         diagnostics().prop_map(Message::Diagnostics),
         checkpoint().prop_map(Message::Checkpoint),
+        contact_history().prop_map(Message::ContactHistory),
     ]
 }
 
