@@ -26,6 +26,10 @@ pub struct Defaults {
     pub damping: f64,
     pub tangential: &'static str,
     pub friction: f64,
+    /// The tangential spring's k_t over the normal tangent stiffness dF_n/dδ: 2/7, which
+    /// gives a linear contact between solid spheres equal normal and tangential
+    /// frequencies (k_t (1 + m R²/I)/m_eff = k_n/m_eff).
+    pub tangential_stiffness: f64,
     pub no_attraction: bool,
     pub normal: &'static str,
     pub rolling: &'static str,
@@ -74,6 +78,7 @@ pub const DEFAULTS: Defaults = Defaults {
     damping: 200.0,
     tangential: "coulomb_viscous",
     friction: 0.5,
+    tangential_stiffness: 2.0 / 7.0,
     no_attraction: false,
     normal: "linear",
     rolling: "none",

@@ -10,8 +10,10 @@
 use crate::boundary::{CircularWall, PeriodicBox, Side};
 use crate::contact::{
     Clamped, Composite, ContactForce, ContactModel, CoulombViscous, Damping, Elastic, Geometry,
-    Linear, NoSpins, NoTangential, Rolling, TangentialForce, Unclamped, WithSpins, cross,
+    Linear, NoSpins, NoTangential, Rolling, TangentialForce, Unclamped, WithHistory, WithSpins,
+    cross,
 };
+use crate::history::{self, History, PairHistory, Wall};
 use crate::neighbors::{CHUNK, Grid, IMAGE_SHIFT, INDEX_MASK, NeighborList};
 use crate::scene::ContactLaw;
 use crate::scene::{Boundary, Scene, Tangential};
@@ -178,6 +180,10 @@ pub trait Dynamics: Send {
 struct Out {
     ptr: [*mut f64; 12],
     next: [*mut V3; 3],
+    /// Per-contact history: one vector per neighbor-list entry (a row's entries belong
+    /// to its particle's task), three per particle (null without history).
+    pair_history: *mut V3,
+    wall_history: *mut [V3; 3],
 }
 // SAFETY: every task of a pass writes only the indices of its own chunk, the chunks are
 // disjoint, and the arrays outlive the pass and are not otherwise accessed during it.
@@ -190,7 +196,28 @@ impl Out {
         Out {
             ptr: self.ptr,
             next: self.next,
+            pair_history: self.pair_history,
+            wall_history: self.wall_history,
         }
+    }
+    /// The history of neighbor-list entry `e`, which belongs to the calling task's row.
+    ///
+    /// # Safety
+    /// Only with history; `e` < the entry count (asserted at the start of the pass) and
+    /// in a row of the caller's chunk, and no other reference to the entry is live.
+    #[inline(always)]
+    #[allow(clippy::mut_from_ref)]
+    unsafe fn pair_history(&self, e: usize) -> &mut V3 {
+        unsafe { &mut *self.pair_history.add(e) }
+    }
+    /// The wall histories of particle `i` of the caller's chunk.
+    ///
+    /// # Safety
+    /// As for [`Out::pair_history`], with `i` < n.
+    #[inline(always)]
+    #[allow(clippy::mut_from_ref)]
+    unsafe fn wall_history(&self, i: usize) -> &mut [V3; 3] {
+        unsafe { &mut *self.wall_history.add(i) }
     }
     #[inline(always)]
     fn set(&self, array: usize, i: usize, value: f64) {
@@ -252,6 +279,8 @@ pub struct Snapshot {
     /// Positions as integrated (periodic ones are wrapped every [`REORDER_EVERY`] steps).
     pub state: State,
     pub loads: Loads,
+    /// Per-contact history (`None` for a contact law without any).
+    pub history: Option<Box<History>>,
 }
 
 /// The contact model an engine is compiled for (no data).
@@ -288,6 +317,10 @@ pub struct Engine<M: ContactModel, B> {
     force: [Vec<f64>; 3],
     torque: [Vec<f64>; 3],
     list: NeighborList,
+    /// Per-contact history (empty without [`ContactModel::HISTORY`]): one vector per
+    /// entry of `list`, and per slot one for each [`Wall`].
+    pair_history: Vec<V3>,
+    wall_history: Vec<[V3; 3]>,
     stats: StepStats,
     totals: Totals,
     _parts: Parts<M>,
@@ -333,9 +366,9 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
             dt: scene.dt,
             max_overlap: scene.max_overlap,
             skin: scene.skin,
-            pair: M::law(&scene.pair, scene.no_attraction),
-            plates: M::law(&scene.plates, scene.no_attraction),
-            wall: M::law(wall, scene.no_attraction),
+            pair: M::law(&scene.pair, scene.no_attraction, scene.dt),
+            plates: M::law(&scene.plates, scene.no_attraction, scene.dt),
+            wall: M::law(wall, scene.no_attraction, scene.dt),
             side,
             drive: Drive::new(scene, gamma),
             step,
@@ -355,9 +388,21 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
             force: [zeros(n), zeros(n), zeros(n)],
             torque: [zeros(spin_len), zeros(spin_len), zeros(spin_len)],
             list: NeighborList::default(),
+            pair_history: Vec::new(),
+            wall_history: if M::HISTORY {
+                vec![[[0.0; 3]; 3]; n]
+            } else {
+                Vec::new()
+            },
             stats: StepStats::default(),
             totals: Totals::default(),
             _parts: PhantomData,
+        };
+        let carried = match start {
+            Start::Resume(snap) if M::HISTORY => {
+                snap.history.as_deref().cloned().unwrap_or_default()
+            }
+            _ => History::default(),
         };
         match loads {
             None => {
@@ -371,7 +416,10 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
                     e.torque = [l.tx.clone(), l.ty.clone(), l.tz.clone()];
                 }
                 e.predict_from_loads();
-                e.rebuild();
+                if M::HISTORY {
+                    e.wall_history = history::wall_slots(&e.ids, &carried.walls);
+                }
+                e.build_list(&carried.pairs);
             }
         }
         e.totals = Totals::default();
@@ -379,15 +427,35 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
     }
 
     fn rebuild(&mut self) {
+        let carried = self.carried_pairs();
+        self.build_list(&carried);
+    }
+
+    /// The live pair histories, keyed by ids (none without history).
+    fn carried_pairs(&self) -> Vec<PairHistory> {
+        if M::HISTORY {
+            history::collect_pairs(&self.ids, &self.list, &self.pair_history)
+        } else {
+            Vec::new()
+        }
+    }
+
+    /// Builds the neighbor list from the current positions, with `carried` pair
+    /// histories on its entries.
+    fn build_list(&mut self, carried: &[PairHistory]) {
         let cutoff = self.diameter + self.skin;
         let p = &self.pos[self.cur];
         self.list
             .build(&self.side, &column(p, 0), &column(p, 1), cutoff);
+        if M::HISTORY {
+            self.pair_history = history::pair_slots(&self.ids, &self.list, carried);
+        }
     }
 
     /// Wraps periodic positions of buffer `b` (and of the other one) into the box and
     /// sorts every live array by cell, then rebuilds the neighbor list.
     fn reorder(&mut self, b: usize) {
+        let carried = self.carried_pairs();
         let grid = Grid::new(&self.side, self.diameter + self.skin);
         for buffer in &mut self.pos {
             if B::PERIODIC {
@@ -419,8 +487,9 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
                 permute(v, &order);
             }
         }
+        permute(&mut self.wall_history, &order);
         self.cur = b;
-        self.rebuild();
+        self.build_list(&carried);
     }
 
     /// From (x_n, v_n, F_n) predict x_{n+1}, v_{n+½} with the same arithmetic the pass
@@ -477,7 +546,10 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
                 && self.list.offsets.len() == n + 1
                 && self.list.reference_x.len() == n
                 && self.list.reference_y.len() == n
-                && self.list.crosses.len() == n,
+                && self.list.crosses.len() == n
+                && (!M::HISTORY
+                    || (self.pair_history.len() == self.list.neighbors.len()
+                        && self.wall_history.len() == n)),
             "engine arrays out of step with the particle count {n}"
         );
         // Time of the evaluation point.
@@ -527,6 +599,8 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
         let out = &Out {
             ptr,
             next: next_ptr,
+            pair_history: self.pair_history.as_mut_ptr(),
+            wall_history: self.wall_history.as_mut_ptr(),
         };
         // Plain slices and scalars, captured by value: the loop then keeps the data
         // pointers and constants in registers or stack slots instead of reloading them
@@ -595,7 +669,10 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
                     // is x for every x but −0.0, which no difference of positions is
                     // unless a position is −0.0, which the engine never produces).
                     let crosses = B::PERIODIC && crossing[k];
-                    for &entry in mine {
+                    let first = starts[k] as usize;
+                    // A scratch vector for models without history, which never read it.
+                    let mut scratch = [0.0; 3];
+                    for (place, &entry) in mine.iter().enumerate() {
                         let j = (entry & INDEX_MASK) as usize;
                         // SAFETY: the list was built from arrays of length n, so j < n,
                         // and image codes are < 9 (checked at build).
@@ -610,6 +687,11 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
                         let dz = zi - zj;
                         let d2 = dx * dx + dy * dy + dz * dz;
                         if d2 >= sigma2 {
+                            if M::HISTORY {
+                                // The pair is apart: its spring, if any, is gone.
+                                // SAFETY: with history; the entry is in this row.
+                                *unsafe { out.pair_history(first + place) } = [0.0; 3];
+                            }
                             continue;
                         }
                         let d = d2.sqrt();
@@ -644,8 +726,25 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
                             worst = g.overlap;
                         }
                         s.pair_visits += 1;
-                        add(&mut f, &mut tq, M::force(&pair, &g), normal, &mut s, 0.5);
+                        let history = if M::HISTORY {
+                            // SAFETY: with history; the entry is in this row.
+                            unsafe { out.pair_history(first + place) }
+                        } else {
+                            &mut scratch
+                        };
+                        let c = M::force(&pair, &g, history);
+                        add(&mut f, &mut tq, c, normal, &mut s, 0.5);
                     }
+                    // The particle's wall histories, each kept only while it touches
+                    // its wall (a local copy, written back below; scratch without
+                    // history).
+                    let mut walls = if M::HISTORY {
+                        // SAFETY: with history; particle i is in this chunk.
+                        *unsafe { out.wall_history(i) }
+                    } else {
+                        [[0.0; 3]; 3]
+                    };
+                    let mut touching = [false; 3];
                     // Plates: both move with the drive; infinite-mass partners.
                     let below = r - (zi - plate_z);
                     let above = r - (plate_z + gap - zi);
@@ -656,8 +755,11 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
                             [0.0; 3]
                         };
                         let rel = [vi[0], vi[1], vi[2] - plate_v];
-                        for (overlap, nz) in [(below, 1.0), (above, -1.0)] {
+                        for (overlap, nz, w) in
+                            [(below, 1.0, Wall::Bottom), (above, -1.0, Wall::Top)]
+                        {
                             if overlap > 0.0 {
+                                touching[w as usize] = true;
                                 let normal = [0.0, 0.0, nz];
                                 let g = Geometry {
                                     overlap,
@@ -666,7 +768,7 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
                                     spin_sum: spin_self,
                                     spin_difference: wi,
                                 };
-                                let c = M::force(&plates, &g);
+                                let c = M::force(&plates, &g, &mut walls[w as usize]);
                                 s.power_in += c.force[2] * plate_v;
                                 s.wall_contacts += 1;
                                 if overlap > worst {
@@ -696,7 +798,18 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
                         if overlap > worst {
                             worst = overlap;
                         }
-                        add(&mut f, &mut tq, M::force(&wall, &g), normal, &mut s, 1.0);
+                        touching[Wall::Side as usize] = true;
+                        let c = M::force(&wall, &g, &mut walls[Wall::Side as usize]);
+                        add(&mut f, &mut tq, c, normal, &mut s, 1.0);
+                    }
+                    if M::HISTORY {
+                        for w in Wall::ALL {
+                            if !touching[w as usize] {
+                                walls[w as usize] = [0.0; 3];
+                            }
+                        }
+                        // SAFETY: as above.
+                        *unsafe { out.wall_history(i) } = walls;
                     }
                     // Plain comparisons instead of f64::max (whose NaN handling costs
                     // instructions): `worst` is never NaN, and a NaN disp2 is ignored
@@ -930,6 +1043,12 @@ impl<M: ContactModel, B: Side> Dynamics for Engine<M, B> {
                 ty: self.torque[1].clone(),
                 tz: self.torque[2].clone(),
             },
+            history: M::HISTORY.then(|| {
+                Box::new(History {
+                    pairs: self.carried_pairs(),
+                    walls: history::collect_walls(&self.ids, &self.wall_history),
+                })
+            }),
         }
     }
     fn loads(&self) -> Loads {
@@ -970,11 +1089,12 @@ fn laws(scene: &Scene) -> impl Iterator<Item = &ContactLaw> {
 /// Whether every law of the scene is one of the monomorphized common laws (a linear
 /// spring with viscous damping).
 fn common(scene: &Scene) -> bool {
-    laws(scene).all(|l| {
-        l.elastic == Elastic::Linear
-            && l.damping_model == Damping::Viscous
-            && l.rolling == Rolling::None
-    })
+    scene.tangential != Tangential::Spring
+        && laws(scene).all(|l| {
+            l.elastic == Elastic::Linear
+                && l.damping_model == Damping::Viscous
+                && l.rolling == Rolling::None
+        })
 }
 
 /// The contact parts and boundary a scene resolves to, for `simulate check`.
@@ -994,6 +1114,7 @@ pub fn parts(scene: &Scene) -> [(&'static str, String); 7] {
     let tangential = match scene.tangential {
         Tangential::None => NoTangential::NAME,
         Tangential::CoulombViscous => CoulombViscous::NAME,
+        Tangential::Spring => crate::contact::spring::NAME,
     };
     let side = match scene.boundary {
         Boundary::Periodic { .. } => "periodic box (no side wall)",
@@ -1051,7 +1172,11 @@ pub fn build_with(
             }
         };
     }
-    let spins = scene.tangential == Tangential::CoulombViscous;
+    let spins = scene.has_spins();
+    if scene.tangential == Tangential::Spring {
+        // Per-contact history only where a law needs it, dispatched per contact.
+        return Ok(with_side!(Composite<WithHistory>));
+    }
     Ok(match (composite, spins, scene.no_attraction) {
         (true, true, _) => with_side!(Composite<WithSpins>),
         (true, false, _) => with_side!(Composite<NoSpins>),
@@ -1060,4 +1185,52 @@ pub fn build_with(
         (false, false, true) => with_side!(Linear<Clamped, NoTangential>),
         (false, false, false) => with_side!(Linear<Unclamped, NoTangential>),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::neighbors::INDEX_MASK;
+
+    /// Each end of a pair updates its own copy of the spring; after 1500 steps of a dense
+    /// driven layer (list rebuilds, one re-sort) every copy is the exact negation of its
+    /// mirror, so the two ends' tangential forces are exactly opposite.
+    #[test]
+    fn pair_springs_stay_exact_mirrors() {
+        let s = Scene::from_toml(
+            "[particles]\ncount = 300\n[container]\npacking_fraction = 0.85\n[initial]\n\
+             seed = 5\n[protocol]\ngamma = 2.5\nduration = 1.0\n[contact]\n\
+             tangential = \"spring\"\n",
+            "mirrors",
+        )
+        .unwrap();
+        let Boundary::Periodic { lx, ly } = s.boundary else {
+            panic!("a periodic scene")
+        };
+        let state = crate::init::initial_state(&s).unwrap();
+        let start = Start::Fresh {
+            state: &state,
+            step: 0,
+        };
+        let mut e = Engine::<Composite<WithHistory>, PeriodicBox>::new(
+            &s,
+            PeriodicBox::new(lx, ly),
+            start,
+            2.5,
+        )
+        .unwrap();
+        e.advance(1500).unwrap();
+        let list = &e.list;
+        let mut live = 0;
+        for i in 0..e.n {
+            for k in list.offsets[i] as usize..list.offsets[i + 1] as usize {
+                let j = (list.neighbors[k] & INDEX_MASK) as usize;
+                let back = history::entry(list, j, i).expect("the list is symmetric");
+                let (a, b) = (e.pair_history[k], e.pair_history[back]);
+                assert_eq!(a, [-b[0], -b[1], -b[2]], "pair ({i}, {j})");
+                live += usize::from(a != [0.0; 3]);
+            }
+        }
+        assert!(live > 100, "only {live} spring copies loaded");
+    }
 }

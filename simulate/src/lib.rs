@@ -9,6 +9,7 @@ pub mod collision;
 pub mod contact;
 pub mod defaults;
 pub mod engine;
+pub mod history;
 pub mod init;
 pub mod lock;
 pub mod neighbors;

@@ -8,6 +8,7 @@
 //! the same messages.
 
 use crate::engine::{Dynamics, Loads, Snapshot, Start, State, Unstable, build};
+use crate::history::History;
 use crate::init::{InitError, initial_state};
 use crate::lock::{LockError, OutputLock};
 use crate::protocol::{Phase, ProtocolState};
@@ -300,6 +301,14 @@ impl Recorder<'_> {
 
     fn checkpoint(&mut self, e: &dyn Dynamics, protocol: &ProtocolState) -> Result<(), RunError> {
         let s = e.snapshot();
+        // The history first: a file cut between the two then still pairs its last
+        // checkpoint with that checkpoint's history.
+        if let Some(h) = &s.history {
+            let r = self
+                .writer
+                .write_contact_history(&h.to_message(e.time(), s.step));
+            r.map_err(self.err())?;
+        }
         let c = Checkpoint {
             time: e.time(),
             step: s.step,
@@ -486,6 +495,9 @@ pub struct ResumePoint {
     pub scene_text: String,
     /// The last complete checkpoint; `None` for a run killed before its first one.
     pub checkpoint: Option<Checkpoint>,
+    /// The contact history written with that checkpoint (runs whose contact law keeps
+    /// one).
+    pub contact_history: Option<schemas::ContactHistory>,
     /// The file was cut short (its writer was killed); the checkpoint is the last one in
     /// its complete chunks.
     pub truncated: bool,
@@ -514,11 +526,17 @@ pub fn resume_point(path: &Path) -> Result<ResumePoint, RunError> {
     })?;
     let scene_text = reader.scene()?.unwrap_or_default();
     let mut last = None;
+    let mut last_history = None;
+    let mut history_of_last = None;
     let mut last_event = None;
     let mut truncated = false;
     for m in reader.messages()? {
         match m {
-            Ok(Message::Checkpoint(c)) => last = Some(c),
+            Ok(Message::ContactHistory(h)) => last_history = Some(h),
+            Ok(Message::Checkpoint(c)) => {
+                history_of_last = last_history.take().filter(|h| h.step == c.step);
+                last = Some(c);
+            }
             Ok(Message::Event(e)) => last_event = Some(e),
             Ok(_) => {}
             Err(ReadError::Truncated { .. }) => {
@@ -534,6 +552,7 @@ pub fn resume_point(path: &Path) -> Result<ResumePoint, RunError> {
         scene,
         scene_text,
         checkpoint: last,
+        contact_history: history_of_last,
         truncated,
         state: RunState::from_events(last_event.as_ref(), truncated),
     })
@@ -634,6 +653,7 @@ fn snapshot_of(c: &Checkpoint) -> Snapshot {
             ty,
             tz,
         },
+        history: None,
     }
 }
 
@@ -664,6 +684,18 @@ pub fn resume(from: &Path, out: &Path, options: &RunOptions) -> Result<RunSummar
         }
         (Some(c), extend) => {
             check_checkpoint(c, &scene).map_err(bad)?;
+            let history = match (&point.contact_history, scene.has_history()) {
+                (Some(h), true) => Some(Box::new(
+                    History::from_message(h, scene.count).map_err(bad)?,
+                )),
+                (None, true) => {
+                    return Err(bad(format!(
+                        "its contact law keeps per-contact history (contact.tangential = \"spring\"), but its checkpoint at step {} has no /contact_history message of that step",
+                        c.step
+                    )));
+                }
+                (_, false) => None,
+            };
             let mut protocol: ProtocolState =
                 serde_json::from_str(&c.protocol_state).map_err(|e| {
                     bad(format!(
@@ -692,7 +724,10 @@ pub fn resume(from: &Path, out: &Path, options: &RunOptions) -> Result<RunSummar
                 ));
             }
             (
-                Begin::Checkpoint(snapshot_of(c)),
+                Begin::Checkpoint(Snapshot {
+                    history,
+                    ..snapshot_of(c)
+                }),
                 protocol,
                 c.step + 1,
                 detail,

@@ -110,6 +110,7 @@ pub struct RawContact {
     pub tangential: Option<String>,
     pub friction: Option<f64>,
     pub tangential_damping: Option<f64>,
+    pub tangential_stiffness: Option<f64>,
     pub no_attraction: Option<bool>,
     pub normal: Option<String>,
     pub damping_model: Option<String>,
@@ -135,6 +136,7 @@ pub struct RawWallContact {
     pub restitution: Option<f64>,
     pub friction: Option<f64>,
     pub tangential_damping: Option<f64>,
+    pub tangential_stiffness: Option<f64>,
 }
 
 #[derive(Debug, Default, Clone, Serialize, Deserialize)]
@@ -333,8 +335,8 @@ pub const KEYS: &[KeyDoc] = &[
         "contact.tangential",
         "",
         Choice(D.tangential),
-        "\"none\", \"coulomb_viscous\"",
-        "tangential force: none, or F_t = −min(γ_t m_eff |v_t|, μ|F_n|) v̂_t"
+        "\"none\", \"coulomb_viscous\", \"spring\"",
+        "tangential force: none; F_t = −min(γ_t m_eff |v_t|, μ|F_n|) v̂_t; or the Cundall–Strack spring F_t = −k_t ξ − γ_t m_eff v_t with per-contact history ξ, capped at μ|F_n|"
     ),
     key!(
         "contact.friction",
@@ -349,6 +351,13 @@ pub const KEYS: &[KeyDoc] = &[
         Text("damping/2"),
         "≥ 0",
         "tangential viscous coefficient γ_t"
+    ),
+    key!(
+        "contact.tangential_stiffness",
+        "",
+        Number(D.tangential_stiffness),
+        "0 < ratio ≤ 1",
+        "tangential = \"spring\": k_t over the normal tangent stiffness dF_n/dδ (k_n linear, (3/2) k_h √δ Hertz: k_t ∝ √δ)"
     ),
     key!(
         "contact.no_attraction",
@@ -470,6 +479,13 @@ pub const KEYS: &[KeyDoc] = &[
         "plate tangential viscous coefficient"
     ),
     key!(
+        "contact.plates.tangential_stiffness",
+        "",
+        Text("pair ratio"),
+        "0 < ratio ≤ 1",
+        "plate tangential spring k_t over dF_n/dδ"
+    ),
+    key!(
         "contact.side_wall.stiffness",
         "N/m",
         Text("pair k_n"),
@@ -510,6 +526,13 @@ pub const KEYS: &[KeyDoc] = &[
         Text("pair γ_t"),
         "≥ 0",
         "side-wall tangential viscous coefficient"
+    ),
+    key!(
+        "contact.side_wall.tangential_stiffness",
+        "",
+        Text("pair ratio"),
+        "0 < ratio ≤ 1",
+        "side-wall tangential spring k_t over dF_n/dδ"
     ),
     key!(
         "integration.dt",
@@ -746,6 +769,8 @@ pub enum Boundary {
 pub enum Tangential {
     None,
     CoulombViscous,
+    /// The Cundall–Strack spring with per-contact history (`contact::spring`).
+    Spring,
 }
 
 /// Resolved contact law between a particle and a partner (another particle or a wall).
@@ -784,6 +809,10 @@ pub struct ContactLaw {
     /// torque, γ_r m_eff R_eff² (kg m²/s) for a viscous one, 0 for none.
     pub rolling: Rolling,
     pub rolling_coefficient: f64,
+    /// Tangential spring: k_t over the normal part's tangent stiffness dF_n/dδ (0 without
+    /// a spring; absent from archives written before the spring existed).
+    #[serde(default)]
+    pub tangential_stiffness: f64,
 }
 
 impl ContactLaw {
@@ -818,9 +847,21 @@ impl ContactLaw {
         }
     }
 
-    /// Whether this contact exerts any tangential force.
+    /// Whether this contact exerts any tangential force: a Coulomb cap, and a viscous
+    /// coefficient or a spring.
     pub fn has_tangential(&self) -> bool {
-        self.friction > 0.0 && self.tangential_damping > 0.0
+        self.friction > 0.0 && (self.tangential_damping > 0.0 || self.tangential_stiffness > 0.0)
+    }
+
+    /// This contact's tangential part.
+    pub fn tangential_part(&self) -> Tangential {
+        if !self.has_tangential() {
+            Tangential::None
+        } else if self.tangential_stiffness > 0.0 {
+            Tangential::Spring
+        } else {
+            Tangential::CoulombViscous
+        }
     }
 }
 
@@ -1183,7 +1224,12 @@ impl Scene {
 
     /// Whether particles carry spins (some contact has a tangential force).
     pub fn has_spins(&self) -> bool {
-        self.tangential == Tangential::CoulombViscous
+        self.tangential != Tangential::None
+    }
+
+    /// Whether the contact law keeps per-contact history (the tangential spring).
+    pub fn has_history(&self) -> bool {
+        self.tangential == Tangential::Spring
     }
 
     /// Reads, validates and resolves a scene file.
@@ -1443,6 +1489,7 @@ fn contact_law(
         damping_model: Damping::Viscous,
         hertz_stiffness: 0.0,
         hertz_damping: 0.0,
+        tangential_stiffness: 0.0,
         calibration_speed: D.calibration_speed,
         rolling: Rolling::None,
         rolling_coefficient: 0.0,
@@ -1666,8 +1713,27 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
         "contact.tangential",
         &ct.tangential,
         D.tangential,
-        &["none", "coulomb_viscous"],
+        &["none", "coulomb_viscous", crate::contact::spring::NAME],
     );
+    let spring = tangential == crate::contact::spring::NAME;
+    let ratio_allowed = "0 < ratio ≤ 1";
+    let ratio_ok = |x: f64| x > 0.0 && x <= 1.0;
+    let mut tangential_stiffness = 0.0;
+    if spring {
+        tangential_stiffness = c.num(
+            "contact.tangential_stiffness",
+            ct.tangential_stiffness,
+            D.tangential_stiffness,
+            ratio_ok,
+            ratio_allowed,
+        );
+    } else if let Some(v) = ct.tangential_stiffness {
+        c.fail(
+            "contact.tangential_stiffness",
+            v,
+            "only with tangential = \"spring\"",
+        );
+    }
     let mut friction = c.num(
         "contact.friction",
         ct.friction,
@@ -1690,7 +1756,11 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
             ("contact.tangential_damping", ct.tangential_damping),
         ] {
             if let Some(v) = v {
-                c.fail(key, v, "only with tangential = \"coulomb_viscous\"");
+                c.fail(
+                    key,
+                    v,
+                    "only with tangential = \"coulomb_viscous\" or \"spring\"",
+                );
             }
         }
         friction = 0.0;
@@ -1705,6 +1775,7 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
         Some(h) => ContactLaw {
             friction,
             tangential_damping,
+            tangential_stiffness,
             ..h.pair
         },
         None => contact_law(
@@ -1723,6 +1794,7 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
     if ct.tangential_damping.is_none() && tangential != "none" {
         pair.tangential_damping = pair.damping / 2.0;
     }
+    pair.tangential_stiffness = tangential_stiffness;
     let wall = |c: &mut Check, prefix: &str, w: &RawWallContact, h: Option<ContactLaw>| {
         let mut law = match h {
             Some(h) => h,
@@ -1748,11 +1820,23 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
                     c.fail(
                         &format!("{prefix}.{key}"),
                         v,
-                        "only with contact.tangential = \"coulomb_viscous\"",
+                        "only with contact.tangential = \"coulomb_viscous\" or \"spring\"",
                     );
                 }
             }
         } else {
+            let key = format!("{prefix}.tangential_stiffness");
+            if spring {
+                law.tangential_stiffness = c.num(
+                    &key,
+                    w.tangential_stiffness,
+                    pair.tangential_stiffness,
+                    ratio_ok,
+                    ratio_allowed,
+                );
+            } else if let Some(v) = w.tangential_stiffness {
+                c.fail(&key, v, "only with contact.tangential = \"spring\"");
+            }
             law.friction = c.num(
                 &format!("{prefix}.friction"),
                 w.friction,
@@ -1792,6 +1876,7 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
                 w.restitution,
                 w.friction,
                 w.tangential_damping,
+                w.tangential_stiffness,
             ]
             .iter()
             .any(Option::is_some);
@@ -1828,10 +1913,10 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
             "rolling resistance needs spins, which need a tangential force: friction > 0 and tangential_damping > 0",
         );
     }
-    let tangential = if any_tangential {
-        Tangential::CoulombViscous
-    } else {
-        Tangential::None
+    let tangential = match (any_tangential, spring) {
+        (false, _) => Tangential::None,
+        (true, false) => Tangential::CoulombViscous,
+        (true, true) => Tangential::Spring,
     };
 
     // Time step.

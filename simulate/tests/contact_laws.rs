@@ -366,3 +366,36 @@ fn rolling_resistance_slows_a_rolling_sphere_as_predicted() {
     println!("none: v = {v:?}");
     assert!((v[0] - v[1]).abs() < 1e-4 * v[0], "{v:?}");
 }
+
+/// A vibrated layer with the tangential spring (linear in a periodic box; Hertz with
+/// Tsuji damping and an undamped spring in a circular cell, so the side wall's springs
+/// turn with its normal) runs with springs loaded, through list rebuilds and re-sorts,
+/// and gives the same bits, springs included, on 1 and 2 threads.
+#[test]
+fn layers_with_the_tangential_spring_are_independent_of_the_thread_count() {
+    for (container, model) in [
+        ("packing_fraction = 0.85", "tangential = \"spring\"\n"),
+        (
+            "side = \"circular\"\npacking_fraction = 0.8",
+            "tangential = \"spring\"\ntangential_damping = 0.0\nnormal = \"hertz\"\n\
+             damping_model = \"tsuji\"\nrestitution = 0.9\n",
+        ),
+    ] {
+        let s = layer(container, model);
+        let a = run(&s, false, 1, 3000);
+        let b = run(&s, false, 2, 3000);
+        let (ha, hb) = (a.snapshot().history, b.snapshot().history);
+        let h = ha.as_ref().expect("a spring law keeps history");
+        println!(
+            "{model:?}: {} pair contacts, {} pair springs, {} wall springs, {} list builds",
+            a.last_stats().pair_contacts,
+            h.pairs.len(),
+            h.walls.len(),
+            a.neighbor_builds()
+        );
+        assert!(h.pairs.len() > 20 && h.walls.len() > 5, "too few springs");
+        assert!(a.neighbor_builds() > 2 && a.step() > 1024);
+        assert!(same_bits(a.as_ref(), b.as_ref()), "{model}: threads differ");
+        assert_eq!(ha, hb);
+    }
+}

@@ -49,3 +49,98 @@ pub fn blank_state(scene: &Scene) -> State {
         wz: spins,
     }
 }
+
+/// Every message of an archive in file order, with the wall-clock fields of the
+/// diagnostics zeroed (the only fields two runs of the same scene may differ in).
+pub fn archive_messages(path: &std::path::Path) -> Vec<schemas::Message> {
+    use schemas::{ArchiveReader, Diagnostics, Message};
+    let reader = ArchiveReader::open(path).unwrap();
+    reader
+        .messages()
+        .unwrap()
+        .map(|m| match m.unwrap() {
+            Message::Diagnostics(d) => Message::Diagnostics(Diagnostics {
+                wall_seconds: 0.0,
+                particle_steps_per_second: 0.0,
+                ..d
+            }),
+            other => other,
+        })
+        .collect()
+}
+
+/// A path in this test process's scratch directory `vlayer-{group}-{pid}` (created).
+pub fn scratch_path(group: &str, name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("vlayer-{group}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+/// The three archives of a stop-and-resume round trip, read back.
+pub struct StopResume {
+    /// The uninterrupted run's summary and messages.
+    pub full: simulate::run::RunSummary,
+    pub all: Vec<schemas::Message>,
+    /// The run stopped at `stop_after`, its summary and messages.
+    pub stopped: simulate::run::RunSummary,
+    pub head: Vec<schemas::Message>,
+    /// The continuation's messages (its `resumed` event first).
+    pub resumed: Vec<schemas::Message>,
+}
+
+/// Runs `scene` (TOML text) once uninterrupted and once stopped after `stop_after`
+/// simulated seconds and resumed, in scratch files of `group`.
+pub fn stop_and_resume(group: &str, scene: &str, stop_after: f64) -> StopResume {
+    use simulate::run::{RunEnd, RunOptions, resume, run};
+    let path = scratch_path(group, "scene.toml");
+    std::fs::write(&path, scene).unwrap();
+    let quiet = RunOptions {
+        quiet: true,
+        overwrite: true,
+        ..Default::default()
+    };
+    let [full, first, second] =
+        ["full.mcap", "first.mcap", "second.mcap"].map(|n| scratch_path(group, n));
+    let a = run(&path, &full, &quiet).unwrap();
+    assert!(a.end == RunEnd::Finished);
+    let stop = RunOptions {
+        stop_after: Some(stop_after),
+        ..quiet.clone()
+    };
+    let b = run(&path, &first, &stop).unwrap();
+    assert!(b.end == RunEnd::StopAfter && b.time < a.time);
+    resume(&first, &second, &quiet).unwrap();
+    StopResume {
+        full: a,
+        all: archive_messages(&full),
+        stopped: b,
+        head: archive_messages(&first),
+        resumed: archive_messages(&second),
+    }
+}
+
+/// A dense driven layer (300 spheres, a Γ step, f64 frames, a checkpoint every 0.05 s)
+/// for stop-and-resume round trips.
+pub const RESUME_LAYER: &str = r#"
+[particles]
+count = 300
+[container]
+packing_fraction = 0.85
+[contact]
+contact_time = 5.0e-4
+damping = 200.0
+friction = 0.5
+[initial]
+seed = 11
+[protocol]
+kind = "step"
+gamma = 2.2
+duration = 0.2
+gamma_after = 2.5
+duration_after = 0.2
+settle_min = 0.05
+steady_window_periods = 3
+[output]
+precision = "f64"
+checkpoint_every = 0.05
+"#;

@@ -2,84 +2,26 @@
 //! resumed for T write identical particle frames, plate samples, events and diagnostics
 //! (all but the wall-clock fields) from T on; frames decode to the engine's state.
 
-use schemas::{ArchiveReader, Diagnostics, Message};
+use schemas::Message;
 use simulate::run::{RunEnd, RunOptions, resume, run};
 use std::path::{Path, PathBuf};
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("vlayer-resume-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    tests::scratch_path("resume", name)
 }
 
-const SCENE: &str = r#"
-[particles]
-count = 300
-[container]
-packing_fraction = 0.85
-[contact]
-contact_time = 5.0e-4
-damping = 200.0
-friction = 0.5
-[initial]
-seed = 11
-[protocol]
-kind = "step"
-gamma = 2.2
-duration = 0.2
-gamma_after = 2.5
-duration_after = 0.2
-settle_min = 0.05
-steady_window_periods = 3
-[output]
-precision = "f64"
-checkpoint_every = 0.05
-"#;
+const SCENE: &str = tests::RESUME_LAYER;
 
-/// Every message of an archive, with wall-clock diagnostics fields zeroed.
 fn messages(path: &Path) -> Vec<Message> {
-    let reader = ArchiveReader::open(path).unwrap();
-    reader
-        .messages()
-        .unwrap()
-        .map(|m| match m.unwrap() {
-            Message::Diagnostics(d) => Message::Diagnostics(Diagnostics {
-                wall_seconds: 0.0,
-                particle_steps_per_second: 0.0,
-                ..d
-            }),
-            other => other,
-        })
-        .collect()
+    tests::archive_messages(path)
 }
 
 #[test]
 fn stopped_and_resumed_run_writes_what_the_uninterrupted_run_wrote() {
-    let scene = scratch("scene.toml");
-    std::fs::write(&scene, SCENE).unwrap();
-    let quiet = RunOptions {
-        quiet: true,
-        overwrite: true,
-        ..Default::default()
-    };
-    let (full, first, second) = (
-        scratch("full.mcap"),
-        scratch("first.mcap"),
-        scratch("second.mcap"),
-    );
-    let a = run(&scene, &full, &quiet).unwrap();
-    assert!(a.end == RunEnd::Finished && a.frames > 20);
-    let stop = RunOptions {
-        stop_after: Some(0.15),
-        ..quiet.clone()
-    };
-    let b = run(&scene, &first, &stop).unwrap();
-    assert!(b.end == RunEnd::StopAfter && b.time < a.time);
-    resume(&first, &second, &quiet).unwrap();
-
-    let all = messages(&full);
-    let resumed = messages(&second);
-    let t_stop = b.time;
+    let trip = tests::stop_and_resume("resume-round-trip", SCENE, 0.15);
+    assert!(trip.full.frames > 20);
+    let (all, resumed, head) = (&trip.all, &trip.resumed, &trip.head);
+    let t_stop = trip.stopped.time;
     // The continuation starts with its `resumed` event, then repeats the full run's
     // messages after the stop, exactly.
     assert!(
@@ -106,9 +48,8 @@ fn stopped_and_resumed_run_writes_what_the_uninterrupted_run_wrote() {
     }
     // The stopped file holds exactly the full run's messages up to the stop, then its
     // interruption event.
-    let head = messages(&first);
     let before: Vec<&Message> = all.iter().filter(|m| m.time() <= t_stop).collect();
-    for (x, y) in before.iter().zip(&head) {
+    for (x, y) in before.iter().zip(head) {
         if !matches!(x, Message::Event(_) | Message::Checkpoint(_)) {
             assert_eq!(*x, y);
         }

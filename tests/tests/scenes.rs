@@ -158,15 +158,16 @@ fn with_key(base: &str, key: &str, value: &str) -> String {
 
 /// The documented defaults are the ones the resolver uses: writing any key with a fixed
 /// default explicitly, at its documented value, resolves to the same scene as leaving
-/// it out. Each key is tried in a fixed-Γ, a ramp and a Hertz scene (ramp keys are
-/// refused in the first, Hertz keys in the first two), skipping a scene that sets the
-/// key itself, and must be checked in one.
+/// it out. Each key is tried in a fixed-Γ, a ramp, a Hertz and a tangential-spring
+/// scene (ramp, Hertz and spring keys are refused by the scenes without them), skipping
+/// a scene that sets the key itself, and must be checked in one.
 #[test]
 fn documented_defaults_are_the_resolvers_defaults() {
     let bases = [
         "[particles]\ncount = 100\n[container]\npacking_fraction = 0.5\n[protocol]\ngamma = 1.0\nduration = 1.0\n",
         "[particles]\ncount = 100\n[container]\npacking_fraction = 0.5\n[protocol]\nkind = \"ramp\"\ngamma = 1.0\ngamma_end = 1.1\n",
         "[particles]\ncount = 100\n[container]\npacking_fraction = 0.5\n[contact]\nnormal = \"hertz\"\n[protocol]\ngamma = 1.0\nduration = 1.0\n",
+        "[particles]\ncount = 100\n[container]\npacking_fraction = 0.5\n[contact]\ntangential = \"spring\"\n[protocol]\ngamma = 1.0\nduration = 1.0\n",
     ];
     let resolved: Vec<Scene> = bases
         .iter()

@@ -13,14 +13,16 @@
 
 use super::{DampingPart, ElasticPart, Geometry};
 
-/// Hertz's spring: F = k_h δ^{3/2}, stored energy (2/5) k_h δ^{5/2}; k_h in N/m^{3/2}.
+/// Hertz's spring: F = k_h δ^{3/2}, stored energy (2/5) k_h δ^{5/2}, tangent stiffness
+/// (3/2) k_h √δ; k_h in N/m^{3/2}.
 pub struct HertzSpring;
 impl ElasticPart for HertzSpring {
     const NAME: &'static str = "hertz";
     #[inline(always)]
-    fn force(k: f64, g: &Geometry) -> (f64, f64) {
-        let f = k * g.overlap * g.overlap.sqrt();
-        (f, 0.4 * f * g.overlap)
+    fn force(k: f64, g: &Geometry) -> (f64, f64, f64) {
+        let root = g.overlap.sqrt();
+        let f = k * g.overlap * root;
+        (f, 0.4 * f * g.overlap, 1.5 * k * root)
     }
 }
 

@@ -36,14 +36,28 @@
 //! Both ends of a pair contact evaluate it (each particle sums its own row of a full
 //! neighbor list), so a part must be a pure function of the geometry: the geometry
 //! seen from the other end is the exact negation, and the force comes out negated.
+//!
+//! # Per-contact history
+//!
+//! A part with history (the tangential spring, `spring.rs`) gets a mutable 3-vector per
+//! contact besides the geometry. The engine stores it ([`ContactModel::HISTORY`]): one
+//! copy at each end of a pair, in the slot of the pair's neighbor-list entry, and one per
+//! particle and wall (bottom plate, top plate, side wall). The part's update must be odd
+//! in the vectors (ξ, n, v_t), so that the two copies of a pair stay exact negations and
+//! the two ends feel exactly opposite forces without either reading the other's copy
+//! (which keeps the pass free of shared writes, and its result free of the thread
+//! count). The engine zeroes a contact's history when its partners separate, carries it
+//! over, keyed by the two particle ids, when the neighbor list is rebuilt or the
+//! particles are re-sorted, and puts it in the checkpoint.
 
-use crate::scene::ContactLaw;
+use crate::scene::{ContactLaw, Tangential};
 use rolling::RollingPart;
 use serde::{Deserialize, Serialize};
 
 pub mod hertz;
 pub(crate) mod resolve;
 pub mod rolling;
+pub mod spring;
 
 /// Whether the normal force is clamped at zero (never pulls).
 pub trait NormalClamp: Send + Sync + 'static {
@@ -222,15 +236,21 @@ pub fn contact<C: NormalClamp, T: TangentialForce>(
 pub trait ContactModel: Send + Sync + 'static {
     /// Whether particles carry spins (some part exerts a tangential force).
     const SPINS: bool;
+    /// Whether some part keeps per-contact history (the engine then stores a 3-vector
+    /// per contact and passes it to [`ContactModel::force`]; otherwise the vector is a
+    /// scratch value the model never reads).
+    const HISTORY: bool;
     /// Whether the model may exert a rolling-resistance torque (the host then fills
     /// [`Geometry::spin_difference`] and adds [`ContactForce::rolling`]).
     const ROLLING: bool;
     /// The law's coefficients in the form [`ContactModel::force`] uses.
     type Law: Copy + Send + Sync;
-    /// The coefficients of `l`; `clamp` is the scene's no-attraction clamp.
-    fn law(l: &ContactLaw, clamp: bool) -> Self::Law;
-    /// What the contact described by `g` does to the particle.
-    fn force(law: &Self::Law, g: &Geometry) -> ContactForce;
+    /// The coefficients of `l`; `clamp` is the scene's no-attraction clamp, `dt` the
+    /// integration step (s).
+    fn law(l: &ContactLaw, clamp: bool, dt: f64) -> Self::Law;
+    /// What the contact described by `g` does to the particle; `history` is the
+    /// contact's stored vector (see the module doc), updated by parts with history.
+    fn force(law: &Self::Law, g: &Geometry, history: &mut [f64; 3]) -> ContactForce;
 }
 
 /// The common laws, monomorphized: a linear spring with viscous damping, clamp `C`,
@@ -239,23 +259,27 @@ pub struct Linear<C, T>(std::marker::PhantomData<fn() -> (C, T)>);
 
 impl<C: NormalClamp, T: TangentialForce> ContactModel for Linear<C, T> {
     const SPINS: bool = T::SPINS;
+    const HISTORY: bool = false;
     const ROLLING: bool = false;
     type Law = Coefficients;
-    fn law(l: &ContactLaw, _: bool) -> Coefficients {
+    fn law(l: &ContactLaw, _: bool, _: f64) -> Coefficients {
         Coefficients::from(l)
     }
     #[inline(always)]
-    fn force(law: &Coefficients, g: &Geometry) -> ContactForce {
+    fn force(law: &Coefficients, g: &Geometry, _: &mut [f64; 3]) -> ContactForce {
         contact::<C, T>(law, g)
     }
 }
 
-/// A normal elastic part: the force along n at overlap δ, and the energy stored.
+/// A normal elastic part: the force along n at overlap δ, the energy stored, and the
+/// tangent stiffness.
 pub trait ElasticPart {
     /// Spelling in `contact.normal`.
     const NAME: &'static str;
-    /// Elastic force (N) and stored energy (J) for stiffness `k` (in the part's unit).
-    fn force(k: f64, g: &Geometry) -> (f64, f64);
+    /// Elastic force (N), stored energy (J) and tangent stiffness dF/dδ (N/m, what the
+    /// tangential spring's stiffness ratio multiplies) for stiffness `k` (in the part's
+    /// unit).
+    fn force(k: f64, g: &Geometry) -> (f64, f64, f64);
 }
 
 /// A normal damping part: the non-conservative force along n.
@@ -272,9 +296,9 @@ pub struct LinearSpring;
 impl ElasticPart for LinearSpring {
     const NAME: &'static str = "linear";
     #[inline(always)]
-    fn force(k: f64, g: &Geometry) -> (f64, f64) {
+    fn force(k: f64, g: &Geometry) -> (f64, f64, f64) {
         let f = k * g.overlap;
-        (f, 0.5 * f * g.overlap)
+        (f, 0.5 * f * g.overlap, k)
     }
 }
 
@@ -323,7 +347,7 @@ macro_rules! registry {
 // Registration: one line per part.
 registry! {
     /// The normal elastic part of a law.
-    Elastic: ElasticPart, fn force(k: f64, g: &Geometry) -> (f64, f64) = (k, g) {
+    Elastic: ElasticPart, fn force(k: f64, g: &Geometry) -> (f64, f64, f64) = (k, g) {
         Linear => LinearSpring,
         Hertz => hertz::HertzSpring,
     }
@@ -355,18 +379,23 @@ pub struct PartsLaw {
     /// The damping part's coefficient (see each part).
     pub c_n: f64,
     pub clamp: bool,
-    /// Whether this contact has a tangential force (Coulomb-viscous).
-    pub tangential: bool,
+    /// This contact's tangential part ([`Tangential::None`] when it has no tangential
+    /// force).
+    pub tangential: Tangential,
     /// γ_t m_eff, kg/s.
     pub c_t: f64,
     pub mu: f64,
+    /// The tangential spring's k_t over the normal tangent stiffness (0 without one).
+    pub stiffness_ratio: f64,
+    /// Integration step, s (the spring integrates ξ with it).
+    pub dt: f64,
     pub rolling: Rolling,
     /// The rolling part's coefficient (see each part).
     pub c_r: f64,
 }
 
 impl PartsLaw {
-    pub fn new(l: &ContactLaw, clamp: bool) -> Self {
+    pub fn new(l: &ContactLaw, clamp: bool, dt: f64) -> Self {
         let c = Coefficients::from(l);
         PartsLaw {
             elastic: l.elastic,
@@ -374,26 +403,38 @@ impl PartsLaw {
             damping: l.damping_model,
             c_n: l.damping_coefficient(),
             clamp,
-            tangential: l.has_tangential(),
+            tangential: l.tangential_part(),
             c_t: c.c_t,
             mu: c.mu,
+            stiffness_ratio: l.tangential_stiffness,
+            dt,
             rolling: l.rolling,
             c_r: l.rolling_coefficient,
         }
     }
 }
 
-/// Whether a [`Composite`] law carries spins.
+/// Whether a [`Composite`] law carries spins, and whether it keeps per-contact history
+/// (only a law with spins can: history belongs to a tangential part).
 pub trait SpinFlag: Send + Sync + 'static {
     const ON: bool;
+    const HISTORY: bool;
 }
 pub struct WithSpins;
 impl SpinFlag for WithSpins {
     const ON: bool = true;
+    const HISTORY: bool = false;
 }
 pub struct NoSpins;
 impl SpinFlag for NoSpins {
     const ON: bool = false;
+    const HISTORY: bool = false;
+}
+/// Spins and per-contact history (the tangential spring).
+pub struct WithHistory;
+impl SpinFlag for WithHistory {
+    const ON: bool = true;
+    const HISTORY: bool = true;
 }
 
 /// Any combination of registered parts, chosen per contact at run time.
@@ -401,17 +442,18 @@ pub struct Composite<S>(std::marker::PhantomData<fn() -> S>);
 
 impl<S: SpinFlag> ContactModel for Composite<S> {
     const SPINS: bool = S::ON;
+    const HISTORY: bool = S::HISTORY;
     const ROLLING: bool = S::ON;
     type Law = PartsLaw;
-    fn law(l: &ContactLaw, clamp: bool) -> PartsLaw {
-        PartsLaw::new(l, clamp)
+    fn law(l: &ContactLaw, clamp: bool, dt: f64) -> PartsLaw {
+        PartsLaw::new(l, clamp, dt)
     }
     #[inline(always)]
-    fn force(law: &PartsLaw, g: &Geometry) -> ContactForce {
+    fn force(law: &PartsLaw, g: &Geometry, history: &mut [f64; 3]) -> ContactForce {
         let n = g.normal;
         let v = g.relative_velocity;
         let v_n = dot(v, n);
-        let (elastic, energy) = law.elastic.force(law.k, g);
+        let (elastic, mut energy, stiffness) = law.elastic.force(law.k, g);
         let mut f_n = elastic + law.damping.force(law.c_n, g, v_n);
         if law.clamp && f_n < 0.0 {
             f_n = 0.0;
@@ -419,7 +461,18 @@ impl<S: SpinFlag> ContactModel for Composite<S> {
         let mut dissipation = -(f_n - elastic) * v_n;
         let mut force = [f_n * n[0], f_n * n[1], f_n * n[2]];
         let mut tangential = [0.0; 3];
-        if S::ON && law.tangential {
+        if S::HISTORY && law.tangential == Tangential::Spring {
+            let v_t = slip(g, v_n);
+            let k_t = law.stiffness_ratio * stiffness;
+            let cap = law.mu * f_n.abs();
+            let step = spring::step(k_t, law.c_t, cap, n, v_t, law.dt, history);
+            tangential = step.force;
+            dissipation += step.dissipation;
+            energy += step.energy;
+            for d in 0..3 {
+                force[d] += tangential[d];
+            }
+        } else if S::ON && law.tangential != Tangential::None {
             let v_t = slip(g, v_n);
             tangential = CoulombViscous::force(law.c_t, law.mu, f_n, v_t);
             dissipation -= dot(tangential, v_t);

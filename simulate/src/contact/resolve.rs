@@ -167,6 +167,7 @@ fn law(
         calibration_speed: v,
         rolling: Rolling::None,
         rolling_coefficient: 0.0,
+        tangential_stiffness: 0.0,
     }
 }
 
@@ -187,6 +188,7 @@ fn nan_law(effective_mass: f64, damping: Damping, v: f64) -> ContactLaw {
         calibration_speed: v,
         rolling: Rolling::None,
         rolling_coefficient: 0.0,
+        tangential_stiffness: 0.0,
     }
 }
 
