@@ -15,9 +15,10 @@
 //! exactly the parts the scene uses and no dispatch. Every other combination runs
 //! through [`Composite`], which picks its parts per contact at run time from small
 //! enums ([`Elastic`], [`Damping`], [`Rolling`]). The engine is therefore compiled for 4 linear
-//! models and 2 composite ones (with and without spins), on each of the 2 side
-//! boundaries: 12 variants, however many parts exist. Adding a part adds a match arm,
-//! not a type parameter.
+//! models and 3 composite ones (without spins, with spins, with spins and per-contact
+//! history), on each of the 2 side boundaries: 14 variants, however many parts exist.
+//! Adding a part adds a match arm, not a type parameter; only a part that needs a new
+//! capability of the host (history was one) adds a composite variant.
 //!
 //! # Adding a part
 //!
