@@ -1,7 +1,9 @@
 //! Cost of the contact parts: ns per particle-step of the reference steel scene with the
 //! monomorphized linear law, the same law through the run-time dispatched composite
 //! kernel (bit-identical), the linear law with constant-torque rolling resistance, and
-//! the soft Hertz law with Tsuji and with viscoelastic damping (all composite). Variants alternate in rounds, so a machine whose load
+//! the soft Hertz law with Tsuji and with viscoelastic damping, and the linear law with
+//! the tangential spring and its per-contact history (all composite). Variants alternate
+//! in rounds, so a machine whose load
 //! drifts loads them alike; the summary is the median over rounds. Release build, from
 //! the workspace root: `cargo run --release -p simulate --example part_cost -- [ROUNDS]`.
 
@@ -51,6 +53,11 @@ fn main() {
             scene("data/scenes/soft-hertz.toml", |r| {
                 r.contact.damping_model = Some("viscoelastic".into())
             }),
+            true,
+        ),
+        (
+            "linear + tangential spring (history)",
+            scene("data/scenes/tangential-spring.toml", |_| {}),
             true,
         ),
     ];
