@@ -255,4 +255,32 @@ mod tests {
         assert_eq!(walls[2][1], [1.0, 2.0, 0.0]);
         assert_eq!(collect_walls(&ids2, &walls).len(), 1);
     }
+    /// The archive message round-trips, and a damaged one is refused with what is wrong.
+    #[test]
+    fn the_message_round_trips_and_damaged_ones_are_refused() {
+        let h = History {
+            pairs: vec![PairHistory {
+                ids: [1, 4],
+                value: [1e-6, -2e-6, 0.0],
+            }],
+            walls: vec![WallHistory {
+                id: 3,
+                wall: Wall::Side,
+                value: [0.0, 5e-7, 0.0],
+            }],
+        };
+        let m = h.to_message(0.5, 50);
+        assert_eq!(History::from_message(&m, 5), Ok(h));
+        let refused = |edit: &dyn Fn(&mut schemas::ContactHistory), want: &str| {
+            let mut bad = m.clone();
+            edit(&mut bad);
+            let err = History::from_message(&bad, 5).unwrap_err();
+            assert!(err.contains(want), "{err}");
+        };
+        refused(&|b| b.pair_history.truncate(2), "2 pair ids, 2 pair values");
+        refused(&|b| b.pair_ids = vec![4, 1], "ids [4, 1]");
+        refused(&|b| b.pair_ids = vec![1, 5], "below 5");
+        refused(&|b| b.walls = vec![3], "wall code 3");
+        refused(&|b| b.wall_history[1] = f64::NAN, "NaN");
+    }
 }
