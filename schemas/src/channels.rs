@@ -12,8 +12,8 @@
 use crate::codec::{CodecError, decode, encode};
 use crate::geometry::{CHANNEL_GEOMETRY, Geometry, SCHEMA_GEOMETRY};
 use crate::layout::{
-    TEXT_CHECKPOINT, TEXT_DIAGNOSTICS, TEXT_EVENT, TEXT_GEOMETRY, TEXT_PARTICLES_F32,
-    TEXT_PARTICLES_F64, TEXT_PLATE,
+    TEXT_CHECKPOINT, TEXT_CONTACT_HISTORY, TEXT_DIAGNOSTICS, TEXT_EVENT, TEXT_GEOMETRY,
+    TEXT_PARTICLES_F32, TEXT_PARTICLES_F64, TEXT_PLATE,
 };
 use crate::messages::*;
 
@@ -138,6 +138,8 @@ channels! {
         schema SCHEMA_CHECKPOINT, channel CHANNEL_CHECKPOINT, text TEXT_CHECKPOINT;
     Geometry => Geometry(Geometry),
         schema SCHEMA_GEOMETRY, channel CHANNEL_GEOMETRY, text TEXT_GEOMETRY;
+    ContactHistory => ContactHistory(ContactHistory),
+        schema SCHEMA_CONTACT_HISTORY, channel CHANNEL_CONTACT_HISTORY, text TEXT_CONTACT_HISTORY;
 }
 
 #[cfg(test)]

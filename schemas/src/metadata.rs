@@ -65,6 +65,8 @@ message encoding `bincode2-fixint-le`)
   /geometry     vlayer.Geometry/v1: the run's geometry and constants (sigma, m, gap,
                 side boundary, N, rho, g, drive, Gamma levels, the frames' drive
                 phase); one message, the first of the file
+  /contact_history  vlayer.ContactHistory/v1: per-contact history at each checkpoint
+                (only when the contact law keeps one: the tangential spring)
 
 WHAT A READER NEEDS
   To analyse the run: /geometry and /particles. Files written before /geometry

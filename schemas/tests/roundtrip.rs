@@ -3,8 +3,8 @@
 
 use proptest::prelude::*;
 use schemas::{
-    Checkpoint, Diagnostics, EventKind, Geometry, Message, ParticleFrame, PlateSample,
-    ProtocolEvent, SchemaKind,
+    Checkpoint, ContactHistory, Diagnostics, EventKind, Geometry, Message, ParticleFrame,
+    PlateSample, ProtocolEvent, SchemaKind,
 };
 
 fn real64() -> impl Strategy<Value = f64> + Clone {
@@ -200,6 +200,24 @@ fn geometry() -> impl Strategy<Value = Geometry> {
         )
 }
 
+fn contact_history() -> impl Strategy<Value = ContactHistory> {
+    (
+        real64(),
+        any::<u64>(),
+        proptest::collection::vec((any::<u32>(), any::<u32>(), real64()), 0..20),
+        proptest::collection::vec((any::<u32>(), 0u8..3, real64()), 0..20),
+    )
+        .prop_map(|(time, step, pairs, walls)| ContactHistory {
+            time,
+            step,
+            pair_ids: pairs.iter().flat_map(|p| [p.0, p.1]).collect(),
+            pair_history: pairs.iter().flat_map(|p| [p.2, -p.2, 0.5]).collect(),
+            wall_ids: walls.iter().map(|w| w.0).collect(),
+            walls: walls.iter().map(|w| w.1).collect(),
+            wall_history: walls.iter().flat_map(|w| [w.2, 0.0, -w.2]).collect(),
+        })
+}
+
 fn message() -> impl Strategy<Value = Message> {
     prop_oneof![
         frame(real32()).prop_map(Message::Frame32),
@@ -209,6 +227,7 @@ fn message() -> impl Strategy<Value = Message> {
         diagnostics().prop_map(Message::Diagnostics),
         checkpoint().prop_map(Message::Checkpoint),
         geometry().prop_map(Message::Geometry),
+        contact_history().prop_map(Message::ContactHistory),
     ]
 }
 

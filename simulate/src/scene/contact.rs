@@ -15,6 +15,8 @@ use serde::{Deserialize, Serialize};
 pub enum Tangential {
     None,
     CoulombViscous,
+    /// The Cundall–Strack spring with per-contact history (`contact::spring`).
+    Spring,
 }
 
 /// The resolved contact laws.
@@ -28,6 +30,11 @@ pub(super) struct Contacts {
 
 /// One contact law from its parameters; records problems under `prefix`.
 #[allow(clippy::type_complexity)]
+/// The allowed tangential spring stiffness ratio k_t/(dF_n/dδ), and its description:
+/// above 1 the tangential oscillation would be faster than √(7/2) times the normal one,
+/// which the time step is not chosen for.
+pub(super) const SPRING_RATIO: (fn(f64) -> bool, &str) = (|x| x > 0.0 && x <= 1.0, "0 < ratio ≤ 1");
+
 pub(super) fn contact_law(
     c: &mut Check,
     prefix: &str,
@@ -116,6 +123,7 @@ pub(super) fn contact_law(
         damping_model: Damping::Viscous,
         hertz_stiffness: 0.0,
         hertz_damping: 0.0,
+        tangential_stiffness: 0.0,
         calibration_speed: D.calibration_speed,
         rolling: Rolling::None,
         rolling_coefficient: 0.0,
@@ -134,8 +142,25 @@ pub(super) fn resolve(
         "contact.tangential",
         &ct.tangential,
         D.tangential,
-        &["none", "coulomb_viscous"],
+        &["none", "coulomb_viscous", crate::contact::spring::NAME],
     );
+    let spring = tangential == crate::contact::spring::NAME;
+    let mut tangential_stiffness = 0.0;
+    if spring {
+        tangential_stiffness = c.num(
+            "contact.tangential_stiffness",
+            ct.tangential_stiffness,
+            D.tangential_stiffness,
+            SPRING_RATIO.0,
+            SPRING_RATIO.1,
+        );
+    } else if let Some(v) = ct.tangential_stiffness {
+        c.fail(
+            "contact.tangential_stiffness",
+            v,
+            "only with tangential = \"spring\"",
+        );
+    }
     let mut friction = c.num(
         "contact.friction",
         ct.friction,
@@ -158,7 +183,11 @@ pub(super) fn resolve(
             ("contact.tangential_damping", ct.tangential_damping),
         ] {
             if let Some(v) = v {
-                c.fail(key, v, "only with tangential = \"coulomb_viscous\"");
+                c.fail(
+                    key,
+                    v,
+                    "only with tangential = \"coulomb_viscous\" or \"spring\"",
+                );
             }
         }
         friction = 0.0;
@@ -173,6 +202,7 @@ pub(super) fn resolve(
         Some(h) => ContactLaw {
             friction,
             tangential_damping,
+            tangential_stiffness,
             ..h.pair
         },
         None => contact_law(
@@ -191,6 +221,7 @@ pub(super) fn resolve(
     if ct.tangential_damping.is_none() && tangential != "none" {
         pair.tangential_damping = pair.damping / 2.0;
     }
+    pair.tangential_stiffness = tangential_stiffness;
     let (mut plates, mut side_wall) =
         walls::resolve(c, ct, boundary, mass, &pair, tangential, hertz);
     resolve_contact::rolling(
@@ -214,10 +245,10 @@ pub(super) fn resolve(
             "rolling resistance needs spins, which need a tangential force: friction > 0 and tangential_damping > 0",
         );
     }
-    let tangential = if any_tangential {
-        Tangential::CoulombViscous
-    } else {
-        Tangential::None
+    let tangential = match (any_tangential, spring) {
+        (false, _) => Tangential::None,
+        (true, false) => Tangential::CoulombViscous,
+        (true, true) => Tangential::Spring,
     };
     Contacts {
         pair,

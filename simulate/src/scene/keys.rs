@@ -154,8 +154,8 @@ pub const KEYS: &[KeyDoc] = &[
         "contact.tangential",
         "",
         Choice(D.tangential),
-        "\"none\", \"coulomb_viscous\"",
-        "tangential force: none, or F_t = −min(γ_t m_eff |v_t|, μ|F_n|) v̂_t"
+        "\"none\", \"coulomb_viscous\", \"spring\"",
+        "tangential force: none; F_t = −min(γ_t m_eff |v_t|, μ|F_n|) v̂_t; or the Cundall–Strack spring F_t = −k_t ξ − γ_t m_eff v_t with per-contact history ξ, capped at μ|F_n|"
     ),
     key!(
         "contact.friction",
@@ -170,6 +170,13 @@ pub const KEYS: &[KeyDoc] = &[
         Text("damping/2"),
         "≥ 0",
         "tangential viscous coefficient γ_t"
+    ),
+    key!(
+        "contact.tangential_stiffness",
+        "",
+        Number(D.tangential_stiffness),
+        "0 < ratio ≤ 1",
+        "tangential = \"spring\": k_t over the normal tangent stiffness dF_n/dδ (k_n linear, (3/2) k_h √δ Hertz: k_t ∝ √δ)"
     ),
     key!(
         "contact.no_attraction",
@@ -291,6 +298,13 @@ pub const KEYS: &[KeyDoc] = &[
         "plate tangential viscous coefficient"
     ),
     key!(
+        "contact.plates.tangential_stiffness",
+        "",
+        Text("pair ratio"),
+        "0 < ratio ≤ 1",
+        "plate tangential spring k_t over dF_n/dδ"
+    ),
+    key!(
         "contact.side_wall.stiffness",
         "N/m",
         Text("pair k_n"),
@@ -331,6 +345,13 @@ pub const KEYS: &[KeyDoc] = &[
         Text("pair γ_t"),
         "≥ 0",
         "side-wall tangential viscous coefficient"
+    ),
+    key!(
+        "contact.side_wall.tangential_stiffness",
+        "",
+        Text("pair ratio"),
+        "0 < ratio ≤ 1",
+        "side-wall tangential spring k_t over dF_n/dδ"
     ),
     key!(
         "integration.dt",

@@ -1,7 +1,7 @@
 //! A resolved contact law between a particle and a partner (another particle or a wall):
 //! the coefficients the force loop reads, and the impact they give.
 
-use super::{Damping, Elastic, Rolling};
+use super::{Damping, Elastic, Rolling, Tangential};
 use serde::{Deserialize, Serialize};
 
 /// Resolved contact law between a particle and a partner (another particle or a wall).
@@ -40,6 +40,10 @@ pub struct ContactLaw {
     /// torque, γ_r m_eff R_eff² (kg m²/s) for a viscous one, 0 for none.
     pub rolling: Rolling,
     pub rolling_coefficient: f64,
+    /// Tangential spring: k_t over the normal part's tangent stiffness dF_n/dδ (0 without
+    /// a spring; absent from archives written before the spring existed).
+    #[serde(default)]
+    pub tangential_stiffness: f64,
 }
 
 impl ContactLaw {
@@ -74,8 +78,20 @@ impl ContactLaw {
         }
     }
 
-    /// Whether this contact exerts any tangential force.
+    /// Whether this contact exerts any tangential force: a Coulomb cap, and a viscous
+    /// coefficient or a spring.
     pub fn has_tangential(&self) -> bool {
-        self.friction > 0.0 && self.tangential_damping > 0.0
+        self.friction > 0.0 && (self.tangential_damping > 0.0 || self.tangential_stiffness > 0.0)
+    }
+
+    /// This contact's tangential part.
+    pub fn tangential_part(&self) -> Tangential {
+        if !self.has_tangential() {
+            Tangential::None
+        } else if self.tangential_stiffness > 0.0 {
+            Tangential::Spring
+        } else {
+            Tangential::CoulombViscous
+        }
     }
 }

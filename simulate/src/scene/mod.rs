@@ -209,7 +209,12 @@ impl Scene {
 
     /// Whether particles carry spins (some contact has a tangential force).
     pub fn has_spins(&self) -> bool {
-        self.tangential == Tangential::CoulombViscous
+        self.tangential != Tangential::None
+    }
+
+    /// Whether the contact law keeps per-contact history (the tangential spring).
+    pub fn has_history(&self) -> bool {
+        self.tangential == Tangential::Spring
     }
 
     /// Reads, validates and resolves a scene file.

@@ -74,6 +74,7 @@ pub struct RawContact {
     pub tangential: Option<String>,
     pub friction: Option<f64>,
     pub tangential_damping: Option<f64>,
+    pub tangential_stiffness: Option<f64>,
     pub no_attraction: Option<bool>,
     pub normal: Option<String>,
     pub damping_model: Option<String>,
@@ -99,6 +100,7 @@ pub struct RawWallContact {
     pub restitution: Option<f64>,
     pub friction: Option<f64>,
     pub tangential_damping: Option<f64>,
+    pub tangential_stiffness: Option<f64>,
 }
 
 #[derive(Debug, Default, Clone, Serialize, Deserialize)]

@@ -2,7 +2,7 @@
 //! key defaulting to the pair's (a wall is a partner of infinite mass, m_eff = m).
 
 use super::Check;
-use super::contact::contact_law;
+use super::contact::{SPRING_RATIO, contact_law};
 use super::container::Boundary;
 use super::law::ContactLaw;
 use super::raw::{RawContact, RawWallContact};
@@ -44,11 +44,23 @@ pub(super) fn resolve(
                     c.fail(
                         &format!("{prefix}.{key}"),
                         v,
-                        "only with contact.tangential = \"coulomb_viscous\"",
+                        "only with contact.tangential = \"coulomb_viscous\" or \"spring\"",
                     );
                 }
             }
         } else {
+            let key = format!("{prefix}.tangential_stiffness");
+            if tangential == crate::contact::spring::NAME {
+                law.tangential_stiffness = c.num(
+                    &key,
+                    w.tangential_stiffness,
+                    pair.tangential_stiffness,
+                    SPRING_RATIO.0,
+                    SPRING_RATIO.1,
+                );
+            } else if let Some(v) = w.tangential_stiffness {
+                c.fail(&key, v, "only with contact.tangential = \"spring\"");
+            }
             law.friction = c.num(
                 &format!("{prefix}.friction"),
                 w.friction,
@@ -83,6 +95,7 @@ pub(super) fn resolve(
                 w.restitution,
                 w.friction,
                 w.tangential_damping,
+                w.tangential_stiffness,
             ]
             .iter()
             .any(Option::is_some);
