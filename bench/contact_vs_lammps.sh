@@ -2,14 +2,24 @@
 # Isolated collisions, ours against LAMMPS's GRANULAR package, with the same laws, dt and
 # initial set-up: a head-on pair collision and a sphere hitting a static plane, at a
 # relative normal speed of 0.1 m/s, the first touch half a step after a step. LAMMPS
-# runs `gran/hooke/history` (and `wall/gran hooke/history`): a Hookean normal force with
-# velocity damping on m_eff and the Cundall–Strack tangential spring. Prints both codes'
-# restitution e and contact time t_c and their relative differences (the target: within
-# 0.5 %). Not part of CI.
+# runs, for the scene's law:
+#   linear + viscous      `gran/hooke/history` (and `wall/gran hooke/history`): a Hookean
+#                         force with velocity damping on m_eff, the Cundall–Strack spring;
+#   Hertz + viscoelastic  `gran/hertz/history` (and `wall/gran hertz/history`):
+#                         √(δR_eff)(k_n δ − m_eff γ_n v_n), which is our k_h δ^{3/2} − c √δ v_n
+#                         with k_n = k_h/√R_eff and γ_n = c/(m_eff √R_eff);
+#   Hertz + Tsuji         `granular` (and `wall/gran granular`) `hertz … damping tsuji`:
+#                         −α √(m_eff k_n a) v_n with a = √(δR_eff), our c = α √(m_eff k_h);
+#                         LAMMPS takes e and turns it into α with Tsuji's fitted polynomial,
+#                         so the script hands it the e whose polynomial gives our α.
+# Prints both codes' restitution e and contact time t_c and their relative differences
+# (the target: within 0.5 %). Not part of CI.
 #
 # Needs Debian's `lammps` package (apt-get install -y lammps) and the `collision`
 # example (cargo build -p simulate --example collision; a release build is not needed).
-# Usage: bench/contact_vs_lammps.sh [SCENE]   (default data/scenes/tangential-spring.toml)
+# Usage: bench/contact_vs_lammps.sh [SCENE]   (default data/scenes/tangential-spring.toml;
+#        data/scenes/soft-hertz.toml is Hertz + Tsuji, and
+#        data/scenes/soft-hertz-viscoelastic.toml Hertz + viscoelastic)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scene=${1:-data/scenes/tangential-spring.toml}
@@ -39,8 +49,41 @@ gt=$(python3 -c "import tomllib;c=tomllib.load(open('$scene','rb')).get('contact
 
 echo
 printf '%-6s %12s %12s %9s   %14s %14s %9s\n' partner e_ours e_lammps Δe t_c_ours t_c_lammps Δt_c
-echo "$ours" | tail -n +2 | while IFS=$'\t' read -r partner e tc gap u dt kn gn; do
+echo "$ours" | tail -n +2 | while IFS=$'\t' read -r partner e tc gap u dt kn gn elastic damping k c meff; do
+  coeffs=""
   kt=$(python3 -c "print($ratio * $kn)")
+  # The pair style (and the wall's) for this law, with LAMMPS's parameters.
+  if [ "$elastic" = linear ]; then
+    style="gran/hooke/history $kn $kt $gn $gt $mu 1"
+    wall_style="hooke/history $kn $kt $gn $gt $mu 1"
+  else
+    reff=$(python3 -c "print($sigma / (4 if '$partner' == 'pair' else 2))")
+    kl=$(python3 -c "import math;print($k / math.sqrt($reff))")
+    if [ "$damping" = viscoelastic ]; then
+      gl=$(python3 -c "import math;print($c / ($meff * math.sqrt($reff)))")
+      style="gran/hertz/history $kl $(python3 -c "print($ratio * $kl)") $gl $(python3 -c "print($gl / 2)") $mu 1"
+      wall_style="hertz/history $kl $(python3 -c "print($ratio * $kl)") $gl $(python3 -c "print($gl / 2)") $mu 1"
+    elif [ "$damping" = tsuji ]; then
+      e_in=$(python3 - "$c" "$meff" "$k" <<'PY'
+import math, sys
+c, m, k = map(float, sys.argv[1:])
+alpha = c / math.sqrt(m * k)
+poly = lambda e: 1.2728 - 4.2783*e + 11.087*e**2 - 22.348*e**3 + 27.467*e**4 - 18.022*e**5 + 4.8218*e**6
+lo, hi = 0.0, 1.0  # the polynomial falls from 1.27 at e = 0 to 3e-4 at e = 1
+for _ in range(100):
+    mid = (lo + hi) / 2
+    lo, hi = (mid, hi) if poly(mid) > alpha else (lo, mid)
+print(f"{(lo + hi) / 2:.15f}")
+PY
+)
+      coeffs="hertz $kl $e_in damping tsuji tangential linear_history $(python3 -c "print($ratio * $kl)") 0.5 $mu"
+      style="granular"
+      wall_style="granular $coeffs"
+    else
+      echo "no LAMMPS counterpart for Hertz with $damping damping" >&2; exit 1
+    fi
+    kn=$kl
+  fi
   rho=$(python3 -c "import math;print($mass / (math.pi * $sigma**3 / 6))")
   steps=$(python3 -c "import math;print(math.ceil(6 * $tc / $dt) + 2)")
   if [ "$partner" = pair ]; then
@@ -50,7 +93,7 @@ echo "$ours" | tail -n +2 | while IFS=$'\t' read -r partner e tc gap u dt kn gn;
     show='$(step) $(x[2]-x[1]:%.15e) $(vx[2]-vx[1]:%.15e)'
   else
     atoms=$(printf 'create_atoms 1 single 0 0 %s units box\n' "$(python3 -c "print($sigma / 2 + $gap)")")
-    wall="fix plane all wall/gran hooke/history $kn $kt $gn $gt $mu 1 zplane 0.0 NULL"
+    wall="fix plane all wall/gran $wall_style zplane 0.0 NULL"
     show='$(step) $(z[1]+'"$sigma"'/2:%.15e) $(vz[1]:%.15e)'
   fi
   cat > "$work/in.collision" <<LMP
@@ -64,8 +107,8 @@ region          box block -0.02 0.02 -0.02 0.02 -0.02 0.02
 create_box      1 box
 $atoms
 set             type 1 diameter $sigma density $rho
-pair_style      gran/hooke/history $kn $kt $gn $gt $mu 1
-pair_coeff      * *
+pair_style      $style
+pair_coeff      * * ${coeffs:-}
 neighbor        $(python3 -c "print(0.2 * $sigma)") bin
 $wall
 fix             integ all nve/sphere

@@ -11,6 +11,7 @@ use std::sync::OnceLock;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use proptest::prelude::*;
+use schemas::write::ON_DEMAND;
 use schemas::*;
 
 /// A directory under the system temp dir, removed when dropped.
@@ -245,8 +246,13 @@ fn complete_archive_reads_back() {
             summary.channels[CHANNEL_PARTICLES].schema,
             frame_kind.name()
         );
-        // Every channel is registered, but only one of the two frame precisions.
-        assert_eq!(summary.channels.len(), SchemaKind::COUNT - 1);
+        // Every channel is registered, but only one of the two frame precisions, and
+        // the on-demand ones only when a message of theirs was written.
+        let unwritten_on_demand = ON_DEMAND.iter().filter(|&&k| count(k) == 0).count();
+        assert_eq!(
+            summary.channels.len(),
+            SchemaKind::COUNT - 1 - unwritten_on_demand
+        );
         assert_eq!(summary.time_span_ns, Some((0, 115_000_000)));
         assert_eq!(
             summary.metadata_names,
