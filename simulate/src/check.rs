@@ -124,7 +124,29 @@ fn impacts(out: &mut String, l: &ContactLaw, plate_speed: f64) {
     let _ = writeln!(out, "{line}");
 }
 
+/// The tangential spring's stiffness, when the law has one: k_t is a fixed fraction of
+/// the normal part's tangent stiffness dF_n/dδ (constant for a linear law, growing as
+/// √δ for Hertz).
+fn spring(l: &ContactLaw) -> String {
+    if l.tangential_stiffness <= 0.0 {
+        return String::new();
+    }
+    match l.elastic {
+        Elastic::Linear => format!(
+            "   k_t = {:.4} k_n = {:.4} N/m",
+            l.tangential_stiffness,
+            l.tangential_stiffness * l.stiffness
+        ),
+        Elastic::Hertz => format!(
+            "   k_t = {:.4} dF_n/dδ = {:.4} k_h √δ",
+            l.tangential_stiffness,
+            1.5 * l.tangential_stiffness
+        ),
+    }
+}
+
 fn law(out: &mut String, name: &str, l: &ContactLaw, dt: f64) {
+    let spring = spring(l);
     if l.elastic == Elastic::Hertz {
         let (what, value) = match l.damping_model {
             Damping::Tsuji => (
@@ -135,7 +157,7 @@ fn law(out: &mut String, name: &str, l: &ContactLaw, dt: f64) {
         };
         let _ = writeln!(
             out,
-            "  {name:<10} m_eff = {:.4e} kg   k_h = {:.4e} N/m^1.5   {what} = {value:.4e}   at {:.4} m/s: t_c = {:.4e} s ({:.1} steps), e = {:.4}   μ = {:.4}   γ_t = {:.4} 1/s",
+            "  {name:<10} m_eff = {:.4e} kg   k_h = {:.4e} N/m^1.5   {what} = {value:.4e}   at {:.4} m/s: t_c = {:.4e} s ({:.1} steps), e = {:.4}   μ = {:.4}   γ_t = {:.4} 1/s{spring}",
             l.effective_mass,
             l.hertz_stiffness,
             l.calibration_speed,
@@ -149,7 +171,7 @@ fn law(out: &mut String, name: &str, l: &ContactLaw, dt: f64) {
     }
     let _ = writeln!(
         out,
-        "  {name:<10} m_eff = {:.4e} kg   k_n = {:.4} N/m   γ_n = {:.4} 1/s   t_c = {:.4e} s ({:.1} steps)   e = {:.4}   μ = {:.4}   γ_t = {:.4} 1/s",
+        "  {name:<10} m_eff = {:.4e} kg   k_n = {:.4} N/m   γ_n = {:.4} 1/s   t_c = {:.4e} s ({:.1} steps)   e = {:.4}   μ = {:.4}   γ_t = {:.4} 1/s{spring}",
         l.effective_mass,
         l.stiffness,
         l.damping,

@@ -635,6 +635,36 @@ fn check_prints_restitution_and_contact_time_at_the_typical_impact_speeds() {
     }
 }
 
+/// With the tangential spring, `check` prints k_t for each law: (2/7) k_n by default
+/// for the linear law of `tangential-spring.toml`; none for a law without the spring.
+#[test]
+fn check_prints_the_tangential_spring_stiffness() {
+    let run = |scene: &str| {
+        let out = succeed(
+            Command::new(BIN)
+                .args(["check", scene])
+                .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/..")),
+        );
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    let text = run("data/scenes/tangential-spring.toml");
+    for partner in ["pair", "plates"] {
+        let line = text
+            .lines()
+            .find(|l| l.trim_start().starts_with(partner) && l.contains("k_n = "))
+            .unwrap_or_else(|| panic!("no {partner} law line\n{text}"));
+        let k_n = number_after(line, "k_n = ");
+        let ratio = number_after(line, "k_t = ");
+        assert!((ratio - 2.0 / 7.0).abs() < 1e-4, "{line}");
+        let printed = number_after(&line[line.find("k_t = ").unwrap()..], "k_n = ");
+        assert!(
+            (printed - 2.0 / 7.0 * k_n).abs() < 1e-3,
+            "k_t {printed} N/m, k_n {k_n}: {line}"
+        );
+    }
+    assert!(!run("data/scenes/steel.toml").contains("k_t = "));
+}
+
 #[test]
 fn check_answers_within_30_s_at_the_largest_allowed_n() {
     let scene = scratch("ten-million.toml");

@@ -1,6 +1,7 @@
 //! The Cundall–Strack tangential spring (`contact.tangential = "spring"`): oblique
 //! impacts on a flat wall against the rigid-body limits, in the manner of Chung & Ooi
-//! (2011, Granular Matter 13, 643, tests 6 and 7), energy conservation of a long
+//! (2011, Granular Matter 13, 643, tests 6 and 7), the same limits for two spheres
+//! ([`pair_impact`]), energy conservation of a long
 //! elastic contact, and bit-identical resume with springs in flight.
 //!
 //! Oblique impact of a solid sphere (I = (2/5) m R², so 1 + m R²/I = 7/2)
@@ -31,6 +32,8 @@ const SIGMA: f64 = 1.5875e-3;
 const MU: f64 = 0.3;
 /// Normal approach speed, m/s.
 const V_N: f64 = 0.1;
+/// The pair impacts' normal approach speed, m/s (see [`pair_impact`]).
+const PAIR_V_N: f64 = 0.01;
 
 fn plate_scene(gravity: f64, mu: f64) -> Scene {
     let s = scene(&format!(
@@ -191,6 +194,138 @@ fn oblique_impacts_go_from_sticking_to_gross_sliding_with_the_angle() {
         assert!(i.e_t <= last + 1e-3, "e_t must not rise with the angle");
         last = i.e_t;
     }
+}
+
+/// Two equal spheres meeting along x at relative normal speed v_n and relative
+/// tangential speed tan θ · v_n along y, half each, no spin, no gravity, midway between
+/// the plates, placed so that the line of centres is along x at the first touch. The relative motion is the plate impact's with m replaced by
+/// m_eff = m/2: a tangential impulse J on the first sphere changes the relative slip
+/// s = v_1y − v_2y + R (ω_1z + ω_2z) by −2J/m − 2 (5/2) J/m = −(7/2) J/m_eff, and the
+/// pair's k_t = (2/7) k_n still oscillates at the normal frequency. So the same limits
+/// hold, in relative velocities: sticking reverses the slip (e_t = 1) and leaves
+/// v_t' = (3/7) v_t, each sphere spinning at R ω' = (5/7) v_t; gross sliding leaves
+/// v_t' = v_t − μ (1 + e_n) v_n.
+///
+/// Unlike the plate's, a pair's normal turns while the spheres slide past each other, by
+/// about v_t t_c/σ over the contact. The limits assume a fixed normal, so this impact is
+/// slow (v_n = 0.01 m/s) and short (t_c = 50 µs): at tan θ = 4 the normal turns by
+/// 1.3·10⁻³ rad, where the reference scene's 0.5 ms at 0.1 m/s would turn it by 0.13 rad.
+fn pair_impact(tan_theta: f64) -> Impact {
+    let l = 8.0 * SIGMA;
+    let s = scene(&format!(
+        r#"
+gravity = 0.0
+[particles]
+count = 2
+[container]
+box_x = {l}
+box_y = {l}
+[contact]
+contact_time = 5.0e-5
+damping = 0.0
+tangential = "spring"
+tangential_damping = 0.0
+friction = {MU}
+[protocol]
+gamma = 0.0
+duration = 1.0
+"#
+    ));
+    let r = s.diameter / 2.0;
+    let v_n = PAIR_V_N;
+    let v_t = tan_theta * v_n;
+    let mut st = blank_state(&s);
+    let mid = s.gap / 2.0;
+    // Each sphere 10⁻³ σ from the touch; the y offset closes as the gap does.
+    let gap = 1e-3 * SIGMA;
+    let dy = v_t * (2.0 * gap / v_n) / 2.0;
+    st.x = vec![0.5 * l - r - gap, 0.5 * l + r + gap];
+    st.y = vec![0.5 * l - dy, 0.5 * l + dy];
+    st.z = vec![mid, mid];
+    st.vx = vec![0.5 * v_n, -0.5 * v_n];
+    st.vy = vec![0.5 * v_t, -0.5 * v_t];
+    let mut e = engine(&s, &st);
+    let mut touched = false;
+    for _ in 0..100_000 {
+        e.advance(1).unwrap();
+        let st = e.state();
+        let d2 = (st.x[1] - st.x[0]).powi(2) + (st.y[1] - st.y[0]).powi(2);
+        if d2 < s.diameter * s.diameter {
+            touched = true;
+        } else if touched {
+            break;
+        }
+    }
+    assert!(touched);
+    e.advance(5).unwrap();
+    let st = e.state();
+    // Relative velocity along the line of centres as they part (n, from the first
+    // sphere to the second) and across it (t, the in-plane perpendicular).
+    let (dx, dy) = (st.x[1] - st.x[0], st.y[1] - st.y[0]);
+    let (nx, ny) = (dx / dx.hypot(dy), dy / dx.hypot(dy));
+    let (ux, uy) = (st.vx[0] - st.vx[1], st.vy[0] - st.vy[1]);
+    let v_n_after = ux * nx + uy * ny;
+    let v_t_after = uy * nx - ux * ny;
+    assert!(v_n_after < 0.0, "the spheres did not rebound");
+    assert!(st.vz == [0.0, 0.0] && st.wx == [0.0, 0.0] && st.wy == [0.0, 0.0]);
+    // Momentum is conserved and the spins are equal (the pair's symmetry).
+    assert!((st.vy[0] + st.vy[1]).abs() < 1e-12 * v_t);
+    assert!((st.wz[0] - st.wz[1]).abs() <= 1e-9 * st.wz[0].abs());
+    let slip_after = v_t_after + r * (st.wz[0] + st.wz[1]);
+    // Normal impulse on the first sphere over m_eff, and tangential impulse over m_eff.
+    let p_n = v_n - v_n_after;
+    let j = v_t - v_t_after;
+    Impact {
+        e_n: -v_n_after / v_n,
+        e_t: -slip_after / v_t,
+        v_t_ratio: v_t_after / v_t,
+        spin_ratio: -r * st.wz[0] / v_t,
+        coulomb_fraction: j.abs() / (MU * p_n),
+    }
+}
+
+/// The pair's sticking and sliding ends against the rigid-body limits (see
+/// [`pair_impact`]), to the same tolerances as the plate's: e_t = 1, v_t' = (3/7) v_t and
+/// R ω' = (5/7) v_t to 1 % at tan θ = 0.4; v_t' = v_t − μ (1 + e_n) v_n to 0.5 % of v_t
+/// and |J| = μ P_n at tan θ = 4.
+#[test]
+fn oblique_pair_impacts_stick_and_slide_as_the_rigid_body_limits() {
+    let stick = pair_impact(0.4);
+    println!(
+        "pair, tan θ = 0.4: e_n = {:.5}, e_t = {:.5} (1), v_t'/v_t = {:.5} (3/7), Rω'/v_t = {:.5} (5/7 = {:.5}), |J|/μP_n = {:.3}",
+        stick.e_n,
+        stick.e_t,
+        stick.v_t_ratio,
+        stick.spin_ratio,
+        5.0 / 7.0,
+        stick.coulomb_fraction
+    );
+    assert!((stick.e_n - 1.0).abs() < 1e-3, "e_n = {}", stick.e_n);
+    assert!((stick.e_t - 1.0).abs() < 0.01, "e_t = {}", stick.e_t);
+    assert!((stick.v_t_ratio - 3.0 / 7.0).abs() < 0.01);
+    assert!((stick.spin_ratio - 5.0 / 7.0).abs() < 0.01);
+    assert!(stick.coulomb_fraction < 1.0);
+
+    let tan_theta = 4.0;
+    let slide = pair_impact(tan_theta);
+    let impulse = MU * (1.0 + slide.e_n) / tan_theta;
+    println!(
+        "pair, tan θ = 4: e_n = {:.5}, v_t'/v_t = {:.5} ({:.5}), Rω'/v_t = {:.5} ({:.5}), e_t = {:.5}, |J|/μP_n = {:.5}",
+        slide.e_n,
+        slide.v_t_ratio,
+        1.0 - impulse,
+        slide.spin_ratio,
+        1.25 * impulse,
+        slide.e_t,
+        slide.coulomb_fraction
+    );
+    assert!((slide.v_t_ratio - (1.0 - impulse)).abs() < 5e-3);
+    assert!((slide.spin_ratio - 1.25 * impulse).abs() < 5e-3);
+    assert!((slide.coulomb_fraction - 1.0).abs() < 5e-3);
+    assert!(
+        slide.e_t < 0.0,
+        "sliding throughout leaves the slip forward"
+    );
 }
 
 /// A sphere resting on the plate under gravity, pushed sideways too gently to slide
