@@ -4,12 +4,14 @@
 //!
 //! Data flow: a [`Frame`] (plain in-memory snapshot) → [`analyze_frame`] →
 //! [`AnalyzedFrame`] (frame + [`FrameStructure`]) → accumulators
-//! ([`EdgeProfile`], [`Lindemann`]) → `finish()` → owned results.
+//! ([`EdgeProfile`], [`Lindemann`]) → `finish()` → owned results. The analyses of a run,
+//! and how to add one, are [`analyses`].
 //!
 //! Every per-particle computation runs in parallel with rayon, each value computed by
 //! one thread; sums across particles are taken afterwards in index order, so results do
 //! not depend on the number of threads.
 
+pub mod analyses;
 pub mod box2d;
 mod cells;
 pub mod columns;

@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use analyze::analyses::ANALYSES;
 use analyze::columns::{UnitSystem, Units};
 use analyze::extxyz::LengthUnit;
 use analyze::report::{
@@ -13,6 +14,7 @@ use analyze::{
     Analyses, FrameSelection, LindemannParams, NeighborRule, PhaseParams, ProfileParams,
     RunOptions, analyze_run,
 };
+use clap::builder::{PossibleValue, PossibleValuesParser};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
 #[derive(Parser)]
@@ -47,11 +49,11 @@ enum Command {
         format: Format,
         /// Run only these analyses (comma-separated), and write only their tables and
         /// figures.
-        #[arg(long, value_enum, value_delimiter = ',', conflicts_with = "skip")]
-        only: Vec<Analysis>,
+        #[arg(long, value_parser = analysis_names(), value_delimiter = ',', conflicts_with = "skip")]
+        only: Vec<String>,
         /// Run every analysis but these (comma-separated).
-        #[arg(long, value_enum, value_delimiter = ',')]
-        skip: Vec<Analysis>,
+        #[arg(long, value_parser = analysis_names(), value_delimiter = ',')]
+        skip: Vec<String>,
         /// Skip the figures.
         #[arg(long)]
         no_plots: bool,
@@ -169,38 +171,25 @@ enum Lengths {
     Sigma,
 }
 
-/// The analyses of `analyze run`, named as their tables.
-#[derive(Clone, Copy, ValueEnum)]
-enum Analysis {
-    /// Per-frame table and A_c/A_p against time.
-    Frames,
-    /// Temperature profile across the crystal edge.
-    Profile,
-    /// Lindemann ratios per measurement window.
-    Lindemann,
-    /// Per-Γ-level means, A_c/A_p against Γ, nucleation and melting Γ.
-    Ramp,
+/// The values of `--only` and `--skip`: the names of the analyses, with their help.
+fn analysis_names() -> PossibleValuesParser {
+    PossibleValuesParser::new(
+        ANALYSES
+            .iter()
+            .map(|a| PossibleValue::new(a.name()).help(a.about())),
+    )
 }
 
-impl Analysis {
-    fn name(self) -> &'static str {
-        match self {
-            Self::Frames => "frames",
-            Self::Profile => "profile",
-            Self::Lindemann => "lindemann",
-            Self::Ramp => "ramp",
-        }
-    }
-}
-
-fn chosen_analyses(only: &[Analysis], skip: &[Analysis]) -> Analyses {
+fn chosen_analyses(only: &[String], skip: &[String]) -> Analyses {
     let (mut chosen, list, on) = if only.is_empty() {
         (Analyses::ALL, skip, false)
     } else {
         (Analyses::NONE, only, true)
     };
-    for a in list {
-        chosen = chosen.with(a.name(), on).expect("a known analysis");
+    for name in list {
+        chosen = chosen
+            .with(name, on)
+            .expect("clap allows only the analyses' names");
     }
     chosen
 }

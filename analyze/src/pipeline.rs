@@ -4,10 +4,12 @@
 
 use std::path::PathBuf;
 
+pub use crate::analyses::Analyses;
+use crate::analyses::{ExtraResults, FrameAccumulator, FramePlace};
 use crate::error::{Error, Result};
 use crate::lindemann::LindemannParams;
 use crate::phase::{AnalyzedFrame, FrameSummary, PhaseParams, analyze_frame};
-use crate::profile::{EdgeProfile, ProfileParams, ProfileTable};
+use crate::profile::{ProfileParams, ProfileTable};
 use crate::ramp::{LevelAccumulator, LevelSummary};
 use crate::read::{RunFrames, RunGeometry};
 
@@ -18,75 +20,6 @@ pub enum FrameSelection {
     Measured,
     /// Every frame.
     All,
-}
-
-/// Which analyses a run computes (and which tables and figures it writes).
-///
-/// Every analysed frame is always analysed (phases, A_c/A_p, temperatures): the other
-/// analyses are accumulators over those frames, and a disabled one is not accumulated.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Analyses {
-    /// The `frames` table (one row per analysed frame) and A_c/A_p against time.
-    pub frames: bool,
-    /// Edge profiles: the `profile` table and the temperature-profile figure.
-    pub profile: bool,
-    /// Lindemann ratios per window: the `lindemann` table.
-    pub lindemann: bool,
-    /// Per-level means: the `ramp` table, A_c/A_p against Γ, the transition points.
-    pub ramp: bool,
-}
-
-impl Analyses {
-    /// All analyses (the default).
-    pub const ALL: Self = Self {
-        frames: true,
-        profile: true,
-        lindemann: true,
-        ramp: true,
-    };
-    /// No analysis; enable some with [`Analyses::with`].
-    pub const NONE: Self = Self {
-        frames: false,
-        profile: false,
-        lindemann: false,
-        ramp: false,
-    };
-    /// The analysis names, in table order.
-    pub const NAMES: [&'static str; 4] = ["frames", "profile", "lindemann", "ramp"];
-
-    /// These analyses with `name` switched to `on`; `None` for an unknown name.
-    pub fn with(mut self, name: &str, on: bool) -> Option<Self> {
-        match name {
-            "frames" => self.frames = on,
-            "profile" => self.profile = on,
-            "lindemann" => self.lindemann = on,
-            "ramp" => self.ramp = on,
-            _ => return None,
-        }
-        Some(self)
-    }
-
-    /// Whether the analysis `name` is enabled (`false` for unknown names).
-    pub fn has(&self, name: &str) -> bool {
-        match name {
-            "frames" => self.frames,
-            "profile" => self.profile,
-            "lindemann" => self.lindemann,
-            "ramp" => self.ramp,
-            _ => false,
-        }
-    }
-
-    /// The enabled analyses' names, in table order.
-    pub fn names(&self) -> Vec<&'static str> {
-        Self::NAMES.into_iter().filter(|n| self.has(n)).collect()
-    }
-}
-
-impl Default for Analyses {
-    fn default() -> Self {
-        Self::ALL
-    }
 }
 
 /// Options of a run analysis.
@@ -103,7 +36,7 @@ pub struct RunOptions {
     /// any other selection (measurement windows, stride). Default −∞..∞.
     pub from: f64,
     pub to: f64,
-    /// Which analyses to run. Default all.
+    /// Which analyses to run ([`crate::analyses::ANALYSES`]). Default all.
     pub analyses: Analyses,
     /// Whether to collect [`RunAnalysis::timeline`], the readings of every frame for the
     /// time plot, transients included (with the `frames` analysis). Default `true`.
@@ -170,9 +103,10 @@ pub struct RunAnalysis {
     pub geometry: RunGeometry,
     pub rows: Vec<FrameRow>,
     pub levels: Vec<LevelSummary>,
-    /// Edge profile per level that had a crystal edge: (level, Γ, profile).
+    /// Edge profile per level that had a crystal edge: (level, Γ, profile). Empty
+    /// without the `profile` analysis.
     pub profiles: Vec<(usize, f64, ProfileTable)>,
-    /// Edge profile pooled over every analysed frame.
+    /// Edge profile pooled over every analysed frame (with the `profile` analysis).
     pub pooled_profile: Option<ProfileTable>,
     /// The analysed frame with the largest square area (for a snapshot plot).
     pub largest_crystal: Option<AnalyzedFrame>,
@@ -186,17 +120,33 @@ pub struct RunAnalysis {
     /// Frames skipped as repeats of already-read times (resumed runs).
     pub repeated_frames: u64,
     pub warnings: Vec<String>,
+    /// Results of the analyses that have no field of their own above, under the
+    /// analysis's name (read them with [`RunAnalysis::result`]).
+    pub extra: ExtraResults,
+}
+
+impl RunAnalysis {
+    /// The result the analysis `name` stored in [`RunAnalysis::extra`], if it stored one
+    /// of type `T`.
+    pub fn result<T: std::any::Any>(&self, name: &str) -> Option<&T> {
+        self.extra.get(name)?.downcast_ref()
+    }
 }
 
 /// Analyses the run stored in `paths` (in order). `progress` sees every row as it is
 /// made.
+///
+/// Every selected frame is analysed once ([`analyze_frame`]) and handed to the
+/// accumulator of every chosen analysis ([`crate::analyses`]).
 pub fn analyze_run(
     paths: &[PathBuf],
     options: &RunOptions,
     mut progress: impl FnMut(&FrameRow),
 ) -> Result<RunAnalysis> {
     options.phase.validate()?;
-    options.lindemann.validate()?;
+    for a in crate::analyses::ANALYSES {
+        a.validate(options)?;
+    }
     if options.every == 0 {
         return Err(Error::InvalidParameter {
             name: "every",
@@ -208,7 +158,6 @@ pub fn analyze_run(
     let geometry = frames.geometry();
     let mut rows = Vec::new();
     let mut levels = Vec::new();
-    let mut profiles = Vec::new();
     if options.from.is_nan() || options.to.is_nan() || options.from > options.to {
         return Err(Error::InvalidParameter {
             name: "from/to",
@@ -216,20 +165,21 @@ pub fn analyze_run(
             allowed: "from ≤ to",
         });
     }
-    let analyses = options.analyses;
-    let mut pooled = EdgeProfile::new(options.profile)?;
+    let mut accumulators = Vec::new();
+    for a in options.analyses.iter() {
+        accumulators.extend(a.accumulator(options)?);
+    }
     let mut current: Option<LevelAccumulator> = None;
     let mut largest: Option<AnalyzedFrame> = None;
     let (mut read, mut selected, mut in_window) = (0u64, 0u64, 0u64);
-    let mut timeline = Vec::new();
-    let with_timeline = options.timeline && analyses.frames;
-    let close = |acc: LevelAccumulator,
-                 levels: &mut Vec<LevelSummary>,
-                 profiles: &mut Vec<_>|
+    let with_timeline = accumulators.iter().any(|a| a.wants_timeline());
+    let close = |level: LevelAccumulator,
+                 accumulators: &mut [Box<dyn FrameAccumulator>],
+                 levels: &mut Vec<LevelSummary>|
      -> Result<()> {
-        let (summary, profile) = acc.finish()?;
-        if let Some(p) = profile {
-            profiles.push((summary.level, summary.gamma, p));
+        let mut summary = level.finish()?;
+        for a in accumulators {
+            a.end_level(&mut summary)?;
         }
         levels.push(summary);
         Ok(())
@@ -251,39 +201,31 @@ pub fn analyze_run(
             continue;
         }
         let analyzed = analyze_frame(stamped.frame, &options.phase)?;
-        let gamma = analyzed.frame.gamma;
+        let place = FramePlace {
+            stage: stamped.stage,
+            measuring: stamped.measuring,
+        };
         if on_timeline {
-            timeline.push(TimePoint {
-                time: analyzed.frame.time,
-                gamma,
-                drive_phase: analyzed.frame.drive_phase,
-                stage: stamped.stage,
-                measuring: stamped.measuring,
-                summary: analyzed.structure.summary,
-            });
+            for a in accumulators.iter_mut().filter(|a| a.wants_timeline()) {
+                a.timeline(&analyzed, &place);
+            }
         }
         if !for_tables {
             continue;
         }
+        let gamma = analyzed.frame.gamma;
         if !current
             .as_ref()
             .is_some_and(|l| l.holds(stamped.stage, gamma))
         {
             if let Some(done) = current.take() {
-                close(done, &mut levels, &mut profiles)?;
+                close(done, &mut accumulators, &mut levels)?;
             }
-            current = Some(LevelAccumulator::new(
-                levels.len(),
-                stamped.stage,
-                gamma,
-                analyses.profile.then_some(options.profile),
-                analyses.lindemann.then_some(options.lindemann),
-            )?);
+            current = Some(LevelAccumulator::new(levels.len(), stamped.stage, gamma));
         }
-        let level = current.as_mut().expect("set above");
-        level.accumulate(&analyzed);
-        if analyses.profile {
-            pooled.accumulate(&analyzed);
+        current.as_mut().expect("set above").accumulate(&analyzed);
+        for a in &mut accumulators {
+            a.accumulate(&analyzed, &place)?;
         }
         let row = FrameRow {
             time: analyzed.frame.time,
@@ -306,7 +248,7 @@ pub fn analyze_run(
         }
     }
     if let Some(done) = current.take() {
-        close(done, &mut levels, &mut profiles)?;
+        close(done, &mut accumulators, &mut levels)?;
     }
     if rows.is_empty() {
         return Err(Error::NoFrames {
@@ -323,28 +265,21 @@ pub fn analyze_run(
             },
         });
     }
-    let mut warnings = frames.warnings().to_vec();
-    warnings.extend(levels.iter().filter_map(|l| match &l.lindemann {
-        Err(reason)
-            if reason != crate::ramp::LINDEMANN_NOT_CHOSEN && l.square_fraction.mean > 0.0 =>
-        {
-            Some(format!(
-                "level {} (Γ = {}): no Lindemann ratio: {reason}",
-                l.level, l.gamma
-            ))
-        }
-        _ => None,
-    }));
-    Ok(RunAnalysis {
+    let mut run = RunAnalysis {
         geometry,
         rows,
         levels,
-        profiles,
-        pooled_profile: pooled.finish().ok(),
+        profiles: Vec::new(),
+        pooled_profile: None,
         largest_crystal: largest,
-        timeline,
+        timeline: Vec::new(),
         frames_read: read,
         repeated_frames: frames.repeated_frames(),
-        warnings,
-    })
+        warnings: frames.warnings().to_vec(),
+        extra: ExtraResults::new(),
+    };
+    for a in accumulators {
+        a.finish(&mut run)?;
+    }
+    Ok(run)
 }

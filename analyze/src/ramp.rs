@@ -1,6 +1,7 @@
 //! Per-Γ-level summaries of a run: the frames of one protocol level averaged into one
-//! row (phase fractions, A_c/A_p, temperatures, Lindemann ratios), and the edge profile
-//! of the level. A Γ ramp then reads as a table with one row per level.
+//! row (phase fractions, A_c/A_p, temperatures; the `lindemann` analysis adds the
+//! level's Lindemann ratios, and the `profile` analysis makes its edge profile, see
+//! [`crate::analyses`]). A Γ ramp then reads as a table with one row per level.
 //!
 //! A level is a maximal run of consecutive analysed frames with the same protocol stage
 //! and Γ. Means come with the standard error of the mean over frames, s/√n, which
@@ -8,9 +9,8 @@
 //! as a lower bound.
 
 use crate::error::{Error, Result};
-use crate::lindemann::{Lindemann, LindemannParams, LindemannResult};
+use crate::lindemann::LindemannResult;
 use crate::phase::{AnalyzedFrame, FrameSummary};
-use crate::profile::{EdgeProfile, ProfileParams, ProfileTable};
 use crate::temperature::GroupTemperature;
 
 /// A mean over frames with its standard error.
@@ -74,7 +74,8 @@ pub struct LevelSummary {
     pub t_z_square: Option<MeanSe>,
     pub t_xy_liquid: Option<MeanSe>,
     pub t_z_liquid: Option<MeanSe>,
-    /// Lindemann ratios over the level's frames, or why there are none.
+    /// Lindemann ratios over the level's frames, or why there are none
+    /// ([`LINDEMANN_NOT_CHOSEN`] unless the `lindemann` analysis was chosen).
     pub lindemann: std::result::Result<LindemannResult, String>,
 }
 
@@ -87,37 +88,22 @@ pub struct LevelAccumulator {
     times: Vec<f64>,
     phases: Vec<f64>,
     summaries: Vec<FrameSummary>,
-    lindemann: std::result::Result<Lindemann, String>,
-    profile: Option<EdgeProfile>,
 }
 
 /// The Lindemann note of a level whose Lindemann analysis was not chosen.
 pub const LINDEMANN_NOT_CHOSEN: &str = "lindemann analysis not chosen";
 
 impl LevelAccumulator {
-    /// A level accumulator; `None` for the profile or the Lindemann options skips that
-    /// accumulation (the level then has no profile, and [`LINDEMANN_NOT_CHOSEN`] as its
-    /// Lindemann note).
-    pub fn new(
-        level: usize,
-        stage: Option<u32>,
-        gamma: f64,
-        profile: Option<ProfileParams>,
-        lindemann: Option<LindemannParams>,
-    ) -> Result<Self> {
-        Ok(Self {
+    /// The accumulator of the level at position `level` in the run, of this stage and Γ.
+    pub fn new(level: usize, stage: Option<u32>, gamma: f64) -> Self {
+        Self {
             level,
             stage,
             gamma,
             times: Vec::new(),
             phases: Vec::new(),
             summaries: Vec::new(),
-            lindemann: match lindemann {
-                Some(p) => Ok(Lindemann::new(p)?),
-                None => Err(LINDEMANN_NOT_CHOSEN.to_owned()),
-            },
-            profile: profile.map(EdgeProfile::new).transpose()?,
-        })
+        }
     }
 
     /// Whether a frame of this stage and Γ belongs to the level.
@@ -129,18 +115,10 @@ impl LevelAccumulator {
         self.times.push(analyzed.frame.time);
         self.phases.push(analyzed.frame.drive_phase);
         self.summaries.push(analyzed.structure.summary);
-        if let Some(p) = &mut self.profile {
-            p.accumulate(analyzed);
-        }
-        if let Ok(l) = &mut self.lindemann
-            && let Err(e) = l.accumulate(analyzed)
-        {
-            self.lindemann = Err(e.to_string());
-        }
     }
 
-    /// The level's row and its edge profile (`None` when no frame had a crystal edge).
-    pub fn finish(self) -> Result<(LevelSummary, Option<ProfileTable>)> {
+    /// The level's row, with [`LINDEMANN_NOT_CHOSEN`] as its Lindemann note.
+    pub fn finish(self) -> Result<LevelSummary> {
         let s = &self.summaries;
         let (Some(&time_start), Some(&time_end)) = (self.times.first(), self.times.last()) else {
             return Err(Error::NoFrames {
@@ -159,7 +137,7 @@ impl LevelAccumulator {
                     .collect::<Vec<_>>(),
             )
         };
-        let summary = LevelSummary {
+        Ok(LevelSummary {
             level: self.level,
             stage: self.stage,
             gamma: self.gamma,
@@ -179,16 +157,8 @@ impl LevelAccumulator {
             t_z_square: temp(&|f| f.temperature_square, true),
             t_xy_liquid: temp(&|f| f.temperature_liquid, false),
             t_z_liquid: temp(&|f| f.temperature_liquid, true),
-            lindemann: self
-                .lindemann
-                .and_then(|l| l.finish().map_err(|e| e.to_string())),
-        };
-        let profile = match self.profile.map(EdgeProfile::finish) {
-            Some(Ok(p)) => Some(p),
-            None | Some(Err(Error::NoFrames { .. })) => None,
-            Some(Err(e)) => return Err(e),
-        };
-        Ok((summary, profile))
+            lindemann: Err(LINDEMANN_NOT_CHOSEN.to_owned()),
+        })
     }
 }
 

@@ -6,19 +6,15 @@ use std::path::{Path, PathBuf};
 
 use serde_json::json;
 
+use crate::analyses::ANALYSES;
 use crate::columns::Units;
 use crate::error::{Error, Result};
 use crate::extxyz::{ExtxyzWriter, LengthUnit};
 use crate::phase::analyze_frame;
 use crate::pipeline::{FrameSelection, RunAnalysis, RunOptions};
-use crate::plot::{drive_phase_note, plot_levels, plot_profiles, plot_snapshot, plot_timeline};
-use crate::ramp::{disappearance, transition_gammas};
-use crate::read::{ProtocolKind, RunFrames};
-use crate::step::step_response;
-use crate::table::{
-    TableFormat, TableStream, frames_table, lindemann_convergence_table, lindemann_particles_table,
-    lindemann_table, particles_table, profile_table, ramp_table, write_table_in,
-};
+use crate::plot::plot_snapshot;
+use crate::read::RunFrames;
+use crate::table::{TableFormat, TableStream, particles_table, write_table_in};
 use crate::view::ViewWriter;
 
 /// Both table formats, the default of [`ReportOptions::formats`].
@@ -50,7 +46,7 @@ impl Default for ReportOptions {
 
 fn options_json(o: &RunOptions) -> serde_json::Value {
     let p = &o.phase;
-    json!({
+    let mut options = json!({
         "selection": match o.selection { FrameSelection::Measured => "measured", FrameSelection::All => "all" },
         "every": o.every,
         // Inclusive, simulated seconds; null for an open end.
@@ -70,24 +66,21 @@ fn options_json(o: &RunOptions) -> serde_json::Value {
             "hexagonal_coherence_min": p.hexagonal_coherence_min,
             "layer_dead_zone_sigma": p.layer_dead_zone,
         },
-        "profile": { "bin_width_sigma": o.profile.bin_width, "min_sigma": o.profile.min, "max_sigma": o.profile.max },
-        "lindemann": {
-            "phase": "square",
-            "min_share": o.lindemann.min_share,
-            "bond_cutoff_lattice_spacings": o.lindemann.bond_cutoff,
-            "min_crystallite": o.lindemann.min_crystallite,
-            "min_particles": o.lindemann.min_particles,
-            "min_frames": o.lindemann.min_frames,
-        },
-    })
+    });
+    // Every analysis's options, chosen or not.
+    for a in ANALYSES {
+        if let Some(v) = a.options_record(o) {
+            options[a.name()] = v;
+        }
+    }
+    options
 }
 
-/// Writes into `dir` (created if needed), for the chosen analyses
-/// ([`RunOptions::analyses`]), the tables `frames`, `profile`, `lindemann` (with
-/// `lindemann_convergence` and `lindemann_particles`), `ramp` in
-/// every format of `report.formats`, `analysis.json`, and (optionally) the figures,
-/// each as PNG and SVG: `area_vs_time` (frames), `area_vs_gamma` (ramp), `profile`
-/// (profile) and `snapshot`. Returns the files written.
+/// Writes into `dir` (created if needed) the tables of the chosen analyses
+/// ([`RunOptions::analyses`], in the order of [`ANALYSES`]; see
+/// [`crate::analyses::Analysis::tables`]) in every format of `report.formats`,
+/// `analysis.json`, and (optionally) the chosen analyses' figures and the `snapshot` of
+/// the largest crystal, each as PNG and SVG. Returns the files written.
 pub fn write_report(
     analysis: &RunAnalysis,
     inputs: &[PathBuf],
@@ -107,110 +100,22 @@ pub fn write_report(
     }
     let chosen = options.analyses;
     let mut written = Vec::new();
-    let mut table = |name: &str, mut df: polars::prelude::DataFrame| -> Result<()> {
-        for format in report.formats {
-            let path = dir.join(format!("{name}.{}", format.extension()));
-            write_table_in(&mut df, &path, &report.units)?;
-            written.push(path);
+    for a in chosen.iter() {
+        for (name, mut df) in a.tables(analysis, options)? {
+            for format in report.formats {
+                let path = dir.join(format!("{name}.{}", format.extension()));
+                write_table_in(&mut df, &path, &report.units)?;
+                written.push(path);
+            }
         }
-        Ok(())
-    };
-    if chosen.frames {
-        table("frames", frames_table(&analysis.rows, &options.phase)?)?;
-    }
-    if chosen.profile {
-        table(
-            "profile",
-            profile_table(&analysis.profiles, &analysis.levels)?,
-        )?;
-    }
-    if chosen.lindemann {
-        table("lindemann", lindemann_table(&analysis.levels)?)?;
-        table(
-            "lindemann_convergence",
-            lindemann_convergence_table(&analysis.levels)?,
-        )?;
-        table(
-            "lindemann_particles",
-            lindemann_particles_table(&analysis.levels)?,
-        )?;
-    }
-    if chosen.ramp {
-        table("ramp", ramp_table(&analysis.levels, &options.phase)?)?;
     }
 
     let g = analysis.geometry;
-    // Nucleation and melting Γ are readings of a ramp; a step has its own.
-    let is_ramp = g.protocol == ProtocolKind::Ramp;
-    let (nucleation, melting) = if chosen.ramp && is_ramp {
-        transition_gammas(&analysis.levels, report.transition_threshold)
-    } else {
-        (None, None)
-    };
-    let ramp_reading = if chosen.ramp && is_ramp {
-        let steady = analysis
-            .rows
-            .iter()
-            .filter(|r| r.measuring)
-            .map(|r| r.level)
-            .collect::<std::collections::BTreeSet<_>>()
-            .len();
-        let gone = disappearance(&analysis.levels, report.transition_threshold);
-        json!({
-            "levels": analysis.levels.len(),
-            "levels_reaching_steady_state": steady,
-            "disappearance": gone.map(|d| json!({
-                "gamma_max": d.gamma_max,
-                "max_area_fraction": d.max_area_fraction,
-                "gamma_gone": d.gamma_gone,
-                "width": d.width,
-                "levels": d.levels,
-            })),
-            "disappearance_note": if gone.is_some() {
-                "from the level of largest mean A_c/A_p to the first later level below the threshold".to_owned()
-            } else {
-                "the square phase did not fall below the threshold after its maximum".to_owned()
-            },
-        })
-    } else {
-        serde_json::Value::Null
-    };
-    let step = match g.protocol {
-        ProtocolKind::Step {
-            gamma,
-            gamma_after,
-            step_time,
-        } if chosen.frames => {
-            let r = step_response(&analysis.rows, gamma, gamma_after, step_time);
-            let last = r.after.last().map(|a| a.0);
-            let not_yet = |t: Option<f64>| match (t, last) {
-                (Some(_), _) => serde_json::Value::Null,
-                (None, Some(l)) => json!(format!(
-                    "not reached by the last analysed frame, {l} s after the step"
-                )),
-                (None, None) => {
-                    json!("no analysed frame after the step (use --all-frames for the transient)")
-                }
-            };
-            json!({
-                "gamma": r.gamma,
-                "gamma_after": r.gamma_after,
-                "step_time": r.step_time,
-                "reference_area_fraction": r.reference,
-                "time_to_half": r.time_to_half,
-                "time_to_half_note": not_yet(r.time_to_half),
-                "time_to_zero": r.time_to_zero,
-                "time_to_zero_note": not_yet(r.time_to_zero),
-                "area_fraction_after": r.after.iter().map(|a| json!({"t_after_step": a.0, "square_area_fraction": a.1})).collect::<Vec<_>>(),
-            })
-        }
-        _ => serde_json::Value::Null,
-    };
     let region = match g.region {
         crate::PlaneBox::Periodic { lx, ly } => json!({ "kind": "periodic", "lx": lx, "ly": ly }),
         crate::PlaneBox::Disk { diameter } => json!({ "kind": "disk", "diameter": diameter }),
     };
-    let record = json!({
+    let mut record = json!({
         "tool": "analyze",
         "tool_version": env!("CARGO_PKG_VERSION"),
         "inputs": inputs.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
@@ -231,17 +136,23 @@ pub fn write_report(
             "square phase present at a level when its mean A_c/A_p ≥ {}; nucleation Γ: first level where present; melting Γ: first level after the last one where present (null if still present at the end)",
             report.transition_threshold
         ),
-        "nucleation_gamma": nucleation,
-        "melting_gamma": melting,
-        "ramp_reading": ramp_reading,
-        "step_response": step,
         "figures_not_drawn": figures_not_drawn(analysis, options, report)
             .into_iter()
             .map(|(f, why)| json!({ "figure": f, "reason": why }))
             .collect::<Vec<_>>(),
         "warnings": analysis.warnings,
     });
-    let mut record = record;
+    // The analyses' own entries: null unless chosen and given.
+    for a in ANALYSES {
+        for key in a.record_keys() {
+            record[*key] = serde_json::Value::Null;
+        }
+    }
+    for a in chosen.iter() {
+        for (key, value) in a.record(analysis, options, report) {
+            record[key] = value;
+        }
+    }
     without_negative_zero(&mut record);
     let path = dir.join("analysis.json");
     let text = serde_json::to_string_pretty(&record).expect("a JSON value serializes");
@@ -253,34 +164,13 @@ pub fn write_report(
 
     if report.plots {
         let not_drawn = figures_not_drawn(analysis, options, report);
-        let drawn = |figure: &str| !not_drawn.iter().any(|(f, _)| *f == figure);
-        // The profile's frames are the tables' frames of the levels with an edge.
-        let profile_phases: Vec<f64> = analysis
-            .rows
-            .iter()
-            .filter(|r| analysis.profiles.iter().any(|p| p.0 == r.level))
-            .map(|r| r.drive_phase)
-            .collect();
-        let profile_note = format!(
-            "{} frames of the tables' selection ({}); {}",
-            profile_phases.len(),
-            selection_note(options.selection),
-            drive_phase_note(&profile_phases)
-        );
         for ext in ["png", "svg"] {
-            if chosen.frames && drawn("area_vs_time") {
-                let path = dir.join(format!("area_vs_time.{ext}"));
-                plot_timeline(&analysis.timeline, &path)?;
-                written.push(path);
-            }
-            if chosen.ramp && drawn("area_vs_gamma") {
-                let path = dir.join(format!("area_vs_gamma.{ext}"));
-                plot_levels(&analysis.levels, &path)?;
-                written.push(path);
-            }
-            if chosen.profile && drawn("profile") {
-                let path = dir.join(format!("profile.{ext}"));
-                plot_profiles(&analysis.profiles, &profile_note, &path)?;
+            for figure in chosen.figures() {
+                if not_drawn.iter().any(|(f, _)| *f == figure.name) {
+                    continue;
+                }
+                let path = dir.join(format!("{}.{ext}", figure.name));
+                (figure.draw)(analysis, options, &path)?;
                 written.push(path);
             }
             if let Some(a) = &analysis.largest_crystal {
@@ -293,24 +183,6 @@ pub fn write_report(
     Ok(written)
 }
 
-/// Why `area_vs_gamma` has nothing to show, if it has not: a run that is not a ramp
-/// (a step would get a straight line between its two Γ), or fewer than two levels.
-fn area_vs_gamma_reason(analysis: &RunAnalysis) -> Option<String> {
-    let protocol = analysis.geometry.protocol;
-    if protocol != ProtocolKind::Ramp {
-        return Some(format!(
-            "the run's protocol is {}, not a ramp: A_c/A_p against Γ is a ramp's reading",
-            protocol.name()
-        ));
-    }
-    let gammas = analysis
-        .levels
-        .iter()
-        .map(|l| l.gamma.to_bits())
-        .collect::<std::collections::BTreeSet<_>>();
-    (gammas.len() < 2).then(|| format!("{} Γ value(s): a curve needs two", gammas.len()))
-}
-
 /// The figures [`write_report`] leaves out although their analysis was chosen, with the
 /// reason (printed by `analyze run`, and listed in `analysis.json`).
 pub fn figures_not_drawn(
@@ -318,32 +190,19 @@ pub fn figures_not_drawn(
     options: &RunOptions,
     report: &ReportOptions,
 ) -> Vec<(&'static str, String)> {
-    let mut out = Vec::new();
     if !report.plots {
-        return out;
+        return Vec::new();
     }
-    if options.analyses.frames && analysis.timeline.is_empty() {
-        out.push((
-            "area_vs_time",
-            "the run was analysed without its timeline (RunOptions::timeline off)".to_owned(),
-        ));
-    }
-    if options.analyses.ramp
-        && let Some(why) = area_vs_gamma_reason(analysis)
-    {
-        out.push(("area_vs_gamma", why));
-    }
-    if options.analyses.profile && analysis.profiles.is_empty() {
-        out.push((
-            "profile",
-            "no level had a crystal edge (no square cluster with a boundary)".to_owned(),
-        ));
-    }
-    out
+    options
+        .analyses
+        .figures()
+        .into_iter()
+        .filter_map(|f| Some((f.name, (f.left_out)(analysis, options)?)))
+        .collect()
 }
 
 /// Which frames the tables use, in words.
-fn selection_note(selection: FrameSelection) -> &'static str {
+pub(crate) fn selection_note(selection: FrameSelection) -> &'static str {
     match selection {
         FrameSelection::Measured => "measurement windows only, the steady state",
         FrameSelection::All => "every frame (--all-frames)",

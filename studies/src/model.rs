@@ -234,10 +234,9 @@ pub fn measure(archive: &Path, step_time: f64) -> Result<RunMeasure> {
         &[archive.to_path_buf()],
         &RunOptions {
             selection: FrameSelection::All,
-            analyses: analyze::Analyses {
-                frames: true,
-                ..analyze::Analyses::NONE
-            },
+            analyses: analyze::Analyses::NONE
+                .with("frames", true)
+                .expect("a known analysis"),
             ..Default::default()
         },
         |_| {},

@@ -1,0 +1,117 @@
+//! `profile`: the temperature profile across the crystal edge, per Γ level and pooled
+//! over every analysed frame ([`crate::profile`]): the `profile` table and figure.
+
+use serde_json::json;
+
+use super::{Analysis, Figure, FrameAccumulator, FramePlace};
+use crate::error::{Error, Result};
+use crate::phase::AnalyzedFrame;
+use crate::pipeline::{RunAnalysis, RunOptions};
+use crate::plot::{drive_phase_note, plot_profiles};
+use crate::profile::{EdgeProfile, ProfileParams, ProfileTable};
+use crate::ramp::LevelSummary;
+use crate::report::selection_note;
+use crate::table::profile_table;
+
+pub struct Profile;
+
+impl Analysis for Profile {
+    fn name(&self) -> &'static str {
+        "profile"
+    }
+
+    fn about(&self) -> &'static str {
+        "Temperature profile across the crystal edge"
+    }
+
+    fn validate(&self, options: &RunOptions) -> Result<()> {
+        EdgeProfile::new(options.profile).map(drop)
+    }
+
+    fn options_record(&self, options: &RunOptions) -> Option<serde_json::Value> {
+        let p = &options.profile;
+        Some(json!({ "bin_width_sigma": p.bin_width, "min_sigma": p.min, "max_sigma": p.max }))
+    }
+
+    fn accumulator(&self, options: &RunOptions) -> Result<Option<Box<dyn FrameAccumulator>>> {
+        Ok(Some(Box::new(Profiles {
+            params: options.profile,
+            level: EdgeProfile::new(options.profile)?,
+            pooled: EdgeProfile::new(options.profile)?,
+            levels: Vec::new(),
+        })))
+    }
+
+    fn tables(
+        &self,
+        run: &RunAnalysis,
+        _options: &RunOptions,
+    ) -> Result<Vec<(&'static str, polars::prelude::DataFrame)>> {
+        Ok(vec![(
+            "profile",
+            profile_table(&run.profiles, &run.levels)?,
+        )])
+    }
+
+    fn figures(&self) -> &'static [Figure] {
+        &[Figure {
+            name: "profile",
+            place: 30,
+            left_out: |run, _| {
+                run.profiles.is_empty().then(|| {
+                    "no level had a crystal edge (no square cluster with a boundary)".to_owned()
+                })
+            },
+            draw: |run, options, path| {
+                // The profile's frames are the tables' frames of the levels with an edge.
+                let phases: Vec<f64> = run
+                    .rows
+                    .iter()
+                    .filter(|r| run.profiles.iter().any(|p| p.0 == r.level))
+                    .map(|r| r.drive_phase)
+                    .collect();
+                let note = format!(
+                    "{} frames of the tables' selection ({}); {}",
+                    phases.len(),
+                    selection_note(options.selection),
+                    drive_phase_note(&phases)
+                );
+                plot_profiles(&run.profiles, &note, path)
+            },
+        }]
+    }
+}
+
+/// The edge profile of the current level, the finished ones, and the pooled one.
+struct Profiles {
+    params: ProfileParams,
+    level: EdgeProfile,
+    pooled: EdgeProfile,
+    /// (level, Γ, profile) of the levels that had a crystal edge.
+    levels: Vec<(usize, f64, ProfileTable)>,
+}
+
+impl FrameAccumulator for Profiles {
+    fn accumulate(&mut self, frame: &AnalyzedFrame, _place: &FramePlace) -> Result<()> {
+        self.level.accumulate(frame);
+        self.pooled.accumulate(frame);
+        Ok(())
+    }
+
+    fn end_level(&mut self, level: &mut LevelSummary) -> Result<()> {
+        let done = std::mem::replace(&mut self.level, EdgeProfile::new(self.params)?);
+        match done.finish() {
+            Ok(p) => self.levels.push((level.level, level.gamma, p)),
+            // No frame of the level had a crystal edge.
+            Err(Error::NoFrames { .. }) => {}
+            Err(e) => return Err(e),
+        }
+        Ok(())
+    }
+
+    fn finish(self: Box<Self>, run: &mut RunAnalysis) -> Result<()> {
+        run.profiles = self.levels;
+        run.pooled_profile = self.pooled.finish().ok();
+        Ok(())
+    }
+}
