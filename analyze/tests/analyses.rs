@@ -1,0 +1,107 @@
+//! The list of analyses drives the report: each analysis chosen alone writes exactly
+//! its own tables and figures (or says why a figure is left out), and `analysis.json`
+//! names it and holds every analysis's entries; every column of its tables is
+//! documented. Run on the format-version-1 fixture.
+
+use std::collections::BTreeSet;
+use std::path::PathBuf;
+
+use analyze::analyses::ANALYSES;
+use analyze::report::{ReportOptions, figures_not_drawn, write_report};
+use analyze::table::TableFormat;
+use analyze::{Analyses, RunOptions, analyze_run};
+
+fn fixture() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../data/fixtures/v1/ramp-tiny.mcap")
+}
+
+#[test]
+fn each_analysis_alone_writes_its_own_tables_and_figures() {
+    let dir = std::env::temp_dir().join(format!("analyze-analyses-{}", std::process::id()));
+    let inputs = [fixture()];
+    let report = ReportOptions {
+        formats: &[TableFormat::Csv],
+        ..ReportOptions::default()
+    };
+    for analysis in ANALYSES {
+        let name = analysis.name();
+        let options = RunOptions {
+            analyses: Analyses::NONE.with(name, true).unwrap(),
+            ..RunOptions::default()
+        };
+        let run = analyze_run(&inputs, &options, |_| {}).unwrap();
+        let out = dir.join(name);
+        write_report(&run, &inputs, &options, &report, &out).unwrap();
+        let left_out = figures_not_drawn(&run, &options, &report);
+        let tables = analysis.tables(&run, &options).unwrap();
+        // Every column of its tables is documented, in order (docs/tables.md).
+        for (table, df) in &tables {
+            let documented = analyze::columns::TABLES
+                .iter()
+                .find(|t| t.0 == *table)
+                .unwrap_or_else(|| panic!("{name}: table {table} is not in analyze::columns"));
+            let columns: Vec<String> = df
+                .get_column_names()
+                .iter()
+                .map(|c| c.to_string())
+                .collect();
+            let listed: Vec<&str> = documented.2.iter().map(|c| c.0).collect();
+            assert_eq!(columns, listed, "{name}: {table}");
+        }
+        let mut expected: BTreeSet<String> = tables
+            .iter()
+            .map(|(table, _)| format!("{table}.csv"))
+            .collect();
+        for figure in analysis.figures() {
+            if !left_out.iter().any(|(f, _)| *f == figure.name) {
+                expected.extend(["png", "svg"].map(|ext| format!("{}.{ext}", figure.name)));
+            }
+        }
+        expected.extend(["analysis.json", "snapshot.png", "snapshot.svg"].map(String::from));
+        let files: BTreeSet<String> = std::fs::read_dir(&out)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        assert_eq!(files, expected, "{name}");
+        assert!(
+            left_out
+                .iter()
+                .all(|(f, _)| analysis.figures().iter().any(|g| g.name == *f)),
+            "{name}: {left_out:?}"
+        );
+        let record: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("analysis.json")).unwrap())
+                .unwrap();
+        assert_eq!(record["options"]["analyses"], serde_json::json!([name]));
+        for key in ANALYSES.iter().flat_map(|a| a.record_keys()) {
+            assert!(record.get(*key).is_some(), "{name}: {key}");
+        }
+        for (key, _) in analysis.record(&run, &options, &report) {
+            assert!(analysis.record_keys().contains(&key), "{name}: {key}");
+        }
+        for a in ANALYSES {
+            assert_eq!(
+                record["options"].get(a.name()).is_some(),
+                a.options_record(&options).is_some(),
+                "{name}: the options of {}",
+                a.name()
+            );
+        }
+    }
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+#[test]
+fn a_result_without_a_field_of_its_own_is_read_back_by_name_and_type() {
+    let options = RunOptions {
+        analyses: Analyses::NONE,
+        ..RunOptions::default()
+    };
+    let mut run = analyze_run(&[fixture()], &options, |_| {}).unwrap();
+    assert!(run.extra.is_empty() && run.timeline.is_empty() && run.profiles.is_empty());
+    run.extra
+        .insert("count", std::sync::Arc::new(run.rows.len()));
+    assert_eq!(run.result::<usize>("count"), Some(&run.rows.len()));
+    assert_eq!(run.result::<f64>("count"), None);
+    assert_eq!(run.result::<usize>("other"), None);
+}
