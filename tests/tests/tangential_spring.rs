@@ -74,6 +74,48 @@ struct Impact {
     coulomb_fraction: f64,
 }
 
+impl Impact {
+    /// The sticking limit, to 1 %: e_n = 1, the slip reversed (e_t = 1),
+    /// v_t' = (3/7) v_t, R ω' = `spin` v_t, and |J| below the Coulomb limit.
+    fn assert_sticks(&self, what: &str, spin: f64) {
+        println!(
+            "{what}: e_n = {:.5}, e_t = {:.5} (1), v_t'/v_t = {:.5} (3/7 = {:.5}), Rω'/v_t = {:.5} ({spin:.5}), |J|/μP_n = {:.3}",
+            self.e_n,
+            self.e_t,
+            self.v_t_ratio,
+            3.0 / 7.0,
+            self.spin_ratio,
+            self.coulomb_fraction
+        );
+        assert!((self.e_n - 1.0).abs() < 1e-3, "e_n = {}", self.e_n);
+        assert!((self.e_t - 1.0).abs() < 0.01, "e_t = {}", self.e_t);
+        assert!((self.v_t_ratio - 3.0 / 7.0).abs() < 0.01);
+        assert!((self.spin_ratio - spin).abs() < 0.01);
+        assert!(self.coulomb_fraction < 1.0);
+    }
+
+    /// The gross-sliding limit, to 0.5 % of v_t, at tan θ = v_t/v_n: the tangential
+    /// impulse over m_eff v_t is J = μ (1 + e_n)/tan θ, so v_t' = (1 − J) v_t and
+    /// R ω' = `spin_per_impulse` J v_t, with |J| at the Coulomb limit.
+    fn assert_slides(&self, what: &str, tan_theta: f64, spin_per_impulse: f64) {
+        let impulse = MU * (1.0 + self.e_n) / tan_theta;
+        println!(
+            "{what}: e_n = {:.5}, v_t'/v_t = {:.5} (1 − μ(1+e_n)v_n/v_t = {:.5}), Rω'/v_t = {:.5} ({:.5}), e_t = {:.5}, |J|/μP_n = {:.5}",
+            self.e_n,
+            self.v_t_ratio,
+            1.0 - impulse,
+            self.spin_ratio,
+            spin_per_impulse * impulse,
+            self.e_t,
+            self.coulomb_fraction
+        );
+        assert!((self.v_t_ratio - (1.0 - impulse)).abs() < 5e-3);
+        assert!((self.spin_ratio - spin_per_impulse * impulse).abs() < 5e-3);
+        assert!((self.coulomb_fraction - 1.0).abs() < 5e-3);
+        assert!(self.e_t < 0.0, "sliding throughout leaves the slip forward");
+    }
+}
+
 /// A sphere hitting the static bottom plate at tan θ = v_t/v_n.
 fn impact(tan_theta: f64) -> Impact {
     let s = plate_scene(0.0, MU);
@@ -122,22 +164,7 @@ fn impact(tan_theta: f64) -> Impact {
 #[test]
 fn oblique_impact_sticks_at_small_angles_and_reverses_the_slip() {
     let tan_theta = 0.4; // below (7/2) μ = 1.05
-    let i = impact(tan_theta);
-    println!(
-        "tan θ = {tan_theta}: e_n = {:.5}, e_t = {:.5} (1), v_t'/v_t = {:.5} (3/7 = {:.5}), Rω'/v_t = {:.5} (10/7 = {:.5}), |J|/μP_n = {:.3}",
-        i.e_n,
-        i.e_t,
-        i.v_t_ratio,
-        3.0 / 7.0,
-        i.spin_ratio,
-        10.0 / 7.0,
-        i.coulomb_fraction
-    );
-    assert!((i.e_n - 1.0).abs() < 1e-3, "e_n = {}", i.e_n);
-    assert!((i.e_t - 1.0).abs() < 0.01, "e_t = {}", i.e_t);
-    assert!((i.v_t_ratio - 3.0 / 7.0).abs() < 0.01);
-    assert!((i.spin_ratio - 10.0 / 7.0).abs() < 0.01);
-    assert!(i.coulomb_fraction < 1.0);
+    impact(tan_theta).assert_sticks(&format!("tan θ = {tan_theta}"), 10.0 / 7.0);
 }
 
 /// Gross sliding at a large angle: v_t' = v_t − μ (1 + e_n) v_n and R ω' = (5/2) μ
@@ -145,23 +172,7 @@ fn oblique_impact_sticks_at_small_angles_and_reverses_the_slip() {
 #[test]
 fn oblique_impact_slides_at_large_angles_as_the_rigid_body_limit() {
     let tan_theta = 4.0; // above (7/2) μ (1 + e_n) = 2.1
-    let i = impact(tan_theta);
-    let v_t = tan_theta * V_N;
-    let impulse = MU * (1.0 + i.e_n) * V_N / v_t;
-    println!(
-        "tan θ = {tan_theta}: e_n = {:.5}, v_t'/v_t = {:.5} (1 − μ(1+e_n)v_n/v_t = {:.5}), Rω'/v_t = {:.5} ({:.5}), e_t = {:.5}, |J|/μP_n = {:.5}",
-        i.e_n,
-        i.v_t_ratio,
-        1.0 - impulse,
-        i.spin_ratio,
-        2.5 * impulse,
-        i.e_t,
-        i.coulomb_fraction
-    );
-    assert!((i.v_t_ratio - (1.0 - impulse)).abs() < 5e-3);
-    assert!((i.spin_ratio - 2.5 * impulse).abs() < 5e-3);
-    assert!((i.coulomb_fraction - 1.0).abs() < 5e-3);
-    assert!(i.e_t < 0.0, "sliding throughout leaves the slip forward");
+    impact(tan_theta).assert_slides(&format!("tan θ = {tan_theta}"), tan_theta, 2.5);
 }
 
 /// Tangential restitution and rebound angle against the incidence angle, from sticking
@@ -290,42 +301,8 @@ duration = 1.0
 /// and |J| = μ P_n at tan θ = 4.
 #[test]
 fn oblique_pair_impacts_stick_and_slide_as_the_rigid_body_limits() {
-    let stick = pair_impact(0.4);
-    println!(
-        "pair, tan θ = 0.4: e_n = {:.5}, e_t = {:.5} (1), v_t'/v_t = {:.5} (3/7), Rω'/v_t = {:.5} (5/7 = {:.5}), |J|/μP_n = {:.3}",
-        stick.e_n,
-        stick.e_t,
-        stick.v_t_ratio,
-        stick.spin_ratio,
-        5.0 / 7.0,
-        stick.coulomb_fraction
-    );
-    assert!((stick.e_n - 1.0).abs() < 1e-3, "e_n = {}", stick.e_n);
-    assert!((stick.e_t - 1.0).abs() < 0.01, "e_t = {}", stick.e_t);
-    assert!((stick.v_t_ratio - 3.0 / 7.0).abs() < 0.01);
-    assert!((stick.spin_ratio - 5.0 / 7.0).abs() < 0.01);
-    assert!(stick.coulomb_fraction < 1.0);
-
-    let tan_theta = 4.0;
-    let slide = pair_impact(tan_theta);
-    let impulse = MU * (1.0 + slide.e_n) / tan_theta;
-    println!(
-        "pair, tan θ = 4: e_n = {:.5}, v_t'/v_t = {:.5} ({:.5}), Rω'/v_t = {:.5} ({:.5}), e_t = {:.5}, |J|/μP_n = {:.5}",
-        slide.e_n,
-        slide.v_t_ratio,
-        1.0 - impulse,
-        slide.spin_ratio,
-        1.25 * impulse,
-        slide.e_t,
-        slide.coulomb_fraction
-    );
-    assert!((slide.v_t_ratio - (1.0 - impulse)).abs() < 5e-3);
-    assert!((slide.spin_ratio - 1.25 * impulse).abs() < 5e-3);
-    assert!((slide.coulomb_fraction - 1.0).abs() < 5e-3);
-    assert!(
-        slide.e_t < 0.0,
-        "sliding throughout leaves the slip forward"
-    );
+    pair_impact(0.4).assert_sticks("pair, tan θ = 0.4", 5.0 / 7.0);
+    pair_impact(4.0).assert_slides("pair, tan θ = 4", 4.0, 1.25);
 }
 
 /// A sphere resting on the plate under gravity, pushed sideways too gently to slide
