@@ -54,15 +54,16 @@ echo "$ours" | tail -n +2 | while IFS=$'\t' read -r partner e tc gap u dt kn gn 
   kt=$(python3 -c "print($ratio * $kn)")
   # The pair style (and the wall's) for this law, with LAMMPS's parameters.
   if [ "$elastic" = linear ]; then
-    style="gran/hooke/history $kn $kt $gn $gt $mu 1"
     wall_style="hooke/history $kn $kt $gn $gt $mu 1"
+    style="gran/$wall_style"
   else
     reff=$(python3 -c "print($sigma / (4 if '$partner' == 'pair' else 2))")
     kl=$(python3 -c "import math;print($k / math.sqrt($reff))")
+    ktl=$(python3 -c "print($ratio * $kl)")
     if [ "$damping" = viscoelastic ]; then
       gl=$(python3 -c "import math;print($c / ($meff * math.sqrt($reff)))")
-      style="gran/hertz/history $kl $(python3 -c "print($ratio * $kl)") $gl $(python3 -c "print($gl / 2)") $mu 1"
-      wall_style="hertz/history $kl $(python3 -c "print($ratio * $kl)") $gl $(python3 -c "print($gl / 2)") $mu 1"
+      wall_style="hertz/history $kl $ktl $gl $(python3 -c "print($gl / 2)") $mu 1"
+      style="gran/$wall_style"
     elif [ "$damping" = tsuji ]; then
       e_in=$(python3 - "$c" "$meff" "$k" <<'PY'
 import math, sys
@@ -76,7 +77,7 @@ for _ in range(100):
 print(f"{(lo + hi) / 2:.15f}")
 PY
 )
-      coeffs="hertz $kl $e_in damping tsuji tangential linear_history $(python3 -c "print($ratio * $kl)") 0.5 $mu"
+      coeffs="hertz $kl $e_in damping tsuji tangential linear_history $ktl 0.5 $mu"
       style="granular"
       wall_style="granular $coeffs"
     else
