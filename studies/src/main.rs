@@ -47,8 +47,9 @@ enum Command {
     },
     /// The model-ingredient study (docs/model-study.md): every row of a plan, each a
     /// change of the reference scene, run as a step protocol for several seeds; writes
-    /// `table.md` and `runs.csv` into the output directory after every row. Re-running
-    /// the same command skips the runs already complete.
+    /// `table.md` and `runs.csv` into the output directory after every row, keeping the
+    /// lines of rows an earlier call ran there. Re-running the same command skips the runs
+    /// already complete.
     Model {
         /// The study plan.
         #[arg(default_value = "data/studies/model-study.toml")]

@@ -420,16 +420,31 @@ pub fn check(plan_path: &Path, only: &[String]) -> Result<String> {
     Ok(text)
 }
 
-/// Runs a whole plan into `out`, writing `table.md` and `runs.csv` there.
+/// Runs a whole plan (or the rows of `only`) into `out`, writing `table.md` and `runs.csv`
+/// there after every row. Lines of rows this call does not run are kept from the files
+/// already in `out`, so rows run one call at a time (or in separate calls, one after the
+/// other) build up one table; every line is in the plan's order.
 pub fn study(plan_path: &Path, only: &[String], out: &Path, progress: &dyn Fn(&str)) -> Result<()> {
+    let order: Vec<String> = plan(plan_path, &[])?.into_iter().map(|r| r.name).collect();
     let rows = plan(plan_path, only)?;
+    let table_path = out.join("table.md");
+    let csv_path = out.join("runs.csv");
+    let old_table = std::fs::read_to_string(&table_path).unwrap_or_default();
+    let old_csv = std::fs::read_to_string(&csv_path).unwrap_or_default();
     let mut results = Vec::new();
     for row in rows {
         let measures = run_row(&row, out, progress)?;
         results.push((row, measures));
         // Written after every row, so a long study shows its rows as they come.
-        std::fs::write(out.join("table.md"), table(&results))?;
-        std::fs::write(out.join("runs.csv"), csv(&results))?;
+        let ran: Vec<&str> = results.iter().map(|(r, _)| r.name.as_str()).collect();
+        std::fs::write(
+            &table_path,
+            merge_lines(&old_table, &table(&results), 2, &order, &ran, '|'),
+        )?;
+        std::fs::write(
+            &csv_path,
+            merge_lines(&old_csv, &csv(&results), 1, &order, &ran, ','),
+        )?;
     }
     let by_name: BTreeMap<_, _> = results
         .iter()
@@ -437,4 +452,48 @@ pub fn study(plan_path: &Path, only: &[String], out: &Path, progress: &dyn Fn(&s
         .collect();
     progress(&format!("{} rows done: {by_name:?}", results.len()));
     Ok(())
+}
+
+/// The row a line of the table (`| name | …`) or of the CSV (`name,seed,…`) belongs to.
+fn line_row(line: &str, sep: char) -> &str {
+    let line = if sep == '|' {
+        line.trim_start_matches('|')
+    } else {
+        line
+    };
+    line.split(sep).next().unwrap_or("").trim()
+}
+
+/// `new` (its first `header` lines, then its rows) with the rows of `old` that this call
+/// did not run (`ran`) put back; every row's lines in the plan's `order`, and lines of
+/// rows no longer in the plan kept at the end.
+fn merge_lines(
+    old: &str,
+    new: &str,
+    header: usize,
+    order: &[String],
+    ran: &[&str],
+    sep: char,
+) -> String {
+    let mut by_row: BTreeMap<String, Vec<&str>> = BTreeMap::new();
+    let old_rows = old.lines().skip(header).filter(|l| !l.trim().is_empty());
+    let kept = old_rows.filter(|l| !ran.contains(&line_row(l, sep)));
+    for line in kept.chain(new.lines().skip(header)) {
+        by_row
+            .entry(line_row(line, sep).to_owned())
+            .or_default()
+            .push(line);
+    }
+    let mut text: String = new.lines().take(header).map(|l| format!("{l}\n")).collect();
+    for name in order {
+        for line in by_row.remove(name).unwrap_or_default() {
+            text.push_str(line);
+            text.push('\n');
+        }
+    }
+    for line in by_row.into_values().flatten() {
+        text.push_str(line);
+        text.push('\n');
+    }
+    text
 }

@@ -1,6 +1,7 @@
 //! `studies model` end to end on a tiny plan: every row and seed is run and measured,
-//! the table and the per-run CSV are written, a second invocation runs nothing again,
-//! and a plan with a bad key is refused before anything runs.
+//! the table and the per-run CSV are written, rows run in separate calls build up one
+//! table in the plan's order, a second invocation runs nothing again, and a plan with a
+//! bad key is refused before anything runs.
 
 use std::path::PathBuf;
 
@@ -49,19 +50,33 @@ fn a_tiny_plan_runs_measures_and_resumes() {
     std::fs::create_dir_all(&out).unwrap();
     let log = std::sync::Mutex::new(Vec::new());
     let progress = |m: &str| log.lock().unwrap().push(m.to_owned());
-    studies::model::study(&plan, &[], &out, &progress).unwrap();
+    // The second row first, then the first, each in a call of its own.
+    studies::model::study(&plan, &["frictionless".into()], &out, &progress).unwrap();
+    let table = std::fs::read_to_string(out.join("table.md")).unwrap();
+    assert_eq!(
+        table.lines().count(),
+        3,
+        "header, rule and one row:\n{table}"
+    );
+    studies::model::study(&plan, &["reference".into()], &out, &progress).unwrap();
     let table = std::fs::read_to_string(out.join("table.md")).unwrap();
     assert_eq!(
         table.lines().count(),
         4,
         "header, rule and two rows:\n{table}"
     );
+    let lines: Vec<&str> = table.lines().collect();
     assert!(
-        table.contains("| reference | the quick scene | 1, 2 |"),
-        "{table}"
+        lines[2].starts_with("| reference | the quick scene | 1, 2 |")
+            && lines[3].starts_with("| frictionless | μ = 0 |"),
+        "both rows, in the plan's order:\n{table}"
     );
     let csv = std::fs::read_to_string(out.join("runs.csv")).unwrap();
     assert_eq!(csv.lines().count(), 5, "{csv}");
+    assert!(
+        csv.lines().nth(1).unwrap().starts_with("reference,1,"),
+        "{csv}"
+    );
     for line in csv.lines().skip(1) {
         let before: f64 = line.split(',').nth(2).unwrap().parse().unwrap();
         assert!((0.0..=1.0).contains(&before), "{line}");
@@ -85,6 +100,10 @@ fn a_tiny_plan_runs_measures_and_resumes() {
         log.lock().unwrap()
     );
     assert_eq!(std::fs::read_to_string(out.join("runs.csv")).unwrap(), csv);
+    assert_eq!(
+        std::fs::read_to_string(out.join("table.md")).unwrap(),
+        table
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
