@@ -1,27 +1,29 @@
 #!/usr/bin/env bash
-# Regenerates the figures and numbers of docs/paper.md. Long (about 2.5 hours of one core
+# Regenerates the figures and numbers of docs/paper.md. Long (about 3 hours of one core
 # for everything): not run in CI.
 #
-#   bash studies/scripts/paper.sh OUT [a|b|c|d|e ...]     (default: every section)
+#   bash studies/scripts/paper.sh OUT [a|b|c|d|e|s ...]     (default: every section)
 #
 # OUT receives the archives, tables and full-size figures; with Pillow installed
 # (`pip install pillow`) the figures docs/paper.md shows are written, reduced, to
-# docs/figures/paper/. Sections (a), (d) and (e) read the model study's reference row
-# (seed 1), which this script runs first if OUT/model-study does not hold it.
+# docs/figures/paper/. The model is data/scenes/paper.toml (the model study's row
+# `amplitude+gap-1.80`). Sections (a) and (d) read that row's seed 1, which this script runs
+# first if OUT/model-study does not hold it; (b), (c) and (e) the ramps of paper.toml;
+# (s) is the standard model (the reference scene unchanged) on a ramp to Γ = 10.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-out=${1:?usage: paper.sh OUT [a|b|c|d|e ...]}
+out=${1:?usage: paper.sh OUT [a|b|c|d|e|s ...]}
 shift
-sections=${*:-a b c d e}
+sections=${*:-a b c d e s}
 mkdir -p "$out"
 cargo build --release -q -p simulate -p analyze -p studies
 bin=target/release
 figs=docs/figures/paper
 
-reference_run() {
-  local run="$out/model-study/reference/seed-1/run.mcap"
+step_run() { # the model's step (our Γ 3.7 → 7.0), seed 1
+  local run="$out/model-study/amplitude-gap-1-80/seed-1/run.mcap"
   if [ ! -f "$run" ]; then
-    "$bin/studies" model data/studies/model-study.toml --row reference -o "$out/model-study" >&2
+    "$bin/studies" model data/studies/model-study.toml --row amplitude+gap-1.80 -o "$out/model-study" >&2
   fi
   echo "$run"
 }
@@ -41,51 +43,62 @@ PY
 ramp() { # ramp γ_n → OUT/ramp-g<γ_n>.mcap and its analysis
   local g=$1 run="$out/ramp-g$1.mcap"
   if [ ! -f "$run" ]; then
-    "$bin/simulate" run data/scenes/paper.toml --set protocol.gamma_step=0.1 \
+    "$bin/simulate" run data/scenes/paper.toml --set protocol.gamma_step=0.2 \
       --set contact.damping="$g" -q -o "$run"
   fi
-  "$bin/analyze" run "$run" -o "$out/ramp-g$g" >&2
+  # Analysed once per archive: sections (b), (c) and (e) share the ramps.
+  if [ ! "$out/ramp-g$g/analysis.json" -nt "$run" ]; then
+    "$bin/analyze" run "$run" -o "$out/ramp-g$g" >&2
+  fi
 }
 
 for s in $sections; do
   case $s in
-    a) # snapshots: the last second at Γ = 1.85, about 3 s after the step, the end at 3.5
-      run=$(reference_run)
+    a) # snapshots: the last second at the reference's Γ = 1.85 (our 3.7), about 3 s after
+       # the step to its 3.5 (our 7.0), the end; and the whole run against time
+      run=$(step_run)
       for w in "before 9.0 10.0" "after3 12.9 13.1" "end 17.5 18.5"; do
         set -- $w
         "$bin/analyze" run "$run" --all-frames --from "$2" --to "$3" --only frames \
           -o "$out/a-$1" >&2
         shrink "$out/a-$1/snapshot.png" "$figs/a-snapshot-$1.png"
-      done ;;
+      done
+      "$bin/analyze" run "$run" --only frames -o "$out/a-step" >&2
+      shrink "$out/a-step/area_vs_time.png" "$figs/a-area-vs-time-step.png" ;;
     b) # A_c/A_p against Γ on the ramp, γ_n = 200 and 262.5 s⁻¹
       for g in 200 262.5; do
         ramp "$g"
         shrink "$out/ramp-g$g/area_vs_gamma.png" "$figs/b-area-vs-gamma-g$g.png"
       done ;;
-    c) # nucleation and melting Γ against γ_n at N = 2000 (the rest: data/sweeps/reference.toml),
-       # and the standard model beyond Γ = 4: a coarse ramp Γ = 2 → 10 at γ_n = 200
+    c) # nucleation and melting Γ against γ_n at N = 2000 (the rest: data/sweeps/paper.toml)
       for g in 100 200 262.5 350; do ramp "$g"; done
       for g in 100 200 262.5 350; do
         python3 -c 'import json,sys; a=json.load(open(sys.argv[1])); print("gamma_n", sys.argv[2], "nucleation", a["nucleation_gamma"], "melting", a["melting_gamma"])' \
           "$out/ramp-g$g/analysis.json" "$g"
+      done ;;
+    d) # the temperature profile across the crystal edge, the last second before the step
+      run=$(step_run)
+      "$bin/analyze" run "$run" --all-frames --from 9.0 --to 10.0 --only profile -o "$out/d" >&2
+      shrink "$out/d/profile.png" "$figs/d-profile.png" ;;
+    e) # Lindemann ratios along the melting line: every level of the ramps of (c), and their
+       # means just below each melting Γ
+      for g in 100 200 262.5 350; do
+        ramp "$g"
+        echo "gamma_n $g"
+        cut -d, -f3,4,9,10,12 "$out/ramp-g$g/lindemann.csv"
       done
+      python3 studies/scripts/lindemann_summary.py "$out/ramp-g100" "$out/ramp-g200" \
+        "$out/ramp-g262.5" "$out/ramp-g350" ;;
+    s) # the standard model (the reference scene unchanged) beyond Γ = 4: Γ = 2 → 10
       high="$out/ramp-high.mcap"
       if [ ! -f "$high" ]; then
-        "$bin/simulate" run data/scenes/paper.toml --set protocol.gamma=2.0 \
-          --set protocol.gamma_end=10.0 --set protocol.gamma_step=0.5 \
+        "$bin/simulate" run data/scenes/paper.toml --set container.gap_diameters=1.75 \
+          --set protocol.gamma=2.0 --set protocol.gamma_end=10.0 --set protocol.gamma_step=0.5 \
           --set protocol.settle_min=2.0 --set protocol.settle_max=4.0 --set protocol.measure=1.0 \
-          --set integration.max_overlap_diameters=0.25 -q -o "$high"
+          -q -o "$high"
       fi
       "$bin/analyze" run "$high" --only ramp,frames -o "$out/ramp-high" >&2
       shrink "$out/ramp-high/area_vs_gamma.png" "$figs/c-area-vs-gamma-high.png" ;;
-    d) # the temperature profile across the crystal edge, the last second at Γ = 1.85
-      run=$(reference_run)
-      "$bin/analyze" run "$run" --all-frames --from 9.0 --to 10.0 --only profile -o "$out/d" >&2
-      shrink "$out/d/profile.png" "$figs/d-profile.png" ;;
-    e) # Lindemann ratios of the crystal at 1.85 and at 3.5, against window length
-      run=$(reference_run)
-      "$bin/analyze" run "$run" --only lindemann -o "$out/e" >&2
-      cat "$out/e/lindemann_convergence.csv" ;;
-    *) echo "unknown section $s (a, b, c, d or e)" >&2; exit 2 ;;
+    *) echo "unknown section $s (a, b, c, d, e or s)" >&2; exit 2 ;;
   esac
 done
