@@ -20,8 +20,10 @@
 //!
 //! `free_flight N GAMMA WARM_STEPS STEPS` (run from the workspace root; 1 thread).
 
+use simulate::boundary::{PeriodicBox, Side};
 use simulate::engine::build;
 use simulate::init::initial_state;
+use simulate::neighbors::{INDEX_MASK, NeighborList};
 use simulate::scene::{RawScene, Scene};
 
 fn main() {
@@ -59,8 +61,8 @@ fn run(scene: &Scene, state: &simulate::engine::State, gamma: f64, warm: u64, st
     ];
     let mut near: Vec<Vec<u32>> = vec![Vec::new(); n];
     let (sigma, r) = (scene.diameter, 0.5 * scene.diameter);
-    let (lx, ly) = match scene.boundary {
-        simulate::scene::Boundary::Periodic { lx, ly } => (lx, ly),
+    let side = match scene.boundary {
+        simulate::scene::Boundary::Periodic { lx, ly } => PeriodicBox::new(lx, ly),
         _ => panic!("the reference scene is periodic"),
     };
     let mut free_steps_in_runs_of: Vec<u64> = Vec::new();
@@ -85,7 +87,7 @@ fn run(scene: &Scene, state: &simulate::engine::State, gamma: f64, warm: u64, st
         // Neighbours within 1.5 σ, every 25 steps (a pair closes by at most ≈ 0.4 σ in the
         // 75 steps a list and a sleep can span at the layer's speeds).
         if step % 25 == 0 {
-            near = neighbours(&st, lx, ly, 1.5 * sigma);
+            near = neighbours(&st, &side, 1.5 * sigma);
         }
         let speed: Vec<f64> = (0..n)
             .map(|i| (st.vx[i].powi(2) + st.vy[i].powi(2) + st.vz[i].powi(2)).sqrt())
@@ -115,19 +117,17 @@ fn run(scene: &Scene, state: &simulate::engine::State, gamma: f64, warm: u64, st
                 // gravity and the plate's acceleration A ω² on top.
                 let d = (st.z[i] - plate_z - r).min(plate_z + scene.gap - st.z[i] - r);
                 let mut tau = reach(d, st.vz[i].abs() + plate_speed, scene.gravity + plate_acc);
+                // The neighbours' speed bound: the layer's largest, or their own largest.
+                let bound = if k == 0 {
+                    v_max
+                } else {
+                    near[i]
+                        .iter()
+                        .map(|&m| speed[m as usize])
+                        .fold(0.0, f64::max)
+                };
                 for &j in &near[i] {
-                    let j = j as usize;
-                    let (dx, dy) = (wrap(st.x[i] - st.x[j], lx), wrap(st.y[i] - st.y[j], ly));
-                    let dz = st.z[i] - st.z[j];
-                    let gap = (dx * dx + dy * dy + dz * dz).sqrt() - sigma;
-                    let bound = if k == 0 {
-                        v_max
-                    } else {
-                        near[i]
-                            .iter()
-                            .map(|&m| speed[m as usize])
-                            .fold(speed[j], f64::max)
-                    };
+                    let gap = distance(&st, &side, i, j as usize) - sigma;
                     tau = tau.min(gap / (speed[i] + bound));
                 }
                 let sleep = ((tau / scene.dt).floor() as usize).min(50);
@@ -227,42 +227,25 @@ fn reach(d: f64, w: f64, a: f64) -> f64 {
     2.0 * d / (w + (w * w + 2.0 * a * d).sqrt())
 }
 
-fn wrap(d: f64, l: f64) -> f64 {
-    d - l * (d / l).round()
+/// Every particle's neighbours within `cut` in 3D: the engine's neighbour list (in-plane
+/// distance below `cut`), narrowed to the 3D distance.
+fn neighbours(st: &simulate::engine::State, side: &PeriodicBox, cut: f64) -> Vec<Vec<u32>> {
+    let mut list = NeighborList::default();
+    list.build(side, &st.x, &st.y, cut);
+    (0..st.len())
+        .map(|i| {
+            list.of(i)
+                .iter()
+                .map(|&e| e & INDEX_MASK)
+                .filter(|&j| distance(st, side, i, j as usize) < cut)
+                .collect()
+        })
+        .collect()
 }
 
-/// Every particle's neighbours within `cut` (in-plane cells, periodic box).
-fn neighbours(st: &simulate::engine::State, lx: f64, ly: f64, cut: f64) -> Vec<Vec<u32>> {
-    let n = st.len();
-    let (cx, cy) = ((lx / cut).floor() as usize, (ly / cut).floor() as usize);
-    let cell = |x: f64, y: f64| {
-        let a = ((x.rem_euclid(lx) / lx * cx as f64) as usize).min(cx - 1);
-        let b = ((y.rem_euclid(ly) / ly * cy as f64) as usize).min(cy - 1);
-        (a, b)
-    };
-    let mut cells = vec![Vec::new(); cx * cy];
-    for i in 0..n {
-        let (a, b) = cell(st.x[i], st.y[i]);
-        cells[a * cy + b].push(i as u32);
-    }
-    let mut out = vec![Vec::new(); n];
-    for i in 0..n {
-        let (a, b) = cell(st.x[i], st.y[i]);
-        for da in [cx - 1, 0, 1] {
-            for db in [cy - 1, 0, 1] {
-                for &j in &cells[((a + da) % cx) * cy + (b + db) % cy] {
-                    if j as usize == i {
-                        continue;
-                    }
-                    let j2 = j as usize;
-                    let (dx, dy) = (wrap(st.x[i] - st.x[j2], lx), wrap(st.y[i] - st.y[j2], ly));
-                    let dz = st.z[i] - st.z[j2];
-                    if dx * dx + dy * dy + dz * dz < cut * cut {
-                        out[i].push(j);
-                    }
-                }
-            }
-        }
-    }
-    out
+/// Distance between the centres of i and j (minimum image in the plane).
+fn distance(st: &simulate::engine::State, side: &PeriodicBox, i: usize, j: usize) -> f64 {
+    let (dx, dy) = side.separation(st.x[i] - st.x[j], st.y[i] - st.y[j]);
+    let dz = st.z[i] - st.z[j];
+    (dx * dx + dy * dy + dz * dz).sqrt()
 }
