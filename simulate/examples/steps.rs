@@ -1,6 +1,6 @@
 //! Runs one configuration of the reference scene for a fixed number of steps, for
 //! instruction counting (`valgrind --tool=callgrind`) and profiling:
-//! `steps N FRICTION(0|1) WARM_STEPS STEPS` (`FREE_FLIGHT=0`: without free-flight skipping).
+//! `steps N FRICTION(0|1) WARM_STEPS STEPS`.
 
 use simulate::engine::build;
 use simulate::init::initial_state;
@@ -43,19 +43,13 @@ fn run(scene: &Scene, state: &simulate::engine::State, n: usize, warm: usize, st
         1.85,
     )
     .unwrap();
-    // FREE_FLIGHT=0 switches free-flight skipping off (same trajectory, the old cost).
-    if std::env::var("FREE_FLIGHT").is_ok_and(|v| v == "0") {
-        e.set_free_flight(false);
-    }
     e.advance(warm as u64).unwrap();
-    let slept = e.slept();
     let t0 = std::time::Instant::now();
     e.advance(steps as u64).unwrap();
     let ns = t0.elapsed().as_secs_f64() * 1e9 / (steps as f64 * n as f64);
     println!(
-        "N {n} steps {steps}: {ns:.2} ns/particle-step, {} neighbor builds, {} pair contacts, {:.1} % of particle-steps skipped in free flight",
+        "N {n} steps {steps}: {ns:.2} ns/particle-step, {} neighbor builds, {} pair contacts",
         e.neighbor_builds(),
-        e.last_stats().pair_contacts,
-        100.0 * (e.slept() - slept) as f64 / (steps as f64 * n as f64)
+        e.last_stats().pair_contacts
     );
 }

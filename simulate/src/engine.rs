@@ -105,10 +105,6 @@ pub struct Totals {
 #[derive(Debug, Clone, Copy, Default)]
 struct ChunkStats {
     max_disp2: f64,
-    /// Largest squared half-step speed predicted by the pass.
-    max_speed2: f64,
-    /// Particle-steps skipped in free flight.
-    slept: u64,
     pair_visits: u64,
     wall_contacts: u64,
     max_overlap: f64,
@@ -162,11 +158,6 @@ pub trait Dynamics: Send {
     fn drive(&self) -> Drive;
     /// Changes Γ from the next step on.
     fn set_gamma(&mut self, gamma: f64);
-    /// Switches free-flight skipping on or off (on by default). The trajectory is the
-    /// same bits either way; only the cost differs.
-    fn set_free_flight(&mut self, on: bool);
-    /// Particle-steps skipped in free flight so far.
-    fn slept(&self) -> u64;
     /// Positions (wrapped into a periodic box), velocities and spins at the current
     /// step, in id order.
     fn state(&self) -> State;
@@ -193,8 +184,6 @@ struct Out {
     /// to its particle's task), three per particle (null without history).
     pair_history: *mut V3,
     wall_history: *mut [V3; 3],
-    /// Per particle: its free-flight sleep.
-    nap: *mut Nap,
 }
 // SAFETY: every task of a pass writes only the indices of its own chunk, the chunks are
 // disjoint, and the arrays outlive the pass and are not otherwise accessed during it.
@@ -209,18 +198,7 @@ impl Out {
             next: self.next,
             pair_history: self.pair_history,
             wall_history: self.wall_history,
-            nap: self.nap,
         }
-    }
-    /// The sleep of particle `i` of the caller's chunk.
-    ///
-    /// # Safety
-    /// `i` < n (the nap array's length is asserted at the start of the pass), in the
-    /// caller's chunk, and no other reference to it is live.
-    #[inline(always)]
-    #[allow(clippy::mut_from_ref)]
-    unsafe fn nap(&self, i: usize) -> &mut Nap {
-        unsafe { &mut *self.nap.add(i) }
     }
     /// The history of neighbor-list entry `e`, which belongs to the calling task's row.
     ///
@@ -266,24 +244,6 @@ const Q: usize = 2; // half-step spin
 
 /// One particle's 3-vector, stored together so that one base pointer reaches all three.
 type V3 = [f64; 3];
-
-/// A particle's free-flight sleep: through evaluation step `until` its force is gravity
-/// alone and its torque zero, provably, as long as no half-step speed in the layer
-/// exceeds √`speed2` (see [`Engine::pass`]). `until` = 0: awake.
-#[derive(Debug, Clone, Copy, Default)]
-struct Nap {
-    until: u64,
-    speed2: f64,
-}
-
-/// Longest free-flight sleep, in steps: a sleeper wakes by itself at least this often.
-const MAX_NAP: f64 = 64.0;
-/// The speed a sleep assumes for every particle, over the layer's largest half-step
-/// speed of the step before it: room for the fastest particle to speed up a little
-/// before the sleepers must wake.
-const NAP_SPEED_MARGIN: f64 = 1.25;
-/// Relative shortening of every gap a sleep is proven on, far above round-off.
-const NAP_GAP_MARGIN: f64 = 1e-6;
 
 fn interleave(x: &[f64], y: &[f64], z: &[f64]) -> Vec<V3> {
     x.iter()
@@ -363,15 +323,6 @@ pub struct Engine<M: ContactModel, B> {
     wall_history: Vec<[V3; 3]>,
     stats: StepStats,
     totals: Totals,
-    /// Free-flight skipping (on unless switched off, for tests and measurements).
-    free_flight: bool,
-    naps: Vec<Nap>,
-    /// Largest squared half-step speed and squared horizontal displacement since the
-    /// list was built, over the layer, after the last pass (infinite: unknown, no
-    /// sleeping in the next pass).
-    max_speed2: f64,
-    max_disp2: f64,
-    slept: u64,
     _parts: Parts<M>,
 }
 
@@ -445,11 +396,6 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
             },
             stats: StepStats::default(),
             totals: Totals::default(),
-            free_flight: true,
-            naps: vec![Nap::default(); n],
-            max_speed2: f64::INFINITY,
-            max_disp2: f64::INFINITY,
-            slept: 0,
             _parts: PhantomData,
         };
         let carried = match start {
@@ -501,7 +447,6 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
         let p = &self.pos[self.cur];
         self.list
             .build(&self.side, &column(p, 0), &column(p, 1), cutoff);
-        self.max_disp2 = 0.0;
         if M::HISTORY {
             self.pair_history = history::pair_slots(&self.ids, &self.list, carried);
         }
@@ -543,8 +488,6 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
             }
         }
         permute(&mut self.wall_history, &order);
-        // A sleep is proven on distances, which neither the order nor the wrap changes.
-        permute(&mut self.naps, &order);
         self.cur = b;
         self.build_list(&carried);
     }
@@ -604,7 +547,6 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
                 && self.list.reference_x.len() == n
                 && self.list.reference_y.len() == n
                 && self.list.crosses.len() == n
-                && self.naps.len() == n
                 && (!M::HISTORY
                     || (self.pair_history.len() == self.list.neighbors.len()
                         && self.wall_history.len() == n)),
@@ -622,24 +564,6 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
         let (pair, plates, wall) = (self.pair, self.plates, self.wall);
         let side = self.side;
         let (gap, max_overlap) = (self.gap, self.max_overlap);
-        // Free flight. A particle that touches nothing at this evaluation point sleeps
-        // for k steps when no contact can begin within them: its force stays gravity and
-        // its torque zero, so it is integrated exactly as if evaluated, and only the
-        // search for its contacts is skipped. The proof: every particle's half-step
-        // speed stays at most V (the layer's largest of the last pass, with a margin),
-        // which each pass checks, waking every sleeper whose V the layer exceeded; then
-        // in k steps a listed pair closes by at most 2Vk dt, a pair not in the list
-        // (horizontally at least σ + skin apart when it was built, each end moved at most
-        // its displacement since) likewise, and a plate gap by at most (V + Aω) k dt.
-        // Not in circular cells (their wall is not in the proof).
-        let speed2_prev = self.max_speed2;
-        let nap_ok =
-            self.free_flight && !PRIME && !B::WALL && speed2_prev.is_finite() && speed2_prev > 0.0;
-        let nap_speed = NAP_SPEED_MARGIN * speed2_prev.sqrt();
-        let nap_speed2 = nap_speed * nap_speed;
-        let pair_rate = 2.0 * nap_speed * self.dt;
-        let plate_rate = (nap_speed + self.drive.amplitude * self.drive.omega) * self.dt;
-        let skin_left = self.skin - self.max_disp2.sqrt();
 
         let [pos_a, pos_b] = &mut self.pos;
         let [half_a, half_b] = &mut self.half;
@@ -677,7 +601,6 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
             next: next_ptr,
             pair_history: self.pair_history.as_mut_ptr(),
             wall_history: self.wall_history.as_mut_ptr(),
-            nap: self.naps.as_mut_ptr(),
         };
         // Plain slices and scalars, captured by value: the loop then keeps the data
         // pointers and constants in registers or stack slots instead of reloading them
@@ -713,9 +636,6 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
                     let mut f = [0.0, 0.0, gravity_force];
                     let mut tq = [0.0; 3];
                     let mut worst = 0.0f64;
-                    // SAFETY: particle i is in this chunk.
-                    let nap = unsafe { out.nap(i) };
-                    let asleep = eval_step <= nap.until && speed2_prev <= nap.speed2;
                     let add = |f: &mut [f64; 3],
                                tq: &mut [f64; 3],
                                c: ContactForce,
@@ -740,187 +660,156 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
                         s.dissipation += share * c.dissipation;
                         s.elastic += share * c.elastic_energy;
                     };
-                    if asleep {
-                        s.slept += 1;
-                    } else {
-                        // Squared distance to the nearest listed neighbour not touched, and
-                        // whether anything is touched.
-                        let mut nearest2 = f64::INFINITY;
-                        let mut touched = false;
-                        // SAFETY: offsets increase (checked at build) and end at
-                        // neighbors.len() (checked above).
-                        let mine = unsafe {
-                            neighbors.get_unchecked(starts[k] as usize..starts[k + 1] as usize)
-                        };
-                        // Rows without periodic images skip adding the zero shift (x + 0.0
-                        // is x for every x but −0.0, which no difference of positions is
-                        // unless a position is −0.0, which the engine never produces).
-                        let crosses = B::PERIODIC && crossing[k];
-                        let first = starts[k] as usize;
-                        // A scratch vector for models without history, which never read it.
-                        let mut scratch = [0.0; 3];
-                        for (place, &entry) in mine.iter().enumerate() {
-                            let j = (entry & INDEX_MASK) as usize;
-                            // SAFETY: the list was built from arrays of length n, so j < n,
-                            // and image codes are < 9 (checked at build).
-                            let [xj, yj, zj] = unsafe { *pin.get_unchecked(j) };
-                            let (mut dx, mut dy) = (xi - xj, yi - yj);
-                            if crosses {
-                                let shift = unsafe {
-                                    shifts.get_unchecked((entry >> IMAGE_SHIFT) as usize)
-                                };
-                                dx += shift[0];
-                                dy += shift[1];
-                            }
-                            let dz = zi - zj;
-                            let d2 = dx * dx + dy * dy + dz * dz;
-                            if d2 >= sigma2 {
-                                if d2 < nearest2 {
-                                    nearest2 = d2;
-                                }
-                                if M::HISTORY {
-                                    // The pair is apart: its spring, if any, is gone.
-                                    // SAFETY: with history; the entry is in this row.
-                                    *unsafe { out.pair_history(first + place) } = [0.0; 3];
-                                }
-                                continue;
-                            }
-                            touched = true;
-                            let d = d2.sqrt();
-                            let inv = 1.0 / d;
-                            let normal = [dx * inv, dy * inv, dz * inv];
-                            let spin_sum = if M::SPINS {
-                                let wj = qin[j];
-                                [
-                                    r * (wi[0] + wj[0]),
-                                    r * (wi[1] + wj[1]),
-                                    r * (wi[2] + wj[2]),
-                                ]
-                            } else {
-                                [0.0; 3]
-                            };
-                            let g = Geometry {
-                                overlap: sigma - d,
-                                normal,
-                                relative_velocity: {
-                                    let vj = hin[j];
-                                    [vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]]
-                                },
-                                spin_sum,
-                                spin_difference: if M::ROLLING {
-                                    let wj = qin[j];
-                                    [wi[0] - wj[0], wi[1] - wj[1], wi[2] - wj[2]]
-                                } else {
-                                    [0.0; 3]
-                                },
-                            };
-                            if g.overlap > worst {
-                                worst = g.overlap;
-                            }
-                            s.pair_visits += 1;
-                            let history = if M::HISTORY {
+                    // SAFETY: offsets increase (checked at build) and end at
+                    // neighbors.len() (checked above).
+                    let mine = unsafe {
+                        neighbors.get_unchecked(starts[k] as usize..starts[k + 1] as usize)
+                    };
+                    // Rows without periodic images skip adding the zero shift (x + 0.0
+                    // is x for every x but −0.0, which no difference of positions is
+                    // unless a position is −0.0, which the engine never produces).
+                    let crosses = B::PERIODIC && crossing[k];
+                    let first = starts[k] as usize;
+                    // A scratch vector for models without history, which never read it.
+                    let mut scratch = [0.0; 3];
+                    for (place, &entry) in mine.iter().enumerate() {
+                        let j = (entry & INDEX_MASK) as usize;
+                        // SAFETY: the list was built from arrays of length n, so j < n,
+                        // and image codes are < 9 (checked at build).
+                        let [xj, yj, zj] = unsafe { *pin.get_unchecked(j) };
+                        let (mut dx, mut dy) = (xi - xj, yi - yj);
+                        if crosses {
+                            let shift =
+                                unsafe { shifts.get_unchecked((entry >> IMAGE_SHIFT) as usize) };
+                            dx += shift[0];
+                            dy += shift[1];
+                        }
+                        let dz = zi - zj;
+                        let d2 = dx * dx + dy * dy + dz * dz;
+                        if d2 >= sigma2 {
+                            if M::HISTORY {
+                                // The pair is apart: its spring, if any, is gone.
                                 // SAFETY: with history; the entry is in this row.
-                                unsafe { out.pair_history(first + place) }
-                            } else {
-                                &mut scratch
-                            };
-                            let c = M::force(&pair, &g, history);
-                            add(&mut f, &mut tq, c, normal, &mut s, 0.5);
+                                *unsafe { out.pair_history(first + place) } = [0.0; 3];
+                            }
+                            continue;
                         }
-                        // The particle's wall histories, each kept only while it touches
-                        // its wall (a local copy, written back below; scratch without
-                        // history).
-                        let mut walls = if M::HISTORY {
-                            // SAFETY: with history; particle i is in this chunk.
-                            *unsafe { out.wall_history(i) }
+                        let d = d2.sqrt();
+                        let inv = 1.0 / d;
+                        let normal = [dx * inv, dy * inv, dz * inv];
+                        let spin_sum = if M::SPINS {
+                            let wj = qin[j];
+                            [
+                                r * (wi[0] + wj[0]),
+                                r * (wi[1] + wj[1]),
+                                r * (wi[2] + wj[2]),
+                            ]
                         } else {
-                            [[0.0; 3]; 3]
+                            [0.0; 3]
                         };
-                        let mut touching = [false; 3];
-                        // Plates: both move with the drive; infinite-mass partners.
-                        let below = r - (zi - plate_z);
-                        let above = r - (plate_z + gap - zi);
-                        if below > 0.0 || above > 0.0 {
-                            touched = true;
-                            let spin_self = if M::SPINS {
-                                [r * wi[0], r * wi[1], r * wi[2]]
+                        let g = Geometry {
+                            overlap: sigma - d,
+                            normal,
+                            relative_velocity: {
+                                let vj = hin[j];
+                                [vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]]
+                            },
+                            spin_sum,
+                            spin_difference: if M::ROLLING {
+                                let wj = qin[j];
+                                [wi[0] - wj[0], wi[1] - wj[1], wi[2] - wj[2]]
                             } else {
                                 [0.0; 3]
-                            };
-                            let rel = [vi[0], vi[1], vi[2] - plate_v];
-                            for (overlap, nz, w) in
-                                [(below, 1.0, Wall::Bottom), (above, -1.0, Wall::Top)]
-                            {
-                                if overlap > 0.0 {
-                                    touching[w as usize] = true;
-                                    let normal = [0.0, 0.0, nz];
-                                    let g = Geometry {
-                                        overlap,
-                                        normal,
-                                        relative_velocity: rel,
-                                        spin_sum: spin_self,
-                                        spin_difference: wi,
-                                    };
-                                    let c = M::force(&plates, &g, &mut walls[w as usize]);
-                                    s.power_in += c.force[2] * plate_v;
-                                    s.wall_contacts += 1;
-                                    if overlap > worst {
-                                        worst = overlap;
-                                    }
-                                    add(&mut f, &mut tq, c, normal, &mut s, 1.0);
-                                }
-                            }
+                            },
+                        };
+                        if g.overlap > worst {
+                            worst = g.overlap;
                         }
-                        if B::WALL
-                            && let Some((overlap, n2)) = side.wall_contact(xi, yi, r)
+                        s.pair_visits += 1;
+                        let history = if M::HISTORY {
+                            // SAFETY: with history; the entry is in this row.
+                            unsafe { out.pair_history(first + place) }
+                        } else {
+                            &mut scratch
+                        };
+                        let c = M::force(&pair, &g, history);
+                        add(&mut f, &mut tq, c, normal, &mut s, 0.5);
+                    }
+                    // The particle's wall histories, each kept only while it touches
+                    // its wall (a local copy, written back below; scratch without
+                    // history).
+                    let mut walls = if M::HISTORY {
+                        // SAFETY: with history; particle i is in this chunk.
+                        *unsafe { out.wall_history(i) }
+                    } else {
+                        [[0.0; 3]; 3]
+                    };
+                    let mut touching = [false; 3];
+                    // Plates: both move with the drive; infinite-mass partners.
+                    let below = r - (zi - plate_z);
+                    let above = r - (plate_z + gap - zi);
+                    if below > 0.0 || above > 0.0 {
+                        let spin_self = if M::SPINS {
+                            [r * wi[0], r * wi[1], r * wi[2]]
+                        } else {
+                            [0.0; 3]
+                        };
+                        let rel = [vi[0], vi[1], vi[2] - plate_v];
+                        for (overlap, nz, w) in
+                            [(below, 1.0, Wall::Bottom), (above, -1.0, Wall::Top)]
                         {
-                            let spin_self = if M::SPINS {
-                                [r * wi[0], r * wi[1], r * wi[2]]
-                            } else {
-                                [0.0; 3]
-                            };
-                            let normal = [n2[0], n2[1], 0.0];
-                            let g = Geometry {
-                                overlap,
-                                normal,
-                                relative_velocity: vi,
-                                spin_sum: spin_self,
-                                spin_difference: wi,
-                            };
-                            s.wall_contacts += 1;
-                            if overlap > worst {
-                                worst = overlap;
-                            }
-                            touching[Wall::Side as usize] = true;
-                            touched = true;
-                            let c = M::force(&wall, &g, &mut walls[Wall::Side as usize]);
-                            add(&mut f, &mut tq, c, normal, &mut s, 1.0);
-                        }
-                        if M::HISTORY {
-                            for w in Wall::ALL {
-                                if !touching[w as usize] {
-                                    walls[w as usize] = [0.0; 3];
+                            if overlap > 0.0 {
+                                touching[w as usize] = true;
+                                let normal = [0.0, 0.0, nz];
+                                let g = Geometry {
+                                    overlap,
+                                    normal,
+                                    relative_velocity: rel,
+                                    spin_sum: spin_self,
+                                    spin_difference: wi,
+                                };
+                                let c = M::force(&plates, &g, &mut walls[w as usize]);
+                                s.power_in += c.force[2] * plate_v;
+                                s.wall_contacts += 1;
+                                if overlap > worst {
+                                    worst = overlap;
                                 }
-                            }
-                            // SAFETY: as above.
-                            *unsafe { out.wall_history(i) } = walls;
-                        }
-                        // A new sleep, or none (an evaluated particle's old sleep is over).
-                        nap.until = 0;
-                        if nap_ok && !touched {
-                            let (ox, oy) = (xi - rxs[k], yi - rys[k]);
-                            let unlisted = skin_left - (ox * ox + oy * oy).sqrt();
-                            let pairs = (nearest2.sqrt() - sigma).min(unlisted);
-                            let plate = (-below).min(-above);
-                            let room = 1.0 - NAP_GAP_MARGIN;
-                            let steps = (room * pairs / pair_rate)
-                                .min(room * plate / plate_rate)
-                                .min(MAX_NAP);
-                            if steps >= 1.0 {
-                                nap.until = eval_step + steps as u64;
-                                nap.speed2 = nap_speed2;
+                                add(&mut f, &mut tq, c, normal, &mut s, 1.0);
                             }
                         }
+                    }
+                    if B::WALL
+                        && let Some((overlap, n2)) = side.wall_contact(xi, yi, r)
+                    {
+                        let spin_self = if M::SPINS {
+                            [r * wi[0], r * wi[1], r * wi[2]]
+                        } else {
+                            [0.0; 3]
+                        };
+                        let normal = [n2[0], n2[1], 0.0];
+                        let g = Geometry {
+                            overlap,
+                            normal,
+                            relative_velocity: vi,
+                            spin_sum: spin_self,
+                            spin_difference: wi,
+                        };
+                        s.wall_contacts += 1;
+                        if overlap > worst {
+                            worst = overlap;
+                        }
+                        touching[Wall::Side as usize] = true;
+                        let c = M::force(&wall, &g, &mut walls[Wall::Side as usize]);
+                        add(&mut f, &mut tq, c, normal, &mut s, 1.0);
+                    }
+                    if M::HISTORY {
+                        for w in Wall::ALL {
+                            if !touching[w as usize] {
+                                walls[w as usize] = [0.0; 3];
+                            }
+                        }
+                        // SAFETY: as above.
+                        *unsafe { out.wall_history(i) } = walls;
                     }
                     // Plain comparisons instead of f64::max (whose NaN handling costs
                     // instructions): `worst` is never NaN, and a NaN disp2 is ignored
@@ -945,10 +834,6 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
                     }
                     out.set3(P, i, xn);
                     out.set3(H, i, vn);
-                    let speed2 = vn[0] * vn[0] + vn[1] * vn[1] + vn[2] * vn[2];
-                    if speed2 > s.max_speed2 {
-                        s.max_speed2 = speed2;
-                    }
                     if M::SPINS {
                         let mut wn = [0.0; 3];
                         for d in 0..3 {
@@ -995,13 +880,10 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
 
         let mut stats = StepStats::default();
         let mut max_disp2 = 0.0f64;
-        let mut max_speed2 = 0.0f64;
         let mut pair_visits = 0;
         let mut fault = None;
         for c in &chunks {
             max_disp2 = max_disp2.max(c.max_disp2);
-            max_speed2 = max_speed2.max(c.max_speed2);
-            self.slept += c.slept;
             pair_visits += c.pair_visits;
             stats.wall_contacts += c.wall_contacts;
             stats.max_overlap = stats.max_overlap.max(c.max_overlap);
@@ -1025,8 +907,6 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
         self.totals.energy_dissipated += stats.dissipation * dt;
         self.totals.max_overlap = self.totals.max_overlap.max(stats.max_overlap);
         self.cur = next;
-        self.max_speed2 = max_speed2;
-        self.max_disp2 = max_disp2;
         let half_skin = 0.5 * self.skin;
         if !PRIME && self.step.is_multiple_of(REORDER_EVERY) {
             self.reorder(next);
@@ -1116,15 +996,6 @@ impl<M: ContactModel, B: Side> Dynamics for Engine<M, B> {
     }
     fn set_gamma(&mut self, gamma: f64) {
         self.drive.set_gamma(gamma);
-        // The sleeps were proven for the old plate speed.
-        self.naps.fill(Nap::default());
-    }
-    fn set_free_flight(&mut self, on: bool) {
-        self.free_flight = on;
-        self.naps.fill(Nap::default());
-    }
-    fn slept(&self) -> u64 {
-        self.slept
     }
     fn state(&self) -> State {
         // The current step's positions are in the buffer the last pass read from;
