@@ -8,8 +8,10 @@
 # (`pip install pillow`) the figures docs/paper.md shows are written, reduced, to
 # docs/figures/paper/. The model is data/scenes/paper.toml (the model study's row
 # `amplitude+gap-1.80`). Sections (a) and (d) read that row's seed 1, which this script runs
-# first if OUT/model-study does not hold it; (b), (c) and (e) the ramps of paper.toml;
-# (s) is the standard model (the reference scene unchanged) on a ramp to Γ = 10.
+# first if OUT/model-study does not hold it; (b) the ramps of paper.toml as it is (our
+# ΔΓ = 0.05, the reference's 0.025: 121 levels, about an hour of one core each); (c) and
+# (e) coarser ramps of it (our ΔΓ = 0.2, 31 levels, a quarter of that) at four γ_n; (s) is
+# the standard model (the reference scene unchanged) on a ramp to Γ = 10.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 out=${1:?usage: paper.sh OUT [a|b|c|d|e|s ...]}
@@ -40,16 +42,23 @@ im.save(sys.argv[2], optimize=True)
 PY
 }
 
-ramp() { # ramp γ_n → OUT/ramp-g<γ_n>.mcap and its analysis
-  local g=$1 run="$out/ramp-g$1.mcap"
+ramp() { # γ_n [fine] → OUT/ramp-g<γ_n>.mcap (our ΔΓ 0.2) or OUT/fine-g<γ_n>.mcap
+          # (paper.toml's 0.05), and its analysis in the directory of the same name
+  local g=$1 name=ramp step=(--set protocol.gamma_step=0.2)
+  if [ "${2:-}" = fine ]; then name=fine step=(); fi
+  local run="$out/$name-g$g.mcap"
   if [ ! -f "$run" ]; then
-    "$bin/simulate" run data/scenes/paper.toml --set protocol.gamma_step=0.2 \
+    "$bin/simulate" run data/scenes/paper.toml "${step[@]}" \
       --set contact.damping="$g" -q -o "$run"
   fi
-  # Analysed once per archive: sections (b), (c) and (e) share the ramps.
-  if [ ! "$out/ramp-g$g/analysis.json" -nt "$run" ]; then
-    "$bin/analyze" run "$run" -o "$out/ramp-g$g" >&2
+  # Analysed once per archive: sections (c) and (e) share the coarse ramps.
+  if [ ! "$out/$name-g$g/analysis.json" -nt "$run" ]; then
+    "$bin/analyze" run "$run" -o "$out/$name-g$g" >&2
   fi
+}
+
+transitions() { # analysis.json γ_n → one line of the nucleation and melting Γ
+  python3 -c 'import json,sys; a=json.load(open(sys.argv[1])); print("gamma_n", sys.argv[2], "nucleation", a["nucleation_gamma"], "melting", a["melting_gamma"])' "$1" "$2"
 }
 
 for s in $sections; do
@@ -65,17 +74,15 @@ for s in $sections; do
       done
       "$bin/analyze" run "$run" --only frames -o "$out/a-step" >&2
       shrink "$out/a-step/area_vs_time.png" "$figs/a-area-vs-time-step.png" ;;
-    b) # A_c/A_p against Γ on the ramp, γ_n = 200 and 262.5 s⁻¹
+    b) # A_c/A_p against Γ on the fine ramp, γ_n = 200 and 262.5 s⁻¹
       for g in 200 262.5; do
-        ramp "$g"
-        shrink "$out/ramp-g$g/area_vs_gamma.png" "$figs/b-area-vs-gamma-g$g.png"
+        ramp "$g" fine
+        transitions "$out/fine-g$g/analysis.json" "$g"
+        shrink "$out/fine-g$g/area_vs_gamma.png" "$figs/b-area-vs-gamma-g$g.png"
       done ;;
     c) # nucleation and melting Γ against γ_n at N = 2000 (the rest: data/sweeps/paper.toml)
       for g in 100 200 262.5 350; do ramp "$g"; done
-      for g in 100 200 262.5 350; do
-        python3 -c 'import json,sys; a=json.load(open(sys.argv[1])); print("gamma_n", sys.argv[2], "nucleation", a["nucleation_gamma"], "melting", a["melting_gamma"])' \
-          "$out/ramp-g$g/analysis.json" "$g"
-      done ;;
+      for g in 100 200 262.5 350; do transitions "$out/ramp-g$g/analysis.json" "$g"; done ;;
     d) # the temperature profile across the crystal edge, the last second before the step
       run=$(step_run)
       "$bin/analyze" run "$run" --all-frames --from 9.0 --to 10.0 --only profile -o "$out/d" >&2

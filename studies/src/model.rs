@@ -70,6 +70,18 @@ pub struct Row {
     pub particle_steps: f64,
 }
 
+/// A misspelt row name is an error, not a row silently left out.
+fn known_rows(path: &Path, names: &[&str], only: &[String]) -> Result<()> {
+    if let Some(unknown) = only.iter().find(|o| !names.contains(&o.as_str())) {
+        bail!(
+            "study plan {}: no row `{unknown}` (rows: {})",
+            path.display(),
+            names.join(", ")
+        );
+    }
+    Ok(())
+}
+
 /// Reads a plan and resolves every row's scenes; every scene is validated before
 /// anything runs, so a typo in row 9 does not surface after an hour.
 pub fn plan(path: &Path, only: &[String]) -> Result<Vec<Row>> {
@@ -85,6 +97,8 @@ pub fn plan(path: &Path, only: &[String]) -> Result<Vec<Row>> {
     if file.seeds.is_empty() {
         bail!("study plan {}: `seeds` is empty", path.display());
     }
+    let names: Vec<&str> = file.row.iter().map(|r| r.name.as_str()).collect();
+    known_rows(path, &names, only)?;
     let mut rows = Vec::new();
     for row in &file.row {
         if !only.is_empty() && !only.contains(&row.name) {
@@ -425,8 +439,17 @@ pub fn check(plan_path: &Path, only: &[String]) -> Result<String> {
 /// already in `out`, so rows run one call at a time (or in separate calls, one after the
 /// other) build up one table; every line is in the plan's order.
 pub fn study(plan_path: &Path, only: &[String], out: &Path, progress: &dyn Fn(&str)) -> Result<()> {
-    let order: Vec<String> = plan(plan_path, &[])?.into_iter().map(|r| r.name).collect();
-    let rows = plan(plan_path, only)?;
+    let all = plan(plan_path, &[])?;
+    let order: Vec<String> = all.iter().map(|r| r.name.clone()).collect();
+    known_rows(
+        plan_path,
+        &order.iter().map(String::as_str).collect::<Vec<_>>(),
+        only,
+    )?;
+    let rows: Vec<Row> = all
+        .into_iter()
+        .filter(|r| only.is_empty() || only.contains(&r.name))
+        .collect();
     let table_path = out.join("table.md");
     let csv_path = out.join("runs.csv");
     let old_table = std::fs::read_to_string(&table_path).unwrap_or_default();

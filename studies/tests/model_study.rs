@@ -122,3 +122,20 @@ fn a_bad_row_is_refused_before_anything_runs() {
     assert!(!out.join("reference").exists(), "nothing ran");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn an_unknown_row_name_is_refused() {
+    let dir = scratch("unknown");
+    let plan = plan(&dir, "");
+    let out = dir.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    let only = vec!["reference".to_string(), "referense".to_string()];
+    let err = studies::model::study(&plan, &only, &out, &|_| {}).unwrap_err();
+    let text = format!("{err:#}");
+    assert!(
+        text.contains("no row `referense`") && text.contains("rows: reference"),
+        "{text}"
+    );
+    assert!(!out.join("reference").exists(), "nothing ran");
+    let _ = std::fs::remove_dir_all(&dir);
+}
