@@ -95,7 +95,13 @@ for s in $sections; do
         cut -d, -f3,4,9,10,12 "$out/ramp-g$g/lindemann.csv"
       done
       python3 studies/scripts/lindemann_summary.py "$out/ramp-g100" "$out/ramp-g200" \
-        "$out/ramp-g262.5" "$out/ramp-g350" ;;
+        "$out/ramp-g262.5" "$out/ramp-g350"
+      # The fine ramps of (b), where section b has made them.
+      for g in 200 262.5; do
+        if [ -f "$out/fine-g$g/analysis.json" ]; then
+          python3 studies/scripts/lindemann_summary.py "$out/fine-g$g" | tail -n 1
+        fi
+      done ;;
     s) # the standard model (the reference scene unchanged) beyond Γ = 4: Γ = 2 → 10
       high="$out/ramp-high.mcap"
       if [ ! -f "$high" ]; then
