@@ -71,7 +71,8 @@ pub struct Row {
 }
 
 /// A misspelt row name is an error, not a row silently left out.
-fn known_rows(path: &Path, names: &[&str], only: &[String]) -> Result<()> {
+fn known_rows(path: &Path, names: &[impl AsRef<str>], only: &[String]) -> Result<()> {
+    let names: Vec<&str> = names.iter().map(AsRef::as_ref).collect();
     if let Some(unknown) = only.iter().find(|o| !names.contains(&o.as_str())) {
         bail!(
             "study plan {}: no row `{unknown}` (rows: {})",
@@ -441,11 +442,7 @@ pub fn check(plan_path: &Path, only: &[String]) -> Result<String> {
 pub fn study(plan_path: &Path, only: &[String], out: &Path, progress: &dyn Fn(&str)) -> Result<()> {
     let all = plan(plan_path, &[])?;
     let order: Vec<String> = all.iter().map(|r| r.name.clone()).collect();
-    known_rows(
-        plan_path,
-        &order.iter().map(String::as_str).collect::<Vec<_>>(),
-        only,
-    )?;
+    known_rows(plan_path, &order, only)?;
     let rows: Vec<Row> = all
         .into_iter()
         .filter(|r| only.is_empty() || only.contains(&r.name))

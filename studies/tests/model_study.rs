@@ -107,35 +107,35 @@ fn a_tiny_plan_runs_measures_and_resumes() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-#[test]
-fn a_bad_row_is_refused_before_anything_runs() {
-    let dir = scratch("bad");
-    let plan = plan(
-        &dir,
-        "[[row]]\nname = \"typo\"\nwhat = \"a misspelt key\"\nset = { \"contact.fricton\" = 0.1 }\n",
-    );
+/// Runs the study of the tiny plan plus `extra` rows, only `only`, which must fail before
+/// anything runs; returns the error's text.
+fn refused(name: &str, extra: &str, only: &[&str]) -> String {
+    let dir = scratch(name);
+    let plan = plan(&dir, extra);
     let out = dir.join("out");
     std::fs::create_dir_all(&out).unwrap();
-    let err = studies::model::study(&plan, &[], &out, &|_| {}).unwrap_err();
-    let text = format!("{err:#}");
-    assert!(text.contains("fricton") && text.contains("typo"), "{text}");
+    let only: Vec<String> = only.iter().map(|o| o.to_string()).collect();
+    let err = studies::model::study(&plan, &only, &out, &|_| {}).unwrap_err();
     assert!(!out.join("reference").exists(), "nothing ran");
     let _ = std::fs::remove_dir_all(&dir);
+    format!("{err:#}")
+}
+
+#[test]
+fn a_bad_row_is_refused_before_anything_runs() {
+    let text = refused(
+        "bad",
+        "[[row]]\nname = \"typo\"\nwhat = \"a misspelt key\"\nset = { \"contact.fricton\" = 0.1 }\n",
+        &[],
+    );
+    assert!(text.contains("fricton") && text.contains("typo"), "{text}");
 }
 
 #[test]
 fn an_unknown_row_name_is_refused() {
-    let dir = scratch("unknown");
-    let plan = plan(&dir, "");
-    let out = dir.join("out");
-    std::fs::create_dir_all(&out).unwrap();
-    let only = vec!["reference".to_string(), "referense".to_string()];
-    let err = studies::model::study(&plan, &only, &out, &|_| {}).unwrap_err();
-    let text = format!("{err:#}");
+    let text = refused("unknown", "", &["reference", "referense"]);
     assert!(
         text.contains("no row `referense`") && text.contains("rows: reference"),
         "{text}"
     );
-    assert!(!out.join("reference").exists(), "nothing ran");
-    let _ = std::fs::remove_dir_all(&dir);
 }
