@@ -24,7 +24,9 @@ use simulate::boundary::{PeriodicBox, Side};
 use simulate::engine::build;
 use simulate::init::initial_state;
 use simulate::neighbors::{INDEX_MASK, NeighborList};
-use simulate::scene::{RawScene, Scene};
+use simulate::scene::Scene;
+
+mod reference;
 
 fn main() {
     let a: Vec<String> = std::env::args().skip(1).collect();
@@ -32,11 +34,7 @@ fn main() {
     let gamma: f64 = a.get(1).and_then(|v| v.parse().ok()).unwrap_or(1.85);
     let warm: u64 = a.get(2).and_then(|v| v.parse().ok()).unwrap_or(200_000);
     let steps: usize = a.get(3).and_then(|v| v.parse().ok()).unwrap_or(20_000);
-    let text =
-        std::fs::read_to_string("data/scenes/steel.toml").expect("run from the workspace root");
-    let mut raw: RawScene = toml::from_str(&text).unwrap();
-    raw.particles.count = Some(n as i64);
-    let scene = Scene::from_raw(&raw, "steel.toml").unwrap();
+    let scene = reference::scene(n, |_| {});
     let state = initial_state(&scene).unwrap();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(1)

@@ -4,25 +4,24 @@
 
 use simulate::engine::build;
 use simulate::init::initial_state;
-use simulate::scene::{RawScene, Scene};
+use simulate::scene::Scene;
+
+mod reference;
 
 fn main() {
     let a: Vec<String> = std::env::args().skip(1).collect();
     let arg = |i: usize, d: usize| a.get(i).and_then(|v| v.parse().ok()).unwrap_or(d);
     let (n, friction, warm, steps) = (arg(0, 2000), arg(1, 1) == 1, arg(2, 5000), arg(3, 2000));
-    let text =
-        std::fs::read_to_string("data/scenes/steel.toml").expect("run from the workspace root");
-    let mut raw: RawScene = toml::from_str(&text).unwrap();
-    raw.particles.count = Some(n as i64);
-    if let Some(skin) = std::env::var("SKIN").ok().and_then(|v| v.parse().ok()) {
-        raw.integration.skin_diameters = Some(skin);
-    }
-    if !friction {
-        raw.contact.tangential = Some("none".into());
-        raw.contact.friction = None;
-        raw.contact.tangential_damping = None;
-    }
-    let scene = Scene::from_raw(&raw, "steel.toml").unwrap();
+    let scene = reference::scene(n, |raw| {
+        if let Some(skin) = std::env::var("SKIN").ok().and_then(|v| v.parse().ok()) {
+            raw.integration.skin_diameters = Some(skin);
+        }
+        if !friction {
+            raw.contact.tangential = Some("none".into());
+            raw.contact.friction = None;
+            raw.contact.tangential_damping = None;
+        }
+    });
     let state = initial_state(&scene).unwrap();
     let threads: usize = std::env::var("THREADS")
         .ok()
