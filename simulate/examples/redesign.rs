@@ -20,7 +20,8 @@
 //! The pair paths ([`Path`]): 4 × 4 cluster pairs with AVX2 (direction 2, in the style
 //! of GROMACS's CPU kernels); per-particle rows one entry at a time; rows 8 entries at a
 //! time with AVX-512 gathers; rows 4 entries at a time from a second, packed copy of the
-//! positions (4 loads and a transpose).
+//! positions (4 loads and a transpose); a half list (each pair once, the reactions added
+//! serially in task order, then the per-particle path in a second parallel pass).
 //!
 //! Only the reference scene's law (linear spring-dashpot, Coulomb-viscous friction, no
 //! clamp) in a periodic box; no checkpoints. It keeps the engine's statistics (contacts,
@@ -33,7 +34,7 @@
 //! (friction on, Γ = 1.85, from a random start); from its state the engine and each
 //! variant run 20 steps and their states are compared; then each runs STEPS steps, in
 //! turn, ROUNDS times, and the ns per particle-step of each round are printed.
-//! `MODE=engine|clusters|rows|rows512|packed` times only that one (for callgrind, which
+//! `MODE=engine|clusters|rows|rows512|packed|half` times only that one (for callgrind, which
 //! has no AVX-512: there the rows512 variant is left out); `THREADS` sets the thread
 //! count (default 1); `PROBE=no-pairs` is a timing probe, not physics: the variants
 //! skip the pair path altogether (an ideal gas between the plates), which times the rest
@@ -73,6 +74,11 @@ mod prototype {
         /// Per-particle rows screened 4 entries at a time with AVX2, from the positions
         /// kept a second time as 32-byte groups (4 loads and a transpose, no gather).
         Packed,
+        /// A half list (each pair once, j > i, Newton's third law): the pass screens and
+        /// evaluates each contact once, each task keeps the partners' reactions, which are
+        /// added serially in task order (so the sums do not depend on the thread count),
+        /// then the per-particle path runs over the sums.
+        Half,
     }
 
     impl Path {
@@ -82,6 +88,7 @@ mod prototype {
                 Path::Rows => "rows",
                 Path::Rows512 => "rows512",
                 Path::Packed => "packed",
+                Path::Half => "half",
             }
         }
     }
@@ -178,6 +185,10 @@ mod prototype {
         path: Path,
         /// See [`Ctx::no_pairs`] (environment variable `PROBE=no-pairs`).
         no_pairs: bool,
+        /// The half list's force and torque sums and largest overlaps, per slot, and each
+        /// task's reactions ([`Path::Half`]).
+        acc: [Vec<f64>; 7],
+        reactions: Vec<Vec<Reaction>>,
         /// Whether a slot's row holds a periodic image (`Rows512` screens those in scalar).
         crosses: Vec<bool>,
         row_starts: Vec<u32>,
@@ -248,6 +259,8 @@ mod prototype {
                 no_pairs: std::env::var("PROBE").is_ok_and(|v| v == "no-pairs"),
 
                 crosses: Vec::new(),
+                acc: Default::default(),
+                reactions: Vec::new(),
                 row_starts: Vec::new(),
                 row_entries: Vec::new(),
                 shifts,
@@ -463,7 +476,10 @@ mod prototype {
                             let (cj, code) = ((e & 0xff_ffff) as usize, e >> 24);
                             let sh = self.shifts[code as usize];
                             for j in cj * L..cj * L + L {
-                                if ids[j] == NONE || (j == i && code == NO_SHIFT) {
+                                if ids[j] == NONE
+                                    || (j == i && code == NO_SHIFT)
+                                    || (self.path == Path::Half && j <= i)
+                                {
                                     continue;
                                 }
                                 let dx = nb.x[i] - nb.x[j] + sh[0];
@@ -500,6 +516,10 @@ mod prototype {
             self.cur = 0;
             self.starts = starts;
             self.entries = entries;
+            for v in &mut self.acc {
+                *v = vec![0.0; slots];
+            }
+            self.reactions = vec![Vec::new(); nc.div_ceil(TASK)];
             for v in self.obs_v.iter_mut().chain(self.obs_x.iter_mut()) {
                 *v = vec![0.0; slots];
             }
@@ -579,6 +599,9 @@ mod prototype {
             };
             let nc = self.ids.len() / L;
             let ctx = &ctx;
+            if self.path == Path::Half {
+                return half_pass(ctx, out, &mut self.acc, &mut self.reactions, nc);
+            }
             let chunks: Vec<Stats> = (0..nc.div_ceil(TASK))
                 .into_par_iter()
                 .map(move |t| {
@@ -589,20 +612,7 @@ mod prototype {
                     unsafe { task(ctx, out, c0, c1) }
                 })
                 .collect();
-            let mut s = Stats::default();
-            for c in &chunks {
-                s.max_disp2 = s.max_disp2.max(c.max_disp2);
-                s.pair_visits += c.pair_visits;
-                s.wall_contacts += c.wall_contacts;
-                s.max_overlap = s.max_overlap.max(c.max_overlap);
-                s.power_in += c.power_in;
-                s.dissipation += c.dissipation;
-                s.elastic += c.elastic;
-                if s.fault.is_none() {
-                    s.fault = c.fault;
-                }
-            }
-            s
+            merge(&chunks)
         }
 
         /// The state the last pass observed, id order.
@@ -629,6 +639,169 @@ mod prototype {
             }
             s
         }
+    }
+
+    /// The step's statistics from the tasks', in task order.
+    fn merge(chunks: &[Stats]) -> Stats {
+        let mut s = Stats::default();
+        for c in chunks {
+            s.max_disp2 = s.max_disp2.max(c.max_disp2);
+            s.pair_visits += c.pair_visits;
+            s.wall_contacts += c.wall_contacts;
+            s.max_overlap = s.max_overlap.max(c.max_overlap);
+            s.power_in += c.power_in;
+            s.dissipation += c.dissipation;
+            s.elastic += c.elastic;
+            if s.fault.is_none() {
+                s.fault = c.fault;
+            }
+        }
+        s
+    }
+
+    /// What a contact of the half list does to its second particle.
+    #[derive(Clone, Copy)]
+    struct Reaction {
+        j: usize,
+        force: [f64; 3],
+        torque: [f64; 3],
+        overlap: f64,
+    }
+
+    /// Raw pointers to the half list's per-slot sums (each task of the first phase writes
+    /// its own slots).
+    #[derive(Clone, Copy)]
+    struct AccOut([*mut f64; 7]);
+    // SAFETY: as for `Out`.
+    unsafe impl Sync for AccOut {}
+    unsafe impl Send for AccOut {}
+
+    /// One pass over the half list: contacts (parallel), reactions (serial, task order),
+    /// the per-particle path (parallel).
+    fn half_pass(
+        c: &Ctx,
+        out: Out,
+        acc: &mut [Vec<f64>; 7],
+        reactions: &mut [Vec<Reaction>],
+        nc: usize,
+    ) -> Stats {
+        use rayon::prelude::*;
+        let slots = nc * L;
+        assert!(acc.iter().all(|v| v.len() == slots) && reactions.len() == nc.div_ceil(TASK));
+        let ptr = AccOut(std::array::from_fn(|k| acc[k].as_mut_ptr()));
+        let first: Vec<Stats> = reactions
+            .par_iter_mut()
+            .enumerate()
+            .map(move |(t, list)| {
+                let ptr = ptr;
+                let (c0, c1) = (t * TASK, ((t + 1) * TASK).min(nc));
+                half_contacts(c, ptr, c0 * L, (c1 - c0) * L, list)
+            })
+            .collect();
+        for list in reactions.iter() {
+            for r in list {
+                for d in 0..3 {
+                    acc[d][r.j] += r.force[d];
+                    acc[3 + d][r.j] += r.torque[d];
+                }
+                if r.overlap > acc[6][r.j] {
+                    acc[6][r.j] = r.overlap;
+                }
+            }
+        }
+        let acc = &*acc;
+        let second: Vec<Stats> = (0..nc.div_ceil(TASK))
+            .into_par_iter()
+            .map(move |t| {
+                let out = out;
+                let (c0, c1) = (t * TASK, ((t + 1) * TASK).min(nc));
+                let (base, m) = (c0 * L, (c1 - c0) * L);
+                let mut sums = Sums {
+                    f: [[0.0; L * TASK]; 3],
+                    t: [[0.0; L * TASK]; 3],
+                    worst: [0.0; L * TASK],
+                };
+                for d in 0..3 {
+                    sums.f[d][..m].copy_from_slice(&acc[d][base..base + m]);
+                    sums.t[d][..m].copy_from_slice(&acc[3 + d][base..base + m]);
+                }
+                sums.worst[..m].copy_from_slice(&acc[6][base..base + m]);
+                let mut s = Stats::default();
+                // SAFETY: AVX2 was detected in `main`; `out` points at arrays of the slot
+                // count.
+                unsafe { per_particle_avx2(c, out, base, m, &mut sums, &mut s) }
+            })
+            .collect();
+        let mut s = merge(&first);
+        let t = merge(&second);
+        s.max_disp2 = t.max_disp2;
+        s.wall_contacts = t.wall_contacts;
+        s.max_overlap = s.max_overlap.max(t.max_overlap);
+        s.power_in = t.power_in;
+        s.dissipation += t.dissipation;
+        s.elastic += t.elastic;
+        s.fault = t.fault;
+        s
+    }
+
+    /// The first phase of a half-list pass for slots base..base + m: each contact once, its
+    /// share for the slot summed here, its reaction kept in `list`.
+    #[inline(never)]
+    fn half_contacts(
+        c: &Ctx,
+        acc: AccOut,
+        base: usize,
+        m: usize,
+        list: &mut Vec<Reaction>,
+    ) -> Stats {
+        let b = c.inb;
+        let mut s = Stats::default();
+        list.clear();
+        let r = 0.5 * c.sigma;
+        let gravity_force = -c.mass * c.gravity;
+        let (rs, re) = (c.row_starts, c.row_entries);
+        assert!(rs.len() == b.x.len() + 1 && rs[b.x.len()] as usize == re.len());
+        for i in base..base + m {
+            let mut f = [0.0, 0.0, gravity_force];
+            let mut tq = [0.0; 3];
+            let mut worst = 0.0f64;
+            let hit = |j, sep| {
+                let (k, normal, overlap) = pair_force(c, i, j, sep);
+                let t = cross(k.tangential, normal);
+                let t = [r * t[0], r * t[1], r * t[2]];
+                for d in 0..3 {
+                    f[d] += k.force[d];
+                    tq[d] += t[d];
+                }
+                if overlap > worst {
+                    worst = overlap;
+                }
+                s.pair_visits += 2;
+                s.dissipation += k.dissipation;
+                s.elastic += k.elastic_energy;
+                // Seen from j every vector is negated: −F, and the same torque.
+                list.push(Reaction {
+                    j,
+                    force: [-k.force[0], -k.force[1], -k.force[2]],
+                    torque: t,
+                    overlap,
+                });
+            };
+            if !c.no_pairs {
+                // SAFETY: i < the slot count; the rows are as built (lengths checked
+                // above).
+                unsafe { screen_row(c, i, hit) };
+            }
+            // SAFETY: `acc` points at arrays of the slot count, and i is one of them.
+            unsafe {
+                for d in 0..3 {
+                    *acc.0[d].add(i) = f[d];
+                    *acc.0[3 + d].add(i) = tq[d];
+                }
+                *acc.0[6].add(i) = worst;
+            }
+        }
+        s
     }
 
     /// What a task reads.
@@ -738,6 +911,24 @@ mod prototype {
         sums: &mut Sums,
         s: &mut Stats,
     ) {
+        let (f, normal, overlap) = pair_force(c, i, j, [dx, dy, dz, d2]);
+        let k = k % (L * TASK);
+        if overlap > sums.worst[k] {
+            sums.worst[k] = overlap;
+        }
+        s.pair_visits += 1;
+        add(sums, k, &f, normal, 0.5 * c.sigma, 0.5, s);
+    }
+
+    /// The contact of slots i and j at separation `sep`, as the engine computes it: what
+    /// it does to i, the unit normal and the overlap.
+    #[inline(always)]
+    fn pair_force(
+        c: &Ctx,
+        i: usize,
+        j: usize,
+        [dx, dy, dz, d2]: [f64; 4],
+    ) -> (ContactForce, [f64; 3], f64) {
         let b = c.inb;
         let r = 0.5 * c.sigma;
         let d = d2.sqrt();
@@ -760,13 +951,11 @@ mod prototype {
             ],
             spin_difference: [0.0; 3],
         };
-        let k = k % (L * TASK);
-        if g.overlap > sums.worst[k] {
-            sums.worst[k] = g.overlap;
-        }
-        s.pair_visits += 1;
-        let f = contact::<Unclamped, CoulombViscous>(&c.pair, &g);
-        add(sums, k, &f, normal, r, 0.5, s);
+        (
+            contact::<Unclamped, CoulombViscous>(&c.pair, &g),
+            normal,
+            g.overlap,
+        )
     }
 
     /// The plate contacts of slot i (bottom, then top), as the engine computes them.
@@ -824,6 +1013,7 @@ mod prototype {
                 Path::Clusters => clusters_avx2(c, c0, c1, &mut sums, &mut s),
                 Path::Rows512 => rows_avx512(c, base, m, &mut sums, &mut s),
                 Path::Packed => rows_packed_avx2(c, base, m, &mut sums, &mut s),
+                Path::Half => unreachable!("the half list has its own pass"),
             }
             per_particle_avx2(c, out, base, m, &mut sums, &mut s)
         }
@@ -832,20 +1022,38 @@ mod prototype {
     /// The pair path over per-particle rows, one entry at a time.
     #[inline(never)]
     fn rows(c: &Ctx, base: usize, m: usize, sums: &mut Sums, s: &mut Stats) {
+        let (rs, re) = (c.row_starts, c.row_entries);
+        let slots = c.inb.x.len();
+        assert!(base + m <= slots && rs.len() == slots + 1 && rs[slots] as usize == re.len());
         for i in base..base + m {
-            row_scalar(c, i, base, sums, s);
+            // SAFETY: i < the slot count, the rows as built (lengths checked above).
+            unsafe { row_scalar(c, i, base, sums, s) };
         }
     }
 
     /// Slot i's row, one entry at a time.
+    ///
+    /// # Safety
+    /// As for [`screen_row`].
     #[inline(always)]
-    fn row_scalar(c: &Ctx, i: usize, base: usize, sums: &mut Sums, s: &mut Stats) {
+    unsafe fn row_scalar(c: &Ctx, i: usize, base: usize, sums: &mut Sums, s: &mut Stats) {
+        // SAFETY: this function's contract.
+        unsafe { screen_row(c, i, |j, sep| pair_contact(c, i, j, sep, i - base, sums, s)) }
+    }
+
+    /// Screens slot i's row one entry at a time and calls `hit` with each partner found
+    /// touching and the separation (as [`separation`] gives it).
+    ///
+    /// # Safety
+    /// i < the slot count, and the rows are as built: offsets of length slots + 1,
+    /// increasing up to the entry count, every j < the slot count, every code < 9.
+    #[inline(always)]
+    unsafe fn screen_row(c: &Ctx, i: usize, mut hit: impl FnMut(usize, [f64; 4])) {
         let b = c.inb;
         let (px, py, pz) = (b.x.as_ptr(), b.y.as_ptr(), b.z.as_ptr());
         let sigma2 = c.sigma * c.sigma;
         let (rs, re) = (c.row_starts, c.row_entries);
-        // SAFETY: i < the slot count; the row offsets increase up to re.len() (built so), and
-        // every j < the slot count, every code < 9.
+        // SAFETY: this function's contract.
         unsafe {
             let row =
                 re.get_unchecked(*rs.get_unchecked(i) as usize..*rs.get_unchecked(i + 1) as usize);
@@ -862,7 +1070,7 @@ mod prototype {
                 let dz = zi - *pz.add(j);
                 let d2 = dx * dx + dy * dy + dz * dz;
                 if d2 < sigma2 {
-                    pair_contact(c, i, j, [dx, dy, dz, d2], i - base, sums, s);
+                    hit(j, [dx, dy, dz, d2]);
                 }
             }
         }
@@ -885,10 +1093,11 @@ mod prototype {
         assert!(b.p.len() == b.x.len());
         for i in base..base + m {
             if c.crosses[i] {
-                row_scalar(c, i, base, sums, s);
+                // SAFETY: as for `rows`.
+                unsafe { row_scalar(c, i, base, sums, s) };
                 continue;
             }
-            // SAFETY: as in `row_scalar`; rows are padded to multiples of 4 entries.
+            // SAFETY: as for `row_scalar`; rows are padded to multiples of 4 entries.
             unsafe {
                 let (lo, hi) = (rs[i] as usize, rs[i + 1] as usize);
                 let (xi, yi, zi) = (*px.add(i), *py.add(i), *pz.add(i));
@@ -1199,10 +1408,16 @@ mod prototype {
         e.advance(warm).unwrap();
         let (s0, l0) = (e.state(), e.loads());
         let avx512 = is_x86_feature_detected!("avx512f");
-        let paths: Vec<Path> = [Path::Clusters, Path::Rows, Path::Rows512, Path::Packed]
-            .into_iter()
-            .filter(|&p| p != Path::Rows512 || avx512)
-            .collect();
+        let paths: Vec<Path> = [
+            Path::Clusters,
+            Path::Rows,
+            Path::Rows512,
+            Path::Packed,
+            Path::Half,
+        ]
+        .into_iter()
+        .filter(|&p| p != Path::Rows512 || avx512)
+        .collect();
         let mut protos: Vec<Proto> = paths
             .iter()
             .map(|&path| Proto::new(scene, &s0, &l0, e.step(), gamma, path))
