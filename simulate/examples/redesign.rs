@@ -36,7 +36,8 @@
 //! turn, ROUNDS times, and the ns per particle-step of each round are printed.
 //! `MODE=engine|clusters|rows|rows512|packed|half` times only that one (for callgrind, which
 //! has no AVX-512: there the rows512 variant is left out); `THREADS` sets the thread
-//! count (default 1); `PROBE=no-pairs` is a timing probe, not physics: the variants
+//! count (default 1); `SKIN` the neighbor skin in diameters (default the scene's 0.2);
+//! `PROBE=no-pairs` is a timing probe, not physics: the variants
 //! skip the pair path altogether (an ideal gas between the plates), which times the rest
 //! of their step.
 
@@ -1387,7 +1388,11 @@ mod prototype {
         let a: Vec<String> = std::env::args().skip(1).collect();
         let arg = |i: usize, d: usize| a.get(i).and_then(|v| v.parse().ok()).unwrap_or(d);
         let (n, warm, steps, rounds) = (arg(0, 2000), arg(1, 5000), arg(2, 2000), arg(3, 3));
-        let scene = crate::reference::scene(n, |_| {});
+        let scene = crate::reference::scene(n, |raw| {
+            if let Some(skin) = std::env::var("SKIN").ok().and_then(|v| v.parse().ok()) {
+                raw.integration.skin_diameters = Some(skin);
+            }
+        });
         let state = initial_state(&scene).unwrap();
         let threads: usize = std::env::var("THREADS")
             .ok()
