@@ -20,8 +20,10 @@
 //! The pair paths ([`Path`]): 4 × 4 cluster pairs with AVX2 (direction 2, in the style
 //! of GROMACS's CPU kernels); per-particle rows one entry at a time; rows 8 entries at a
 //! time with AVX-512 gathers; rows 4 entries at a time from a second, packed copy of the
-//! positions (4 loads and a transpose); a half list (each pair once, the reactions added
-//! serially in task order, then the per-particle path in a second parallel pass).
+//! positions (4 loads and a transpose); the same without a branch per hit (the hits
+//! appended to a buffer by branch-free stores, the contacts evaluated from it); a half
+//! list (each pair once, the reactions added serially in task order, then the
+//! per-particle path in a second parallel pass).
 //!
 //! Only the reference scene's law (linear spring-dashpot, Coulomb-viscous friction, no
 //! clamp) in a periodic box; no checkpoints. It keeps the engine's statistics (contacts,
@@ -34,7 +36,7 @@
 //! (friction on, Γ = 1.85, from a random start); from its state the engine and each
 //! variant run 20 steps and their states are compared; then each runs STEPS steps, in
 //! turn, ROUNDS times, and the ns per particle-step of each round are printed.
-//! `MODE=engine|clusters|rows|rows512|packed|half` times only that one (for callgrind, which
+//! `MODE=engine|clusters|rows|rows512|packed|half|flat` times only that one (for callgrind, which
 //! has no AVX-512: there the rows512 variant is left out); `THREADS` sets the thread
 //! count (default 1); `SKIN` the neighbor skin in diameters (default the scene's 0.2);
 //! `PROBE=no-pairs` is a timing probe, not physics: the variants
@@ -80,6 +82,10 @@ mod prototype {
         /// added serially in task order (so the sums do not depend on the thread count),
         /// then the per-particle path runs over the sums.
         Half,
+        /// The packed rows, screened without a branch per hit: each block's touching
+        /// partners are appended to a task buffer with branch-free stores, and the
+        /// contacts run afterwards in one loop over it.
+        Flat,
     }
 
     impl Path {
@@ -90,6 +96,7 @@ mod prototype {
                 Path::Rows512 => "rows512",
                 Path::Packed => "packed",
                 Path::Half => "half",
+                Path::Flat => "flat",
             }
         }
     }
@@ -496,6 +503,7 @@ mod prototype {
                     let pad = match self.path {
                         Path::Rows512 => 8,
                         Path::Packed => 4,
+                        Path::Flat => FLAT_PAD,
                         _ => 1,
                     };
                     if pad > 1 {
@@ -1013,8 +1021,9 @@ mod prototype {
                 Path::Rows => rows(c, base, m, &mut sums, &mut s),
                 Path::Clusters => clusters_avx2(c, c0, c1, &mut sums, &mut s),
                 Path::Rows512 => rows_avx512(c, base, m, &mut sums, &mut s),
-                Path::Packed => rows_packed_avx2(c, base, m, &mut sums, &mut s),
+                Path::Packed => rows_packed_avx2::<false>(c, base, m, &mut sums, &mut s),
                 Path::Half => unreachable!("the half list has its own pass"),
+                Path::Flat => rows_packed_avx2::<true>(c, base, m, &mut sums, &mut s),
             }
             per_particle_avx2(c, out, base, m, &mut sums, &mut s)
         }
@@ -1077,59 +1086,111 @@ mod prototype {
         }
     }
 
-    /// The pair path over per-particle rows (padded to fours), 4 entries at a time from the
-    /// packed positions; a row with periodic images is screened entry by entry.
+    /// The pair path over per-particle rows (padded to fours, or to [`FLAT_PAD`] with
+    /// `DEFER`), 4 entries at a time from the packed positions; a row with periodic
+    /// images is screened entry by entry. With `DEFER` ([`Path::Flat`]) no branch is
+    /// taken per hit: each block's touching partners are appended to a buffer by
+    /// branch-free stores, and the contacts are evaluated from it, in the same order,
+    /// whenever it could overflow and at the end.
     ///
     /// # Safety
     /// AVX2 must be present.
     #[target_feature(enable = "avx2")]
     #[inline(never)]
-    unsafe fn rows_packed_avx2(c: &Ctx, base: usize, m: usize, sums: &mut Sums, s: &mut Stats) {
+    unsafe fn rows_packed_avx2<const DEFER: bool>(
+        c: &Ctx,
+        base: usize,
+        m: usize,
+        sums: &mut Sums,
+        s: &mut Stats,
+    ) {
         let b = c.inb;
         let (px, py, pz) = (b.x.as_ptr(), b.y.as_ptr(), b.z.as_ptr());
         let pk = b.p.as_ptr() as *const f64;
         let vsigma2 = _mm256_set1_pd(c.sigma * c.sigma);
         let (rs, re) = (c.row_starts, c.row_entries);
         assert!(rs.len() == b.x.len() + 1 && rs[b.x.len()] as usize == re.len());
-        assert!(b.p.len() == b.x.len());
+        assert!(b.p.len() == b.x.len() && base + m <= b.x.len());
+        let mut pending = [[0u32; 2]; PENDING];
+        let mut n = 0;
+        let flush = |pending: &[[u32; 2]], sums: &mut Sums, s: &mut Stats| {
+            for &[i, j] in pending {
+                let (i, j) = (i as usize, j as usize);
+                pair_contact(c, i, j, separation(c, i, j, NO_SHIFT), i - base, sums, s);
+            }
+        };
         for i in base..base + m {
             if c.crosses[i] {
+                flush(&pending[..n], sums, s);
+                n = 0;
                 // SAFETY: as for `rows`.
                 unsafe { row_scalar(c, i, base, sums, s) };
                 continue;
             }
-            // SAFETY: as for `row_scalar`; rows are padded to multiples of 4 entries.
+            // SAFETY: as for `row_scalar`; rows are padded to multiples of 4 entries, and
+            // with `DEFER` n + 4 <= PENDING before every block.
             unsafe {
                 let (lo, hi) = (rs[i] as usize, rs[i + 1] as usize);
                 let (xi, yi, zi) = (*px.add(i), *py.add(i), *pz.add(i));
-                let (vxi, vyi, vzi) = (_mm256_set1_pd(xi), _mm256_set1_pd(yi), _mm256_set1_pd(zi));
+                let vi = [_mm256_set1_pd(xi), _mm256_set1_pd(yi), _mm256_set1_pd(zi)];
                 let mut k = lo;
                 while k < hi {
+                    if DEFER && n + 4 > PENDING {
+                        flush(&pending[..n], sums, s);
+                        n = 0;
+                    }
                     let e = re.get_unchecked(k..k + 4);
-                    let j = [0, 1, 2, 3].map(|l| (e[l] & 0x0fff_ffff) as usize);
-                    let p = j.map(|j| _mm256_load_pd(pk.add(4 * j)));
-                    // Transpose: (x, y, z, 0) of four slots into x, y and z of the four.
-                    let t0 = _mm256_unpacklo_pd(p[0], p[1]); // x0 x1 z0 z1
-                    let t1 = _mm256_unpackhi_pd(p[0], p[1]); // y0 y1 0 0
-                    let t2 = _mm256_unpacklo_pd(p[2], p[3]); // x2 x3 z2 z3
-                    let t3 = _mm256_unpackhi_pd(p[2], p[3]); // y2 y3 0 0
-                    let xj = _mm256_permute2f128_pd::<0x20>(t0, t2);
-                    let zj = _mm256_permute2f128_pd::<0x31>(t0, t2);
-                    let yj = _mm256_permute2f128_pd::<0x20>(t1, t3);
-                    let dx = _mm256_sub_pd(vxi, xj);
-                    let dy = _mm256_sub_pd(vyi, yj);
-                    let dz = _mm256_sub_pd(vzi, zj);
-                    let d2 = _mm256_add_pd(
-                        _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
-                        _mm256_mul_pd(dz, dz),
-                    );
-                    let hits = _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(d2, vsigma2));
-                    hit_contacts(c, i, base, hits as u32, NO_SHIFT, |l| j[l], sums, s);
+                    let j = [0, 1, 2, 3].map(|l| e[l] & 0x0fff_ffff);
+                    let hits = touching4(pk, j, vi, vsigma2);
+                    if DEFER {
+                        for (l, &j) in j.iter().enumerate() {
+                            *pending.get_unchecked_mut(n) = [i as u32, j];
+                            n += ((hits >> l) & 1) as usize;
+                        }
+                    } else {
+                        hit_contacts(c, i, base, hits, NO_SHIFT, |l| j[l] as usize, sums, s);
+                    }
                     k += 4;
                 }
             }
         }
+        flush(&pending[..n], sums, s);
     }
+
+    /// Which of the four slots `j` (packed positions at `pk`) are closer than σ (whose
+    /// square is `sigma2`) to the position `xi` (each coordinate in every lane): bit l for
+    /// slot j[l].
+    ///
+    /// # Safety
+    /// AVX2 must be present; every j < the slot count of the packed array.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn touching4(pk: *const f64, j: [u32; 4], xi: [__m256d; 3], sigma2: __m256d) -> u32 {
+        // SAFETY: this function's contract; the packed groups are 32-byte aligned.
+        let p = j.map(|j| unsafe { _mm256_load_pd(pk.add(4 * j as usize)) });
+        // Transpose: (x, y, z, 0) of four slots into x, y and z of the four.
+        let t0 = _mm256_unpacklo_pd(p[0], p[1]); // x0 x1 z0 z1
+        let t1 = _mm256_unpackhi_pd(p[0], p[1]); // y0 y1 0 0
+        let t2 = _mm256_unpacklo_pd(p[2], p[3]); // x2 x3 z2 z3
+        let t3 = _mm256_unpackhi_pd(p[2], p[3]); // y2 y3 0 0
+        let dx = _mm256_sub_pd(xi[0], _mm256_permute2f128_pd::<0x20>(t0, t2));
+        let dy = _mm256_sub_pd(xi[1], _mm256_permute2f128_pd::<0x20>(t1, t3));
+        let dz = _mm256_sub_pd(xi[2], _mm256_permute2f128_pd::<0x31>(t0, t2));
+        let d2 = _mm256_add_pd(
+            _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
+            _mm256_mul_pd(dz, dz),
+        );
+        _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(d2, sigma2)) as u32
+    }
+
+    /// The row padding of [`Path::Flat`]: 4 (rows of 1–4 entries take one block, 5–8
+    /// two); 8 (nearly every row two blocks, so the row loop's trip count is
+    /// predictable) was measured too, and was slower.
+    const FLAT_PAD: usize = 4;
+
+    /// Touching pairs found by the deferring screen ([`Path::Flat`]) and not yet
+    /// evaluated, at the most.
+    const PENDING: usize = 256;
 
     /// The pair path over cluster pairs, 4 × 4 squared distances at a time.
     ///
@@ -1325,7 +1386,7 @@ mod prototype {
                     let spin = _mm256_add_pd(_mm256_add_pd(w[d], ha), ha);
                     _mm256_storeu_pd(out.next[6 + d].add(slot), spin);
                 }
-                if c.path == Path::Packed {
+                if matches!(c.path, Path::Packed | Path::Flat) {
                     let t0 = _mm256_unpacklo_pd(xn[0], xn[1]); // x0 y0 x2 y2
                     let t1 = _mm256_unpackhi_pd(xn[0], xn[1]); // x1 y1 x3 y3
                     let t2 = _mm256_unpacklo_pd(xn[2], zero); // z0 0 z2 0
@@ -1419,6 +1480,7 @@ mod prototype {
             Path::Rows512,
             Path::Packed,
             Path::Half,
+            Path::Flat,
         ]
         .into_iter()
         .filter(|&p| p != Path::Rows512 || avx512)
