@@ -18,6 +18,29 @@ pub fn scene(toml: &str) -> Scene {
     Scene::from_toml(toml, "test scene").unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// The default sphere diameter, m (the scenes of [`small_box`] use it).
+pub const SIGMA: f64 = 1.5875e-3;
+
+/// A scene of `count` spheres in a periodic box `box_diameters` [`SIGMA`] on each side,
+/// with gravity `gravity` (m/s², the default when `None`), the further tables `tables`
+/// (`[contact]`, `[drive]`, `[integration]`…), and a fixed Γ = `gamma` for 1 s.
+pub fn small_box(
+    count: usize,
+    box_diameters: f64,
+    gravity: Option<f64>,
+    gamma: f64,
+    tables: &str,
+) -> Scene {
+    let gravity = gravity
+        .map(|g| format!("gravity = {g:?}\n"))
+        .unwrap_or_default();
+    let l = box_diameters * SIGMA;
+    scene(&format!(
+        "{gravity}[particles]\ncount = {count}\n[container]\nbox_x = {l:?}\nbox_y = {l:?}\n\
+         {tables}\n[protocol]\ngamma = {gamma:?}\nduration = 1.0\n"
+    ))
+}
+
 /// An engine for `scene` starting from `state` at step 0 with the protocol's first Γ.
 pub fn engine(scene: &Scene, state: &State) -> Box<dyn Dynamics> {
     build(

@@ -3,30 +3,19 @@
 //! collision, at 50 steps per contact and as dt shrinks.
 
 use simulate::collision::{Partner, collide, sweep};
-use tests::scene;
+use tests::small_box;
 
-const SIGMA: f64 = 1.5875e-3;
-
-fn scene_text(steps_per_contact: f64) -> String {
-    format!(
-        r#"
-gravity = 0.0
-[particles]
-count = 2
-[container]
-box_x = {l}
-box_y = {l}
-[contact]
-contact_time = 5.0e-4
-damping = 200.0
-tangential = "none"
-[integration]
-steps_per_contact = {steps_per_contact}
-[protocol]
-gamma = 0.0
-duration = 1.0
-"#,
-        l = 20.0 * SIGMA
+/// The two-sphere scene without gravity at `steps_per_contact`.
+fn pair_scene(steps_per_contact: f64) -> simulate::scene::Scene {
+    small_box(
+        2,
+        20.0,
+        Some(0.0),
+        0.0,
+        &format!(
+            "[contact]\ncontact_time = 5.0e-4\ndamping = 200.0\ntangential = \"none\"\n\
+             [integration]\nsteps_per_contact = {steps_per_contact:?}"
+        ),
     )
 }
 
@@ -44,7 +33,7 @@ fn convergence(partner: Partner) -> Vec<Row> {
     let name = partner.name();
     let mut rows = Vec::new();
     for spc in [25.0, 50.0, 100.0, 200.0, 400.0] {
-        let r = sweep(&scene(&scene_text(spc)), partner, OFFSETS).unwrap();
+        let r = sweep(&pair_scene(spc), partner, OFFSETS).unwrap();
         let (worst_e, worst_t) = (r.worst_restitution_error, r.worst_contact_time_error);
         let mean_e = r.mean_restitution_error();
         println!(
@@ -109,7 +98,7 @@ fn wall_collision_matches_spring_dashpot_with_full_mass() {
     let rows = convergence(Partner::Plate);
     check(&rows);
     // A wall contact is longer and more dissipative than a pair contact.
-    let s = scene(&scene_text(50.0));
+    let s = pair_scene(50.0);
     let wall = collide(&s, Partner::Plate, 0.5).unwrap();
     let pair = collide(&s, Partner::Pair, 0.5).unwrap();
     assert!(wall.contact_time > 1.3 * pair.contact_time && wall.restitution < pair.restitution);

@@ -5,31 +5,22 @@
 //! force acting at that point.
 
 use simulate::scene::Scene;
-use tests::{blank_state, engine, scene};
+use tests::{SIGMA, blank_state, engine, small_box};
 
-const SIGMA: f64 = 1.5875e-3;
 /// Launch speed along x, m/s.
 const V0: f64 = 0.1;
 
 fn plate_scene(friction: f64) -> Scene {
-    scene(&format!(
-        r#"
-[particles]
-count = 1
-[container]
-box_x = {l}
-box_y = {l}
-[contact]
-contact_time = 5.0e-4
-damping = 200.0
-tangential = "coulomb_viscous"
-friction = {friction}
-[protocol]
-gamma = 0.0
-duration = 1.0
-"#,
-        l = 5.0 * SIGMA
-    ))
+    small_box(
+        1,
+        5.0,
+        None,
+        0.0,
+        &format!(
+            "[contact]\ncontact_time = 5.0e-4\ndamping = 200.0\n\
+             tangential = \"coulomb_viscous\"\nfriction = {friction:?}"
+        ),
+    )
 }
 
 struct Roll {

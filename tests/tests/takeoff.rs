@@ -9,31 +9,20 @@
 
 use simulate::scene::Scene;
 use std::f64::consts::FRAC_PI_2;
-use tests::{blank_state, engine, scene};
-
-const SIGMA: f64 = 1.5875e-3;
+use tests::{SIGMA, blank_state, engine, small_box};
 
 fn one_sphere(gamma: f64) -> Scene {
-    scene(&format!(
-        r#"
-[particles]
-count = 1
-[container]
-box_x = {l}
-box_y = {l}
-[drive]
-phase = {phase}
-[contact]
-contact_time = 5.0e-4
-damping = 200.0
-tangential = "none"
-[protocol]
-gamma = {gamma}
-duration = 1.0
-"#,
-        l = 5.0 * SIGMA,
-        phase = -FRAC_PI_2
-    ))
+    small_box(
+        1,
+        5.0,
+        None,
+        gamma,
+        &format!(
+            "[drive]\nphase = {:?}\n\
+             [contact]\ncontact_time = 5.0e-4\ndamping = 200.0\ntangential = \"none\"",
+            -FRAC_PI_2
+        ),
+    )
 }
 
 /// Overlap with the bottom plate (m) at every step for `periods` drive periods, with

@@ -26,36 +26,24 @@ use schemas::{ArchiveReader, Message};
 use simulate::run::{RunOptions, run};
 use simulate::scene::{Scene, Tangential};
 use std::path::PathBuf;
-use tests::{archive_messages as messages, blank_state, engine, scene};
+use tests::{SIGMA, archive_messages as messages, blank_state, engine, small_box};
 
-const SIGMA: f64 = 1.5875e-3;
 const MU: f64 = 0.3;
 /// Normal approach speed, m/s.
 const V_N: f64 = 0.1;
 /// The pair impacts' normal approach speed, m/s (see [`pair_impact`]).
 const PAIR_V_N: f64 = 0.01;
 
+/// A spring contact without damping: `contact_time` (s) and friction `mu`.
+fn spring_contact(contact_time: f64, mu: f64) -> String {
+    format!(
+        "[contact]\ncontact_time = {contact_time:?}\ndamping = 0.0\ntangential = \"spring\"\n\
+         tangential_damping = 0.0\nfriction = {mu:?}"
+    )
+}
+
 fn plate_scene(gravity: f64, mu: f64) -> Scene {
-    let s = scene(&format!(
-        r#"
-gravity = {gravity}
-[particles]
-count = 1
-[container]
-box_x = {l}
-box_y = {l}
-[contact]
-contact_time = 5.0e-4
-damping = 0.0
-tangential = "spring"
-tangential_damping = 0.0
-friction = {mu}
-[protocol]
-gamma = 0.0
-duration = 1.0
-"#,
-        l = 5.0 * SIGMA
-    ));
+    let s = small_box(1, 5.0, Some(gravity), 0.0, &spring_contact(5.0e-4, mu));
     assert_eq!(s.tangential, Tangential::Spring);
     s
 }
@@ -223,25 +211,7 @@ fn oblique_impacts_go_from_sticking_to_gross_sliding_with_the_angle() {
 /// 1.3·10⁻³ rad, where the reference scene's 0.5 ms at 0.1 m/s would turn it by 0.13 rad.
 fn pair_impact(tan_theta: f64) -> Impact {
     let l = 8.0 * SIGMA;
-    let s = scene(&format!(
-        r#"
-gravity = 0.0
-[particles]
-count = 2
-[container]
-box_x = {l}
-box_y = {l}
-[contact]
-contact_time = 5.0e-5
-damping = 0.0
-tangential = "spring"
-tangential_damping = 0.0
-friction = {MU}
-[protocol]
-gamma = 0.0
-duration = 1.0
-"#
-    ));
+    let s = small_box(2, 8.0, Some(0.0), 0.0, &spring_contact(5.0e-5, MU));
     let r = s.diameter / 2.0;
     let v_n = PAIR_V_N;
     let v_t = tan_theta * v_n;
