@@ -29,6 +29,24 @@ fn scratch(name: &str) -> PathBuf {
     dir
 }
 
+/// Fails the test with the command's standard error unless it exited 0.
+fn assert_succeeded(out: &std::process::Output) {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// A scratch directory `name` holding `run.mcap`, the standard ramp fixture (with its
+/// events, 1 MiB chunks): the directory and the file.
+fn ramp_fixture(name: &str) -> (PathBuf, PathBuf) {
+    let dir = scratch(name);
+    let file = dir.join("run.mcap");
+    write_fixture(&file, &ramp_steps(), true, 1 << 20);
+    (dir, file)
+}
+
 fn run_metadata_with(scene_json: String) -> RunMetadata {
     RunMetadata {
         format_version: schemas::FORMAT_VERSION,
@@ -262,9 +280,7 @@ fn ramp_steps() -> Vec<Step> {
 
 #[test]
 fn measured_frames_are_grouped_into_levels() {
-    let dir = scratch("levels");
-    let file = dir.join("run.mcap");
-    write_fixture(&file, &ramp_steps(), true, 1 << 20);
+    let (dir, file) = ramp_fixture("levels");
     let options = RunOptions::default();
     let result = analyze_run(std::slice::from_ref(&file), &options, |_| {}).unwrap();
     assert_eq!(result.frames_read, 14);
@@ -476,9 +492,7 @@ fn read_csv(path: &Path) -> DataFrame {
 
 #[test]
 fn reports_and_exports_round_trip_through_csv_and_parquet() {
-    let dir = scratch("report");
-    let file = dir.join("run.mcap");
-    write_fixture(&file, &ramp_steps(), true, 1 << 20);
+    let (dir, file) = ramp_fixture("report");
     let options = RunOptions::default();
     let result = analyze_run(std::slice::from_ref(&file), &options, |_| {}).unwrap();
     for format in [TableFormat::Csv, TableFormat::Parquet] {
@@ -601,16 +615,14 @@ fn reports_and_exports_round_trip_through_csv_and_parquet() {
 
 #[test]
 fn the_command_line_runs_info_run_and_export() {
-    let dir = scratch("cli");
-    let file = dir.join("run.mcap");
-    write_fixture(&file, &ramp_steps(), true, 1 << 20);
+    let (dir, file) = ramp_fixture("cli");
     let bin = env!("CARGO_BIN_EXE_analyze");
     let info = std::process::Command::new(bin)
         .arg("info")
         .arg(&file)
         .output()
         .unwrap();
-    assert!(info.status.success());
+    assert_succeeded(&info);
     let text = String::from_utf8(info.stdout).unwrap();
     assert!(
         text.contains("file            complete")
@@ -636,11 +648,7 @@ fn the_command_line_runs_info_run_and_export() {
         .arg(&file)
         .output()
         .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    assert_succeeded(&run);
     let levels = read_csv(&out.join("ramp.csv"));
     assert_eq!(levels.height(), 2);
     assert!(
@@ -680,11 +688,7 @@ fn the_command_line_runs_info_run_and_export() {
         .arg(&file)
         .output()
         .unwrap();
-    assert!(
-        export.status.success(),
-        "{}",
-        String::from_utf8_lossy(&export.stderr)
-    );
+    assert_succeeded(&export);
     assert!(read_csv(&table).height() > 0);
     // As in the README: `analyze export RUN.mcap --format extxyz -o RUN.xyz`.
     let xyz = dir.join("p.frames");
@@ -695,11 +699,7 @@ fn the_command_line_runs_info_run_and_export() {
         .arg(&xyz)
         .output()
         .unwrap();
-    assert!(
-        export.status.success(),
-        "{}",
-        String::from_utf8_lossy(&export.stderr)
-    );
+    assert_succeeded(&export);
     let text = std::fs::read_to_string(&xyz).unwrap();
     let mut lines = text.lines();
     let n: usize = lines.next().unwrap().parse().unwrap();
@@ -795,9 +795,7 @@ fn column_names(df: &DataFrame) -> Vec<String> {
 
 #[test]
 fn a_report_writes_the_issue_tables_in_both_formats_with_the_same_columns() {
-    let dir = scratch("both");
-    let file = dir.join("run.mcap");
-    write_fixture(&file, &ramp_steps(), true, 1 << 20);
+    let (dir, file) = ramp_fixture("both");
     let options = RunOptions::default();
     let result = analyze_run(std::slice::from_ref(&file), &options, |_| {}).unwrap();
     let report = ReportOptions {
@@ -1002,11 +1000,7 @@ fn the_time_window_selects_frames_before_the_measurement_and_stride_selections()
         .arg(&file)
         .output()
         .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    assert_succeeded(&run);
     assert_eq!(read_csv(&out.join("frames.csv")).height(), 7);
     let record: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("analysis.json")).unwrap()).unwrap();
@@ -1018,9 +1012,7 @@ fn the_time_window_selects_frames_before_the_measurement_and_stride_selections()
 
 #[test]
 fn chosen_analyses_skip_their_work_tables_and_figures() {
-    let dir = scratch("choice");
-    let file = dir.join("run.mcap");
-    write_fixture(&file, &ramp_steps(), true, 1 << 20);
+    let (dir, file) = ramp_fixture("choice");
     let options = RunOptions {
         analyses: analyze::Analyses::NONE.with("ramp", true).unwrap(),
         ..RunOptions::default()
@@ -1072,11 +1064,7 @@ fn chosen_analyses_skip_their_work_tables_and_figures() {
         .arg(&file)
         .output()
         .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    assert_succeeded(&run);
     for (name, present) in [
         ("frames", true),
         ("ramp", true),
@@ -1098,7 +1086,7 @@ fn chosen_analyses_skip_their_work_tables_and_figures() {
         .arg(&file)
         .output()
         .unwrap();
-    assert!(run.status.success());
+    assert_succeeded(&run);
     assert!(only_out.join("lindemann.csv").exists() && !only_out.join("frames.csv").exists());
     let both = std::process::Command::new(bin)
         .args(["run", "--only", "ramp", "--skip", "frames", "-o"])
@@ -1136,9 +1124,7 @@ fn extxyz_header(line: &str) -> std::collections::HashMap<String, String> {
 
 #[test]
 fn extxyz_export_reads_back_with_the_parquet_values() {
-    let dir = scratch("extxyz");
-    let file = dir.join("run.mcap");
-    write_fixture(&file, &ramp_steps(), true, 1 << 20);
+    let (dir, file) = ramp_fixture("extxyz");
     let options = RunOptions::default();
     let export_in = |format: Option<ExportFormat>, out: &Path, lengths| {
         let export = ExportOptions {
@@ -1365,11 +1351,7 @@ fn extxyz_of_a_circular_plate_has_a_bounding_lattice_and_no_periodicity() {
 /// Runs `command`, which must succeed (else its standard error is shown).
 fn succeeds(command: &mut std::process::Command) -> std::process::Output {
     let out = command.output().unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_succeeded(&out);
     out
 }
 
@@ -1406,9 +1388,7 @@ fn python_ready_for_view() -> bool {
 /// the plates and walls present, the readings agreeing with the counts.
 #[test]
 fn foxglove_export_decodes_in_python_with_the_phase_counts_and_colours() {
-    let dir = scratch("foxglove");
-    let file = dir.join("run.mcap");
-    write_fixture(&file, &ramp_steps(), true, 1 << 20);
+    let (dir, file) = ramp_fixture("foxglove");
     let bin = env!("CARGO_BIN_EXE_analyze");
     let (view, csv) = (dir.join("run.view.mcap"), dir.join("particles.csv"));
     for (out, format) in [(&view, "foxglove"), (&csv, "csv")] {
@@ -1427,7 +1407,7 @@ fn foxglove_export_decodes_in_python_with_the_phase_counts_and_colours() {
         .arg(&file)
         .output()
         .unwrap();
-    assert!(again.status.success());
+    assert_succeeded(&again);
     assert_eq!(std::fs::metadata(&view).unwrap().len(), size);
     // The run's own archive is never the output.
     let clobber = std::process::Command::new(bin)
@@ -1569,7 +1549,7 @@ fn a_step_run_gets_its_step_reading_and_no_ramp_readings() {
         .arg(&file)
         .output()
         .unwrap();
-    assert!(run.status.success());
+    assert_succeeded(&run);
     assert!(
         !String::from_utf8_lossy(&run.stderr).contains("area_vs_gamma not drawn"),
         "no plots, no note"
@@ -1590,9 +1570,7 @@ fn a_step_run_gets_its_step_reading_and_no_ramp_readings() {
 fn an_export_that_cannot_be_written_names_the_cause_and_leaves_no_table() {
     // The file-size limit makes the writes fail as a full disk would (EFBIG; SIGXFSZ is
     // ignored so that the write returns the error).
-    let dir = scratch("export-limit");
-    let file = dir.join("run.mcap");
-    write_fixture(&file, &ramp_steps(), true, 1 << 20);
+    let (dir, file) = ramp_fixture("export-limit");
     let bin = env!("CARGO_BIN_EXE_analyze");
     for name in ["p.parquet", "p.csv"] {
         let out = dir.join(name);
