@@ -29,15 +29,6 @@ fn scratch(name: &str) -> PathBuf {
     dir
 }
 
-/// Fails the test with the command's standard error unless it exited 0.
-fn assert_succeeded(out: &std::process::Output) {
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-}
-
 /// A scratch directory `name` holding `run.mcap`, the standard ramp fixture (with its
 /// events, 1 MiB chunks): the directory and the file.
 fn ramp_fixture(name: &str) -> (PathBuf, PathBuf) {
@@ -617,12 +608,7 @@ fn reports_and_exports_round_trip_through_csv_and_parquet() {
 fn the_command_line_runs_info_run_and_export() {
     let (dir, file) = ramp_fixture("cli");
     let bin = env!("CARGO_BIN_EXE_analyze");
-    let info = std::process::Command::new(bin)
-        .arg("info")
-        .arg(&file)
-        .output()
-        .unwrap();
-    assert_succeeded(&info);
+    let info = succeeds(std::process::Command::new(bin).arg("info").arg(&file));
     let text = String::from_utf8(info.stdout).unwrap();
     assert!(
         text.contains("file            complete")
@@ -632,23 +618,22 @@ fn the_command_line_runs_info_run_and_export() {
         "{text}"
     );
     let out = dir.join("out");
-    let run = std::process::Command::new(bin)
-        .args([
-            "--threads",
-            "1",
-            "run",
-            "--format",
-            "csv",
-            "--no-plots",
-            "--square-rule",
-            "nearest:4",
-            "-o",
-        ])
-        .arg(&out)
-        .arg(&file)
-        .output()
-        .unwrap();
-    assert_succeeded(&run);
+    succeeds(
+        std::process::Command::new(bin)
+            .args([
+                "--threads",
+                "1",
+                "run",
+                "--format",
+                "csv",
+                "--no-plots",
+                "--square-rule",
+                "nearest:4",
+                "-o",
+            ])
+            .arg(&out)
+            .arg(&file),
+    );
     let levels = read_csv(&out.join("ramp.csv"));
     assert_eq!(levels.height(), 2);
     assert!(
@@ -682,24 +667,22 @@ fn the_command_line_runs_info_run_and_export() {
     // Into a directory that does not exist yet: it is made.
     let table = dir.join("not-yet").join("p.csv");
     let _ = std::fs::remove_dir_all(dir.join("not-yet"));
-    let export = std::process::Command::new(bin)
-        .args(["export", "--all-frames", "--from", "0.05", "-o"])
-        .arg(&table)
-        .arg(&file)
-        .output()
-        .unwrap();
-    assert_succeeded(&export);
+    succeeds(
+        std::process::Command::new(bin)
+            .args(["export", "--all-frames", "--from", "0.05", "-o"])
+            .arg(&table)
+            .arg(&file),
+    );
     assert!(read_csv(&table).height() > 0);
     // As in the README: `analyze export RUN.mcap --format extxyz -o RUN.xyz`.
     let xyz = dir.join("p.frames");
-    let export = std::process::Command::new(bin)
-        .arg("export")
-        .arg(&file)
-        .args(["--format", "extxyz", "--every", "4", "-o"])
-        .arg(&xyz)
-        .output()
-        .unwrap();
-    assert_succeeded(&export);
+    succeeds(
+        std::process::Command::new(bin)
+            .arg("export")
+            .arg(&file)
+            .args(["--format", "extxyz", "--every", "4", "-o"])
+            .arg(&xyz),
+    );
     let text = std::fs::read_to_string(&xyz).unwrap();
     let mut lines = text.lines();
     let n: usize = lines.next().unwrap().parse().unwrap();
@@ -989,18 +972,17 @@ fn the_time_window_selects_frames_before_the_measurement_and_stride_selections()
     assert!(analyze_run(std::slice::from_ref(&file), &reversed, |_| {}).is_err());
     // The CLI takes --from/--to and records the window.
     let out = dir.join("out");
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_analyze"))
-        .args(["run", "--all-frames", "--no-plots", "--format", "csv"])
-        .arg("--from")
-        .arg(from.to_string())
-        .arg("--to")
-        .arg(to.to_string())
-        .arg("-o")
-        .arg(&out)
-        .arg(&file)
-        .output()
-        .unwrap();
-    assert_succeeded(&run);
+    succeeds(
+        std::process::Command::new(env!("CARGO_BIN_EXE_analyze"))
+            .args(["run", "--all-frames", "--no-plots", "--format", "csv"])
+            .arg("--from")
+            .arg(from.to_string())
+            .arg("--to")
+            .arg(to.to_string())
+            .arg("-o")
+            .arg(&out)
+            .arg(&file),
+    );
     assert_eq!(read_csv(&out.join("frames.csv")).height(), 7);
     let record: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("analysis.json")).unwrap()).unwrap();
@@ -1058,13 +1040,12 @@ fn chosen_analyses_skip_their_work_tables_and_figures() {
     // The CLI: --skip and --only, which exclude each other.
     let bin = env!("CARGO_BIN_EXE_analyze");
     let skip_out = dir.join("skip");
-    let run = std::process::Command::new(bin)
-        .args(["run", "--no-plots", "--skip", "lindemann,profile", "-o"])
-        .arg(&skip_out)
-        .arg(&file)
-        .output()
-        .unwrap();
-    assert_succeeded(&run);
+    succeeds(
+        std::process::Command::new(bin)
+            .args(["run", "--no-plots", "--skip", "lindemann,profile", "-o"])
+            .arg(&skip_out)
+            .arg(&file),
+    );
     for (name, present) in [
         ("frames", true),
         ("ramp", true),
@@ -1080,13 +1061,12 @@ fn chosen_analyses_skip_their_work_tables_and_figures() {
         }
     }
     let only_out = dir.join("only");
-    let run = std::process::Command::new(bin)
-        .args(["run", "--no-plots", "--only", "lindemann", "-o"])
-        .arg(&only_out)
-        .arg(&file)
-        .output()
-        .unwrap();
-    assert_succeeded(&run);
+    succeeds(
+        std::process::Command::new(bin)
+            .args(["run", "--no-plots", "--only", "lindemann", "-o"])
+            .arg(&only_out)
+            .arg(&file),
+    );
     assert!(only_out.join("lindemann.csv").exists() && !only_out.join("frames.csv").exists());
     let both = std::process::Command::new(bin)
         .args(["run", "--only", "ramp", "--skip", "frames", "-o"])
@@ -1351,7 +1331,11 @@ fn extxyz_of_a_circular_plate_has_a_bounding_lattice_and_no_periodicity() {
 /// Runs `command`, which must succeed (else its standard error is shown).
 fn succeeds(command: &mut std::process::Command) -> std::process::Output {
     let out = command.output().unwrap();
-    assert_succeeded(&out);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     out
 }
 
@@ -1401,13 +1385,12 @@ fn foxglove_export_decodes_in_python_with_the_phase_counts_and_colours() {
     }
     // Written twice: the second export truncates the first.
     let size = std::fs::metadata(&view).unwrap().len();
-    let again = std::process::Command::new(bin)
-        .args(["export", "--all-frames", "-o"])
-        .arg(&view)
-        .arg(&file)
-        .output()
-        .unwrap();
-    assert_succeeded(&again);
+    succeeds(
+        std::process::Command::new(bin)
+            .args(["export", "--all-frames", "-o"])
+            .arg(&view)
+            .arg(&file),
+    );
     assert_eq!(std::fs::metadata(&view).unwrap().len(), size);
     // The run's own archive is never the output.
     let clobber = std::process::Command::new(bin)
@@ -1543,13 +1526,12 @@ fn a_step_run_gets_its_step_reading_and_no_ramp_readings() {
             .contains("not reached")
     );
     // The CLI prints the reason.
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_analyze"))
-        .args(["run", "--all-frames", "--no-plots", "-o"])
-        .arg(dir.join("cli"))
-        .arg(&file)
-        .output()
-        .unwrap();
-    assert_succeeded(&run);
+    let run = succeeds(
+        std::process::Command::new(env!("CARGO_BIN_EXE_analyze"))
+            .args(["run", "--all-frames", "--no-plots", "-o"])
+            .arg(dir.join("cli"))
+            .arg(&file),
+    );
     assert!(
         !String::from_utf8_lossy(&run.stderr).contains("area_vs_gamma not drawn"),
         "no plots, no note"
