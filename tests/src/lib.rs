@@ -19,7 +19,7 @@ pub fn scene(toml: &str) -> Scene {
 }
 
 /// The default sphere diameter, m (the scenes of [`small_box`] use it).
-pub const SIGMA: f64 = 1.5875e-3;
+pub const SIGMA: f64 = simulate::scene::DEFAULTS.diameter;
 
 /// A scene of `count` spheres in a periodic box `box_diameters` [`SIGMA`] on each side,
 /// with gravity `gravity` (m/s², the default when `None`), the further tables `tables`

@@ -13,9 +13,8 @@
 
 use simulate::engine::{Dynamics, Start, build};
 use std::collections::BTreeMap;
-use tests::{blank_state, scene, workspace};
+use tests::{SIGMA, blank_state, scene, workspace};
 
-const SIGMA: f64 = 1.5875e-3;
 const COLUMNS: usize = 8;
 const ROWS: usize = 8;
 /// Lattice spacing: 1 % overlap with each of the six neighbours.

@@ -6,9 +6,7 @@
 use simulate::engine::{Dynamics, Start, State, Unstable, build};
 use simulate::init::initial_state;
 use simulate::scene::{Boundary, RawScene, Scene};
-use tests::workspace;
-
-const SIGMA: f64 = 1.5875e-3;
+use tests::{SIGMA, workspace};
 
 /// The reference steel scene (data/scenes/steel.toml) as raw keys, to be edited.
 fn reference() -> RawScene {
