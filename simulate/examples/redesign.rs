@@ -48,6 +48,7 @@ mod reference;
 
 #[cfg(target_arch = "x86_64")]
 mod prototype {
+    use simulate::boundary::{PeriodicBox, Side};
     use simulate::contact::{
         Coefficients, ContactForce, CoulombViscous, Geometry, Unclamped, contact, cross,
     };
@@ -125,7 +126,8 @@ mod prototype {
         wx: Vec<f64>,
         wy: Vec<f64>,
         wz: Vec<f64>,
-        /// Positions again, one 32-byte group per slot (x, y, z, 0), for [`Path::Packed`].
+        /// Positions again, one 32-byte group per slot (x, y, z, 0), for [`Path::Packed`]
+        /// and [`Path::Flat`].
         p: Vec<P4>,
     }
 
@@ -188,8 +190,9 @@ mod prototype {
         starts: Vec<u32>,
         entries: Vec<u32>,
         /// Which pair path the passes take; the row paths walk per-particle rows (offsets
-        /// per slot, entries j slot | image code << 28, increasing j; for `Rows512` each row
-        /// padded to a multiple of 8 with a dummy's slot).
+        /// per slot, entries j slot | image code << 28, increasing j; padded with a dummy's
+        /// slot to a multiple of 8 for `Rows512`, of 4 for `Packed` and of [`FLAT_PAD`]
+        /// for `Flat`).
         path: Path,
         /// See [`Ctx::no_pairs`] (environment variable `PROBE=no-pairs`).
         no_pairs: bool,
@@ -197,13 +200,13 @@ mod prototype {
         /// task's reactions ([`Path::Half`]).
         acc: [Vec<f64>; 7],
         reactions: Vec<Vec<Reaction>>,
-        /// Whether a slot's row holds a periodic image (`Rows512` screens those in scalar).
+        /// Whether a slot's row holds a periodic image (the SIMD row paths screen those in
+        /// scalar).
         crosses: Vec<bool>,
         row_starts: Vec<u32>,
         row_entries: Vec<u32>,
         shifts: [[f64; 2]; 9],
-        lx: f64,
-        ly: f64,
+        side: PeriodicBox,
         sigma: f64,
         skin: f64,
         mass: f64,
@@ -246,11 +249,7 @@ mod prototype {
             };
             assert!(!scene.no_attraction && scene.has_spins() && !scene.has_history());
             let n = state.len();
-            let shifts = {
-                let s = [-lx, 0.0, lx];
-                let t = [-ly, 0.0, ly];
-                std::array::from_fn(|c| [s[c % 3], t[c / 3]])
-            };
+            let side = PeriodicBox::new(lx, ly);
             let mut p = Proto {
                 n,
                 ids: (0..n as u32).collect(),
@@ -265,15 +264,13 @@ mod prototype {
                 entries: Vec::new(),
                 path,
                 no_pairs: std::env::var("PROBE").is_ok_and(|v| v == "no-pairs"),
-
                 crosses: Vec::new(),
                 acc: Default::default(),
                 reactions: Vec::new(),
                 row_starts: Vec::new(),
                 row_entries: Vec::new(),
-                shifts,
-                lx,
-                ly,
+                shifts: side.shift_table(),
+                side,
                 sigma: scene.diameter,
                 skin: scene.skin,
                 mass: scene.mass,
@@ -313,22 +310,20 @@ mod prototype {
             p
         }
 
-        fn wrap(x: f64, l: f64) -> f64 {
-            let w = x.rem_euclid(l);
-            if w >= l { 0.0 } else { w }
-        }
-
         /// Wraps, re-sorts into clusters and builds the cluster-pair list from the current
         /// buffer.
         fn rebuild(&mut self) {
             self.builds += 1;
-            let (lx, ly, sigma) = (self.lx, self.ly, self.sigma);
+            let (lx, sigma) = (self.side.lx, self.sigma);
             let cut = sigma + self.skin;
             let b = &self.buf[self.cur];
             // Real particles: (slot, wrapped x, wrapped y).
             let mut real: Vec<(usize, f64, f64)> = (0..self.ids.len())
                 .filter(|&s| self.ids[s] != NONE)
-                .map(|s| (s, Self::wrap(b.x[s], lx), Self::wrap(b.y[s], ly)))
+                .map(|s| {
+                    let (x, y) = self.side.wrap(b.x[s], b.y[s]);
+                    (s, x, y)
+                })
                 .collect();
             let strips = ((lx / (2.0 * sigma)).floor() as usize).max(3);
             let strip_w = lx / strips as f64;
@@ -437,8 +432,7 @@ mod prototype {
                         };
                         let (a, z) = strip_clusters[t as usize];
                         for sy in 0..3u32 {
-                            let shift_y = [-ly, 0.0, ly][sy as usize];
-                            let shift_x = [-lx, 0.0, lx][sx as usize];
+                            let [shift_x, shift_y] = self.shifts[(sx + 3 * sy) as usize];
                             // j's image spans y − shift_y; the clusters of a strip are in
                             // increasing y, so the candidates are a contiguous run.
                             let lo =
@@ -638,8 +632,7 @@ mod prototype {
             for (slot, &id) in self.ids.iter().enumerate() {
                 if id != NONE {
                     let i = id as usize;
-                    s.x[i] = Self::wrap(self.obs_x[0][slot], self.lx);
-                    s.y[i] = Self::wrap(self.obs_x[1][slot], self.ly);
+                    (s.x[i], s.y[i]) = self.side.wrap(self.obs_x[0][slot], self.obs_x[1][slot]);
                     s.z[i] = self.obs_x[2][slot];
                     s.vx[i] = self.obs_v[0][slot];
                     s.vy[i] = self.obs_v[1][slot];
@@ -1493,9 +1486,7 @@ mod prototype {
             // The trajectories 20 steps on from the same state.
             e.advance(20).unwrap();
             let se = e.state();
-            let Boundary::Periodic { lx, ly } = scene.boundary else {
-                unreachable!()
-            };
+            let side = protos[0].side;
             let rms = (se
                 .vx
                 .iter()
@@ -1509,15 +1500,12 @@ mod prototype {
                 let name = p.path.name();
                 p.advance(20);
                 let sp = &p.last;
-                let sep = |a: f64, b: f64, l: f64| {
-                    let d = (a - b).abs();
-                    d.min(l - d)
-                };
                 let (mut dx, mut dv): (f64, f64) = (0.0, 0.0);
                 for i in 0..n {
+                    let (ex, ey) = side.separation(se.x[i] - sp.x[i], se.y[i] - sp.y[i]);
                     dx = dx
-                        .max(sep(se.x[i], sp.x[i], lx))
-                        .max(sep(se.y[i], sp.y[i], ly))
+                        .max(ex.abs())
+                        .max(ey.abs())
                         .max((se.z[i] - sp.z[i]).abs());
                     dv = dv
                         .max((se.vx[i] - sp.vx[i]).abs())
