@@ -55,6 +55,9 @@ struct RowFile {
     /// such as `contact.contact_time` for a row that gives `contact.stiffness`).
     #[serde(default)]
     unset: Vec<String>,
+    /// Seeds of this row instead of the plan's (a row counted over more seeds).
+    #[serde(default)]
+    seeds: Option<Vec<u64>>,
 }
 
 /// One row: its name, what it changes, and the scene text of each seed.
@@ -107,7 +110,15 @@ pub fn plan(path: &Path, only: &[String]) -> Result<Vec<Row>> {
         }
         let mut scenes = Vec::new();
         let mut step_time = None;
-        for &seed in &file.seeds {
+        let seeds = row.seeds.as_ref().unwrap_or(&file.seeds);
+        if seeds.is_empty() {
+            bail!(
+                "study plan {}: row `{}` has no seeds",
+                path.display(),
+                row.name
+            );
+        }
+        for &seed in seeds {
             let mut scene = base.clone();
             for key in &row.unset {
                 unset_dotted(&mut scene, key).with_context(|| format!("row `{}`", row.name))?;
@@ -350,8 +361,34 @@ fn count(flags: impl Iterator<Item = bool>) -> String {
     format!("{}/{}", all.iter().filter(|&&b| b).count(), all.len())
 }
 
+/// The 95 % Wilson score interval of a proportion of `k` successes in `n` trials
+/// (Wilson 1927): the interval of the proportions that a two-sided test at the 5 % level
+/// would not reject. Unlike the normal approximation it stays inside [0, 1] and is not
+/// empty at k = 0 or k = n, which is where a melt count of a few seeds usually sits.
+pub fn wilson_interval(k: usize, n: usize) -> (f64, f64) {
+    if n == 0 {
+        return (0.0, 1.0);
+    }
+    const Z: f64 = 1.959_963_984_540_054;
+    let (k, n) = (k as f64, n as f64);
+    let p = k / n;
+    let z2 = Z * Z;
+    let centre = (p + z2 / (2.0 * n)) / (1.0 + z2 / n);
+    let half = Z / (1.0 + z2 / n) * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt();
+    ((centre - half).max(0.0), (centre + half).min(1.0))
+}
+
+/// A count with its 95 % Wilson interval: `3/10 [0.11, 0.60]`.
+fn count_with_interval(flags: impl Iterator<Item = bool>) -> String {
+    let all: Vec<bool> = flags.collect();
+    let k = all.iter().filter(|&&b| b).count();
+    let (lo, hi) = wilson_interval(k, all.len());
+    format!("{k}/{} [{lo:.2}, {hi:.2}]", all.len())
+}
+
 /// The study's table in Markdown: one line per row, mean ± sd over seeds, and for each
-/// verdict the number of seeds for which it holds. Temperatures in µJ.
+/// verdict the number of seeds for which it holds (for melting, with its 95 % Wilson
+/// interval). Temperatures in µJ.
 pub fn table(results: &[(Row, Vec<RunMeasure>)]) -> String {
     let mut md = String::from(
         "| row | what changes | seeds | square before | A_c/A_p before | square 3 s after | square 8 s after | A_c/A_p 8 s after | square at the end | T liquid (µJ) | T crystal (µJ) | coexistence | shrinks | melts |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
@@ -375,7 +412,7 @@ pub fn table(results: &[(Row, Vec<RunMeasure>)]) -> String {
             cell(&col(&|m| m.t_crystal), 1e6, 3),
             count(runs.iter().map(|m| m.coexistence)),
             count(runs.iter().map(|m| m.shrinks)),
-            count(runs.iter().map(|m| m.melts)),
+            count_with_interval(runs.iter().map(|m| m.melts)),
         );
     }
     md
@@ -516,4 +553,29 @@ fn merge_lines(
         text.push('\n');
     }
     text
+}
+
+#[cfg(test)]
+mod tests {
+    use super::wilson_interval;
+
+    /// Reference values from the closed form, as tabulated by Newcombe (1998), table I
+    /// (method 3): 0/10 → [0, 0.2775], 1/10 → [0.0179, 0.4042], 3/10 → [0.1078, 0.6032];
+    /// and the symmetric 3/3 ↔ 0/3.
+    #[test]
+    fn the_wilson_interval_matches_tabulated_values() {
+        let close = |(lo, hi): (f64, f64), (elo, ehi): (f64, f64)| {
+            assert!(
+                (lo - elo).abs() < 5e-4 && (hi - ehi).abs() < 5e-4,
+                "[{lo}, {hi}] against [{elo}, {ehi}]"
+            );
+        };
+        close(wilson_interval(0, 10), (0.0, 0.2775));
+        close(wilson_interval(1, 10), (0.0179, 0.4042));
+        close(wilson_interval(3, 10), (0.1078, 0.6032));
+        let (lo, hi) = wilson_interval(3, 3);
+        let (lo0, hi0) = wilson_interval(0, 3);
+        assert!((lo - (1.0 - hi0)).abs() < 1e-12 && (hi - (1.0 - lo0)).abs() < 1e-12);
+        assert_eq!(wilson_interval(0, 0), (0.0, 1.0));
+    }
 }
