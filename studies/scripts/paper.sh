@@ -6,8 +6,9 @@
 #
 # OUT receives the archives, tables and full-size figures; with Pillow installed
 # (`pip install pillow`) the figures docs/paper.md shows are written, reduced, to
-# docs/figures/paper/. The model is data/scenes/paper.toml (the model study's row
-# `amplitude+gap-1.80`). Sections (a) and (d) read that row's seed 1, which this script runs
+# docs/figures/paper/. The model is data/scenes/paper.toml, the fitted model (the model
+# study's row `amplitude+gap-1.80`: a 1.80 σ gap and the reference work's Γ axis scaled by
+# 2, two fitted parameters). Sections (a) and (d) read that row's seed 1, which this script runs
 # first if OUT/model-study does not hold it; (b) the ramps of paper.toml as it is (our
 # ΔΓ = 0.05, the reference's 0.025: 121 levels, about an hour of one core each); (c) and
 # (e) coarser ramps of it (our ΔΓ = 0.2, 31 levels, a quarter of that) at four γ_n; (s) is

@@ -64,6 +64,69 @@ enum Command {
         #[arg(long)]
         check: bool,
     },
+    /// The step verdicts (docs/model-study.md's definitions) of archives of a step
+    /// protocol, ours or imported from LAMMPS: one CSV line per archive, then the counts
+    /// with the melt fraction's 95 % Wilson interval.
+    Measure {
+        /// Time of the step, s.
+        #[arg(long)]
+        step_time: f64,
+        /// The archives (one run each).
+        #[arg(required = true)]
+        archives: Vec<PathBuf>,
+    },
+    /// LAMMPS as a second integrator of one of our runs (studies/lammps/).
+    Lammps {
+        #[command(subcommand)]
+        action: Lammps,
+    },
+}
+
+#[derive(Subcommand)]
+enum Lammps {
+    /// Writes DIR/state.data (the archive's t = 0 state, f64, in the plates' frame) and
+    /// DIR/protocol.in (constants and the archive's schedule of Γ changes and frames) for
+    /// `lmp -in studies/lammps/in.from_state -var deck studies/lammps -var dir DIR`.
+    Deck {
+        /// Our archive of the run (finished, not a continuation).
+        archive: PathBuf,
+        /// Output directory.
+        #[arg(long, short)]
+        out: PathBuf,
+    },
+    /// Writes a deck (DIR/state.data, DIR/protocol.in) whose only run is `run 0` on the
+    /// archive's last checkpoint, for the same `lmp -in studies/lammps/in.from_state`; its
+    /// forces (DIR/forces.dump) must be ours.
+    ForceDeck {
+        /// Our archive (with a checkpoint).
+        archive: PathBuf,
+        /// Output directory.
+        #[arg(long, short)]
+        out: PathBuf,
+    },
+    /// Compares LAMMPS's forces and torques on the checkpoint's state (DIR/forces.dump)
+    /// with ours.
+    Forces {
+        /// Our archive the force deck was written from.
+        archive: PathBuf,
+        /// LAMMPS's forces.dump.
+        dump: PathBuf,
+    },
+    /// Writes an archive of ours from the LAMMPS dump: the template's frames replaced by
+    /// LAMMPS's snapshots of the same steps (in our lab frame), its plate samples and
+    /// events kept, its diagnostics and checkpoints left out.
+    Import {
+        /// Our archive the deck was written from.
+        archive: PathBuf,
+        /// LAMMPS's dump.lammpstrj.
+        dump: PathBuf,
+        /// LAMMPS's log (its version line is recorded).
+        #[arg(long)]
+        log: PathBuf,
+        /// The archive to write.
+        #[arg(long, short)]
+        out: PathBuf,
+    },
 }
 
 fn main() -> ExitCode {
@@ -99,6 +162,47 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             ..
         } => {
             print!("{}", studies::model::check(&plan, &row)?);
+            return Ok(());
+        }
+        Command::Measure {
+            step_time,
+            archives,
+        } => {
+            print!(
+                "{}",
+                pool.install(|| studies::model::measure_archives(&archives, step_time))?
+            );
+            return Ok(());
+        }
+        Command::Lammps { action } => {
+            use studies::lammps;
+            match action {
+                Lammps::Deck { archive, out } => {
+                    lammps::write_deck(&lammps::template(&archive)?, &out)?;
+                    println!("{}", out.display());
+                }
+                Lammps::ForceDeck { archive, out } => {
+                    lammps::write_force_deck(&archive, &out)?;
+                    println!("{}", out.display());
+                }
+                Lammps::Forces { archive, dump } => {
+                    let c = lammps::compare_forces(&archive, &dump)?;
+                    println!(
+                        "step {}, {} particles ({} in contact): max |ΔF| / max |F| = {:.3e}, max |Δτ| / max |τ| = {:.3e}",
+                        c.step, c.particles, c.in_contact, c.force, c.torque
+                    );
+                }
+                Lammps::Import {
+                    archive,
+                    dump,
+                    log,
+                    out,
+                } => {
+                    let version = lammps::lammps_version(&log)?;
+                    let done = lammps::import(&archive, &dump, &out, &version)?;
+                    println!("{}: {} frames from {version}", out.display(), done.frames);
+                }
+            }
             return Ok(());
         }
         Command::Model { plan, row, out, .. } => {

@@ -218,6 +218,27 @@ pub struct RunMeasure {
     pub melts: bool,
 }
 
+impl RunMeasure {
+    /// The measures as CSV fields, in the order of [`csv`]'s header after `row,seed`.
+    fn csv_fields(&self) -> String {
+        format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{}",
+            self.before_square,
+            self.before_area,
+            self.after3_square,
+            self.after3_area,
+            self.after8_square,
+            self.after8_area,
+            self.end_square,
+            self.t_liquid,
+            self.t_crystal,
+            self.coexistence,
+            self.shrinks,
+            self.melts
+        )
+    }
+}
+
 /// Runs (or finds) every seed of a row and measures each run.
 pub fn run_row(row: &Row, out: &Path, progress: &dyn Fn(&str)) -> Result<Vec<RunMeasure>> {
     let mut measures = Vec::new();
@@ -425,26 +446,34 @@ pub fn csv(results: &[(Row, Vec<RunMeasure>)]) -> String {
     );
     for (row, runs) in results {
         for ((seed, _), m) in row.scenes.iter().zip(runs) {
-            let _ = writeln!(
-                out,
-                "{},{seed},{},{},{},{},{},{},{},{},{},{},{},{}",
-                row.name,
-                m.before_square,
-                m.before_area,
-                m.after3_square,
-                m.after3_area,
-                m.after8_square,
-                m.after8_area,
-                m.end_square,
-                m.t_liquid,
-                m.t_crystal,
-                m.coexistence,
-                m.shrinks,
-                m.melts
-            );
+            let _ = writeln!(out, "{},{seed},{}", row.name, m.csv_fields());
         }
     }
     out
+}
+
+/// The step verdicts of archives of one step protocol (step at `step_time` s): the
+/// per-run CSV of [`csv`] (row = the archive's path), then a line of counts with the
+/// melt fraction's 95 % Wilson interval.
+pub fn measure_archives(archives: &[PathBuf], step_time: f64) -> Result<String> {
+    let mut out = String::from(
+        "archive,before_square,before_area,after3_square,after3_area,after8_square,after8_area,end_square,t_liquid,t_crystal,coexistence,shrinks,melts\n",
+    );
+    let mut all = Vec::new();
+    for archive in archives {
+        let m = measure(archive, step_time)?;
+        let _ = writeln!(out, "{},{}", archive.display(), m.csv_fields());
+        all.push(m);
+    }
+    let _ = writeln!(
+        out,
+        "# {} runs: coexistence {}, shrinks {}, melts {}",
+        all.len(),
+        count(all.iter().map(|m| m.coexistence)),
+        count(all.iter().map(|m| m.shrinks)),
+        count_with_interval(all.iter().map(|m| m.melts)),
+    );
+    Ok(out)
 }
 
 /// What a plan would run: one line per row with its seeds and particle-steps.
