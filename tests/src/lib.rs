@@ -5,6 +5,31 @@ use simulate::engine::{Dynamics, Start, State, build};
 use simulate::scene::Scene;
 use std::path::PathBuf;
 
+/// Whether `python3` can import `modules` (as written in an `import` line: `mcap, numpy`).
+/// If not, the caller skips its test: a note naming `what` is skipped and `advice` (what
+/// to install) goes to the real stderr, since the harness swallows `eprintln!` of a
+/// passing test; when the `CI` environment variable is set, it panics instead.
+pub fn python_ready(modules: &str, what: &str, advice: &str) -> bool {
+    use std::io::Write;
+    let probe = std::process::Command::new("python3")
+        .args(["-c", &format!("import {modules}")])
+        .output();
+    let problem = match probe {
+        Ok(output) if output.status.success() => return true,
+        Ok(output) => format!(
+            "python3 cannot import {modules}: {}",
+            String::from_utf8_lossy(&output.stderr).trim()
+        ),
+        Err(err) => format!("python3 cannot be run: {err}"),
+    };
+    if std::env::var_os("CI").is_some() {
+        panic!("{problem}; {advice} (required when CI is set)");
+    }
+    let note = format!("note: skipping {what}: {problem}; {advice}\n");
+    let _ = std::io::stderr().write_all(note.as_bytes());
+    false
+}
+
 /// The workspace root (the tests crate lives one level below it).
 pub fn workspace() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

@@ -6,7 +6,6 @@
 //! Without python3, `mcap` or numpy the test prints a note and passes, except when the
 //! `CI` environment variable is set: there it fails, naming what to install.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -24,26 +23,11 @@ fn script() -> PathBuf {
 
 /// Whether `python3` can import `mcap` and numpy; otherwise skip (or fail under CI).
 fn python_ready() -> bool {
-    let probe = Command::new("python3")
-        .args(["-c", "import mcap, numpy"])
-        .output();
-    let problem = match probe {
-        Ok(output) if output.status.success() => return true,
-        Ok(output) => format!(
-            "python3 cannot import mcap and numpy: {}",
-            String::from_utf8_lossy(&output.stderr).trim()
-        ),
-        Err(err) => format!("python3 cannot be run: {err}"),
-    };
-    let advice = "install them with `pip install mcap numpy`";
-    if std::env::var_os("CI").is_some() {
-        panic!("{problem}; {advice} (required when CI is set)");
-    }
-    // Written to the real stderr: the test harness would swallow `eprintln!` of a
-    // passing test, and the skip must be visible.
-    let note = format!("note: skipping the Python interop test: {problem}; {advice}\n");
-    let _ = std::io::stderr().write_all(note.as_bytes());
-    false
+    tests::python_ready(
+        "mcap, numpy",
+        "the Python interop test",
+        "install them with `pip install mcap numpy`",
+    )
 }
 
 fn run_metadata(precision: FramePrecision) -> RunMetadata {
