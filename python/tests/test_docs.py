@@ -1,7 +1,7 @@
 """docs/python.md runs as written: its example script on a fresh ramp archive (with the
 ramp table of `analyze run`), the excerpt it shows being the script's own text, and
-every Python block of the page, in order, in a directory whose `out/` holds the files
-the page names."""
+every Python block of the page, in order, and the README's, in a directory whose
+`out/` holds the files they name."""
 
 import re
 import subprocess
@@ -16,10 +16,11 @@ from conftest import ROOT
 DOC = ROOT / "docs" / "python.md"
 EXAMPLE = ROOT / "python" / "examples" / "order_by_level.py"
 EXCERPT = "# From python/examples/order_by_level.py\n"
+README = ROOT / "README.md"
 
 
-def python_blocks():
-    return re.findall(r"```python\n(.*?)```", DOC.read_text(), flags=re.S)
+def python_blocks(page=DOC):
+    return re.findall(r"```python\n(.*?)```", page.read_text(), flags=re.S)
 
 
 def run_example(written, tmp_path, archives):
@@ -95,3 +96,8 @@ def test_every_python_block_of_the_page_runs(written, tmp_path, monkeypatch):
         exec(compile(block, str(DOC), "exec"), namespace)
     assert namespace["chain"].paths[-1].name == "run-2.mcap"
     assert set(namespace["particles"]["phase"]) <= {"square", "hexagonal", "liquid"}
+    # The README's block: the chain in out/run.mcap, run-1.mcap, run-2.mcap.
+    (block,) = [b for b in python_blocks(README) if "import vlayer" in b]
+    namespace = {}
+    exec(compile(block, str(README), "exec"), namespace)
+    assert len(namespace["run"].paths) == 3 and namespace["frame"].measuring

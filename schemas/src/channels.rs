@@ -6,8 +6,10 @@
 //! **Adding a channel**: define the message struct (plain fields, `time` and `step`
 //! among them) with its schema-name and channel constants in `messages.rs`, write its
 //! layout text in `layout.rs` (a test checks it against the encoder), implement
-//! [`ChannelMessage`] for it (its array-length check, if it has arrays), and add one row
-//! here. Readers of older builds skip the new channel with a warning.
+//! [`ChannelMessage`] for it (its array-length check, if it has arrays), add one row
+//! here, and give it a layout in the Python package (`python/src/vlayer/layout.py`; its
+//! tests check that layout against this text). Readers of older builds skip the new
+//! channel with a warning.
 
 use crate::codec::{CodecError, decode, encode};
 use crate::geometry::{CHANNEL_GEOMETRY, Geometry, SCHEMA_GEOMETRY};
