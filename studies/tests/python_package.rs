@@ -214,10 +214,12 @@ fn the_python_package_reads_what_simulate_writes() {
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&output.stdout);
+    // On failure the archives stay, for `VLAYER_TEST_ARCHIVES=DIR python3 -m pytest`.
     assert!(
         output.status.success(),
-        "pytest failed ({}):\n{stdout}\n{}",
+        "pytest failed ({}; the archives are kept in {}):\n{stdout}\n{}",
         output.status,
+        dir.display(),
         String::from_utf8_lossy(&output.stderr)
     );
     let summary = stdout.lines().last().unwrap_or_default();
