@@ -185,6 +185,21 @@ const LINDEMANN: &[ColumnDoc] = &[
         "γ_L = ⟨|Δu_i − Δu_j|²⟩ / (2a²) over bonds within a crystallite",
     ),
     (
+        "lindemann_classic_all",
+        "1",
+        "the classic ratio over every particle of the crystallites of the window's mean positions (null without one of min_crystallite)",
+    ),
+    (
+        "lindemann_relative_all",
+        "1",
+        "γ_L over every particle of the crystallites of the window's mean positions",
+    ),
+    (
+        "population_share",
+        "1",
+        "crystalline_particles / crystal_particles: the share of the crystal the population keeps",
+    ),
+    (
         "lattice_spacing",
         "m",
         "a, mean bond length between the time-averaged sites",
@@ -193,6 +208,11 @@ const LINDEMANN: &[ColumnDoc] = &[
         "crystalline_particles",
         "count",
         "particles measured: square in at least min_share of the frames, in a crystallite",
+    ),
+    (
+        "crystal_particles",
+        "count",
+        "particles of the square crystallites (at least min_crystallite) of the frame of the window's mean positions",
     ),
     (
         "fragment_particles",
@@ -204,6 +224,21 @@ const LINDEMANN: &[ColumnDoc] = &[
         "crystallites",
         "count",
         "crystallites whose rigid motion was removed",
+    ),
+    (
+        "spanning_crystallites",
+        "count",
+        "of those, crystallites that span the periodic box (cannot be made whole): only their drift was removed, not their rotation",
+    ),
+    (
+        "crystallites_all",
+        "count",
+        "crystallites of the window's mean positions",
+    ),
+    (
+        "spanning_crystallites_all",
+        "count",
+        "of those, crystallites that span the periodic box (drift removed, not rotation)",
     ),
     (
         "max_rotation",
@@ -255,6 +290,21 @@ const LINDEMANN_CONVERGENCE: &[ColumnDoc] = &[
         "1",
         "mean γ_L over the measured sub-windows",
     ),
+    (
+        "windows_measured_all",
+        "count",
+        "sub-windows that gave the ratios of every particle of the window's crystal",
+    ),
+    (
+        "lindemann_classic_all",
+        "1",
+        "mean classic ratio over those sub-windows, every particle of the crystallites of the whole window's mean positions",
+    ),
+    (
+        "lindemann_relative_all",
+        "1",
+        "mean γ_L over those sub-windows, the same particles",
+    ),
 ];
 
 const LINDEMANN_PARTICLES: &[ColumnDoc] = &[
@@ -263,6 +313,11 @@ const LINDEMANN_PARTICLES: &[ColumnDoc] = &[
     LEVEL_PHASE[0],
     ("id", "count", "particle id"),
     ("crystallite", "count", "the particle's crystallite number"),
+    (
+        "crystallite_spans_box",
+        "bool",
+        "its crystallite spans the periodic box: only its drift was removed",
+    ),
     (
         "square_share",
         "1",

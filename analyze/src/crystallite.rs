@@ -26,19 +26,36 @@
 //! motion is fitted to, so a crystallite that split is still fitted as one body, and
 //! the table lists the events so the reader sees where that applied.
 //!
-//! **Rigid motion.** For a crystallite with members m and unwrapped positions u_m(t),
-//! the centroid c(t) = ⟨u_m(t)⟩_m is removed, y_m(t) = u_m(t) − c(t), and the
+//! **Made whole.** Each member's positions are unwrapped in time (frame to frame), so
+//! members on either side of a periodic boundary stay a box length apart for the whole
+//! window; their centroid would then lie between the two halves, and a rotation fitted
+//! about it would be dominated by the image offsets. Before its motion is fitted, a
+//! crystallite is therefore joined across the boundary by its bonds ([`make_whole`]):
+//! from one member, each bonded member is placed at the image that reproduces the bond
+//! (minimum image between the members' time-averaged positions); a part with no bond to
+//! the placed ones is placed at the image nearest the nearest placed member. A
+//! crystallite whose bonds wind around the periodic box (a bond closes a loop with a
+//! box length left over) spans the box in that direction and has no whole shape: only
+//! its drift is removed ([`Motion::Drift`]; a rotation of a crystal that wraps around
+//! the box onto itself is not possible anyway), and the Lindemann table says so.
+//!
+//! **Rigid motion.** For a crystallite with members m and unwrapped positions u_m(t)
+//! (made whole), the centroid c(t) = ⟨u_m(t)⟩_m is removed, y_m(t) = u_m(t) − c(t), and the
 //! rotation θ(t) that best maps a reference shape r_m onto y_m(t) in the least-squares
 //! sense (2-D Kabsch: θ = atan2(Σ r_m × y_m, Σ r_m · y_m)) is undone,
 //! x_m(t) = R(−θ(t)) y_m(t). The reference starts as the first frame's shape and is
 //! replaced by the time average of x three times (each pass shrinks the first frame's
 //! noise in the reference by a factor of the window length). Removing translation and
 //! rotation takes 3 of the 2n degrees of freedom of a crystallite of n members per
-//! frame.
+//! frame; the drift alone, 2 of them.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, VecDeque};
 
 use rayon::prelude::*;
+
+use crate::box2d::PlaneBox;
+use crate::error::Result;
+use crate::neighbors::{NeighborQuery, NeighborRule};
 
 /// What happened to a crystallite in a frame.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -189,6 +206,97 @@ fn largest_share(counts: &BTreeMap<u32, usize>) -> Option<(u32, usize)> {
         })
 }
 
+/// A crystallite joined across the periodic boundary ([`make_whole`]).
+#[derive(Debug, Clone, PartialEq)]
+pub enum Joined {
+    /// The image shift of each member (a whole number of box lengths per axis) that
+    /// makes the crystallite whole: member m lies at its position plus `shifts[m]`.
+    Whole(Vec<[f64; 2]>),
+    /// Its bonds wind around the periodic box in x and/or y: no shift makes it whole.
+    Spans { x: bool, y: bool },
+}
+
+/// Joins a crystallite whose members' time-averaged (time-unwrapped) positions are
+/// `sites` across the periodic boundary of `region`, through the bonds between members
+/// closer than `bond_length` (see the module docs, "Made whole"). On a circular plate,
+/// which has no images, every shift is zero.
+pub fn make_whole(sites: &[[f64; 2]], region: PlaneBox, bond_length: f64) -> Result<Joined> {
+    let n = sites.len();
+    let PlaneBox::Periodic { lx, ly } = region else {
+        return Ok(Joined::Whole(vec![[0.0; 2]; n]));
+    };
+    let wrapped: Vec<[f64; 2]> = sites.iter().map(|&s| region.wrap_point(s)).collect();
+    let list =
+        NeighborQuery::new(&wrapped, region)?.neighbors(NeighborRule::Ball { r: bond_length })?;
+    // The image of member m nearest `at`, as its shift.
+    let shift_towards = |m: usize, at: [f64; 2]| {
+        [
+            lx * ((at[0] - sites[m][0]) / lx).round(),
+            ly * ((at[1] - sites[m][1]) / ly).round(),
+        ]
+    };
+    let mut shifts: Vec<Option<[f64; 2]>> = vec![None; n];
+    let placed = |shifts: &[Option<[f64; 2]>], m: usize| {
+        shifts[m].map(|s| [sites[m][0] + s[0], sites[m][1] + s[1]])
+    };
+    let mut spans = [false; 2];
+    let mut queue = VecDeque::new();
+    for root in 0..n {
+        if shifts[root].is_some() {
+            continue;
+        }
+        // A part with no bond to the placed members: the image nearest the nearest one.
+        let nearest = (0..n)
+            .filter_map(|m| placed(&shifts, m))
+            .map(|p| {
+                let d = region.delta(p, sites[root]);
+                (d[0].hypot(d[1]), [p[0] + d[0], p[1] + d[1]])
+            })
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        shifts[root] = Some(nearest.map_or([0.0; 2], |(_, at)| shift_towards(root, at)));
+        queue.push_back(root);
+        while let Some(i) = queue.pop_front() {
+            let p = placed(&shifts, i).expect("queued members are placed");
+            for b in list.bonds(i) {
+                let j = b.j as usize;
+                let want = [p[0] + b.delta[0], p[1] + b.delta[1]];
+                match placed(&shifts, j) {
+                    None => {
+                        shifts[j] = Some(shift_towards(j, want));
+                        queue.push_back(j);
+                    }
+                    Some(q) => {
+                        spans[0] |= (q[0] - want[0]).abs() > 0.5 * lx;
+                        spans[1] |= (q[1] - want[1]).abs() > 0.5 * ly;
+                    }
+                }
+            }
+        }
+    }
+    Ok(if spans[0] || spans[1] {
+        Joined::Spans {
+            x: spans[0],
+            y: spans[1],
+        }
+    } else {
+        Joined::Whole(
+            shifts
+                .into_iter()
+                .map(|s| s.expect("every member is placed"))
+                .collect(),
+        )
+    })
+}
+
+/// Which rigid motion [`remove_rigid_motion`] removes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Motion {
+    /// Translation and rotation (a crystallite made whole).
+    DriftAndRotation,
+    /// Translation only (a crystallite that spans the periodic box).
+    Drift,
+}
+
 /// One crystallite's positions with its rigid motion removed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RigidFit {
@@ -203,11 +311,13 @@ pub struct RigidFit {
     pub max_drift: f64,
 }
 
-/// Removes the rigid translation and rotation of a crystallite whose members' unwrapped
-/// positions are `at(m, t)` (see the module docs).
+/// Removes the rigid translation and, with [`Motion::DriftAndRotation`], the rotation
+/// of a crystallite whose members' unwrapped positions, made whole, are `at(m, t)` (see
+/// the module docs).
 pub fn remove_rigid_motion(
     members: usize,
     frames: usize,
+    motion: Motion,
     at: impl Fn(usize, usize) -> [f64; 2] + Sync,
 ) -> RigidFit {
     let n = members as f64;
@@ -234,7 +344,11 @@ pub fn remove_rigid_motion(
     let mut reference: Vec<[f64; 2]> = shape.iter().map(|y| y[0]).collect();
     let mut theta = vec![0.0; frames];
     let mut relative = shape.clone();
-    for _ in 0..4 {
+    let passes = match motion {
+        Motion::DriftAndRotation => 4,
+        Motion::Drift => 0,
+    };
+    for _ in 0..passes {
         theta = (0..frames)
             .into_par_iter()
             .map(|t| {
@@ -336,6 +450,101 @@ mod tests {
         assert_eq!(tr.crystallite, vec![Some(0); 6]);
     }
 
+    /// Sites of an n × m square lattice of spacing 1 from `origin`, unwrapped in time
+    /// as the accumulator would have them: each at the image given by `image(site)`.
+    fn lattice(
+        n: usize,
+        m: usize,
+        origin: [f64; 2],
+        image: impl Fn([f64; 2]) -> [f64; 2],
+    ) -> Vec<[f64; 2]> {
+        (0..n * m)
+            .map(|k| image([origin[0] + (k % n) as f64, origin[1] + (k / n) as f64]))
+            .collect()
+    }
+
+    #[test]
+    fn a_crystallite_split_by_the_boundary_is_made_whole() {
+        let region = PlaneBox::periodic(20.0, 16.0).unwrap();
+        // 6 × 5 sites from x = 17: those past x = 20 sit at their wrapped image, and the
+        // member order mixes the two halves.
+        let sites = lattice(6, 5, [17.0, 3.0], |p| region.wrap_point(p));
+        let Joined::Whole(shifts) = make_whole(&sites, region, 1.2).unwrap() else {
+            panic!("a patch smaller than the box is made whole");
+        };
+        let whole: Vec<[f64; 2]> = sites
+            .iter()
+            .zip(&shifts)
+            .map(|(p, s)| [p[0] + s[0], p[1] + s[1]])
+            .collect();
+        let expected = lattice(6, 5, [17.0, 3.0], |p| p);
+        for (w, e) in whole.iter().zip(&expected) {
+            // Whole up to one common image of the first member's.
+            assert!(
+                (w[0] - e[0]).abs() < 1e-12 && (w[1] - e[1]).abs() < 1e-12,
+                "{w:?} vs {e:?}"
+            );
+        }
+        assert!(shifts.iter().any(|s| s[0] == 20.0) && shifts.iter().all(|s| s[1] == 0.0));
+    }
+
+    #[test]
+    fn a_part_without_bonds_joins_at_the_image_nearest_the_rest() {
+        let region = PlaneBox::periodic(20.0, 20.0).unwrap();
+        let mut sites = lattice(3, 3, [18.5, 5.0], |p| region.wrap_point(p));
+        // Two sites 1.5 spacings beyond the patch's right edge, across the boundary.
+        sites.push([2.0, 5.0]);
+        sites.push([2.0, 6.0]);
+        let Joined::Whole(shifts) = make_whole(&sites, region, 1.2).unwrap() else {
+            panic!("made whole");
+        };
+        let x = |m: usize| sites[m][0] + shifts[m][0];
+        assert_eq!(x(9) - x(0), 3.5);
+        assert_eq!(x(10), x(9));
+    }
+
+    #[test]
+    fn a_crystallite_wound_around_the_box_spans_it() {
+        let region = PlaneBox::periodic(10.0, 12.0).unwrap();
+        // A stripe across the whole box in x, 4 rows high; and the box filled.
+        let stripe = lattice(10, 4, [0.5, 2.0], |p| p);
+        assert_eq!(
+            make_whole(&stripe, region, 1.2).unwrap(),
+            Joined::Spans { x: true, y: false }
+        );
+        let full = lattice(10, 12, [0.5, 0.5], |p| p);
+        assert_eq!(
+            make_whole(&full, region, 1.2).unwrap(),
+            Joined::Spans { x: true, y: true }
+        );
+        // On a plate nothing has images.
+        let plate = PlaneBox::disk(30.0).unwrap();
+        let patch = lattice(4, 4, [-2.0, -2.0], |p| p);
+        assert_eq!(
+            make_whole(&patch, plate, 1.2).unwrap(),
+            Joined::Whole(vec![[0.0; 2]; 16])
+        );
+    }
+
+    #[test]
+    fn drift_alone_leaves_the_rotation() {
+        let shape: Vec<[f64; 2]> = (0..9)
+            .map(|k| [(k % 3) as f64 - 1.0, (k / 3) as f64 - 1.0])
+            .collect();
+        let at = |m: usize, t: usize| {
+            let (s, c) = (0.1 * t as f64).sin_cos();
+            let p = shape[m];
+            [c * p[0] - s * p[1] + t as f64, s * p[0] + c * p[1]]
+        };
+        let fit = remove_rigid_motion(9, 3, Motion::Drift, at);
+        assert_eq!(fit.max_rotation, 0.0);
+        assert!((fit.max_drift - 2.0).abs() < 1e-12);
+        // The corner's position about the centroid still turns.
+        let corner = &fit.relative[0];
+        assert!((corner[2][0] - at(0, 2)[0] + 2.0).abs() < 1e-12);
+        assert!((corner[2][0] - corner[0][0]).abs() > 0.1);
+    }
+
     #[test]
     fn rigid_rotation_and_translation_are_removed_exactly() {
         let shape: Vec<[f64; 2]> = (0..25)
@@ -349,7 +558,7 @@ mod tests {
                 s * p[0] + c * p[1] - 0.1 * t as f64,
             ]
         };
-        let fit = remove_rigid_motion(25, 11, at);
+        let fit = remove_rigid_motion(25, 11, Motion::DriftAndRotation, at);
         for x in &fit.relative {
             for p in x {
                 assert!((p[0] - x[0][0]).abs() < 1e-12 && (p[1] - x[0][1]).abs() < 1e-12);

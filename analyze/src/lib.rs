@@ -40,7 +40,8 @@ pub use box2d::PlaneBox;
 pub use error::{Error, Result};
 pub use frame::Frame;
 pub use lindemann::{
-    ConvergenceRow, Lindemann, LindemannParams, LindemannResult, ParticleLindemann,
+    ConvergenceRow, CrystalLindemann, Lindemann, LindemannParams, LindemannResult,
+    ParticleLindemann,
 };
 pub use neighbors::{Bond, NeighborList, NeighborQuery, NeighborRule};
 pub use order::BondOrder;

@@ -10,8 +10,10 @@
 //! **Crystallites.** Positions are unwrapped across periodic boundaries frame to frame
 //! (a particle moves less than half a box between frames). The population is divided
 //! into crystallites followed through the window by membership, and each crystallite's
-//! rigid translation and rotation is removed frame by frame ([`crate::crystallite`]:
-//! the following, split and merge rules and the fit). Crystallites of fewer than
+//! rigid translation and rotation is removed frame by frame, after the crystallite is
+//! joined across the periodic boundary by its bonds ([`crate::crystallite`]: the
+//! following, split and merge rules, the joining and the fit; a crystallite that spans
+//! the box has only its drift removed, and is counted and flagged apart). Crystallites of fewer than
 //! [`LindemannParams::min_crystallite`] members are left out. With x_i(t) a particle's
 //! position relative to its crystallite, δ_i(t) = x_i(t) − x̄_i is its displacement from
 //! its time average over the T frames of the window.
@@ -42,6 +44,19 @@
 //! plate. Neither estimate depends on how many particles pass the population rule, as
 //! the spacing of the bonds of a sparse subset did.
 //!
+//! **Every particle of the crystal.** Near melting the population is biased: a
+//! particle's label flickers more the farther it strays, so "square in at least half
+//! the frames" keeps the least-displaced particles, and L of the population is low
+//! (in a synthetic bilayer jittered by u = 0.15 a over 40 frames, 38 % of the particles
+//! are square in any one frame, the population keeps 119 of 1600, and L = 0.199 where
+//! the crystal has 0.210). Beside it the window is measured over a population that
+//! does not depend on the labels' flicker: every particle of the square crystallites
+//! (at least `min_crystallite`) found in one frame of the particles' time-averaged
+//! positions and heights, classified like any frame ([`CrystalLindemann`]); the
+//! average takes out the jitter, so that frame shows the crystal the particles
+//! vibrate about. The population's share of those particles is reported with it. The
+//! same crystallites are measured in every sub-window of the convergence rows.
+//!
 //! **Too little to measure.** Fewer than [`LindemannParams::min_frames`] frames or
 //! fewer than [`LindemannParams::min_particles`] particles in the population give no
 //! ratio but an error saying so; the run reports it as a warning.
@@ -59,10 +74,13 @@ use std::collections::{BTreeMap, HashMap};
 use rayon::prelude::*;
 
 use crate::box2d::PlaneBox;
-use crate::crystallite::{CrystalliteEvent, mean, remove_rigid_motion, track};
+use crate::crystallite::{
+    CrystalliteEvent, Joined, Motion, make_whole, mean, remove_rigid_motion, track,
+};
 use crate::error::{Error, Result, positive, unit_interval};
+use crate::frame::Frame;
 use crate::neighbors::{NeighborQuery, NeighborRule};
-use crate::phase::{AnalyzedFrame, Phase};
+use crate::phase::{AnalyzedFrame, Phase, PhaseParams, analyze_frame};
 
 /// Particles closer than this many σ to a non-square particle are the crystal's edge
 /// and left out of the spacing estimate.
@@ -129,6 +147,9 @@ pub struct ParticleLindemann {
     pub id: u32,
     /// Its crystallite (numbers as in [`LindemannResult::events`]).
     pub crystallite: u32,
+    /// Whether its crystallite spans the periodic box, so that only its drift was
+    /// removed ([`crate::crystallite::make_whole`]).
+    pub crystallite_spans_box: bool,
     /// Share of the window's frames in which it was square.
     pub square_share: f64,
     /// √⟨|δ_i|²⟩_t / a.
@@ -154,6 +175,11 @@ pub struct ConvergenceRow {
     /// Means over the sub-windows that gave a ratio (`None` when none did).
     pub classic: Option<f64>,
     pub relative: Option<f64>,
+    /// Sub-windows that gave the ratios of every particle of the crystal
+    /// ([`CrystalLindemann`], the whole window's crystallites), and their means.
+    pub measured_all: usize,
+    pub classic_all: Option<f64>,
+    pub relative_all: Option<f64>,
 }
 
 /// A split or merge of crystallites, with the time of its frame.
@@ -161,6 +187,23 @@ pub struct ConvergenceRow {
 pub struct TimedEvent {
     pub time: f64,
     pub event: CrystalliteEvent,
+}
+
+/// The ratios over every particle of the crystallites found in the window's mean
+/// positions (see the module docs, "Every particle of the crystal").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CrystalLindemann {
+    /// Particles of those crystallites.
+    pub particles: usize,
+    /// The crystallites (square clusters of at least `min_crystallite` of the mean
+    /// positions), and how many of them span the periodic box.
+    pub crystallites: usize,
+    pub spanning_crystallites: usize,
+    /// Classic ratio √⟨|δ|²⟩ / a and relative ratio γ_L over all their particles.
+    pub classic: f64,
+    pub relative: f64,
+    /// Lattice spacing a from their sites.
+    pub lattice_spacing: f64,
 }
 
 /// The Lindemann ratios of a window.
@@ -183,6 +226,8 @@ pub struct LindemannResult {
     pub duration: f64,
     /// Crystallites fitted.
     pub crystallites: usize,
+    /// Crystallites that span the periodic box: only their drift was removed.
+    pub spanning_crystallites: usize,
     /// Largest rotation and drift removed from a crystallite over the window.
     pub max_rotation: f64,
     pub max_drift: f64,
@@ -190,6 +235,10 @@ pub struct LindemannResult {
     pub events: Vec<TimedEvent>,
     /// One row per measured particle, in id order.
     pub per_particle: Vec<ParticleLindemann>,
+    /// The ratios over every particle of the crystallites of the window's mean
+    /// positions; `None` when those hold fewer than `min_particles` particles in
+    /// crystallites of at least `min_crystallite`, or no bond.
+    pub crystal: Option<CrystalLindemann>,
     /// Ratio against sub-window length, longest first (the first row is this window).
     pub convergence: Vec<ConvergenceRow>,
 }
@@ -206,6 +255,13 @@ impl LindemannResult {
     fn count(&self, kind: crate::crystallite::EventKind) -> usize {
         self.events.iter().filter(|e| e.event.kind == kind).count()
     }
+
+    /// The population's share of the crystal: |S| over the particles of the crystallites
+    /// of the window's mean positions (`None` without those).
+    pub fn population_share(&self) -> Option<f64> {
+        self.crystal
+            .map(|c| self.particles as f64 / c.particles as f64)
+    }
 }
 
 /// Accumulates a window of frames for the Lindemann ratios.
@@ -213,11 +269,16 @@ impl LindemannResult {
 pub struct Lindemann {
     params: LindemannParams,
     region: Option<PlaneBox>,
+    /// The window's first frame and the classifier's options, for the frame of mean
+    /// positions.
+    first: Option<(Frame, PhaseParams)>,
     slot_of: HashMap<u32, usize>,
     ids: Vec<u32>,
     /// Whether each slot was present in every frame so far.
     present: Vec<bool>,
     last_raw: Vec<[f64; 2]>,
+    /// Per slot: sum over the frames of its height above the plate.
+    height_sum: Vec<f64>,
     /// Per frame and slot, frame-major (`[t * slots + s]`): unwrapped position,
     /// square cluster index (`None`: not square).
     unwrapped: Vec<[f64; 2]>,
@@ -227,16 +288,30 @@ pub struct Lindemann {
     interior_area: Vec<(f64, usize)>,
 }
 
+/// Crystallites measured over frames `t0..t1`: their ratios and rows.
+struct Fitted {
+    classic: f64,
+    relative: f64,
+    lattice_spacing: f64,
+    bonds: usize,
+    spanning: usize,
+    max_rotation: f64,
+    max_drift: f64,
+    per_particle: Vec<ParticleLindemann>,
+}
+
 impl Lindemann {
     pub fn new(params: LindemannParams) -> Result<Self> {
         params.validate()?;
         Ok(Self {
             params,
             region: None,
+            first: None,
             slot_of: HashMap::new(),
             ids: Vec::new(),
             present: Vec::new(),
             last_raw: Vec::new(),
+            height_sum: Vec::new(),
             unwrapped: Vec::new(),
             cluster: Vec::new(),
             times: Vec::new(),
@@ -267,10 +342,12 @@ impl Lindemann {
         self.interior_area.push(interior);
         self.times.push(f.time);
         if self.ids.is_empty() {
+            self.first = Some((f.clone(), s.params));
             self.ids = f.ids.clone();
             self.slot_of = f.ids.iter().enumerate().map(|(i, &id)| (id, i)).collect();
             self.present = vec![true; f.len()];
             self.last_raw = f.positions.iter().map(|p| [p[0], p[1]]).collect();
+            self.height_sum = f.positions.iter().map(|p| p[2] - f.plate_z).collect();
             self.unwrapped.extend_from_slice(&self.last_raw);
             self.cluster.extend_from_slice(&s.cluster);
             return Ok(());
@@ -289,6 +366,7 @@ impl Lindemann {
             let step = region.delta(self.last_raw[slot], raw);
             next[slot] = [next[slot][0] + step[0], next[slot][1] + step[1]];
             self.last_raw[slot] = raw;
+            self.height_sum[slot] += f.positions[i][2] - f.plate_z;
             clusters[slot] = s.cluster[i];
         }
         for (p, present) in self.present.iter_mut().zip(&seen) {
@@ -310,6 +388,8 @@ impl Lindemann {
             });
         }
         let mut result = self.measure(0, frames)?;
+        let crystal = self.mean_position_crystallites()?;
+        result.crystal = self.measure_crystal(0, frames, &crystal)?;
         let mut convergence = vec![ConvergenceRow {
             frames,
             duration: result.duration,
@@ -317,27 +397,40 @@ impl Lindemann {
             measured: 1,
             classic: Some(result.classic),
             relative: Some(result.relative),
+            measured_all: usize::from(result.crystal.is_some()),
+            classic_all: result.crystal.map(|c| c.classic),
+            relative_all: result.crystal.map(|c| c.relative),
         }];
         let mut parts = 2;
         while frames / parts >= self.params.min_frames {
             let len = frames / parts;
             let (mut classic, mut relative, mut measured, mut duration) = (0.0, 0.0, 0, 0.0);
+            let (mut classic_all, mut relative_all, mut measured_all) = (0.0, 0.0, 0);
             for k in 0..parts {
-                duration += self.times[(k + 1) * len - 1] - self.times[k * len];
-                if let Ok(r) = self.measure(k * len, (k + 1) * len) {
+                let (t0, t1) = (k * len, (k + 1) * len);
+                duration += self.times[t1 - 1] - self.times[t0];
+                if let Ok(r) = self.measure(t0, t1) {
                     classic += r.classic;
                     relative += r.relative;
                     measured += 1;
                 }
+                if let Some(c) = self.measure_crystal(t0, t1, &crystal)? {
+                    classic_all += c.classic;
+                    relative_all += c.relative;
+                    measured_all += 1;
+                }
             }
-            let m = measured as f64;
+            let mean = |sum: f64, n: usize| (n > 0).then(|| sum / n as f64);
             convergence.push(ConvergenceRow {
                 frames: len,
                 duration: duration / parts as f64,
                 windows: parts,
                 measured,
-                classic: (measured > 0).then(|| classic / m),
-                relative: (measured > 0).then(|| relative / m),
+                classic: mean(classic, measured),
+                relative: mean(relative, measured),
+                measured_all,
+                classic_all: mean(classic_all, measured_all),
+                relative_all: mean(relative_all, measured_all),
             });
             parts *= 2;
         }
@@ -345,78 +438,215 @@ impl Lindemann {
         Ok(result)
     }
 
-    /// The ratios over frames `t0..t1` (no convergence rows).
+    /// The error of a window with too little to measure.
+    fn too_little(reason: String) -> Error {
+        Error::NothingToMeasure {
+            accumulator: "lindemann",
+            reason,
+        }
+    }
+
+    /// The ratios of the population over frames `t0..t1` (no convergence rows, no
+    /// crystal).
     fn measure(&self, t0: usize, t1: usize) -> Result<LindemannResult> {
         let p = &self.params;
         let t_count = t1 - t0;
-        let too_little = |reason: String| Error::NothingToMeasure {
-            accumulator: "lindemann",
-            reason,
-        };
         if t_count < p.min_frames {
-            return Err(too_little(format!(
+            return Err(Self::too_little(format!(
                 "the window has {t_count} frame(s); a ratio needs at least {} (lindemann min_frames)",
                 p.min_frames
             )));
         }
-        let region = self.region.expect("a frame was accumulated");
         let slots = self.ids.len();
-        let cluster = |t: usize, s: usize| self.cluster[t * slots + s];
-        let at = |t: usize, s: usize| self.unwrapped[t * slots + s];
         let need = (p.min_share * t_count as f64).ceil().max(1.0) as usize;
-        let square_frames = |s: usize| (t0..t1).filter(|&t| cluster(t, s).is_some()).count();
         let candidates: Vec<usize> = (0..slots)
-            .filter(|&s| self.present[s] && square_frames(s) >= need)
+            .filter(|&s| self.present[s] && self.square_frames(t0, t1, s) >= need)
             .collect();
         let tracking = track(t_count, candidates.len(), p.min_crystallite, |t, m| {
-            cluster(t0 + t, candidates[m])
+            self.cluster[(t0 + t) * slots + candidates[m]]
         });
         let mut groups: BTreeMap<u32, Vec<usize>> = BTreeMap::new();
         for (m, c) in tracking.crystallite.iter().enumerate() {
             if let Some(c) = c {
-                groups.entry(*c).or_default().push(m);
+                groups.entry(*c).or_default().push(candidates[m]);
             }
         }
         groups.retain(|_, g| g.len() >= p.min_crystallite);
         let population: usize = groups.values().map(Vec::len).sum();
         if population < p.min_particles {
-            return Err(too_little(format!(
+            return Err(Self::too_little(format!(
                 "{population} particle(s) were square in at least {need} of the {t_count} frames and in a crystallite of at least {} (of {} square in that many frames); a ratio needs at least {} (lindemann min_particles)",
                 p.min_crystallite,
                 candidates.len(),
                 p.min_particles
             )));
         }
+        let fitted = self.fit(t0, t1, &groups, self.density_spacing(t0, t1)?)?;
+        let events = tracking
+            .events
+            .into_iter()
+            .map(|event| TimedEvent {
+                time: self.times[t0 + event.frame],
+                event,
+            })
+            .collect();
+        Ok(LindemannResult {
+            classic: fitted.classic,
+            relative: fitted.relative,
+            lattice_spacing: fitted.lattice_spacing,
+            particles: population,
+            fragment_particles: candidates.len() - population,
+            bonds: fitted.bonds,
+            frames: t_count,
+            duration: self.times[t1 - 1] - self.times[t0],
+            crystallites: groups.len(),
+            spanning_crystallites: fitted.spanning,
+            max_rotation: fitted.max_rotation,
+            max_drift: fitted.max_drift,
+            events,
+            per_particle: fitted.per_particle,
+            crystal: None,
+            convergence: Vec::new(),
+        })
+    }
+
+    /// Frames of `t0..t1` in which slot `s` was square.
+    fn square_frames(&self, t0: usize, t1: usize, s: usize) -> usize {
+        let slots = self.ids.len();
+        (t0..t1)
+            .filter(|&t| self.cluster[t * slots + s].is_some())
+            .count()
+    }
+
+    /// The unwrapped position of slot `s` in frame `t`.
+    fn at(&self, t: usize, s: usize) -> [f64; 2] {
+        self.unwrapped[t * self.ids.len() + s]
+    }
+
+    /// a₀ from the density: the root of the mean interior square cell over `t0..t1`.
+    fn density_spacing(&self, t0: usize, t1: usize) -> Result<f64> {
         let (area, cells) = self.interior_area[t0..t1]
             .iter()
             .fold((0.0, 0usize), |(a, n), &(b, m)| (a + b, n + m));
         if cells == 0 {
-            return Err(too_little(format!(
+            return Err(Self::too_little(format!(
                 "no square particle lay deeper than {INTERIOR_DEPTH} σ inside the crystal in any frame, so the lattice spacing is unknown"
             )));
         }
-        let a_density = (area / cells as f64).sqrt();
+        Ok((area / cells as f64).sqrt())
+    }
 
-        // Per crystallite: rigid motion removed, deviations from the time average.
+    /// The crystallites of the window's mean positions: the particles present in every
+    /// frame, each at its time-averaged position and height, classified as one frame;
+    /// its square clusters of at least `min_crystallite` particles, as slots.
+    fn mean_position_crystallites(&self) -> Result<BTreeMap<u32, Vec<usize>>> {
+        let (first, phase) = self.first.as_ref().expect("a frame was accumulated");
+        let frames = self.times.len();
+        let slots: Vec<usize> = (0..self.ids.len()).filter(|&s| self.present[s]).collect();
+        let positions = slots
+            .iter()
+            .map(|&s| {
+                let xy = mean(&(0..frames).map(|t| self.at(t, s)).collect::<Vec<_>>());
+                let w = first.region.wrap_point(xy);
+                [w[0], w[1], self.height_sum[s] / frames as f64]
+            })
+            .collect();
+        let frame = Frame {
+            plate_z: 0.0,
+            ids: slots.iter().map(|&s| self.ids[s]).collect(),
+            positions,
+            velocities: vec![[0.0; 3]; slots.len()],
+            ..first.clone()
+        };
+        let structure = analyze_frame(frame, phase)?.structure;
+        let mut groups: BTreeMap<u32, Vec<usize>> = BTreeMap::new();
+        for (k, c) in structure.cluster.iter().enumerate() {
+            if let Some(c) = c {
+                groups.entry(*c).or_default().push(slots[k]);
+            }
+        }
+        groups.retain(|_, g| g.len() >= self.params.min_crystallite);
+        Ok(groups)
+    }
+
+    /// The ratios over every particle of `crystal` (the mean positions' crystallites)
+    /// over frames `t0..t1`; `None` when there is too little to measure.
+    fn measure_crystal(
+        &self,
+        t0: usize,
+        t1: usize,
+        crystal: &BTreeMap<u32, Vec<usize>>,
+    ) -> Result<Option<CrystalLindemann>> {
+        let particles: usize = crystal.values().map(Vec::len).sum();
+        if particles < self.params.min_particles || t1 - t0 < self.params.min_frames {
+            return Ok(None);
+        }
+        let fitted = match self
+            .density_spacing(t0, t1)
+            .and_then(|a0| self.fit(t0, t1, crystal, a0))
+        {
+            Ok(f) => f,
+            Err(Error::NothingToMeasure { .. }) => return Ok(None),
+            Err(e) => return Err(e),
+        };
+        Ok(Some(CrystalLindemann {
+            particles,
+            crystallites: crystal.len(),
+            spanning_crystallites: fitted.spanning,
+            classic: fitted.classic,
+            relative: fitted.relative,
+            lattice_spacing: fitted.lattice_spacing,
+        }))
+    }
+
+    /// Both ratios of the crystallites `groups` (slots of each) over frames `t0..t1`:
+    /// each crystallite made whole and its rigid motion removed, the lattice spacing
+    /// from the bonds (shorter than `bond_cutoff` × `a_density`) between the
+    /// time-averaged sites.
+    fn fit(
+        &self,
+        t0: usize,
+        t1: usize,
+        groups: &BTreeMap<u32, Vec<usize>>,
+        a_density: f64,
+    ) -> Result<Fitted> {
+        let p = &self.params;
+        let region = self.region.expect("a frame was accumulated");
+        let t_count = t1 - t0;
+        let bond_length = p.bond_cutoff * a_density;
         struct Member {
             slot: usize,
             crystallite: u32,
+            spans: bool,
             deviations: Vec<[f64; 2]>,
             site: [f64; 2],
         }
+        let population: usize = groups.values().map(Vec::len).sum();
         let mut members: Vec<Member> = Vec::with_capacity(population);
-        let (mut max_rotation, mut max_drift) = (0.0f64, 0.0f64);
-        for (&c, group) in &groups {
-            let fit = remove_rigid_motion(group.len(), t_count, |m, t| {
-                at(t0 + t, candidates[group[m]])
+        let (mut max_rotation, mut max_drift, mut spanning) = (0.0f64, 0.0f64, 0usize);
+        for (&c, group) in groups {
+            let sites: Vec<[f64; 2]> = group
+                .iter()
+                .map(|&s| mean(&(t0..t1).map(|t| self.at(t, s)).collect::<Vec<_>>()))
+                .collect();
+            let (shifts, motion) = match make_whole(&sites, region, bond_length)? {
+                Joined::Whole(shifts) => (shifts, Motion::DriftAndRotation),
+                Joined::Spans { .. } => (vec![[0.0; 2]; group.len()], Motion::Drift),
+            };
+            let spans = motion == Motion::Drift;
+            spanning += usize::from(spans);
+            let fit = remove_rigid_motion(group.len(), t_count, motion, |m, t| {
+                let (q, d) = (self.at(t0 + t, group[m]), shifts[m]);
+                [q[0] + d[0], q[1] + d[1]]
             });
             max_rotation = max_rotation.max(fit.max_rotation);
             max_drift = max_drift.max(fit.max_drift);
-            for (m, x) in group.iter().zip(fit.relative) {
+            for (&slot, x) in group.iter().zip(fit.relative) {
                 let centre = mean(&x);
                 members.push(Member {
-                    slot: candidates[*m],
+                    slot,
                     crystallite: c,
+                    spans,
                     deviations: x
                         .iter()
                         .map(|q| [q[0] - centre[0], q[1] - centre[1]])
@@ -431,9 +661,7 @@ impl Lindemann {
         members.sort_by_key(|m| self.ids[m.slot]);
         let sites: Vec<[f64; 2]> = members.iter().map(|m| region.wrap_point(m.site)).collect();
         let query = NeighborQuery::new(&sites, region)?;
-        let list = query.neighbors(NeighborRule::Ball {
-            r: p.bond_cutoff * a_density,
-        })?;
+        let list = query.neighbors(NeighborRule::Ball { r: bond_length })?;
         let members = &members;
         let bonds_of = |i: usize| {
             list.bonds(i)
@@ -450,7 +678,7 @@ impl Lindemann {
             })
             .fold((0.0, 0usize), |(s, n), d| (s + d, n + 1));
         if length_count == 0 {
-            return Err(too_little(
+            return Err(Self::too_little(
                 "no bond between the measured particles".to_owned(),
             ));
         }
@@ -473,11 +701,12 @@ impl Lindemann {
                         .map(|(u, v)| (u[0] - v[0]).powi(2) + (u[1] - v[1]).powi(2))
                         .sum::<f64>();
                 }
-                let mean_position = mean(&(t0..t1).map(|t| at(t, m.slot)).collect::<Vec<_>>());
+                let mean_position = mean(&(t0..t1).map(|t| self.at(t, m.slot)).collect::<Vec<_>>());
                 let row = ParticleLindemann {
                     id: self.ids[m.slot],
                     crystallite: m.crystallite,
-                    square_share: square_frames(m.slot) as f64 / t,
+                    crystallite_spans_box: m.spans,
+                    square_share: self.square_frames(t0, t1, m.slot) as f64 / t,
                     classic: (own / t).sqrt() / a,
                     relative: (bonds > 0)
                         .then(|| t / (t - 1.0) * bond_sum / (bonds as f64 * t) / a2),
@@ -490,29 +719,15 @@ impl Lindemann {
         let bonds = length_count;
         let msd = per_particle.iter().map(|r| r.1).sum::<f64>() / (population as f64 * t);
         let bond_msd = per_particle.iter().map(|r| r.2).sum::<f64>() / (bonds as f64 * t);
-        let events = tracking
-            .events
-            .into_iter()
-            .map(|event| TimedEvent {
-                time: self.times[t0 + event.frame],
-                event,
-            })
-            .collect();
-        Ok(LindemannResult {
+        Ok(Fitted {
             classic: msd.sqrt() / a,
             relative: t / (t - 1.0) * bond_msd / a2,
             lattice_spacing: a,
-            particles: population,
-            fragment_particles: candidates.len() - population,
             bonds,
-            frames: t_count,
-            duration: self.times[t1 - 1] - self.times[t0],
-            crystallites: groups.len(),
+            spanning,
             max_rotation,
             max_drift,
-            events,
             per_particle: per_particle.into_iter().map(|r| r.0).collect(),
-            convergence: Vec::new(),
         })
     }
 }

@@ -204,9 +204,12 @@ pub fn ramp_table(levels: &[LevelSummary], params: &PhaseParams) -> Result<DataF
 /// time-averaged sites, each crystallite's rigid motion removed) and the relative one
 /// γ_L, the lattice spacing a used, the particles measured (square in at least
 /// `min_share` of the window's frames, see [`crate::lindemann`]), the crystallites fitted
-/// with the largest rotation and drift removed, and their splits and merges (counts,
-/// and `crystallite_events` saying when and which). Levels without ratios have nulls
-/// and say why in `lindemann_note`.
+/// (those spanning the periodic box counted apart: only their drift was removed) with
+/// the largest rotation and drift removed, and their splits and merges (counts, and
+/// `crystallite_events` saying when and which). Beside them, the same ratios over every
+/// particle of the crystallites of the window's mean positions (`_all`), and the
+/// population's share of those particles. Levels without ratios have nulls and say why
+/// in `lindemann_note`.
 pub fn lindemann_table(levels: &[LevelSummary]) -> Result<DataFrame> {
     let lind = |g: &dyn Fn(&crate::LindemannResult) -> f64| {
         levels
@@ -224,15 +227,49 @@ pub fn lindemann_table(levels: &[LevelSummary]) -> Result<DataFrame> {
         )
         .into()
     };
+    let crystal = |g: &dyn Fn(&crate::CrystalLindemann) -> f64| {
+        levels
+            .iter()
+            .map(|l| {
+                l.lindemann
+                    .as_ref()
+                    .ok()
+                    .and_then(|r| r.crystal.as_ref().map(g))
+            })
+            .collect::<Vec<_>>()
+    };
+    let crystal_count = |name: &str, g: &dyn Fn(&crate::CrystalLindemann) -> usize| -> Column {
+        let values: Vec<Option<u64>> = levels
+            .iter()
+            .map(|l| {
+                let r = l.lindemann.as_ref().ok()?;
+                r.crystal.as_ref().map(|c| g(c) as u64)
+            })
+            .collect();
+        Series::new(name.into(), values).into()
+    };
     let mut columns = level_columns(levels);
     columns.extend([
         col_opt("lindemann_classic", lind(&|r| r.classic)),
         col_opt("lindemann_relative", lind(&|r| r.relative)),
+        col_opt("lindemann_classic_all", crystal(&|c| c.classic)),
+        col_opt("lindemann_relative_all", crystal(&|c| c.relative)),
+        col_opt(
+            "population_share",
+            levels
+                .iter()
+                .map(|l| l.lindemann.as_ref().ok().and_then(|r| r.population_share()))
+                .collect(),
+        ),
         col_opt("lattice_spacing", lind(&|r| r.lattice_spacing)),
         count("crystalline_particles", &|r| r.particles),
+        crystal_count("crystal_particles", &|c| c.particles),
         count("fragment_particles", &|r| r.fragment_particles),
         count("bonds", &|r| r.bonds),
         count("crystallites", &|r| r.crystallites),
+        count("spanning_crystallites", &|r| r.spanning_crystallites),
+        crystal_count("crystallites_all", &|c| c.crystallites),
+        crystal_count("spanning_crystallites_all", &|c| c.spanning_crystallites),
         col_opt("max_rotation", lind(&|r| r.max_rotation)),
         col_opt("max_drift", lind(&|r| r.max_drift)),
         count("crystallite_splits", &|r| r.splits()),
@@ -292,6 +329,9 @@ pub fn lindemann_convergence_table(levels: &[LevelSummary]) -> Result<DataFrame>
     let u = |g: &dyn Fn(&crate::ConvergenceRow) -> usize| {
         rows.iter().map(|(_, c)| g(c) as u64).collect::<Vec<_>>()
     };
+    let ratio = |g: &dyn Fn(&crate::ConvergenceRow) -> Option<f64>| {
+        rows.iter().map(|(_, c)| g(c)).collect::<Vec<_>>()
+    };
     let mut columns = row_level_columns(rows.iter().map(|(l, _)| *l));
     columns.extend([
         col_u64("window_frames", u(&|c| c.frames)),
@@ -301,14 +341,11 @@ pub fn lindemann_convergence_table(levels: &[LevelSummary]) -> Result<DataFrame>
         ),
         col_u64("windows", u(&|c| c.windows)),
         col_u64("windows_measured", u(&|c| c.measured)),
-        col_opt(
-            "lindemann_classic",
-            rows.iter().map(|(_, c)| c.classic).collect(),
-        ),
-        col_opt(
-            "lindemann_relative",
-            rows.iter().map(|(_, c)| c.relative).collect(),
-        ),
+        col_opt("lindemann_classic", ratio(&|c| c.classic)),
+        col_opt("lindemann_relative", ratio(&|c| c.relative)),
+        col_u64("windows_measured_all", u(&|c| c.measured_all)),
+        col_opt("lindemann_classic_all", ratio(&|c| c.classic_all)),
+        col_opt("lindemann_relative_all", ratio(&|c| c.relative_all)),
     ]);
     build("lindemann_convergence", columns)
 }
@@ -329,6 +366,10 @@ pub fn lindemann_particles_table(levels: &[LevelSummary]) -> Result<DataFrame> {
         col_u64(
             "crystallite",
             rows.iter().map(|(_, p)| p.crystallite as u64).collect(),
+        ),
+        col_bool(
+            "crystallite_spans_box",
+            rows.iter().map(|(_, p)| p.crystallite_spans_box).collect(),
         ),
         col("square_share", f(&|p| p.square_share)),
         col("lindemann_classic", f(&|p| p.classic)),

@@ -8,6 +8,7 @@ use analyze::{
     ProfileParams, analyze_frame,
 };
 use common::*;
+use rand_distr::Distribution;
 
 fn analyzed(f: analyze::Frame) -> AnalyzedFrame {
     analyze_frame(f, &PhaseParams::default()).unwrap()
@@ -402,4 +403,256 @@ fn step_response_times_the_fall_to_half_and_to_nothing() {
     assert_eq!((r.time_to_half, r.time_to_zero), (Some(0.5), Some(1.5)));
     let r = analyze::step::step_response(&rows[..5], 2.0, 3.0, 1.0);
     assert_eq!(r.time_to_zero, None);
+}
+
+/// `value` within the relative `tolerance` of the `exact` one.
+fn assert_near(what: &str, value: f64, exact: f64, tolerance: f64) {
+    assert!(
+        (value / exact - 1.0).abs() < tolerance,
+        "{what} = {value} against the exact {exact} (tolerance {tolerance})"
+    );
+}
+
+/// The crystal of issue 26: a circular two-layer square patch of radius R = 16 σ
+/// (projected spacing a = 0.75 σ, turned 7° at t = 0) centred at `start`, in a periodic
+/// 48 × 48 σ box filled with a random liquid to ρ = 0.8, over 50 frames. The patch
+/// drifts (0.06, −0.04) σ and turns `turn` rad per frame; each crystal particle sits at
+/// its moving site plus Gaussian noise of rms u_i = a (0.04 + 0.03 (r_i/R)²) per axis,
+/// r_i its site's distance from the centre; the liquid random-walks 0.05 σ per frame per
+/// axis in the frame drifting with the crystal. Returns the ratios and the exact ones
+/// over the particles measured: classic √(2(1 − 1/W) ⟨u_i²⟩)/a, relative
+/// 4 Σ b_i u_i² / (a² Σ b_i) over each particle's b_i bonds (γ_L = 2(u_i² + u_j²)/a² per
+/// bond for independent noise).
+fn turning_patch(start: [f64; 2], turn: f64, seed: u64) -> (analyze::LindemannResult, f64, f64) {
+    let (a, radius, side, frames) = (0.75, 16.0, 48.0, 50usize);
+    let (drift, walk) = ([0.06, -0.04], 0.05);
+    let region = PlaneBox::periodic(side, side).unwrap();
+    let mut r = rng(seed);
+    let reach = (radius / a) as i32 + 1;
+    let mut sites = Vec::new();
+    for i in -reach..=reach {
+        for j in -reach..=reach {
+            let s = [i as f64 * a, j as f64 * a];
+            if s[0].hypot(s[1]) <= radius {
+                let z = if (i + j).rem_euclid(2) == 0 {
+                    Z_LOW
+                } else {
+                    Z_HIGH
+                };
+                sites.push([s[0], s[1], z]);
+            }
+        }
+    }
+    let rms: Vec<f64> = sites
+        .iter()
+        .map(|s| a * (0.04 + 0.03 * (s[0].hypot(s[1]) / radius).powi(2)))
+        .collect();
+    let place = |t: usize, s: [f64; 3]| -> [f64; 3] {
+        let (sin, cos) = (7f64.to_radians() + turn * t as f64).sin_cos();
+        let p = region.wrap_point([
+            start[0] + drift[0] * t as f64 + cos * s[0] - sin * s[1],
+            start[1] + drift[1] * t as f64 + sin * s[0] + cos * s[1],
+        ]);
+        [p[0], p[1], s[2]]
+    };
+    let crystal: Vec<[f64; 3]> = sites.iter().map(|&s| place(0, s)).collect();
+    let outside = |x: f64, y: f64| {
+        let d = region.delta(start, [x, y]);
+        d[0].hypot(d[1]) > radius + 0.5
+    };
+    let mut liquid = random_liquid(region, 0.8, &crystal, outside, &mut r);
+    let step = rand_distr::Normal::new(0.0, walk).unwrap();
+    let mut acc = Lindemann::new(LindemannParams::default()).unwrap();
+    for t in 0..frames {
+        let mut positions: Vec<[f64; 3]> = sites
+            .iter()
+            .zip(&rms)
+            .map(|(&s, &u)| {
+                let noise = rand_distr::Normal::new(0.0, u).unwrap();
+                let p = place(t, s);
+                [
+                    p[0] + noise.sample(&mut r),
+                    p[1] + noise.sample(&mut r),
+                    p[2],
+                ]
+            })
+            .collect();
+        if t > 0 {
+            for p in &mut liquid {
+                p[0] += drift[0] + step.sample(&mut r);
+                p[1] += drift[1] + step.sample(&mut r);
+            }
+        }
+        positions.extend(&liquid);
+        for p in &mut positions {
+            let w = region.wrap_point([p[0], p[1]]);
+            (p[0], p[1]) = (w[0], w[1]);
+        }
+        let mut f = frame(region, positions);
+        f.time = 0.1 * t as f64;
+        acc.accumulate(&analyzed(f)).unwrap();
+    }
+    let res = acc.finish().unwrap();
+    let u2 = |id: u32| rms[id as usize].powi(2);
+    assert!(
+        res.per_particle
+            .iter()
+            .all(|p| (p.id as usize) < sites.len()),
+        "a liquid particle was measured"
+    );
+    let n = res.per_particle.len() as f64;
+    let w = frames as f64;
+    let classic =
+        (2.0 * (1.0 - 1.0 / w) * res.per_particle.iter().map(|p| u2(p.id)).sum::<f64>() / n).sqrt()
+            / a;
+    let bonds: usize = res.per_particle.iter().map(|p| p.bonds).sum();
+    let relative = 4.0
+        * res
+            .per_particle
+            .iter()
+            .map(|p| p.bonds as f64 * u2(p.id))
+            .sum::<f64>()
+        / (a * a * bonds as f64);
+    println!(
+        "start {start:?}, turn {turn} rad/frame: L = {:.5} (exact {classic:.5}), γ_L = {:.5} (exact {relative:.5}), {} of {} crystal particles in {} crystallite(s) ({} spanning the box), rotation {:.5} rad, drift {:.4} σ, a = {:.5}",
+        res.classic,
+        res.relative,
+        res.particles,
+        sites.len(),
+        res.crystallites,
+        res.spanning_crystallites,
+        res.max_rotation,
+        res.max_drift,
+        res.lattice_spacing
+    );
+    assert_eq!(res.crystallites, 1);
+    assert!(
+        res.particles * 10 >= sites.len() * 9,
+        "{} measured",
+        res.particles
+    );
+    let total_drift = (frames - 1) as f64 * drift[0].hypot(drift[1]);
+    assert!(
+        (res.max_drift / total_drift - 1.0).abs() < 0.01,
+        "drift {}",
+        res.max_drift
+    );
+    let total_turn = (frames - 1) as f64 * turn;
+    if turn == 0.0 {
+        assert!(res.max_rotation < 0.002, "rotation {}", res.max_rotation);
+    } else {
+        assert!(
+            (res.max_rotation / total_turn - 1.0).abs() < 0.01,
+            "rotation {} of {total_turn}",
+            res.max_rotation
+        );
+    }
+    assert_near("L", res.classic, classic, 0.02);
+    assert_near("γ_L", res.relative, relative, 0.03);
+    (res, classic, relative)
+}
+
+/// Issue 26, inside the box: the patch never touches the boundary.
+#[test]
+fn turning_patch_inside_the_box_gives_the_exact_ratios() {
+    let (res, ..) = turning_patch([22.53, 24.98], 0.2f64.to_radians(), 26);
+    assert_eq!(res.spanning_crystallites, 0);
+}
+
+/// Issue 26, straddling the x boundary in every frame, drift only.
+#[test]
+fn drifting_patch_across_the_boundary_gives_the_exact_ratios() {
+    let (res, ..) = turning_patch([-1.47, 24.98], 0.0, 27);
+    assert_eq!(res.spanning_crystallites, 0);
+}
+
+/// Issue 26, straddling the x boundary in every frame, drifting and turning: the patch
+/// is made whole before its rotation is fitted (before, L came out 0.733 and the
+/// rotation 0.0126 rad of 0.171).
+#[test]
+fn turning_patch_across_the_boundary_gives_the_exact_ratios() {
+    let (res, ..) = turning_patch([-1.47, 24.98], 0.2f64.to_radians(), 28);
+    assert_eq!(res.spanning_crystallites, 0);
+}
+
+/// Issue 26, part 2: near melting (u = 0.15 a) the labels flicker, and the population
+/// (square in at least half the frames) keeps the least-displaced particles, so its
+/// ratio is low. The ratios over every particle of the crystallites of the window's mean
+/// positions are the crystal's: here one crystallite filling the periodic box (it spans
+/// it, so only its drift is removed: 2 of 2N degrees of freedom), classic
+/// √(2(1 − 1/W)(1 − 1/N)) u/a and relative 4u²/a², within 2 % and 3 %.
+#[test]
+fn near_melting_every_particle_of_the_crystal_gives_the_exact_ratios() {
+    let (n, a, frames, u_over_a) = (40usize, 0.75, 40usize, 0.15);
+    let base = square_bilayer(n, a);
+    let mut r = rng(2612);
+    let mut acc = Lindemann::new(LindemannParams::default()).unwrap();
+    let mut square = 0usize;
+    for t in 0..frames {
+        let mut f = base.clone();
+        f.time = 0.1 * t as f64;
+        jitter_xy(&mut f.positions, u_over_a * a, &mut r);
+        let f = analyzed(f);
+        square += f
+            .structure
+            .phase
+            .iter()
+            .filter(|&&p| p == analyze::Phase::Square)
+            .count();
+        acc.accumulate(&f).unwrap();
+    }
+    let res = acc.finish().unwrap();
+    let crystal = res.crystal.expect("the mean positions are a crystal");
+    let (w, big_n) = (frames as f64, (n * n) as f64);
+    let classic = (2.0 * (1.0 - 1.0 / w) * (1.0 - 1.0 / big_n)).sqrt() * u_over_a;
+    let relative = 4.0 * u_over_a * u_over_a;
+    let share = res.population_share().unwrap();
+    println!(
+        "u = {u_over_a} a, W = {frames}: {:.1} % square per frame; population {} of {} (share {share:.4}): L = {:.5}, γ_L = {:.5}; every particle: L = {:.5} (exact {classic:.5}), γ_L = {:.5} (exact {relative:.5}), a = {:.5}",
+        100.0 * square as f64 / (frames * n * n) as f64,
+        res.particles,
+        crystal.particles,
+        res.classic,
+        res.relative,
+        crystal.classic,
+        crystal.relative,
+        crystal.lattice_spacing
+    );
+    for c in &res.convergence {
+        println!(
+            "  W = {:>2}: {} of {} sub-windows, L_all = {:?}, γ_L,all = {:?}",
+            c.frames, c.measured_all, c.windows, c.classic_all, c.relative_all
+        );
+    }
+    assert_eq!((crystal.particles, crystal.crystallites), (n * n, 1));
+    assert_eq!(
+        crystal.spanning_crystallites, 1,
+        "the crystal fills the box"
+    );
+    assert!((crystal.lattice_spacing / a - 1.0).abs() < 0.01);
+    assert_near("L over every particle", crystal.classic, classic, 0.02);
+    assert_near("γ_L over every particle", crystal.relative, relative, 0.03);
+    // The population is a small, biased part of the crystal.
+    assert!(share < 0.5, "share {share}");
+    assert_eq!(share, res.particles as f64 / big_n);
+    assert!(res.classic < 0.97 * crystal.classic && res.relative < 0.97 * crystal.relative);
+    // Every sub-window measures the whole crystal, and shorter windows give less:
+    // √(1 − 1/T).
+    let first = &res.convergence[0];
+    assert_eq!(
+        (first.measured_all, first.classic_all),
+        (1, Some(crystal.classic))
+    );
+    for pair in res.convergence.windows(2) {
+        let (long, short) = (&pair[0], &pair[1]);
+        assert_eq!(short.measured_all, short.windows);
+        let expect = ((1.0 - 1.0 / short.frames as f64) / (1.0 - 1.0 / long.frames as f64)).sqrt();
+        let ratio = short.classic_all.unwrap() / long.classic_all.unwrap();
+        assert!(
+            (ratio / expect - 1.0).abs() < 0.02,
+            "W {} → {}: {ratio} vs {expect}",
+            long.frames,
+            short.frames
+        );
+    }
 }
