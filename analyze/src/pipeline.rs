@@ -101,6 +101,8 @@ pub fn gamma_changes(timeline: &[TimePoint]) -> Vec<(f64, f64)> {
 #[derive(Debug, Clone)]
 pub struct RunAnalysis {
     pub geometry: RunGeometry,
+    /// Where the geometry came from ([`crate::read::RunFrames::geometry_source`]).
+    pub geometry_source: String,
     pub rows: Vec<FrameRow>,
     pub levels: Vec<LevelSummary>,
     /// Edge profile per level that had a crystal edge: (level, Γ, profile). Empty
@@ -275,6 +277,7 @@ pub fn analyze_run(
         timeline: Vec::new(),
         frames_read: read,
         repeated_frames: frames.repeated_frames(),
+        geometry_source: frames.geometry_source(),
         warnings: frames.warnings().to_vec(),
         extra: ExtraResults::new(),
     };

@@ -191,22 +191,109 @@ impl RunGeometry {
         Ok(geometry)
     }
 
+    /// The fields on which `scene`, the geometry of a resolved scene, disagrees with
+    /// this one (a field the scene lacks is not compared), each with both values.
+    pub fn disagreements(&self, scene: &Self) -> Vec<String> {
+        let differ = |a: f64, b: f64| (a - b).abs() > 1e-9 * a.abs().max(b.abs());
+        let mut found = Vec::new();
+        for (name, a, b) in [
+            ("diameter", self.sigma, scene.sigma),
+            ("mass", self.mass, scene.mass),
+            ("gap", self.gap, scene.gap),
+        ] {
+            if differ(a, b) {
+                found.push(format!("{name} (record {a}, scene {b})"));
+            }
+        }
+        let region_differs = match (self.region, scene.region) {
+            (PlaneBox::Periodic { lx, ly }, PlaneBox::Periodic { lx: sx, ly: sy }) => {
+                differ(lx, sx) || differ(ly, sy)
+            }
+            (PlaneBox::Disk { diameter }, PlaneBox::Disk { diameter: d }) => differ(diameter, d),
+            _ => true,
+        };
+        if region_differs {
+            found.push(format!(
+                "boundary (record {:?}, scene {:?})",
+                self.region, scene.region
+            ));
+        }
+        if let (Some(a), Some(b)) = (self.count, scene.count)
+            && a != b
+        {
+            found.push(format!("count (record {a}, scene {b})"));
+        }
+        for (name, a, b) in [
+            (
+                "packing_fraction",
+                self.packing_fraction,
+                scene.packing_fraction,
+            ),
+            ("frequency", self.frequency, scene.frequency),
+            ("gravity", self.gravity, scene.gravity),
+        ] {
+            if let (Some(a), Some(b)) = (a, b)
+                && differ(a, b)
+            {
+                found.push(format!("{name} (record {a}, scene {b})"));
+            }
+        }
+        found
+    }
+
     /// The geometry of an archive: its `/geometry` record, or for a file without one the
-    /// resolved scene of its `run` metadata.
+    /// resolved scene of its `run` metadata; where it came from; and, when the file has
+    /// both and they disagree, a warning naming the fields (the record is used).
     pub(crate) fn of_archive(
         path: &Path,
         reader: &ArchiveReader,
         metadata: &RunMetadata,
-    ) -> Result<Self> {
+    ) -> Result<(Self, GeometrySource, Option<String>)> {
         match reader.geometry()? {
-            Some(g) => Self::from_record(&g).map_err(|reason| Error::Geometry {
-                path: path.to_owned(),
-                reason,
-            }),
-            None => Self::from_scene_json(&metadata.scene_json).map_err(|reason| Error::Scene {
-                path: path.to_owned(),
-                reason,
-            }),
+            Some(g) => {
+                let geometry = Self::from_record(&g).map_err(|reason| Error::Geometry {
+                    path: path.to_owned(),
+                    reason,
+                })?;
+                // A scene_json without a usable geometry says nothing to disagree with.
+                let warning = Self::from_scene_json(&metadata.scene_json)
+                    .ok()
+                    .map(|scene| geometry.disagreements(&scene))
+                    .filter(|d| !d.is_empty())
+                    .map(|d| {
+                        format!(
+                            "{}: its geometry record (/geometry) and its resolved scene (scene_json) disagree on {}; the geometry record is used",
+                            path.display(),
+                            d.join(", ")
+                        )
+                    });
+                Ok((geometry, GeometrySource::Record, warning))
+            }
+            None => Self::from_scene_json(&metadata.scene_json)
+                .map(|g| (g, GeometrySource::SceneJson, None))
+                .map_err(|reason| Error::Scene {
+                    path: path.to_owned(),
+                    reason,
+                }),
+        }
+    }
+}
+
+/// Where an archive's geometry came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GeometrySource {
+    /// The file's `/geometry` record.
+    Record,
+    /// The resolved scene of its `run` metadata (a file written before `/geometry`).
+    SceneJson,
+}
+
+impl GeometrySource {
+    /// As in `analysis.json` and `analyze info`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Record => "geometry record",
+            Self::SceneJson => "scene_json fallback",
         }
     }
 }
@@ -217,6 +304,10 @@ pub struct ArchiveInfo {
     pub path: PathBuf,
     pub metadata: RunMetadata,
     pub geometry: RunGeometry,
+    /// Where the geometry came from, and the warning when the file's record and scene
+    /// disagree.
+    pub geometry_source: GeometrySource,
+    pub geometry_warning: Option<String>,
     pub summary: ArchiveSummary,
     /// How the run written to the file ended, from its events.
     pub state: RunState,
@@ -255,6 +346,10 @@ impl std::fmt::Display for ArchiveInfo {
             g.mass,
             g.gap / g.sigma
         )?;
+        writeln!(f, "  geometry from   {}", self.geometry_source.name())?;
+        if let Some(w) = &self.geometry_warning {
+            writeln!(f, "  warning         {w}")?;
+        }
         if let (Some(n), Some(rho)) = (g.count, g.packing_fraction) {
             writeln!(f, "  layer           N = {n}, ρ = N/N_max = {rho:.4}")?;
         }
@@ -297,9 +392,12 @@ pub fn inspect(path: impl AsRef<Path>) -> Result<ArchiveInfo> {
     let path = path.as_ref();
     let reader = ArchiveReader::open(path)?;
     let metadata = reader.run_metadata()?;
-    let geometry = RunGeometry::of_archive(path, &reader, &metadata)?;
+    let (geometry, geometry_source, geometry_warning) =
+        RunGeometry::of_archive(path, &reader, &metadata)?;
     Ok(ArchiveInfo {
         path: path.to_owned(),
+        geometry_source,
+        geometry_warning,
         summary: reader.summary()?,
         state: reader.final_state()?,
         scene_toml: reader.scene()?,
@@ -324,6 +422,8 @@ pub struct StampedFrame {
 pub struct RunFrames {
     paths: Vec<PathBuf>,
     geometry: RunGeometry,
+    /// Where each file's geometry came from.
+    sources: Vec<GeometrySource>,
     next_file: usize,
     current: Option<Messages>,
     stage: Option<u32>,
@@ -357,11 +457,16 @@ impl RunFrames {
         };
         let first_reader = ArchiveReader::open(first)?;
         let first_meta = first_reader.run_metadata()?;
-        let geometry = RunGeometry::of_archive(first, &first_reader, &first_meta)?;
+        let (geometry, source, warning) =
+            RunGeometry::of_archive(first, &first_reader, &first_meta)?;
+        let mut sources = vec![source];
+        let mut warnings: Vec<String> = warning.into_iter().collect();
         for p in &paths[1..] {
             let reader = ArchiveReader::open(p)?;
             let meta = reader.run_metadata()?;
-            let g = RunGeometry::of_archive(p, &reader, &meta)?;
+            let (g, source, warning) = RunGeometry::of_archive(p, &reader, &meta)?;
+            sources.push(source);
+            warnings.extend(warning);
             if g != geometry {
                 return Err(Error::NotOneRun {
                     first: first.clone(),
@@ -383,6 +488,7 @@ impl RunFrames {
         Ok(Self {
             paths: paths.to_vec(),
             geometry,
+            sources,
             next_file: 0,
             current: None,
             stage: None,
@@ -390,7 +496,7 @@ impl RunFrames {
             last_time: None,
             fused: false,
             repeated_frames: 0,
-            warnings: Vec::new(),
+            warnings,
             last_event: None,
             truncated: false,
             ended: false,
@@ -402,6 +508,20 @@ impl RunFrames {
 
     pub fn geometry(&self) -> RunGeometry {
         self.geometry
+    }
+
+    /// Where the geometry came from: one source's name when every file's is the same,
+    /// else each file's ("a.mcap: geometry record; b.mcap: scene_json fallback").
+    pub fn geometry_source(&self) -> String {
+        if self.sources.iter().all(|&s| s == self.sources[0]) {
+            return self.sources[0].name().to_owned();
+        }
+        self.paths
+            .iter()
+            .zip(&self.sources)
+            .map(|(p, s)| format!("{}: {}", p.display(), s.name()))
+            .collect::<Vec<_>>()
+            .join("; ")
     }
 
     /// Truncated files met so far, as messages for the user.
@@ -585,6 +705,22 @@ impl Iterator for RunFrames {
                     if self.last_time.is_some_and(|t| m.time <= t) {
                         self.repeated_frames += 1;
                         continue;
+                    }
+                    let file = self.next_file - 1;
+                    if self.sources[file] == GeometrySource::Record
+                        && let Some(count) = self.geometry.count
+                        && m.ids.len() as u64 != count
+                    {
+                        self.fused = true;
+                        return Some(Err(Error::Geometry {
+                            path: self.paths[file].clone(),
+                            reason: format!(
+                                "its `count` = {count}, but the frame at step {} (t = {} s) holds {} particles; the record and the frames must describe the same layer",
+                                m.step,
+                                m.time,
+                                m.ids.len()
+                            ),
+                        }));
                     }
                     self.last_time = Some(m.time);
                     let frame = self.to_frame(m);

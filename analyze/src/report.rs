@@ -120,6 +120,7 @@ pub fn write_report(
         "tool_version": env!("CARGO_PKG_VERSION"),
         "inputs": inputs.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
         "geometry": { "sigma": g.sigma, "mass": g.mass, "gap": g.gap, "region": region },
+        "geometry_source": analysis.geometry_source,
         "protocol": g.protocol.name(),
         "options": options_json(options),
         "tables_frames": selection_note(options.selection),

@@ -61,7 +61,7 @@ fn geometry_of(boundary: Boundary, protocol: Protocol, levels: Vec<f64>) -> Geom
     let values = GeometryValues {
         time: 0.0,
         step: 0,
-        count: 0,
+        count: configuration(9).0.len() as u64,
         diameter: SIGMA_M,
         mass: MASS,
         gap: GAP * SIGMA_M,
@@ -122,7 +122,15 @@ fn write_fixture_of(
     chunk_size: u64,
     geometry: Geometry,
 ) {
-    write_fixture_full(path, steps, with_events, chunk_size, geometry, false, None);
+    write_fixture_full(
+        path,
+        steps,
+        with_events,
+        chunk_size,
+        (geometry, run_metadata()),
+        false,
+        None,
+    );
 }
 
 /// As [`write_fixture`], with a checkpoint after every frame (`checkpoints`) and, for a
@@ -140,27 +148,26 @@ fn write_chained_fixture(
         steps,
         with_events,
         chunk_size,
-        geometry(),
+        (geometry(), run_metadata()),
         checkpoints,
         resumed_from,
     );
 }
 
-/// The fixture writer behind the three above.
+/// The fixture writer behind the three above, with its geometry record and metadata.
 fn write_fixture_full(
     path: &Path,
     steps: &[Step],
     with_events: bool,
     chunk_size: u64,
-    geometry: Geometry,
+    (geometry, metadata): (Geometry, RunMetadata),
     checkpoints: bool,
     resumed_from: Option<u64>,
 ) {
     let (base, _) = configuration(9);
     let mut r = rng(10);
     let options = WriterOptions::new().chunk_size(chunk_size);
-    let mut w =
-        ArchiveWriter::create(path, &options, &run_metadata(), "# fixture scene\n").unwrap();
+    let mut w = ArchiveWriter::create(path, &options, &metadata, "# fixture scene\n").unwrap();
     w.write_geometry(&Geometry {
         time: steps[0].time,
         step: resumed_from.unwrap_or(0),
@@ -468,6 +475,117 @@ fn a_bad_geometry_record_is_named_and_the_scene_json_is_not_consulted() {
     assert!(matches!(err, Error::Geometry { .. }), "{text}");
     assert!(
         text.contains("run.mcap") && text.contains("`boundary` = 7") && text.contains("0 periodic"),
+        "{text}"
+    );
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+/// The resolved scene of the fixtures, as `scene_json` would hold it, with `diameter`.
+fn fixture_scene(diameter: f64) -> String {
+    let side = SIDE * SIGMA_M;
+    serde_json::json!({
+        "diameter": diameter, "mass": MASS, "gap": GAP * SIGMA_M,
+        "boundary": { "Periodic": { "lx": side, "ly": side } },
+        "count": configuration(9).0.len(), "packing_fraction": 0.8,
+        "gravity": GRAVITY, "frequency": 60.0,
+    })
+    .to_string()
+}
+
+/// Issue 26, part 3: `analyze info` and analysis.json name where the geometry came
+/// from; a record and a scene that disagree warn (the record is used); a file without
+/// the record falls back to the scene and says so; a record whose count is not the
+/// frames' is refused.
+#[test]
+fn the_geometry_source_is_named_a_disagreement_warns_and_a_wrong_count_is_refused() {
+    let dir = scratch("geometry-source");
+    let steps = ramp_steps();
+    let all = RunOptions::default();
+    let write = |name: &str, geometry: Geometry, scene: String| {
+        let file = dir.join(name);
+        let meta = run_metadata_with(scene);
+        write_fixture_full(&file, &steps, true, 1 << 20, (geometry, meta), false, None);
+        file
+    };
+    let agreeing = write("agreeing.mcap", geometry(), fixture_scene(SIGMA_M));
+    let info = analyze::read::inspect(&agreeing).unwrap();
+    let text = info.to_string();
+    assert!(text.contains("geometry from   geometry record"), "{text}");
+    assert_eq!(info.geometry_warning, None);
+    let r = analyze_run(std::slice::from_ref(&agreeing), &all, |_| {}).unwrap();
+    assert_eq!(r.geometry_source, "geometry record");
+    assert!(
+        !r.warnings.iter().any(|w| w.contains("disagree")),
+        "{:?}",
+        r.warnings
+    );
+
+    let disagreeing = write("disagreeing.mcap", geometry(), fixture_scene(1.1 * SIGMA_M));
+    let text = analyze::read::inspect(&disagreeing).unwrap().to_string();
+    assert!(
+        text.contains("warning")
+            && text.contains("disagree on diameter (record 0.0015875, scene 0.00174625"),
+        "{text}"
+    );
+    let r = analyze_run(std::slice::from_ref(&disagreeing), &all, |_| {}).unwrap();
+    assert_eq!(r.geometry.sigma, SIGMA_M, "the record wins");
+    assert!(
+        r.warnings
+            .iter()
+            .any(|w| w.contains("disagreeing.mcap") && w.contains("the geometry record is used")),
+        "{:?}",
+        r.warnings
+    );
+    // analysis.json names the source and carries the warning.
+    let out = dir.join("report");
+    write_report(
+        &r,
+        std::slice::from_ref(&disagreeing),
+        &all,
+        &ReportOptions::default(),
+        &out,
+    )
+    .unwrap();
+    let record: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("analysis.json")).unwrap()).unwrap();
+    assert_eq!(record["geometry_source"], "geometry record");
+    assert!(
+        record["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|w| w.as_str().unwrap().contains("disagree")),
+        "{record}"
+    );
+
+    // No record: the scene is used, and said to be.
+    let fallback = dir.join("fallback.mcap");
+    let w = ArchiveWriter::create(
+        &fallback,
+        &WriterOptions::new(),
+        &run_metadata_with(fixture_scene(SIGMA_M)),
+        "",
+    )
+    .unwrap();
+    w.finish().unwrap();
+    let text = analyze::read::inspect(&fallback).unwrap().to_string();
+    assert!(
+        text.contains("geometry from   scene_json fallback"),
+        "{text}"
+    );
+
+    // A record that counts other particles than the frames hold is refused.
+    let mut wrong = geometry();
+    wrong.count += 5;
+    let count = wrong.count;
+    let miscounted = write("miscounted.mcap", wrong, fixture_scene(SIGMA_M));
+    let err = analyze_run(std::slice::from_ref(&miscounted), &all, |_| {}).unwrap_err();
+    let text = err.to_string();
+    assert!(matches!(err, Error::Geometry { .. }), "{text}");
+    assert!(
+        text.contains("miscounted.mcap")
+            && text.contains(&format!("`count` = {count}"))
+            && text.contains("holds"),
         "{text}"
     );
     std::fs::remove_dir_all(dir).unwrap();
@@ -891,6 +1009,7 @@ fn a_report_writes_the_issue_tables_in_both_formats_with_the_same_columns() {
         record["table_formats"],
         serde_json::json!(["parquet", "csv"])
     );
+    assert_eq!(record["geometry_source"], "geometry record");
     assert_eq!(
         record["options"]["analyses"],
         serde_json::json!(["frames", "profile", "lindemann", "ramp"])

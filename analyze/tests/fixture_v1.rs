@@ -25,7 +25,9 @@ fn the_v1_fixture_still_reads_and_analyses() {
         String::from_utf8_lossy(&info.stderr)
     );
     assert!(
-        text.contains("N = 48") && text.contains("/particles"),
+        text.contains("N = 48")
+            && text.contains("/particles")
+            && text.contains("geometry from   scene_json fallback"),
         "{text}"
     );
 
