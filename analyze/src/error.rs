@@ -91,6 +91,9 @@ pub enum Error {
     /// The run's `/geometry` record does not describe a run.
     #[error("{}: the run's geometry record (channel /geometry) is unusable: {reason}", path.display())]
     Geometry { path: PathBuf, reason: String },
+    /// An output that is one of the inputs, or a lock file.
+    #[error(transparent)]
+    Output(#[from] vlayer_cli::output::OutputError),
     /// Two files given as one run describe different runs.
     #[error("{} does not continue {}: {reason}", second.display(), first.display())]
     NotOneRun {

@@ -302,20 +302,14 @@ pub fn export_particles(
             allowed: "extended XYZ (`.xyz`, `.extxyz`) for lengths in σ; tables take `--units reduced` for σ, and the viewer file's scene is always in σ",
         });
     }
+    // Before anything is opened: the foxglove writer truncates its file at once.
+    vlayer_cli::output::check_output(out, paths.iter().map(PathBuf::as_path), "archive")?;
     let mut sink = match format {
         ExportFormat::Table(f) => {
             Sink::Table(TableStream::with_format(out, f).in_units(export.units))
         }
         ExportFormat::Extxyz => Sink::Extxyz(ExtxyzWriter::new(out, export.lengths, export.units)),
-        ExportFormat::Foxglove => {
-            if paths.iter().any(|p| p.as_path() == out) {
-                return Err(Error::OutputFormat {
-                    path: out.to_owned(),
-                    allowed: "a file other than the run's own archives",
-                });
-            }
-            Sink::Foxglove(ViewWriter::new(out, export.units)?)
-        }
+        ExportFormat::Foxglove => Sink::Foxglove(ViewWriter::new(out, export.units)?),
     };
     let (mut selected, mut written) = (0u64, 0u64);
     for stamped in RunFrames::open(paths)? {

@@ -695,6 +695,57 @@ fn the_command_line_runs_info_run_and_export() {
     std::fs::remove_dir_all(dir).unwrap();
 }
 
+/// `analyze export` in every format refuses an output that is one of its input archives,
+/// under its own name, through a symlink or a hard link, and one named like a run's lock
+/// file; the archive is left byte for byte as it was.
+#[test]
+fn an_export_never_writes_its_own_input_nor_a_lock_file() {
+    let (dir, file) = ramp_fixture("export-self");
+    let bin = env!("CARGO_BIN_EXE_analyze");
+    let before = std::fs::read(&file).unwrap();
+    std::os::unix::fs::symlink(&file, dir.join("run.xyz")).unwrap();
+    std::os::unix::fs::symlink(&file, dir.join("run.view.mcap")).unwrap();
+    std::fs::hard_link(&file, dir.join("hard.csv")).unwrap();
+    let cases = [
+        ("parquet", file.clone(), "is the archive"),
+        ("csv", file.clone(), "is the archive"),
+        ("extxyz", file.clone(), "is the archive"),
+        ("foxglove", file.clone(), "is the archive"),
+        ("extxyz", dir.join("run.xyz"), "is the archive"),
+        ("foxglove", dir.join("run.view.mcap"), "is the archive"),
+        ("csv", dir.join("hard.csv"), "is the archive"),
+        (
+            "parquet",
+            dir.join("run.mcap.lock"),
+            "lock file of a run writing",
+        ),
+    ];
+    for (format, out, expect) in cases {
+        let run = std::process::Command::new(bin)
+            .args(["export", "--all-frames", "--format", format, "-o"])
+            .arg(&out)
+            .arg(&file)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(
+            run.status.code(),
+            Some(1),
+            "{format} {}: {err}",
+            out.display()
+        );
+        assert!(err.contains(expect), "{format} {}: {err}", out.display());
+        assert_eq!(
+            std::fs::read(&file).unwrap(),
+            before,
+            "{format} {}",
+            out.display()
+        );
+    }
+    assert!(!dir.join("run.mcap.lock").exists());
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
 fn read_parquet(path: &Path) -> DataFrame {
     ParquetReader::new(std::fs::File::open(path).unwrap())
         .finish()
@@ -1400,7 +1451,7 @@ fn foxglove_export_decodes_in_python_with_the_phase_counts_and_colours() {
         .output()
         .unwrap();
     assert!(!clobber.status.success());
-    assert!(String::from_utf8_lossy(&clobber.stderr).contains("other than the run's own"));
+    assert!(String::from_utf8_lossy(&clobber.stderr).contains("is the archive"));
     if !python_ready_for_view() {
         return;
     }

@@ -1,6 +1,8 @@
 //! Command-line pieces shared by `simulate`, `analyze` and `studies`: argument parsers,
-//! how an error is printed, and how output directories are made. A crate of its own so
-//! that the analyzer needs no engine for them.
+//! how an error is printed, how output directories are made, and which paths may be
+//! outputs ([`output`]). A crate of its own so that the analyzer needs no engine for them.
+
+pub mod output;
 
 /// Parses `--threads`: a whole number of at least 1 (rayon would read 0 as "all cores",
 /// which is not what a 0 typed by a user is likely to mean).

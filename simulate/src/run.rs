@@ -60,12 +60,10 @@ pub enum RunError {
     Resume { path: PathBuf, reason: String },
     #[error(transparent)]
     Lock(#[from] LockError),
-    #[error("output {} is the {what} {}: writing it would destroy the input; choose another output", out.display(), input.display())]
-    OutputIsInput {
-        out: PathBuf,
-        input: PathBuf,
-        what: &'static str,
-    },
+    #[error(transparent)]
+    Output(#[from] vlayer_cli::output::OutputError),
+    #[error("cannot resume {}: it is being written now ({}); resume it after that run has ended", path.display(), pid.map_or("its lock is held by a process whose PID is not known".to_string(), |p| format!("by PID {p}")))]
+    Live { path: PathBuf, pid: Option<u32> },
 }
 
 /// Knobs of a run that are not part of the scene.
@@ -444,9 +442,9 @@ struct Input<'a> {
     what: &'static str,
 }
 
-/// Opens the output for writing, after refusing an output that is the input, taking the
-/// output lock (before anything is truncated) and refusing to replace a file without
-/// `--overwrite`.
+/// Opens the output for writing, after refusing an output that is the input or a lock
+/// file, taking the output lock (before anything is truncated), refusing to replace a
+/// file without `--overwrite`, and locking the output's inode.
 fn open_output<'s>(
     path: &Path,
     input: Input<'_>,
@@ -455,23 +453,18 @@ fn open_output<'s>(
     scene: &'s Scene,
     scene_text: &str,
 ) -> Result<Recorder<'s>, RunError> {
-    if crate::lock::same_file(path, input.path) {
-        return Err(RunError::OutputIsInput {
-            out: path.to_owned(),
-            input: input.path.to_owned(),
-            what: input.what,
-        });
-    }
+    crate::cli::output::check_output(path, [input.path], input.what)?;
     crate::cli::make_parent_dir(path).map_err(|source| RunError::Directory {
         path: path.to_owned(),
         source,
     })?;
-    let lock = crate::lock::acquire(path)?;
+    let mut lock = crate::lock::acquire(path)?;
     if path.exists() && !options.overwrite {
         return Err(RunError::Exists {
             path: path.to_owned(),
         });
     }
+    lock.lock_output()?;
     let writer =
         ArchiveWriter::create(path, &WriterOptions::new(), meta, scene_text).map_err(|source| {
             RunError::Write {
@@ -715,6 +708,13 @@ fn snapshot_of(c: &Checkpoint) -> Snapshot {
 /// checkpoint); a finished run only with `options.extend`, for that many more seconds
 /// at its last Γ.
 pub fn resume(from: &Path, out: &Path, options: &RunOptions) -> Result<RunSummary, RunError> {
+    // A live run's file is not done: a continuation of it would fork the run.
+    if let crate::lock::LockState::HeldBy(pid) = crate::lock::probe(from) {
+        return Err(RunError::Live {
+            path: from.to_owned(),
+            pid,
+        });
+    }
     let point = resume_point(from)?;
     let bad = |reason: String| RunError::Resume {
         path: from.to_owned(),

@@ -555,15 +555,9 @@ fn a_second_writer_of_the_same_output_is_refused_naming_the_first_pid() {
     let _ = std::fs::remove_file(lock);
 }
 
-/// Runs `simulate ARGS -q --overwrite -o OUT INPUT` with OUT the same file as INPUT,
-/// which must fail with exit 1 and a message holding `expect`, leaving the input as it was.
-fn refused_as_own_input(
-    args: &[&str],
-    out: &std::path::Path,
-    input: &std::path::Path,
-    expect: &str,
-) {
-    let before = std::fs::read(input).unwrap();
+/// Runs `simulate ARGS -q --overwrite -o OUT INPUT`, which must fail with exit 1 and a
+/// message holding `expect`; its standard error.
+fn refused(args: &[&str], out: &std::path::Path, input: &std::path::Path, expect: &str) -> String {
     let run = Command::new(BIN)
         .args(args)
         .args(["-q", "--overwrite", "-o"])
@@ -571,9 +565,82 @@ fn refused_as_own_input(
         .arg(input)
         .output()
         .unwrap();
-    assert_eq!(run.status.code(), Some(1));
-    let err = String::from_utf8_lossy(&run.stderr);
+    let err = String::from_utf8_lossy(&run.stderr).into_owned();
+    assert_eq!(run.status.code(), Some(1), "{err}");
     assert!(err.contains(expect), "{err}");
+    err
+}
+
+#[test]
+fn a_live_run_is_not_written_through_a_link_nor_its_lock_nor_resumed() {
+    let (mut first, out) = spawn_long_run("live");
+    let scene = scratch("live.toml");
+    let t0 = Instant::now();
+    while simulate::lock::probe(&out) == simulate::lock::LockState::Free {
+        assert!(t0.elapsed() < Duration::from_secs(60), "no lock taken");
+        assert!(first.try_wait().unwrap().is_none(), "first run ended early");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let pid = format!("PID {}", first.id());
+    let dir = out.parent().unwrap();
+    let (sym, hard) = (dir.join("live-sym.mcap"), dir.join("live-hard.mcap"));
+    let _ = std::fs::remove_file(&sym);
+    let _ = std::fs::remove_file(&hard);
+    std::os::unix::fs::symlink(&out, &sym).unwrap();
+    std::fs::hard_link(&out, &hard).unwrap();
+    // Through a symlink: the lock of the file it leads to.
+    refused(&["run"], &sym, &scene, &pid);
+    // Through a hard link: the archive's own inode is locked.
+    refused(&["run"], &hard, &scene, "under another name");
+    // The lock file as an output: refused, and the lock stays the first run's.
+    let lock = simulate::lock::lock_path(&out);
+    refused(&["run"], &lock, &scene, "lock file of a run writing");
+    assert_eq!(
+        std::fs::read_to_string(&lock).unwrap(),
+        first.id().to_string()
+    );
+    // A resume of the live run (by any name) would fork it.
+    let fork = scratch("live-fork.mcap");
+    refused(
+        &["resume"],
+        &fork,
+        &out,
+        &format!("being written now (by {pid})"),
+    );
+    refused(&["resume"], &fork, &hard, "being written now");
+    assert!(!fork.exists());
+    first.kill().unwrap();
+    first.wait().unwrap();
+    for p in [sym, hard, out, lock] {
+        let _ = std::fs::remove_file(p);
+    }
+}
+
+#[test]
+fn a_planted_lock_file_is_refused_and_its_target_kept() {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
+    let scene = PathBuf::from(format!("{root}/data/scenes/quick.toml"));
+    let victim = scratch("victim.txt");
+    std::fs::write(&victim, "precious").unwrap();
+    let out = scratch("planted.mcap");
+    let lock = simulate::lock::lock_path(&out);
+    let _ = std::fs::remove_file(&lock);
+    std::os::unix::fs::symlink(&victim, &lock).unwrap();
+    refused(&["run"], &out, &scene, "is a symbolic link");
+    assert_eq!(std::fs::read_to_string(&victim).unwrap(), "precious");
+    assert!(!out.exists());
+    std::fs::remove_file(&lock).unwrap();
+}
+
+/// As [`refused`], with OUT the same file as INPUT, which must be left as it was.
+fn refused_as_own_input(
+    args: &[&str],
+    out: &std::path::Path,
+    input: &std::path::Path,
+    expect: &str,
+) {
+    let before = std::fs::read(input).unwrap();
+    refused(args, out, input, expect);
     assert_eq!(std::fs::read(input).unwrap(), before);
 }
 
