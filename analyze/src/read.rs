@@ -27,7 +27,7 @@ use std::path::{Path, PathBuf};
 use schemas::geometry::{Boundary, Protocol};
 use schemas::{
     ArchiveReader, ArchiveSummary, EventKind, GeometryError, Message, Messages, ProtocolEvent,
-    ReadError, RunMetadata, RunState,
+    ReadError, RunMetadata, RunState, SceneFingerprint,
 };
 use serde_json::Value;
 
@@ -346,6 +346,20 @@ pub struct RunFrames {
     first_event: bool,
 }
 
+/// The fingerprint of the resolved scene of archive `path`, with its `/geometry`
+/// record's Γ levels when it has one.
+fn fingerprint(
+    path: &Path,
+    reader: &ArchiveReader,
+    meta: &RunMetadata,
+) -> Result<SceneFingerprint> {
+    let levels = reader.geometry()?.map(|g| g.levels);
+    SceneFingerprint::of_scene_json(&meta.scene_json, levels.as_deref()).map_err(|e| Error::Scene {
+        path: path.to_owned(),
+        reason: format!("is not a JSON object ({})", e.reason),
+    })
+}
+
 impl RunFrames {
     /// Opens every file and checks they describe one run (same geometry).
     pub fn open(paths: &[PathBuf]) -> Result<Self> {
@@ -358,6 +372,7 @@ impl RunFrames {
         let first_reader = ArchiveReader::open(first)?;
         let first_meta = first_reader.run_metadata()?;
         let geometry = RunGeometry::of_archive(first, &first_reader, &first_meta)?;
+        let mut before = (first, fingerprint(first, &first_reader, &first_meta)?);
         for p in &paths[1..] {
             let reader = ArchiveReader::open(p)?;
             let meta = reader.run_metadata()?;
@@ -379,6 +394,17 @@ impl RunFrames {
                     ),
                 });
             }
+            // The same seed and geometry, and still another scene (damping, friction,
+            // protocol, …): each file carries the resolved scene of the one before it.
+            let scene = fingerprint(p, &reader, &meta)?;
+            if let Err(change) = scene.continues(&before.1) {
+                return Err(Error::NotOneRun {
+                    first: before.0.clone(),
+                    second: p.clone(),
+                    reason: change.to_string(),
+                });
+            }
+            before = (p, scene);
         }
         Ok(Self {
             paths: paths.to_vec(),

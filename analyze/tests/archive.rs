@@ -746,6 +746,140 @@ fn an_export_never_writes_its_own_input_nor_a_lock_file() {
     std::fs::remove_dir_all(dir).unwrap();
 }
 
+/// The resolved scene `simulate run data/scenes/quick.toml` writes into its `run`
+/// metadata (a fixed Γ = 2 for 0.5 s), copied from such an archive.
+const QUICK_SCENE_JSON: &str = r#"{"count": 200, "diameter": 0.0015875, "material_density": 7900.0, "mass": 1.6548815552686183e-05, "inertia": 4.170560094519929e-12, "gap": 0.0027781249999999998, "boundary": {"Periodic": {"lx": 0.02335872071628777, "ly": 0.02335872071628777}}, "plate_area": 0.0005456298335015315, "n_max": 249.99999999999994, "packing_fraction": 0.8000000000000002, "gravity": 9.81, "frequency": 60.0, "omega": 376.99111843077515, "phase": 0.0, "pair": {"effective_mass": 8.274407776343092e-06, "stiffness": 326.74326970097854, "damping": 200.0, "friction": 0.5, "tangential_damping": 100.0, "omega0": 6283.981031508404, "contact_time": 0.0005, "restitution": 0.951229424500714, "elastic": "Linear", "damping_model": "Viscous", "hertz_stiffness": 0.0, "hertz_damping": 0.0, "calibration_speed": 0.05, "rolling": "None", "rolling_coefficient": 0.0, "tangential_stiffness": 0.0}, "plates": {"effective_mass": 1.6548815552686183e-05, "stiffness": 326.74326970097854, "damping": 200.0, "friction": 0.5, "tangential_damping": 100.0, "omega0": 4443.445600227228, "contact_time": 0.0007071963543238015, "restitution": 0.931723077650105, "elastic": "Linear", "damping_model": "Viscous", "hertz_stiffness": 0.0, "hertz_damping": 0.0, "calibration_speed": 0.05, "rolling": "None", "rolling_coefficient": 0.0, "tangential_stiffness": 0.0}, "side_wall": null, "tangential": "CoulombViscous", "no_attraction": false, "dt": 1e-05, "steps_per_contact": 50.0, "skin": 0.0003175, "max_overlap": 0.00015875, "initial": {"kind": "Random", "seed": 7, "velocity_rms": 0.02, "jitter": 3.175e-05}, "protocol": {"Fixed": {"gamma": 2.0, "duration": 0.5}}, "steady": {"settle_min": 0.1, "window_periods": 5, "tolerance": 2.0}, "output": {"precision": "F32", "frame_every_periods": 1, "frame_phase": 0.0, "plate_samples_per_period": 20, "checkpoint_every": 5.0}}"#;
+
+/// An archive of scene `scene_json` (fixed Γ = 2, one level) holding its geometry and,
+/// for a continuation, a first `resumed` event at step `resumed_from`.
+fn scene_archive(path: &Path, scene_json: &str, resumed_from: Option<u64>) {
+    let side = SIDE * SIGMA_M;
+    let boundary = Boundary::Periodic { lx: side, ly: side };
+    let meta = run_metadata_with(scene_json.into());
+    let mut w = ArchiveWriter::create(path, &WriterOptions::new(), &meta, "").unwrap();
+    w.write_geometry(&geometry_of(
+        boundary,
+        Protocol::Fixed {
+            gamma: 2.0,
+            duration: 0.5,
+        },
+        vec![2.0],
+    ))
+    .unwrap();
+    if let Some(step) = resumed_from {
+        w.write_event(&ProtocolEvent {
+            time: 0.0,
+            step,
+            kind: EventKind::Resumed.code(),
+            stage: 0,
+            gamma: 2.0,
+            detail: String::new(),
+        })
+        .unwrap();
+    }
+    w.finish().unwrap();
+}
+
+/// Two files of the same seed and geometry whose resolved scenes differ in one setting
+/// are not one run: each splice is refused naming the setting and both values; so is a
+/// step-0 restart of another scene. The same scene, and the fixed Γ at the last level
+/// that `simulate resume --extend` writes, pass the check.
+#[test]
+fn files_of_different_scenes_are_not_spliced() {
+    let dir = scratch("splice");
+    let first = dir.join("first.mcap");
+    scene_archive(&first, QUICK_SCENE_JSON, None);
+    let all = RunOptions {
+        selection: FrameSelection::All,
+        ..RunOptions::default()
+    };
+    for (from, to, key, resumed_from) in [
+        (
+            "\"damping\": 200.0, \"friction\": 0.5, \"tangential_damping\": 100.0, \"omega0\": 6283",
+            "\"damping\": 250.0, \"friction\": 0.5, \"tangential_damping\": 100.0, \"omega0\": 6283",
+            "pair.damping",
+            Some(500),
+        ),
+        (
+            "\"friction\": 0.5, \"tangential_damping\": 100.0, \"omega0\": 6283",
+            "\"friction\": 0.3, \"tangential_damping\": 100.0, \"omega0\": 6283",
+            "pair.friction",
+            Some(500),
+        ),
+        (
+            "\"velocity_rms\": 0.02",
+            "\"velocity_rms\": 0.05",
+            "initial.velocity_rms",
+            Some(500),
+        ),
+        (
+            "\"restitution\": 0.931723077650105",
+            "\"restitution\": 0.9",
+            "plates.restitution",
+            Some(500),
+        ),
+        (
+            "\"gamma\": 2.0, \"duration\": 0.5",
+            "\"gamma\": 2.5, \"duration\": 0.5",
+            "protocol.Fixed.gamma",
+            Some(500),
+        ),
+        (
+            "\"window_periods\": 5",
+            "\"window_periods\": 8",
+            "steady.window_periods",
+            Some(500),
+        ),
+        // A restart from step 0 (no checkpoint) of another scene.
+        (
+            "\"damping\": 200.0, \"friction\": 0.5, \"tangential_damping\": 100.0, \"omega0\": 6283",
+            "\"damping\": 150.0, \"friction\": 0.5, \"tangential_damping\": 100.0, \"omega0\": 6283",
+            "pair.damping",
+            Some(0),
+        ),
+    ] {
+        assert!(QUICK_SCENE_JSON.contains(from), "{from}");
+        let second = dir.join("second.mcap");
+        scene_archive(
+            &second,
+            &QUICK_SCENE_JSON.replacen(from, to, 1),
+            resumed_from,
+        );
+        let err = analyze_run(&[first.clone(), second.clone()], &all, |_| {}).unwrap_err();
+        let text = err.to_string();
+        assert!(matches!(err, Error::NotOneRun { .. }), "{key}: {text}");
+        assert!(text.contains(&format!("`{key}`")), "{key}: {text}");
+        // And on the command line: exit 1, nothing written.
+        let out = dir.join("report");
+        let run = std::process::Command::new(env!("CARGO_BIN_EXE_analyze"))
+            .arg("run")
+            .arg(&first)
+            .arg(&second)
+            .arg("-o")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert_eq!(run.status.code(), Some(1), "{key}");
+        assert!(
+            String::from_utf8_lossy(&run.stderr).contains("does not continue"),
+            "{key}"
+        );
+    }
+    // The same scene, and an extension, are one run as far as the scene goes (these
+    // files hold no frames, so what is refused then is the lack of frames).
+    let extended = QUICK_SCENE_JSON.replace(
+        "\"gamma\": 2.0, \"duration\": 0.5",
+        "\"gamma\": 2.0, \"duration\": 0.9",
+    );
+    for (name, json) in [("same", QUICK_SCENE_JSON), ("extended", extended.as_str())] {
+        let second = dir.join(format!("{name}.mcap"));
+        scene_archive(&second, json, Some(0));
+        let err = analyze_run(&[first.clone(), second], &all, |_| {}).unwrap_err();
+        assert!(!matches!(err, Error::NotOneRun { .. }), "{name}: {err}");
+    }
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
 fn read_parquet(path: &Path) -> DataFrame {
     ParquetReader::new(std::fs::File::open(path).unwrap())
         .finish()

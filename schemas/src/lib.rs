@@ -17,6 +17,7 @@
 pub mod any_message;
 pub mod channels;
 pub mod codec;
+pub mod fingerprint;
 pub mod geometry;
 pub mod layout;
 pub mod messages;
@@ -29,6 +30,7 @@ pub mod write;
 pub use any_message::{Message, ShapeError};
 pub use channels::ChannelMessage;
 pub use codec::{CodecError, MESSAGE_ENCODING, SCHEMA_ENCODING, decode, encode};
+pub use fingerprint::{FingerprintError, SceneChange, SceneFingerprint};
 pub use geometry::{CHANNEL_GEOMETRY, Geometry, GeometryError, GeometryValues, SCHEMA_GEOMETRY};
 pub use layout::{SchemaKind, SchemaNameError, check_schema_name, known_versions, schema_text};
 pub use messages::*;
