@@ -746,6 +746,47 @@ fn an_export_never_writes_its_own_input_nor_a_lock_file() {
     std::fs::remove_dir_all(dir).unwrap();
 }
 
+/// `analyze sweep` takes a manifest's ids as names: one that is a path
+/// (`../../escape-run`) is refused before anything is read or written through it, though
+/// a finished run's archive waits where it leads.
+#[test]
+fn a_sweep_id_that_is_a_path_is_refused() {
+    let dir = scratch("sweep-traversal");
+    let sweep = dir.join("sw");
+    std::fs::create_dir_all(sweep.join("runs")).unwrap();
+    std::fs::write(sweep.join("manifest.csv"), "id,x\n../../escape-run,1\n").unwrap();
+    // sw/runs/../../escape-run is dir/escape-run.
+    std::fs::create_dir_all(dir.join("escape-run")).unwrap();
+    write_fixture(
+        &dir.join("escape-run").join("run.mcap"),
+        &ramp_steps(),
+        true,
+        1 << 20,
+    );
+    let out = dir.join("sa").join("trav").join("out");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_analyze"))
+        .arg("sweep")
+        .arg(&sweep)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("escape-run") && err.contains("is not a name"),
+        "{err}"
+    );
+    assert!(
+        !dir.join("sa")
+            .join("trav")
+            .join("escape-run.parquet")
+            .exists()
+    );
+    assert!(!out.exists());
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
 /// The resolved scene `simulate run data/scenes/quick.toml` writes into its `run`
 /// metadata (a fixed Γ = 2 for 0.5 s), copied from such an archive.
 const QUICK_SCENE_JSON: &str = r#"{"count": 200, "diameter": 0.0015875, "material_density": 7900.0, "mass": 1.6548815552686183e-05, "inertia": 4.170560094519929e-12, "gap": 0.0027781249999999998, "boundary": {"Periodic": {"lx": 0.02335872071628777, "ly": 0.02335872071628777}}, "plate_area": 0.0005456298335015315, "n_max": 249.99999999999994, "packing_fraction": 0.8000000000000002, "gravity": 9.81, "frequency": 60.0, "omega": 376.99111843077515, "phase": 0.0, "pair": {"effective_mass": 8.274407776343092e-06, "stiffness": 326.74326970097854, "damping": 200.0, "friction": 0.5, "tangential_damping": 100.0, "omega0": 6283.981031508404, "contact_time": 0.0005, "restitution": 0.951229424500714, "elastic": "Linear", "damping_model": "Viscous", "hertz_stiffness": 0.0, "hertz_damping": 0.0, "calibration_speed": 0.05, "rolling": "None", "rolling_coefficient": 0.0, "tangential_stiffness": 0.0}, "plates": {"effective_mass": 1.6548815552686183e-05, "stiffness": 326.74326970097854, "damping": 200.0, "friction": 0.5, "tangential_damping": 100.0, "omega0": 4443.445600227228, "contact_time": 0.0007071963543238015, "restitution": 0.931723077650105, "elastic": "Linear", "damping_model": "Viscous", "hertz_stiffness": 0.0, "hertz_damping": 0.0, "calibration_speed": 0.05, "rolling": "None", "rolling_coefficient": 0.0, "tangential_stiffness": 0.0}, "side_wall": null, "tangential": "CoulombViscous", "no_attraction": false, "dt": 1e-05, "steps_per_contact": 50.0, "skin": 0.0003175, "max_overlap": 0.00015875, "initial": {"kind": "Random", "seed": 7, "velocity_rms": 0.02, "jitter": 3.175e-05}, "protocol": {"Fixed": {"gamma": 2.0, "duration": 0.5}}, "steady": {"settle_min": 0.1, "window_periods": 5, "tolerance": 2.0}, "output": {"precision": "F32", "frame_every_periods": 1, "frame_phase": 0.0, "plate_samples_per_period": 20, "checkpoint_every": 5.0}}"#;

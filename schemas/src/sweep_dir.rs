@@ -25,6 +25,56 @@ pub enum SweepDirError {
     },
     #[error("{path}: is not a sweep manifest (its first column must be `id`)")]
     NotManifest { path: String },
+    #[error("{path}: line {row}: {reason}")]
+    BadId {
+        path: String,
+        /// 1-based line of the manifest.
+        row: usize,
+        reason: IdError,
+    },
+}
+
+/// Why a text is not a run id: ids are names of a directory under `runs/`, never paths.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum IdError {
+    #[error(
+        "run id {id:?} is not a name: {why}; a run id is 1 to {MAX_ID_LEN} of the characters A-Z a-z 0-9 . _ - and does not begin with `.` (`simulate sweep` writes 0000, 0001, …)"
+    )]
+    NotAName { id: String, why: &'static str },
+    #[error("run id {id:?} is given twice; every row of a manifest is its own run")]
+    Repeated { id: String },
+}
+
+/// Longest run id.
+pub const MAX_ID_LEN: usize = 64;
+
+/// Checks that `id` is a run id: a single path component of a documented character set,
+/// so `runs/<id>` and anything made of it stays inside its directory (no `/`, no `..`,
+/// no hidden or empty name, no control characters).
+pub fn check_id(id: &str) -> Result<(), IdError> {
+    let why = if id.is_empty() {
+        Some("it is empty")
+    } else if id.len() > MAX_ID_LEN {
+        Some("it is too long")
+    } else if id.contains(['/', '\\']) {
+        Some("it holds a path separator")
+    } else if id.starts_with('.') {
+        Some("it begins with `.` (`..` would leave the directory)")
+    } else if !id
+        .bytes()
+        .all(|b| b.is_ascii_alphanumeric() || matches!(b, b'.' | b'_' | b'-'))
+    {
+        Some("it holds a character outside the allowed set")
+    } else {
+        None
+    };
+    match why {
+        Some(why) => Err(IdError::NotAName {
+            id: id.to_owned(),
+            why,
+        }),
+        None => Ok(()),
+    }
 }
 
 /// The file name of the manifest in a sweep directory.
@@ -95,7 +145,21 @@ impl SweepDir {
                 path: path.display().to_string(),
             });
         }
-        Ok((header, lines.filter(|r| !r.is_empty()).collect()))
+        let rows: Vec<Vec<String>> = lines.filter(|r| !r.is_empty()).collect();
+        let mut seen = std::collections::BTreeSet::new();
+        for (i, row) in rows.iter().enumerate() {
+            let id = &row[0];
+            let bad = |reason| SweepDirError::BadId {
+                path: path.display().to_string(),
+                row: i + 2,
+                reason,
+            };
+            check_id(id).map_err(bad)?;
+            if !seen.insert(id.as_str()) {
+                return Err(bad(IdError::Repeated { id: id.clone() }));
+            }
+        }
+        Ok((header, rows))
     }
 }
 
@@ -134,6 +198,48 @@ pub fn csv_fields(line: &str) -> Vec<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_run_id_is_a_name_never_a_path() {
+        for good in ["0000", "0017", "run-a_b.2", "a..b"] {
+            assert_eq!(check_id(good), Ok(()), "{good}");
+        }
+        for bad in [
+            "",
+            ".",
+            "..",
+            "../../escape-run",
+            "a/b",
+            "/abs",
+            "a\\b",
+            ".hidden",
+            "a b",
+            "x\ntouch",
+            "é",
+            &"9".repeat(MAX_ID_LEN + 1),
+        ] {
+            assert!(check_id(bad).is_err(), "{bad:?}");
+        }
+    }
+
+    #[test]
+    fn a_manifest_with_a_traversing_or_repeated_id_is_refused() {
+        let root = std::env::temp_dir().join(format!("vlayer-sweepdir-{}", std::process::id()));
+        std::fs::create_dir_all(&root).unwrap();
+        let dir = SweepDir::new(&root);
+        std::fs::write(dir.manifest(), "id,x\n0000,1\n../../escape-run,2\n").unwrap();
+        let err = dir.read_manifest().unwrap_err().to_string();
+        assert!(
+            err.contains("line 3") && err.contains("escape-run"),
+            "{err}"
+        );
+        std::fs::write(dir.manifest(), "id,x\n0000,1\n0000,2\n").unwrap();
+        let err = dir.read_manifest().unwrap_err().to_string();
+        assert!(err.contains("given twice"), "{err}");
+        std::fs::write(dir.manifest(), "id,x\n0000,1\n0001,2\n").unwrap();
+        assert_eq!(dir.ids().unwrap(), ["0000", "0001"]);
+        std::fs::remove_dir_all(root).unwrap();
+    }
 
     #[test]
     fn csv_fields_round_trip() {

@@ -344,3 +344,33 @@ fn the_example_sweeps_expand_into_valid_scenes() {
     let tiny = Sweep::from_file(&dir.join("tiny.toml"), &[]).unwrap();
     assert_eq!(tiny.len(), 4);
 }
+
+/// Run ids are names: `sweep-task DIR ../../escape-run` is refused before any path is
+/// made of it, though a scene waits at the place it leads to; so is a manifest holding
+/// such an id.
+#[test]
+fn a_run_id_that_is_a_path_is_refused() {
+    let dir = scratch("traversal");
+    let file = sweep_file(&dir, "seeds = [1]\n");
+    let out = dir.join("a").join("sw");
+    let (code, text) = simulate_sweep(&file, &out, &[]);
+    assert_eq!(code, Some(0), "{text}");
+    // `out/runs/../../escape-run` is `dir/a/escape-run`.
+    let escape = dir.join("a").join("escape-run");
+    std::fs::create_dir_all(&escape).unwrap();
+    std::fs::copy(dir.join("quick.toml"), escape.join("scene.toml")).unwrap();
+    for id in ["../../escape-run", "..", "a/b", "x\ntouch PWNED"] {
+        let (code, text) = run(Command::new(BIN).arg("sweep-task").arg(&out).arg(id));
+        assert_eq!(code, Some(1), "{id:?}: {text}");
+        assert!(text.contains("is not a name"), "{id:?}: {text}");
+    }
+    assert!(!escape.join("run.mcap").exists());
+    let manifest = SweepDir::new(&out).manifest();
+    std::fs::write(&manifest, "id,initial.seed\n../../escape-run,1\n").unwrap();
+    let (code, text) = run(Command::new(BIN).args(["sweep", "status"]).arg(&out));
+    assert_eq!(code, Some(1), "{text}");
+    assert!(
+        text.contains("line 2") && text.contains("is not a name"),
+        "{text}"
+    );
+}

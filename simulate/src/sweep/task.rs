@@ -27,6 +27,11 @@ pub enum Action {
 
 #[derive(Debug, thiserror::Error)]
 pub enum TaskError {
+    #[error("sweep {}: {reason}", dir.display())]
+    BadId {
+        dir: PathBuf,
+        reason: schemas::sweep_dir::IdError,
+    },
     #[error("sweep {}: no run {id} (no {})", dir.display(), scene.display())]
     NoRun {
         dir: PathBuf,
@@ -79,6 +84,11 @@ pub fn writer(chain: &[PathBuf]) -> Option<(PathBuf, Option<u32>)> {
 /// Decides what run `id` of sweep `dir` needs (removing a trailing archive without a
 /// checkpoint, see the module's doc). A failed run is resumed only with `retry_failed`.
 pub fn plan(dir: &SweepDir, id: &str, retry_failed: bool) -> Result<Action, TaskError> {
+    // Before any path is made of it: `../../x` would lead outside the sweep.
+    schemas::sweep_dir::check_id(id).map_err(|reason| TaskError::BadId {
+        dir: dir.root.clone(),
+        reason,
+    })?;
     let scene = dir.scene(id);
     if !scene.is_file() {
         return Err(TaskError::NoRun {
