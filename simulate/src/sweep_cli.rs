@@ -45,23 +45,24 @@ pub struct SweepArgs {
     /// Slurm: submit the script with sbatch.
     #[arg(long)]
     submit: bool,
-    /// Slurm partition.
-    #[arg(long)]
+    /// Slurm partition (names of A-Z a-z 0-9 . _ -, several separated by `,`).
+    #[arg(long, value_parser = slurm::flag(slurm::check_partition))]
     partition: Option<String>,
-    /// Slurm time limit per task (e.g. 02:00:00).
-    #[arg(long)]
+    /// Slurm time limit per task (e.g. 02:00:00, 1-00:00:00).
+    #[arg(long, value_parser = slurm::flag(slurm::check_time))]
     time: Option<String>,
     /// Slurm memory per task (e.g. 2G).
-    #[arg(long)]
+    #[arg(long, value_parser = slurm::flag(slurm::check_mem))]
     mem: Option<String>,
-    /// Slurm account.
-    #[arg(long)]
+    /// Slurm account (A-Z a-z 0-9 . _ -).
+    #[arg(long, value_parser = slurm::flag(slurm::check_account))]
     account: Option<String>,
     /// Slurm: most array tasks running at once (--array=…%N).
     #[arg(long)]
     throttle: Option<usize>,
-    /// Slurm: seconds before the time limit at which the task gets SIGTERM (default 120).
-    #[arg(long)]
+    /// Slurm: seconds before the time limit at which the task gets SIGTERM (default 120,
+    /// at most 65535).
+    #[arg(long, value_parser = slurm::signal_flag)]
     signal_seconds: Option<u32>,
 }
 
@@ -123,6 +124,28 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<RunEnd> {
         return Ok(RunEnd::Finished);
     }
     let dir = SweepDir::new(&out);
+    // The job script's values are checked before anything is written.
+    let slurm_options = match a.backend {
+        Some(Backend::Slurm) => {
+            let table = match &sweep.slurm {
+                Some(t) => SlurmOptions::from_table(t, &file)?,
+                None => SlurmOptions::default(),
+            };
+            let options = table.overridden_by(SlurmOptions {
+                partition: a.partition,
+                time: a.time,
+                cpus_per_task: a.threads,
+                mem: a.mem,
+                account: a.account,
+                throttle: a.throttle,
+                signal_seconds: a.signal_seconds,
+                ..Default::default()
+            });
+            slurm::check(&dir, &options)?;
+            options
+        }
+        _ => SlurmOptions::default(),
+    };
     simulate::sweep::write(&dir, &sweep, &runs)?;
     eprintln!(
         "sweep {}: {} runs in {}",
@@ -164,20 +187,7 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<RunEnd> {
             Ok(RunEnd::Finished)
         }
         Some(Backend::Slurm) => {
-            let table = match &sweep.slurm {
-                Some(t) => SlurmOptions::from_table(t, &file)?,
-                None => SlurmOptions::default(),
-            };
-            let options = table.overridden_by(SlurmOptions {
-                partition: a.partition,
-                time: a.time,
-                cpus_per_task: a.threads,
-                mem: a.mem,
-                account: a.account,
-                throttle: a.throttle,
-                signal_seconds: a.signal_seconds,
-                ..Default::default()
-            });
+            let options = slurm_options;
             let rows = status::status(&dir)?;
             let todo: Vec<usize> = runs
                 .iter()
@@ -196,7 +206,7 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<RunEnd> {
                 return Ok(RunEnd::Finished);
             }
             let exe = std::env::current_exe().context("cannot find this simulate binary")?;
-            let script = slurm::script(&dir, &exe, &todo, &options);
+            let script = slurm::script(&dir, &exe, &todo, &options)?;
             let path = slurm::script_path(&dir);
             std::fs::create_dir_all(dir.root.join("logs"))
                 .with_context(|| format!("cannot create {}/logs", out.display()))?;

@@ -374,3 +374,57 @@ fn a_run_id_that_is_a_path_is_refused() {
         "{text}"
     );
 }
+
+/// Every value that goes into the Slurm script is checked before anything is written:
+/// a newline in the sweep directory, in a flag or in the `[slurm]` table (each would have
+/// run `touch PWNED`), and a `signal_seconds` that wrapped to 5, are refused; a
+/// directory with a space and Slurm's `%j` is quoted and its `%` escaped.
+#[test]
+fn slurm_values_that_would_inject_or_wrap_are_refused() {
+    let dir = scratch("slurm-inject");
+    let file = sweep_file(&dir, "seeds = [1]\n");
+    let slurm = ["--backend", "slurm"];
+    let injected = dir.join("sw/x\ntouch PWNED\n#");
+    let (code, text) = simulate_sweep(&file, &injected, &slurm);
+    assert_eq!(code, Some(1), "{text}");
+    assert!(text.contains("the sweep directory"), "{text}");
+    assert!(!dir.join("sw").exists());
+    let out = dir.join("out");
+    for flag in ["--partition", "--time", "--mem", "--account"] {
+        let (code, text) = simulate_sweep(
+            &file,
+            &out,
+            &["--backend", "slurm", flag, "x\ntouch PWNED\n#"],
+        );
+        assert_eq!(code, Some(2), "{flag}: {text}");
+        assert!(text.contains(flag), "{flag}: {text}");
+    }
+    let (code, text) = simulate_sweep(&file, &out, &["--signal-seconds", "4294967301"]);
+    assert_eq!(code, Some(2), "{text}");
+    for (table, key) in [
+        ("partition = \"x\\ntouch PWNED\\n#\"", "partition"),
+        ("extra = [\"--qos=long\\ntouch PWNED\"]", "extra[0]"),
+        ("setup = [\"module load gcc\\ntouch PWNED\"]", "setup[0]"),
+        ("signal_seconds = 4294967301", "signal_seconds"),
+    ] {
+        let file = sweep_file(&dir, &format!("seeds = [1]\n[slurm]\n{table}\n"));
+        let (code, text) = simulate_sweep(&file, &out, &slurm);
+        assert_eq!(code, Some(1), "{key}: {text}");
+        assert!(
+            text.contains(&format!("[slurm] {key}")) && text.contains("sweep.toml"),
+            "{key}: {text}"
+        );
+    }
+    assert!(!out.exists());
+    let file = sweep_file(&dir, "seeds = [1]\n");
+    let odd = dir.join("slurm a b %j");
+    let (code, text) = simulate_sweep(&file, &odd, &slurm);
+    assert_eq!(code, Some(0), "{text}");
+    let script = std::fs::read_to_string(odd.join("sweep.sbatch")).unwrap();
+    let want = format!(
+        "#SBATCH --output=\"{}/logs/%A_%a.out\"",
+        odd.to_str().unwrap().replace('%', "%%")
+    );
+    assert!(script.contains(&want), "{want} not in\n{script}");
+    assert!(!dir.join("PWNED").exists());
+}
