@@ -86,6 +86,51 @@ fn known_rows(path: &Path, names: &[impl AsRef<str>], only: &[String]) -> Result
     Ok(())
 }
 
+/// Every row of a plan has its own name and its own directory (rows "A b" and "a-b"
+/// would share `OUT/a-b`, the second overwriting the first's archives), and its seeds
+/// are distinct (a seed given twice would be counted twice) and fit `initial.seed`
+/// (at most 2⁶³ − 1). Checked over all rows, selected or not: their directories meet.
+fn distinct_rows(path: &Path, file: &PlanFile) -> Result<()> {
+    let plan = path.display();
+    let mut dirs: BTreeMap<String, &str> = BTreeMap::new();
+    for row in &file.row {
+        let dir = slug(&row.name);
+        if let Some(first) = dirs.insert(dir.clone(), &row.name) {
+            if first == row.name {
+                bail!(
+                    "study plan {plan}: row `{first}` is given twice; every row needs a name of its own"
+                );
+            }
+            bail!(
+                "study plan {plan}: rows `{first}` and `{}` would both write to the directory `{dir}` (a row's directory is its name in lower case, other characters than a-z and 0-9 made `-`); rename one",
+                row.name
+            );
+        }
+        let seeds = row.seeds.as_ref().unwrap_or(&file.seeds);
+        let whose = || match &row.seeds {
+            Some(_) => format!("row `{}`", row.name),
+            None => "`seeds`".to_string(),
+        };
+        let mut seen = std::collections::BTreeSet::new();
+        for &seed in seeds {
+            if i64::try_from(seed).is_err() {
+                bail!(
+                    "study plan {plan}: {}: seed {seed} is larger than {}, the largest initial.seed",
+                    whose(),
+                    i64::MAX
+                );
+            }
+            if !seen.insert(seed) {
+                bail!(
+                    "study plan {plan}: {}: seed {seed} is given twice (it would be run once and counted twice)",
+                    whose()
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Reads a plan and resolves every row's scenes; every scene is validated before
 /// anything runs, so a typo in row 9 does not surface after an hour.
 pub fn plan(path: &Path, only: &[String]) -> Result<Vec<Row>> {
@@ -103,6 +148,7 @@ pub fn plan(path: &Path, only: &[String]) -> Result<Vec<Row>> {
     }
     let names: Vec<&str> = file.row.iter().map(|r| r.name.as_str()).collect();
     known_rows(path, &names, only)?;
+    distinct_rows(path, &file)?;
     let mut rows = Vec::new();
     for row in &file.row {
         if !only.is_empty() && !only.contains(&row.name) {
@@ -130,7 +176,7 @@ pub fn plan(path: &Path, only: &[String]) -> Result<Vec<Row>> {
             set_dotted(
                 &mut scene,
                 "initial.seed",
-                toml::Value::Integer(seed as i64),
+                toml::Value::Integer(i64::try_from(seed).expect("checked by distinct_rows")),
             )?;
             let text = toml::to_string(&scene)?;
             let name = format!("{} (row `{}`, seed {seed})", path.display(), row.name);

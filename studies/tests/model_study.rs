@@ -139,3 +139,34 @@ fn an_unknown_row_name_is_refused() {
         "{text}"
     );
 }
+
+/// Rows whose directories collide ("A b" and "a-b" both map to `OUT/a-b`), a row given
+/// twice, a seed given twice and a seed beyond `initial.seed`'s range (2⁶⁴ − 1 was run
+/// as seed −1) are refused before anything runs, whichever rows are selected.
+#[test]
+fn colliding_rows_and_repeated_or_overlarge_seeds_are_refused() {
+    let row =
+        |name: &str, extra: &str| format!("[[row]]\nname = \"{name}\"\nwhat = \"x\"\n{extra}");
+    let text = refused(
+        "collide",
+        &format!("{}{}", row("A b", ""), row("a-b", "")),
+        &["reference"],
+    );
+    assert!(
+        text.contains("`A b` and `a-b`") && text.contains("directory `a-b`"),
+        "{text}"
+    );
+    let text = refused("twice", &row("reference", ""), &[]);
+    assert!(text.contains("`reference` is given twice"), "{text}");
+    let text = refused("seed-twice", &row("more", "seeds = [3, 4, 3]\n"), &[]);
+    assert!(text.contains("row `more`: seed 3 is given twice"), "{text}");
+    let text = refused(
+        "seed-max",
+        &row("huge", "seeds = [18446744073709551615]\n"),
+        &[],
+    );
+    assert!(
+        text.contains("seed 18446744073709551615 is larger than 9223372036854775807"),
+        "{text}"
+    );
+}
