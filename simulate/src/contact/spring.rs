@@ -15,7 +15,8 @@
 //! 3. F_t = −k_t ξ − c_t v_t, with c_t = γ_t m_eff;
 //! 4. if |F_t| > μ |F_n| (gross sliding), F_t is scaled onto the cap and ξ is reset to
 //!    the elastic part of the capped force, ξ = −(F_t − F_damp)/k_t, so the spring
-//!    holds exactly the force the cap allows (a zero ξ gives F_t = 0, as in LAMMPS).
+//!    holds exactly the force the cap allows (a zero ξ gives F_t = 0, as in LAMMPS; a
+//!    zero k_t, a Hertz contact at zero overlap, gives ξ = 0).
 //!
 //! The cap test is on squares (no root on the sticking path); LAMMPS compares |F_t| with
 //! μ|F_n|: the two differ only at equality, where both forces are the same.
@@ -98,7 +99,15 @@ pub fn step(
             let scale = cap / force2.sqrt();
             for d in 0..3 {
                 force[d] *= scale;
-                x[d] = (damping[d] - force[d]) / k_t;
+            }
+            // A Hertz contact at zero overlap has k_t = 0: no spring holds any force
+            // (dividing by k_t would put NaN into ξ and the whole run).
+            if k_t > 0.0 {
+                for d in 0..3 {
+                    x[d] = (damping[d] - force[d]) / k_t;
+                }
+            } else {
+                x = [0.0; 3];
             }
             slid = 0.5 * k_t * (trial2 - dot(x, x));
         } else {
@@ -149,6 +158,26 @@ mod tests {
             // Never above the cap.
             prop_assert!(dot(fa.force, fa.force).sqrt() <= cap * (1.0 + 1e-12) + 1e-300);
         }
+    }
+
+    /// Pins a defect: a Hertz contact at exactly zero overlap (a sphere whose distance to
+    /// the circular wall rounds to its reach) has k_t = 0 and no cap, and the damping
+    /// slid it: ξ = (F_damp − F_t)/k_t was 0/0, and the NaN stopped the run at step 1.
+    #[test]
+    fn a_spring_without_stiffness_holds_nothing_and_stays_finite() {
+        let mut xi = [1e-6, 0.0, 0.0];
+        let s = step(
+            0.0,
+            1e-3,
+            0.0,
+            [0.0, 0.0, 1.0],
+            [0.1, 0.0, 0.0],
+            1e-5,
+            &mut xi,
+        );
+        assert_eq!(xi, [0.0; 3]);
+        assert_eq!(s.force, [0.0; 3]);
+        assert!(s.energy == 0.0 && s.dissipation.is_finite(), "{s:?}");
     }
 
     #[test]
