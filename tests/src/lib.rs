@@ -1,6 +1,8 @@
 //! Shared helpers of the integration tests: building scenes from TOML snippets and
 //! driving the engine step by step.
 
+pub mod fingerprint;
+
 use simulate::engine::{Dynamics, Start, State, build};
 use simulate::scene::Scene;
 use std::path::PathBuf;
