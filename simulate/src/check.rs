@@ -153,7 +153,9 @@ fn law(out: &mut String, name: &str, l: &ContactLaw, dt: f64) {
                 "α",
                 l.hertz_damping / (l.effective_mass * l.hertz_stiffness).sqrt(),
             ),
-            _ => ("A", l.hertz_damping / (1.5 * l.hertz_stiffness)),
+            Damping::Viscoelastic | Damping::Viscous => {
+                ("A", l.hertz_damping / (1.5 * l.hertz_stiffness))
+            }
         };
         let _ = writeln!(
             out,
@@ -252,7 +254,7 @@ pub fn report(scene: &Scene, path: &str) -> Result<String, String> {
         (Elastic::Hertz, Damping::Tsuji) => {
             "Hertz with Tsuji damping, F_n = k_h δ^{3/2} − α √(m_eff k_h) δ^{1/4} v_n"
         }
-        (Elastic::Hertz, _) => {
+        (Elastic::Hertz, Damping::Viscoelastic | Damping::Viscous) => {
             "Hertz with viscoelastic damping, F_n = k_h δ^{3/2} − (3/2) A k_h √δ v_n"
         }
     };

@@ -106,7 +106,7 @@ pub fn impact(p: f64, d: f64) -> Option<Impact> {
 pub fn exponent(damping: super::Damping) -> f64 {
     match damping {
         super::Damping::Tsuji => 0.25,
-        _ => 0.5,
+        super::Damping::Viscoelastic | super::Damping::Viscous => 0.5,
     }
 }
 
@@ -164,7 +164,7 @@ pub fn scaled_damping(
         // c = α √(m k_h): d = α at every speed.
         super::Damping::Tsuji => c / (effective_mass * k_h).sqrt(),
         // c = (3/2) A k_h: d = (3/2) A/t₀ = c/(k_h t₀).
-        _ => {
+        super::Damping::Viscoelastic | super::Damping::Viscous => {
             let (_, t0) = scales(effective_mass, k_h, v);
             c / (k_h * t0)
         }
@@ -176,7 +176,7 @@ pub fn scaled_damping(
 pub fn coefficient(damping: super::Damping, d: f64, effective_mass: f64, k_h: f64, v: f64) -> f64 {
     match damping {
         super::Damping::Tsuji => d * (effective_mass * k_h).sqrt(),
-        _ => {
+        super::Damping::Viscoelastic | super::Damping::Viscous => {
             let (_, t0) = scales(effective_mass, k_h, v);
             d * k_h * t0
         }

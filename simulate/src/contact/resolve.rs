@@ -293,7 +293,9 @@ pub(crate) fn hertz_laws(
             }
             DampingSource::Constant(a)
         }
-        _ => DampingSource::Restitution(e_pair.unwrap_or(D.hertz_restitution)),
+        (Some(_), Damping::Tsuji | Damping::Viscous) | (None, _) => {
+            DampingSource::Restitution(e_pair.unwrap_or(D.hertz_restitution))
+        }
     };
     let pair = law(c, "contact", damping, mass / 2.0, k_pair, t_pair, source, v);
     // Walls: same E*, R_eff = R, so k_h = pair k_h √2; the same material damping.
@@ -304,7 +306,9 @@ pub(crate) fn hertz_laws(
         // pair's A.
         DampingSource::Restitution(e) => match damping {
             Damping::Tsuji => DampingSource::Restitution(e),
-            _ => DampingSource::Constant(pair.hertz_damping / (1.5 * pair.hertz_stiffness)),
+            Damping::Viscoelastic | Damping::Viscous => {
+                DampingSource::Constant(pair.hertz_damping / (1.5 * pair.hertz_stiffness))
+            }
         },
     };
     let wall = |c: &mut Check, prefix: &str, w: &RawWallContact| {
@@ -394,7 +398,9 @@ pub(crate) fn rolling(
             law.rolling = part;
             law.rolling_coefficient = match part {
                 Rolling::ConstantTorque => coefficient * r_eff,
-                _ => coefficient * law.effective_mass * r_eff * r_eff,
+                Rolling::Viscous | Rolling::None => {
+                    coefficient * law.effective_mass * r_eff * r_eff
+                }
             };
         }
     }

@@ -59,7 +59,7 @@ impl ContactLaw {
     pub fn damping_coefficient(&self) -> f64 {
         match self.damping_model {
             Damping::Viscous => self.damping * self.effective_mass,
-            _ => self.hertz_damping,
+            Damping::Tsuji | Damping::Viscoelastic => self.hertz_damping,
         }
     }
 
