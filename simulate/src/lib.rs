@@ -14,6 +14,7 @@ pub mod init;
 pub mod lock;
 pub mod neighbors;
 pub mod overrides;
+pub mod problems;
 pub mod progress;
 pub mod protocol;
 pub mod run;

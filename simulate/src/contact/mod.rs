@@ -51,11 +51,13 @@
 //! over, keyed by the two particle ids, when the neighbor list is rebuilt or the
 //! particles are re-sorted, and puts it in the checkpoint.
 
-use crate::scene::{ContactLaw, Tangential};
+pub use law::{ContactLaw, Tangential};
 use rolling::RollingPart;
 use serde::{Deserialize, Serialize};
 
 pub mod hertz;
+mod law;
+pub mod raw;
 pub(crate) mod resolve;
 pub mod rolling;
 pub mod spring;

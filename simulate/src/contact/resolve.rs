@@ -11,10 +11,12 @@
 //! constant (α or A) unless `contact.plates.*` / `contact.side_wall.*` give their own
 //! `contact_time` or `restitution`, which are met at the calibration speed.
 
+use super::ContactLaw;
 use super::hertz;
+use super::raw::{RawContact, RawWallContact};
 use super::{Damping, Elastic, Rolling};
 use crate::defaults::DEFAULTS as D;
-use crate::scene::{Check, ContactLaw, RawContact, RawWallContact};
+use crate::problems::Check;
 
 /// Validates `contact.normal` and `contact.damping_model` and refuses the keys the
 /// chosen normal part does not use. Returns the elastic and damping parts.

@@ -3,21 +3,11 @@
 //! which parts the scene ends up using.
 
 use super::container::Boundary;
-use super::law::ContactLaw;
-use super::raw::RawContact;
 use super::spring_dashpot::{damping_for_restitution, spring_dashpot, stiffness_for_contact_time};
 use super::{Check, D, Damping, Elastic, Rolling, walls};
+use crate::contact::raw::RawContact;
 use crate::contact::resolve as resolve_contact;
-use serde::{Deserialize, Serialize};
-
-/// Tangential force model.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Tangential {
-    None,
-    CoulombViscous,
-    /// The Cundall–Strack spring with per-contact history (`contact::spring`).
-    Spring,
-}
+use crate::contact::{ContactLaw, Tangential};
 
 /// The resolved contact laws.
 pub(super) struct Contacts {

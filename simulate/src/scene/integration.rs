@@ -2,9 +2,9 @@
 //! checks, so resolved first), and the time step (from the shortest contact, so resolved
 //! after the contact laws).
 
-use super::law::ContactLaw;
 use super::raw::RawIntegration;
 use super::{Check, D, MIN_STEPS_PER_CONTACT};
+use crate::contact::ContactLaw;
 
 /// (skin, max overlap), m, for particles of σ = `diameter` m.
 pub(super) fn lengths(c: &mut Check, i: &RawIntegration, diameter: f64) -> (f64, f64) {

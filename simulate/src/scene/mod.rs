@@ -17,30 +17,27 @@ mod drive;
 mod initial;
 mod integration;
 mod keys;
-mod law;
 mod output;
 mod particles;
-mod problems;
 mod protocol;
 mod raw;
 mod spring_dashpot;
 mod walls;
 
-pub use crate::contact::{Damping, Elastic, Rolling};
+pub use crate::contact::raw::{RawContact, RawWallContact};
+pub use crate::contact::{ContactLaw, Damping, Elastic, Rolling, Tangential};
 pub use crate::defaults::{DEFAULTS, DocDefault};
-pub use contact::Tangential;
+pub(crate) use crate::problems::Check;
+use crate::problems::shown;
+pub use crate::problems::{Problem, SceneError};
 pub use container::{Boundary, max_packing_fraction};
 pub use initial::{Initial, InitialKind};
 pub use keys::{KEYS, KeyDoc, reference_markdown};
-pub use law::ContactLaw;
 pub use output::{Output, Precision};
-pub(crate) use problems::Check;
-use problems::shown;
-pub use problems::{Problem, SceneError};
 pub use protocol::{MAX_RAMP_LEVELS, Protocol, Steady};
 pub use raw::{
-    RawContact, RawContainer, RawDrive, RawInitial, RawIntegration, RawOutput, RawParticles,
-    RawProtocol, RawScene, RawWallContact,
+    RawContainer, RawDrive, RawInitial, RawIntegration, RawOutput, RawParticles, RawProtocol,
+    RawScene,
 };
 use serde::{Deserialize, Serialize};
 pub use spring_dashpot::{damping_for_restitution, spring_dashpot, stiffness_for_contact_time};

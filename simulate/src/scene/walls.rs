@@ -4,8 +4,8 @@
 use super::Check;
 use super::contact::{SPRING_RATIO, contact_law};
 use super::container::Boundary;
-use super::law::ContactLaw;
-use super::raw::{RawContact, RawWallContact};
+use crate::contact::ContactLaw;
+use crate::contact::raw::{RawContact, RawWallContact};
 use crate::contact::resolve::HertzLaws;
 
 /// The plates' law and the side wall's (circular cells only). `tangential` is the

@@ -1,8 +1,17 @@
 //! A resolved contact law between a particle and a partner (another particle or a wall):
 //! the coefficients the force loop reads, and the impact they give.
 
-use super::{Damping, Elastic, Rolling, Tangential};
+use super::{Damping, Elastic, Rolling};
 use serde::{Deserialize, Serialize};
+
+/// Tangential force model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Tangential {
+    None,
+    CoulombViscous,
+    /// The Cundall–Strack spring with per-contact history (`contact::spring`).
+    Spring,
+}
 
 /// Resolved contact law between a particle and a partner (another particle or a wall).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

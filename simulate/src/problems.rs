@@ -46,7 +46,7 @@ impl SceneError {
 
 /// A number as a problem quotes it: exactly (shortest round trip), in exponent form when
 /// the plain form would be long (1e300 is not 301 digits).
-pub(super) fn shown(x: f64) -> String {
+pub(crate) fn shown(x: f64) -> String {
     if x != 0.0 && x.is_finite() && !(1e-5..1e15).contains(&x.abs()) {
         format!("{x:e}")
     } else {
