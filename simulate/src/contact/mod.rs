@@ -57,6 +57,7 @@ use serde::{Deserialize, Serialize};
 
 pub mod hertz;
 mod law;
+pub mod linear;
 pub mod raw;
 pub(crate) mod resolve;
 pub mod rolling;

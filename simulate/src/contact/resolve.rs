@@ -1,6 +1,6 @@
 //! Resolving the `contact.*` keys that choose the normal parts (`normal`,
 //! `damping_model`) and the Hertz laws' parameters, into [`ContactLaw`]s. The linear
-//! spring-dashpot is resolved in `scene/contact.rs`; this file only adds the choice and
+//! spring-dashpot is resolved in `linear.rs`; this file only adds the choice and
 //! the non-linear laws, with each problem reported under its key.
 //!
 //! A Hertz law's stiffness comes from exactly one of `young_modulus` (with

@@ -3,8 +3,8 @@
 //! which parts the scene ends up using.
 
 use super::container::Boundary;
-use super::spring_dashpot::{damping_for_restitution, spring_dashpot, stiffness_for_contact_time};
-use super::{Check, D, Damping, Elastic, Rolling, walls};
+use super::{Check, D, Elastic, Rolling, walls};
+use crate::contact::linear::{SPRING_RATIO, contact_law};
 use crate::contact::raw::RawContact;
 use crate::contact::resolve as resolve_contact;
 use crate::contact::{ContactLaw, Tangential};
@@ -16,108 +16,6 @@ pub(super) struct Contacts {
     pub(super) side_wall: Option<ContactLaw>,
     pub(super) tangential: Tangential,
     pub(super) no_attraction: bool,
-}
-
-/// One contact law from its parameters; records problems under `prefix`.
-#[allow(clippy::type_complexity)]
-/// The allowed tangential spring stiffness ratio k_t/(dF_n/dδ), and its description:
-/// above 1 the tangential oscillation would be faster than √(7/2) times the normal one,
-/// which the time step is not chosen for.
-pub(super) const SPRING_RATIO: (fn(f64) -> bool, &str) = (|x| x > 0.0 && x <= 1.0, "0 < ratio ≤ 1");
-
-pub(super) fn contact_law(
-    c: &mut Check,
-    prefix: &str,
-    effective_mass: f64,
-    stiffness: Option<f64>,
-    contact_time: Option<f64>,
-    damping: Option<f64>,
-    restitution: Option<f64>,
-    fallback: Option<&ContactLaw>,
-    friction: f64,
-    tangential_damping: f64,
-) -> ContactLaw {
-    let k_key = format!("{prefix}.stiffness");
-    let t_key = format!("{prefix}.contact_time");
-    let g_key = format!("{prefix}.damping");
-    let e_key = format!("{prefix}.restitution");
-    c.exclusive(
-        (&k_key, stiffness.is_some()),
-        (&t_key, contact_time.is_some()),
-    );
-    c.exclusive((&g_key, damping.is_some()), (&e_key, restitution.is_some()));
-    let stiffness = c.opt(&k_key, stiffness, |x| x > 0.0, "> 0 N/m");
-    let mut contact_time = c.opt(&t_key, contact_time, |x| x > 0.0, "> 0 s");
-    if fallback.is_none() && stiffness.is_none() && contact_time.is_none() {
-        // The steel calibration of docs/physics.md §2: a 0.5 ms pair contact.
-        contact_time = Some(D.contact_time);
-    }
-    let damping = c.opt(&g_key, damping, |x| x >= 0.0, "≥ 0 1/s");
-    let restitution = c.opt(&e_key, restitution, |x| x > 0.0 && x <= 1.0, "0 < e ≤ 1");
-
-    // Default contact time and damping are the steel calibration (docs/physics.md §2).
-    let (default_k, default_gamma) = match fallback {
-        Some(f) => (f.stiffness, f.damping),
-        None => (f64::NAN, D.damping),
-    };
-    let (k, gamma) = match (stiffness, contact_time, damping, restitution) {
-        (Some(k), _, Some(g), _) => (k, g),
-        (Some(k), _, None, Some(e)) => (k, damping_for_restitution(e, k, effective_mass)),
-        (Some(k), _, None, None) => (k, default_gamma),
-        (None, Some(t), Some(g), _) => (stiffness_for_contact_time(t, g, effective_mass), g),
-        (None, Some(t), None, Some(e)) => {
-            let g = -2.0 * e.ln() / t;
-            (stiffness_for_contact_time(t, g, effective_mass), g)
-        }
-        (None, Some(t), None, None) => (
-            stiffness_for_contact_time(t, default_gamma, effective_mass),
-            default_gamma,
-        ),
-        (None, None, g, e) => {
-            let k = default_k;
-            let g = match (g, e) {
-                (Some(g), _) => g,
-                (None, Some(e)) => damping_for_restitution(e, k, effective_mass),
-                (None, None) => default_gamma,
-            };
-            (k, g)
-        }
-    };
-    let (t_c, e) = match spring_dashpot(k, gamma, effective_mass) {
-        Some(v) => v,
-        None => {
-            let omega0 = (k / effective_mass).sqrt();
-            c.fail(
-                &g_key,
-                format!("{gamma:.6} 1/s"),
-                format!(
-                    "overdamped: γ_n/2 = {:.6} ≥ ω₀ = √(k_n/m_eff) = {:.6} rad/s (k_n = {k:.6} N/m, m_eff = {effective_mass:.6e} kg), so this contact never bounces; lower the damping below {:.6} 1/s or stiffen the contact",
-                    gamma / 2.0,
-                    omega0,
-                    2.0 * omega0
-                ),
-            );
-            (f64::NAN, f64::NAN)
-        }
-    };
-    ContactLaw {
-        effective_mass,
-        stiffness: k,
-        damping: gamma,
-        friction,
-        tangential_damping,
-        omega0: (k / effective_mass).sqrt(),
-        contact_time: t_c,
-        restitution: e,
-        elastic: Elastic::Linear,
-        damping_model: Damping::Viscous,
-        hertz_stiffness: 0.0,
-        hertz_damping: 0.0,
-        tangential_stiffness: 0.0,
-        calibration_speed: D.calibration_speed,
-        rolling: Rolling::None,
-        rolling_coefficient: 0.0,
-    }
 }
 
 /// `mass` and `diameter` are the particles', kg and m.

@@ -21,9 +21,11 @@ mod output;
 mod particles;
 mod protocol;
 mod raw;
-mod spring_dashpot;
 mod walls;
 
+pub use crate::contact::linear::{
+    damping_for_restitution, spring_dashpot, stiffness_for_contact_time,
+};
 pub use crate::contact::raw::{RawContact, RawWallContact};
 pub use crate::contact::{ContactLaw, Damping, Elastic, Rolling, Tangential};
 pub use crate::defaults::{DEFAULTS, DocDefault};
@@ -40,7 +42,6 @@ pub use raw::{
     RawScene,
 };
 use serde::{Deserialize, Serialize};
-pub use spring_dashpot::{damping_for_restitution, spring_dashpot, stiffness_for_contact_time};
 use std::f64::consts::PI;
 use std::path::Path;
 

@@ -2,9 +2,9 @@
 //! key defaulting to the pair's (a wall is a partner of infinite mass, m_eff = m).
 
 use super::Check;
-use super::contact::{SPRING_RATIO, contact_law};
 use super::container::Boundary;
 use crate::contact::ContactLaw;
+use crate::contact::linear::{SPRING_RATIO, contact_law};
 use crate::contact::raw::{RawContact, RawWallContact};
 use crate::contact::resolve::HertzLaws;
 

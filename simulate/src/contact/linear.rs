@@ -1,0 +1,136 @@
+//! The linear spring-dashpot: its formulas (contact time and restitution from k_n and
+//! γ_n, and back, docs/physics.md §2) and the resolution of its keys into a
+//! [`ContactLaw`], for the pair and for each wall.
+
+use super::{ContactLaw, Damping, Elastic, Rolling};
+use crate::defaults::DEFAULTS as D;
+use crate::problems::Check;
+use std::f64::consts::PI;
+
+/// Contact duration and restitution of a linear spring-dashpot, or `None` when
+/// overdamped (ω₀ ≤ γ_n/2).
+pub fn spring_dashpot(stiffness: f64, damping: f64, effective_mass: f64) -> Option<(f64, f64)> {
+    let omega0_sq = stiffness / effective_mass;
+    let omega_d_sq = omega0_sq - damping * damping / 4.0;
+    if omega_d_sq.is_nan() || omega_d_sq <= 0.0 {
+        return None;
+    }
+    let t_c = PI / omega_d_sq.sqrt();
+    Some((t_c, (-damping * t_c / 2.0).exp()))
+}
+
+/// Stiffness giving contact time `t_c` with damping `damping`.
+pub fn stiffness_for_contact_time(t_c: f64, damping: f64, effective_mass: f64) -> f64 {
+    let omega_d = PI / t_c;
+    effective_mass * (omega_d * omega_d + damping * damping / 4.0)
+}
+
+/// Damping γ_n giving restitution `e` with spring `stiffness`: 2ω₀|ln e|/√(π² + ln² e).
+pub fn damping_for_restitution(e: f64, stiffness: f64, effective_mass: f64) -> f64 {
+    let omega0 = (stiffness / effective_mass).sqrt();
+    let l = e.ln();
+    2.0 * omega0 * l.abs() / (PI * PI + l * l).sqrt()
+}
+
+/// The allowed tangential spring stiffness ratio k_t/(dF_n/dδ), and its description:
+/// above 1 the tangential oscillation would be faster than √(7/2) times the normal one,
+/// which the time step is not chosen for.
+#[allow(clippy::type_complexity)]
+pub(crate) const SPRING_RATIO: (fn(f64) -> bool, &str) = (|x| x > 0.0 && x <= 1.0, "0 < ratio ≤ 1");
+
+/// One linear spring-dashpot law from its parameters (the keys `{prefix}.stiffness`,
+/// `.contact_time`, `.damping`, `.restitution`); records problems under `prefix`.
+pub(crate) fn contact_law(
+    c: &mut Check,
+    prefix: &str,
+    effective_mass: f64,
+    stiffness: Option<f64>,
+    contact_time: Option<f64>,
+    damping: Option<f64>,
+    restitution: Option<f64>,
+    fallback: Option<&ContactLaw>,
+    friction: f64,
+    tangential_damping: f64,
+) -> ContactLaw {
+    let k_key = format!("{prefix}.stiffness");
+    let t_key = format!("{prefix}.contact_time");
+    let g_key = format!("{prefix}.damping");
+    let e_key = format!("{prefix}.restitution");
+    c.exclusive(
+        (&k_key, stiffness.is_some()),
+        (&t_key, contact_time.is_some()),
+    );
+    c.exclusive((&g_key, damping.is_some()), (&e_key, restitution.is_some()));
+    let stiffness = c.opt(&k_key, stiffness, |x| x > 0.0, "> 0 N/m");
+    let mut contact_time = c.opt(&t_key, contact_time, |x| x > 0.0, "> 0 s");
+    if fallback.is_none() && stiffness.is_none() && contact_time.is_none() {
+        // The steel calibration of docs/physics.md §2: a 0.5 ms pair contact.
+        contact_time = Some(D.contact_time);
+    }
+    let damping = c.opt(&g_key, damping, |x| x >= 0.0, "≥ 0 1/s");
+    let restitution = c.opt(&e_key, restitution, |x| x > 0.0 && x <= 1.0, "0 < e ≤ 1");
+
+    // Default contact time and damping are the steel calibration (docs/physics.md §2).
+    let (default_k, default_gamma) = match fallback {
+        Some(f) => (f.stiffness, f.damping),
+        None => (f64::NAN, D.damping),
+    };
+    let (k, gamma) = match (stiffness, contact_time, damping, restitution) {
+        (Some(k), _, Some(g), _) => (k, g),
+        (Some(k), _, None, Some(e)) => (k, damping_for_restitution(e, k, effective_mass)),
+        (Some(k), _, None, None) => (k, default_gamma),
+        (None, Some(t), Some(g), _) => (stiffness_for_contact_time(t, g, effective_mass), g),
+        (None, Some(t), None, Some(e)) => {
+            let g = -2.0 * e.ln() / t;
+            (stiffness_for_contact_time(t, g, effective_mass), g)
+        }
+        (None, Some(t), None, None) => (
+            stiffness_for_contact_time(t, default_gamma, effective_mass),
+            default_gamma,
+        ),
+        (None, None, g, e) => {
+            let k = default_k;
+            let g = match (g, e) {
+                (Some(g), _) => g,
+                (None, Some(e)) => damping_for_restitution(e, k, effective_mass),
+                (None, None) => default_gamma,
+            };
+            (k, g)
+        }
+    };
+    let (t_c, e) = match spring_dashpot(k, gamma, effective_mass) {
+        Some(v) => v,
+        None => {
+            let omega0 = (k / effective_mass).sqrt();
+            c.fail(
+                &g_key,
+                format!("{gamma:.6} 1/s"),
+                format!(
+                    "overdamped: γ_n/2 = {:.6} ≥ ω₀ = √(k_n/m_eff) = {:.6} rad/s (k_n = {k:.6} N/m, m_eff = {effective_mass:.6e} kg), so this contact never bounces; lower the damping below {:.6} 1/s or stiffen the contact",
+                    gamma / 2.0,
+                    omega0,
+                    2.0 * omega0
+                ),
+            );
+            (f64::NAN, f64::NAN)
+        }
+    };
+    ContactLaw {
+        effective_mass,
+        stiffness: k,
+        damping: gamma,
+        friction,
+        tangential_damping,
+        omega0: (k / effective_mass).sqrt(),
+        contact_time: t_c,
+        restitution: e,
+        elastic: Elastic::Linear,
+        damping_model: Damping::Viscous,
+        hertz_stiffness: 0.0,
+        hertz_damping: 0.0,
+        tangential_stiffness: 0.0,
+        calibration_speed: D.calibration_speed,
+        rolling: Rolling::None,
+        rolling_coefficient: 0.0,
+    }
+}
