@@ -1,6 +1,6 @@
 //! Resolving the `contact.*` keys that choose the normal parts (`normal`,
 //! `damping_model`) and the Hertz laws' parameters, into [`ContactLaw`]s. The linear
-//! spring-dashpot is resolved in `scene/contact.rs`; this file only adds the choice and
+//! spring-dashpot is resolved in `linear.rs`; this file only adds the choice and
 //! the non-linear laws, with each problem reported under its key.
 //!
 //! A Hertz law's stiffness comes from exactly one of `young_modulus` (with
@@ -11,10 +11,12 @@
 //! constant (α or A) unless `contact.plates.*` / `contact.side_wall.*` give their own
 //! `contact_time` or `restitution`, which are met at the calibration speed.
 
+use super::ContactLaw;
 use super::hertz;
+use super::raw::{RawContact, RawWallContact};
 use super::{Damping, Elastic, Rolling};
 use crate::defaults::DEFAULTS as D;
-use crate::scene::{Check, ContactLaw, RawContact, RawWallContact};
+use crate::problems::Check;
 
 /// Validates `contact.normal` and `contact.damping_model` and refuses the keys the
 /// chosen normal part does not use. Returns the elastic and damping parts.
@@ -293,7 +295,9 @@ pub(crate) fn hertz_laws(
             }
             DampingSource::Constant(a)
         }
-        _ => DampingSource::Restitution(e_pair.unwrap_or(D.hertz_restitution)),
+        (Some(_), Damping::Tsuji | Damping::Viscous) | (None, _) => {
+            DampingSource::Restitution(e_pair.unwrap_or(D.hertz_restitution))
+        }
     };
     let pair = law(c, "contact", damping, mass / 2.0, k_pair, t_pair, source, v);
     // Walls: same E*, R_eff = R, so k_h = pair k_h √2; the same material damping.
@@ -304,7 +308,9 @@ pub(crate) fn hertz_laws(
         // pair's A.
         DampingSource::Restitution(e) => match damping {
             Damping::Tsuji => DampingSource::Restitution(e),
-            _ => DampingSource::Constant(pair.hertz_damping / (1.5 * pair.hertz_stiffness)),
+            Damping::Viscoelastic | Damping::Viscous => {
+                DampingSource::Constant(pair.hertz_damping / (1.5 * pair.hertz_stiffness))
+            }
         },
     };
     let wall = |c: &mut Check, prefix: &str, w: &RawWallContact| {
@@ -394,7 +400,9 @@ pub(crate) fn rolling(
             law.rolling = part;
             law.rolling_coefficient = match part {
                 Rolling::ConstantTorque => coefficient * r_eff,
-                _ => coefficient * law.effective_mass * r_eff * r_eff,
+                Rolling::Viscous | Rolling::None => {
+                    coefficient * law.effective_mass * r_eff * r_eff
+                }
             };
         }
     }
