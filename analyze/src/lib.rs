@@ -19,7 +19,6 @@ pub mod crystallite;
 pub mod error;
 pub mod extxyz;
 pub mod frame;
-pub mod lindemann;
 pub mod neighbors;
 pub mod order;
 pub mod phase;
@@ -36,6 +35,7 @@ pub mod temperature;
 pub mod view;
 pub mod voronoi;
 
+pub use analyses::lindemann::compute as lindemann;
 pub use box2d::PlaneBox;
 pub use error::{Error, Result};
 pub use frame::Frame;

@@ -59,7 +59,7 @@ use crate::ramp::LevelSummary;
 use crate::report::ReportOptions;
 
 mod frames;
-mod lindemann;
+pub mod lindemann;
 mod profile;
 mod ramp;
 

@@ -1,6 +1,9 @@
 //! `lindemann`: Lindemann ratios per measurement window (Γ level, [`crate::lindemann`]):
 //! the `lindemann`, `lindemann_convergence` and `lindemann_particles` tables.
 
+pub mod compute;
+pub mod table;
+
 use serde_json::json;
 
 use super::{Analysis, FrameAccumulator, FramePlace};
@@ -9,7 +12,7 @@ use crate::lindemann::LindemannParams;
 use crate::phase::AnalyzedFrame;
 use crate::pipeline::{RunAnalysis, RunOptions};
 use crate::ramp::LevelSummary;
-use crate::table::{lindemann_convergence_table, lindemann_particles_table, lindemann_table};
+use table::{lindemann_convergence_table, lindemann_particles_table, lindemann_table};
 
 pub struct Lindemann;
 
