@@ -24,7 +24,6 @@ pub mod order;
 pub mod phase;
 pub mod pipeline;
 pub mod plot;
-pub mod profile;
 pub mod ramp;
 pub mod read;
 pub mod report;
@@ -36,6 +35,7 @@ pub mod view;
 pub mod voronoi;
 
 pub use analyses::lindemann::compute as lindemann;
+pub use analyses::profile::compute as profile;
 pub use box2d::PlaneBox;
 pub use error::{Error, Result};
 pub use frame::Frame;

@@ -15,8 +15,9 @@
 //!
 //! # Adding an analysis
 //!
-//! 1. Write it in its own file in this folder (see `profile.rs`), declared with `mod`
-//!    below: a unit struct implementing [`Analysis`] with
+//! 1. Write it in its own file or folder here (see `profile/`: the analysis in
+//!    `mod.rs`, its maths in `compute.rs`, its tables in `table.rs`), declared with
+//!    `mod` below: a unit struct implementing [`Analysis`] with
 //!    - its [`name`](Analysis::name) (lowercase: the value of `--only`/`--skip`, its
 //!      name in `analysis.json`) and a one-line [`about`](Analysis::about) (the help of
 //!      that value);
@@ -60,7 +61,7 @@ use crate::report::ReportOptions;
 
 mod frames;
 pub mod lindemann;
-mod profile;
+pub mod profile;
 mod ramp;
 
 /// Every analysis, in table order: the order of the tables `write_report` writes and

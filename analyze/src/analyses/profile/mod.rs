@@ -1,6 +1,9 @@
 //! `profile`: the temperature profile across the crystal edge, per Γ level and pooled
 //! over every analysed frame ([`crate::profile`]): the `profile` table and figure.
 
+pub mod compute;
+pub mod table;
+
 use serde_json::json;
 
 use super::{Analysis, Figure, FrameAccumulator, FramePlace};
@@ -11,7 +14,7 @@ use crate::plot::{drive_phase_note, plot_profiles};
 use crate::profile::{EdgeProfile, ProfileParams, ProfileTable};
 use crate::ramp::LevelSummary;
 use crate::report::selection_note;
-use crate::table::profile_table;
+use table::profile_table;
 
 pub struct Profile;
 
