@@ -195,6 +195,16 @@ const LINDEMANN: &[ColumnDoc] = &[
         "γ_L over every particle of the crystallites of the window's mean positions",
     ),
     (
+        "lindemann_classic_layer",
+        "1",
+        "lindemann_classic over the in-layer spacing √2 a instead of a",
+    ),
+    (
+        "lindemann_classic_all_layer",
+        "1",
+        "lindemann_classic_all over the in-layer spacing √2 a instead of a",
+    ),
+    (
         "population_share",
         "1",
         "crystalline_particles / crystal_particles: the share of the crystal the population keeps",
@@ -202,7 +212,12 @@ const LINDEMANN: &[ColumnDoc] = &[
     (
         "lattice_spacing",
         "m",
-        "a, mean bond length between the time-averaged sites",
+        "a, mean bond length between the time-averaged sites (projected: to the other layer's nearest site)",
+    ),
+    (
+        "layer_spacing",
+        "m",
+        "√2 a, the spacing of each layer's own square lattice",
     ),
     (
         "crystalline_particles",

@@ -70,6 +70,10 @@ pub enum Error {
         accumulator: &'static str,
         reason: &'static str,
     },
+    /// The frame selection (`--from`/`--to`, measurement windows) left no frame: what
+    /// was selected and what the run holds.
+    #[error("run: no frame selected: {selected}; {holds}")]
+    NothingSelected { selected: String, holds: String },
     /// An accumulator saw frames but nothing in them qualifies for the measurement.
     #[error("{accumulator}: nothing to measure ({reason})")]
     NothingToMeasure {
@@ -112,6 +116,13 @@ pub enum Error {
     Table {
         table: String,
         source: polars::error::PolarsError,
+    },
+    /// `analyze run` into a directory that already holds files, without `--overwrite`.
+    #[error("output directory {} is not empty (it holds {entries} entries, {first} among them); pass --overwrite to replace the analysis there (the files analyze run writes; other files are kept), or choose another directory", path.display())]
+    OutputNotEmpty {
+        path: PathBuf,
+        entries: usize,
+        first: String,
     },
     /// An output file name has an extension this tool does not write.
     #[error("{}: unknown output format; use one of {allowed}", path.display())]

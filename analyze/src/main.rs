@@ -34,14 +34,18 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Describe run archives: metadata, geometry, channels, whether finished.
-    Info { files: Vec<PathBuf> },
+    Info {
+        /// Run archives (MCAP, as `simulate run` writes them).
+        files: Vec<PathBuf>,
+    },
     /// Analyse one run (a file and its resumed continuations, in order) into tables,
     /// `analysis.json` and figures.
     Run {
+        /// The run's archives: the first, then each resumed continuation in order.
         #[arg(required = true)]
         files: Vec<PathBuf>,
         /// Output directory.
-        #[arg(long, short)]
+        #[arg(long = "output", short, alias = "out")]
         out: PathBuf,
         /// Table formats: each table is written as Parquet and CSV (same columns) unless
         /// restricted to one.
@@ -57,6 +61,10 @@ enum Command {
         /// Skip the figures.
         #[arg(long)]
         no_plots: bool,
+        /// Write into an output directory that is not empty, replacing the files of an
+        /// earlier analysis there (other files are kept).
+        #[arg(long)]
+        overwrite: bool,
         /// Mean A_c/A_p above which a level counts as crystalline (nucleation/melting Γ).
         #[arg(long, default_value_t = 0.05)]
         transition_threshold: f64,
@@ -75,7 +83,7 @@ enum Command {
         /// Sweep directory (holds manifest.csv and runs/).
         dir: PathBuf,
         /// Output directory.
-        #[arg(long, short)]
+        #[arg(long = "output", short, alias = "out")]
         out: PathBuf,
         /// Swept key on the phase diagram's x axis [default: the first numeric swept key
         /// other than particles.count and initial.seed].
@@ -95,12 +103,13 @@ enum Command {
     /// (one block per frame) for OVITO and ASE, or an MCAP viewer file for Foxglove and
     /// Lichtblick.
     Export {
+        /// The run's archives: the first, then each resumed continuation in order.
         #[arg(required = true)]
         files: Vec<PathBuf>,
         /// Output file.
-        #[arg(long, short)]
+        #[arg(long = "output", short, alias = "out")]
         out: PathBuf,
-        /// Output format [default: from the extension of --out: .parquet, .csv,
+        /// Output format [default: from the extension of --output: .parquet, .csv,
         /// .xyz or .extxyz, .mcap (viewer file)].
         #[arg(long, value_enum)]
         format: Option<ExportFormatArg>,
@@ -115,6 +124,12 @@ enum Command {
         units: UnitsArg,
         #[command(flatten)]
         analysis: AnalysisArgs,
+    },
+    /// Print a completion script for SHELL (e.g. `analyze completions bash >
+    /// ~/.local/share/bash-completion/completions/analyze`).
+    Completions {
+        #[arg(value_enum)]
+        shell: clap_complete::Shell,
     },
 }
 
@@ -328,6 +343,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             .build_global()?;
     }
     match cli.command {
+        Command::Completions { shell } => {
+            let mut cli = <Cli as clap::CommandFactory>::command();
+            clap_complete::generate(shell, &mut cli, "analyze", &mut std::io::stdout());
+        }
         Command::Info { files } => {
             for f in files {
                 say(analyze::read::inspect(&f)?);
@@ -340,16 +359,19 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             only,
             skip,
             no_plots,
+            overwrite,
             transition_threshold,
             units,
             analysis,
         } => {
+            analyze::ramp::check_transition_threshold(transition_threshold)?;
             let units = units.of_run(&files)?;
             let options = RunOptions {
                 analyses: chosen_analyses(&only, &skip),
                 timeline: !no_plots,
                 ..analysis.options(&files)?
             };
+            analyze::report::check_output_dir(&out, overwrite)?;
             if options.selection == FrameSelection::Measured {
                 eprintln!(
                     "note: the tables use the frames of measurement windows (steady state; --all-frames for every frame); the time plot shows every frame"

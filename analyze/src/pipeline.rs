@@ -59,6 +59,42 @@ impl Default for RunOptions {
     }
 }
 
+impl RunOptions {
+    /// Checks every option before anything is read: the phase thresholds, each
+    /// analysis's own parameters (the edge profile's bin count among them), the stride
+    /// and the time window (NaN refused).
+    pub fn validate(&self) -> Result<()> {
+        self.phase.validate()?;
+        for a in crate::analyses::ANALYSES {
+            a.validate(self)?;
+        }
+        if self.every == 0 {
+            return Err(Error::InvalidParameter {
+                name: "every",
+                value: 0.0,
+                allowed: "≥ 1",
+            });
+        }
+        for (name, value) in [("from", self.from), ("to", self.to)] {
+            if value.is_nan() {
+                return Err(Error::InvalidParameter {
+                    name,
+                    value,
+                    allowed: "a time in s (not NaN), from ≤ to",
+                });
+            }
+        }
+        if self.from > self.to {
+            return Err(Error::InvalidParameter {
+                name: "from/to",
+                value: self.from,
+                allowed: "from ≤ to",
+            });
+        }
+        Ok(())
+    }
+}
+
 /// The numbers of one analysed frame, with its place in the run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FrameRow {
@@ -145,28 +181,11 @@ pub fn analyze_run(
     options: &RunOptions,
     mut progress: impl FnMut(&FrameRow),
 ) -> Result<RunAnalysis> {
-    options.phase.validate()?;
-    for a in crate::analyses::ANALYSES {
-        a.validate(options)?;
-    }
-    if options.every == 0 {
-        return Err(Error::InvalidParameter {
-            name: "every",
-            value: 0.0,
-            allowed: "≥ 1",
-        });
-    }
+    options.validate()?;
     let mut frames = RunFrames::open(paths)?;
     let geometry = frames.geometry();
     let mut rows = Vec::new();
     let mut levels = Vec::new();
-    if options.from.is_nan() || options.to.is_nan() || options.from > options.to {
-        return Err(Error::InvalidParameter {
-            name: "from/to",
-            value: options.from,
-            allowed: "from ≤ to",
-        });
-    }
     let mut accumulators = Vec::new();
     for a in options.analyses.iter() {
         accumulators.extend(a.accumulator(options)?);
@@ -186,10 +205,20 @@ pub fn analyze_run(
         levels.push(summary);
         Ok(())
     };
+    // What the run holds, for the message when the selection leaves nothing.
+    let (mut span, mut measured_span, mut measured) = (None, None, 0u64);
+    let widen = |s: &mut Option<(f64, f64)>, t: f64| {
+        *s = Some(s.map_or((t, t), |(a, b): (f64, f64)| (a.min(t), b.max(t))));
+    };
     for stamped in frames.by_ref() {
         let stamped = stamped?;
         read += 1;
         let t = stamped.frame.time;
+        widen(&mut span, t);
+        if stamped.measuring {
+            measured += 1;
+            widen(&mut measured_span, t);
+        }
         if t < options.from || t > options.to {
             continue;
         }
@@ -253,17 +282,37 @@ pub fn analyze_run(
         close(done, &mut accumulators, &mut levels)?;
     }
     if rows.is_empty() {
-        return Err(Error::NoFrames {
-            accumulator: "run",
-            reason: match (read, options.selection) {
-                (0, _) => "the files hold no particle frame",
-                (_, FrameSelection::Measured) => {
-                    "no frame lies in a measurement window (the protocol wrote no MeasurementStarted event); analyse all frames instead"
+        let window = time_window(options.from, options.to);
+        let frames_at = |n: u64, (a, b): (f64, f64)| format!("{n} frames at t = {a:.4} … {b:.4} s");
+        return Err(match (span, measured_span, window) {
+            (None, _, _) => Error::NoFrames {
+                accumulator: "run",
+                reason: "the files hold no particle frame",
+            },
+            (Some(all), _, Some(window)) if in_window == 0 => Error::NothingSelected {
+                selected: format!("{window} holds none of the run's frames"),
+                holds: format!("the run holds {}", frames_at(read, all)),
+            },
+            (Some(_), Some(m), Some(window)) if options.selection == FrameSelection::Measured => {
+                Error::NothingSelected {
+                    selected: format!(
+                        "{window} holds {in_window} frames, none in a measurement window"
+                    ),
+                    holds: format!(
+                        "the run's measurement windows hold {}; widen the window or pass --all-frames",
+                        frames_at(measured, m)
+                    ),
                 }
-                _ if options.from > f64::NEG_INFINITY || options.to < f64::INFINITY => {
-                    "no frame was selected in the --from/--to time window"
+            }
+            (Some(_), None, _) if options.selection == FrameSelection::Measured => {
+                Error::NoFrames {
+                    accumulator: "run",
+                    reason: "no frame lies in a measurement window (the protocol wrote no MeasurementStarted event); analyse all frames instead",
                 }
-                _ => "no frame was selected",
+            }
+            _ => Error::NoFrames {
+                accumulator: "run",
+                reason: "no frame was selected",
             },
         });
     }
@@ -285,4 +334,14 @@ pub fn analyze_run(
         a.finish(&mut run)?;
     }
     Ok(run)
+}
+
+/// The `--from`/`--to` window as the command line gave it, or `None` for all of the run.
+fn time_window(from: f64, to: f64) -> Option<String> {
+    match (from > f64::NEG_INFINITY, to < f64::INFINITY) {
+        (false, false) => None,
+        (true, false) => Some(format!("--from {from} s")),
+        (false, true) => Some(format!("--to {to} s")),
+        (true, true) => Some(format!("--from {from} s --to {to} s")),
+    }
 }

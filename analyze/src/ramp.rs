@@ -162,6 +162,20 @@ impl LevelAccumulator {
     }
 }
 
+/// Checks a transition threshold (a mean A_c/A_p): finite and in [0, 1]. NaN would
+/// compare false everywhere and no transition would ever be found.
+pub fn check_transition_threshold(threshold: f64) -> Result<f64> {
+    if (0.0..=1.0).contains(&threshold) {
+        Ok(threshold)
+    } else {
+        Err(Error::InvalidParameter {
+            name: "transition threshold (--transition-threshold)",
+            value: threshold,
+            allowed: "a mean area fraction in [0, 1]",
+        })
+    }
+}
+
 /// Transition points of a ramp from its level rows in run order, with the square phase
 /// "present" at a level when its mean A_c/A_p is at least `threshold`:
 /// nucleation = Γ of the first level where it is present; melting = Γ of the first level
@@ -176,6 +190,20 @@ pub fn transition_gammas(levels: &[LevelSummary], threshold: f64) -> (Option<f64
         .and_then(|last| levels.get(last + 1))
         .map(|l| l.gamma);
     (nucleation, melting)
+}
+
+/// The A_c/A_p at or below which the crystal counts as gone (docs/paper.md (c)).
+pub const GONE_AREA_FRACTION: f64 = 0.005;
+
+/// Γ of the first level from which the crystal is gone for good: the level after the
+/// last one whose mean A_c/A_p is above `gone` (so it and every later level are at or
+/// below it). `None` when no level is above `gone` (there was never a crystal to lose)
+/// or the last level still is (it is not gone by the end of the run).
+pub fn crystal_gone_gamma(levels: &[LevelSummary], gone: f64) -> Option<f64> {
+    let last = levels
+        .iter()
+        .rposition(|l| l.square_area_fraction.mean > gone)?;
+    levels.get(last + 1).map(|l| l.gamma)
 }
 
 /// How the square phase disappears along a ramp: from the level where its mean
@@ -270,6 +298,20 @@ mod tests {
         // Today's definitions are kept: melting is after the *last* level present.
         assert_eq!(transition_gammas(&levels, 0.05), (Some(1.9), None));
         assert!(disappearance(&levels[..5], 0.05).is_none());
+        // Gone: the level after the last one above 0.005; not while the last is above.
+        assert_eq!(crystal_gone_gamma(&levels, GONE_AREA_FRACTION), None);
+        let tail = [0.0, 0.2, 0.004, 0.03, 0.005, 0.001];
+        let falling: Vec<_> = tail
+            .iter()
+            .enumerate()
+            .map(|(k, &a)| level(k, 2.0 + 0.2 * k as f64, a))
+            .collect();
+        assert_eq!(
+            crystal_gone_gamma(&falling, GONE_AREA_FRACTION),
+            Some(falling[4].gamma)
+        );
+        let never: Vec<_> = (0..3).map(|k| level(k, 2.0, 0.005)).collect();
+        assert_eq!(crystal_gone_gamma(&never, GONE_AREA_FRACTION), None);
         assert!(disappearance(&[], 0.05).is_none());
     }
 

@@ -76,11 +76,67 @@ fn options_json(o: &RunOptions) -> serde_json::Value {
     options
 }
 
+/// Refuses `dir` as the output of `analyze run` if it exists and holds anything, unless
+/// `overwrite`: a second analysis into the same directory replaced the first silently.
+pub fn check_output_dir(dir: &Path, overwrite: bool) -> Result<()> {
+    if overwrite || !dir.is_dir() {
+        return Ok(());
+    }
+    let io = |source| Error::Io {
+        path: dir.to_owned(),
+        source,
+    };
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .map_err(io)?
+        .map(|e| e.map(|e| e.file_name().to_string_lossy().into_owned()))
+        .collect::<std::io::Result<_>>()
+        .map_err(io)?;
+    names.sort();
+    match names.first() {
+        None => Ok(()),
+        Some(first) => Err(Error::OutputNotEmpty {
+            path: dir.to_owned(),
+            entries: names.len(),
+            first: first.clone(),
+        }),
+    }
+}
+
+/// Every file name [`write_report`] can write in some run: each table of `analyze run`
+/// (those of [`crate::columns::TABLES`] but `analyze export`'s `particles`) in both
+/// formats, `analysis.json`, and every figure, `snapshot` included, as PNG and SVG.
+fn report_file_names() -> Vec<String> {
+    let tables = crate::columns::TABLES
+        .iter()
+        .map(|t| t.0)
+        .filter(|name| *name != "particles")
+        .flat_map(|name| {
+            BOTH_FORMATS
+                .iter()
+                .map(move |f| format!("{name}.{}", f.extension()))
+        });
+    let figures = ANALYSES
+        .iter()
+        .flat_map(|a| a.figures().iter().map(|f| f.name))
+        .chain([SNAPSHOT])
+        .flat_map(|name| ["png", "svg"].map(|ext| format!("{name}.{ext}")));
+    tables
+        .chain(figures)
+        .chain(["analysis.json".to_string()])
+        .collect()
+}
+
+/// The figure of the largest crystal, drawn with the `frames` analysis.
+const SNAPSHOT: &str = "snapshot";
+
 /// Writes into `dir` (created if needed) the tables of the chosen analyses
 /// ([`RunOptions::analyses`], in the order of [`ANALYSES`]; see
 /// [`crate::analyses::Analysis::tables`]) in every format of `report.formats`,
-/// `analysis.json`, and (optionally) the chosen analyses' figures and the `snapshot` of
-/// the largest crystal, each as PNG and SVG. Returns the files written.
+/// `analysis.json`, and (optionally) the chosen analyses' figures and, with the `frames`
+/// analysis, the `snapshot` of the largest crystal, each as PNG and SVG. Files of an
+/// earlier report in `dir` that this one does not write (another format, analysis or
+/// `--no-plots`) are removed, so that `dir` holds this analysis only; other files are
+/// kept. Returns the files written.
 pub fn write_report(
     analysis: &RunAnalysis,
     inputs: &[PathBuf],
@@ -88,6 +144,7 @@ pub fn write_report(
     report: &ReportOptions,
     dir: &Path,
 ) -> Result<Vec<PathBuf>> {
+    crate::ramp::check_transition_threshold(report.transition_threshold)?;
     vlayer_cli::make_dir(dir).map_err(|source| Error::Io {
         path: dir.to_owned(),
         source,
@@ -174,11 +231,24 @@ pub fn write_report(
                 (figure.draw)(analysis, options, &path)?;
                 written.push(path);
             }
-            if let Some(a) = &analysis.largest_crystal {
-                let path = dir.join(format!("snapshot.{ext}"));
+            if let Some(a) = analysis
+                .largest_crystal
+                .as_ref()
+                .filter(|_| chosen.has("frames"))
+            {
+                let path = dir.join(format!("{SNAPSHOT}.{ext}"));
                 plot_snapshot(a, &path)?;
                 written.push(path);
             }
+        }
+    }
+    for name in report_file_names() {
+        let path = dir.join(&name);
+        if !written.contains(&path) && path.is_file() {
+            std::fs::remove_file(&path).map_err(|source| Error::Io {
+                path: path.clone(),
+                source,
+            })?;
         }
     }
     Ok(written)
@@ -286,13 +356,13 @@ pub fn export_particles(
     export: &ExportOptions,
     out: &Path,
 ) -> Result<u64> {
-    if export.every == 0 {
-        return Err(Error::InvalidParameter {
-            name: "every",
-            value: 0.0,
-            allowed: "≥ 1",
-        });
+    RunOptions {
+        every: export.every,
+        from: export.from,
+        to: export.to,
+        ..*options
     }
+    .validate()?;
     let format = match export.format {
         Some(f) => f,
         None => ExportFormat::of_path(out)?,

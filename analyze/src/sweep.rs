@@ -25,7 +25,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::pipeline::{RunOptions, analyze_run};
 use crate::plot::{PhaseSeries, plot_phase_diagram};
-use crate::ramp::transition_gammas;
+use crate::ramp::{check_transition_threshold, transition_gammas};
 use crate::table::{lindemann_table, ramp_table, write_table};
 
 /// Options of a sweep analysis.
@@ -132,7 +132,15 @@ fn analyse_one(
         table: table_path.display().to_string(),
         source,
     };
-    for name in ["lindemann_classic", "lindemann_relative"] {
+    for name in [
+        "lindemann_classic",
+        "lindemann_relative",
+        "lindemann_classic_all",
+        "lindemann_relative_all",
+        "lindemann_classic_layer",
+        "lindemann_classic_all_layer",
+        "population_share",
+    ] {
         let c = lindemann.column(name).map_err(table)?.clone();
         df.with_column(c).map_err(table)?;
     }
@@ -181,6 +189,8 @@ fn manifest_column(name: &str, values: &[&str]) -> Column {
 
 /// Analyses the sweep in `dir` into `out`.
 pub fn analyze_sweep(dir: &Path, out: &Path, options: &SweepOptions) -> Result<SweepReport> {
+    options.run.validate()?;
+    check_transition_threshold(options.transition_threshold)?;
     let sd = SweepDir::new(dir);
     let (header, rows) = sd
         .read_manifest()

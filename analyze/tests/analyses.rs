@@ -57,7 +57,11 @@ fn each_analysis_alone_writes_its_own_tables_and_figures() {
                 expected.extend(["png", "svg"].map(|ext| format!("{}.{ext}", figure.name)));
             }
         }
-        expected.extend(["analysis.json", "snapshot.png", "snapshot.svg"].map(String::from));
+        expected.insert("analysis.json".into());
+        // The snapshot of the largest crystal comes with the per-frame analysis.
+        if name == "frames" {
+            expected.extend(["snapshot.png", "snapshot.svg"].map(String::from));
+        }
         let files: BTreeSet<String> = std::fs::read_dir(&out)
             .unwrap()
             .map(|e| e.unwrap().file_name().into_string().unwrap())

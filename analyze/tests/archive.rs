@@ -1179,6 +1179,10 @@ fn a_report_writes_the_issue_tables_in_both_formats_with_the_same_columns() {
         assert_eq!(get("lindemann_classic"), l.classic);
         assert_eq!(get("lindemann_relative"), l.relative);
         assert_eq!(get("lattice_spacing"), l.lattice_spacing);
+        // The in-layer spacing is √2 a, and the `_layer` ratio the classic one over it.
+        let root2 = std::f64::consts::SQRT_2;
+        assert_eq!(get("layer_spacing"), l.lattice_spacing * root2);
+        assert_eq!(get("lindemann_classic_layer"), l.classic / root2);
         let particles = lindemann
             .column("crystalline_particles")
             .unwrap()
@@ -1308,7 +1312,43 @@ fn the_time_window_selects_frames_before_the_measurement_and_stride_selections()
         ..all
     };
     let err = analyze_run(std::slice::from_ref(&file), &empty, |_| {}).unwrap_err();
-    assert!(err.to_string().contains("time window"), "{err}");
+    let (a, b) = (steps[0].time, steps[13].time);
+    let holds = format!("the run holds 14 frames at t = {a:.4} … {b:.4} s");
+    let e = err.to_string();
+    assert!(
+        e.contains("--from 100 s --to 200 s holds none") && e.contains(&holds),
+        "{e}"
+    );
+    // So it is under the default selection of measured frames, which the run has...
+    let past_the_end = RunOptions {
+        from: 2.0,
+        ..RunOptions::default()
+    };
+    let e = analyze_run(std::slice::from_ref(&file), &past_the_end, |_| {})
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("--from 2 s holds none") && e.contains(&holds),
+        "{e}"
+    );
+    assert!(!e.contains("MeasurementStarted"), "{e}");
+    // ...and a window between the measurement windows says where they are.
+    let between = RunOptions {
+        from: steps[6].time,
+        to: steps[8].time,
+        ..RunOptions::default()
+    };
+    let e = analyze_run(std::slice::from_ref(&file), &between, |_| {})
+        .unwrap_err()
+        .to_string();
+    let m = format!(
+        "measurement windows hold 8 frames at t = {:.4} … {:.4} s",
+        steps[2].time, steps[12].time
+    );
+    assert!(
+        e.contains("holds 3 frames, none in a measurement window") && e.contains(&m),
+        "{e}"
+    );
     let reversed = RunOptions {
         from: 1.0,
         to: 0.0,
@@ -1373,8 +1413,6 @@ fn chosen_analyses_skip_their_work_tables_and_figures() {
             "area_vs_gamma.svg",
             "ramp.csv",
             "ramp.parquet",
-            "snapshot.png",
-            "snapshot.svg",
         ]
     );
     let record: serde_json::Value =
@@ -1688,27 +1726,11 @@ fn succeeds(command: &mut std::process::Command) -> std::process::Output {
 /// test prints a note and passes, except under CI (the `CI` variable set), where it
 /// fails naming the packages.
 fn python_ready_for_view() -> bool {
-    let probe = std::process::Command::new("python3")
-        .args([
-            "-c",
-            "import mcap, google.protobuf, foxglove_schemas_protobuf",
-        ])
-        .output();
-    let problem = match probe {
-        Ok(o) if o.status.success() => return true,
-        Ok(o) => String::from_utf8_lossy(&o.stderr).trim().to_owned(),
-        Err(e) => format!("python3 cannot be run: {e}"),
-    };
-    let advice = "pip install mcap foxglove-schemas-protobuf protobuf";
-    assert!(
-        std::env::var_os("CI").is_none(),
-        "{problem}; {advice} (required when CI is set)"
-    );
-    use std::io::Write;
-    let _ = std::io::stderr().write_all(
-        format!("note: skipping the viewer-file Python test: {problem}; {advice}\n").as_bytes(),
-    );
-    false
+    tests::python_ready(
+        "mcap, google.protobuf, foxglove_schemas_protobuf",
+        "the viewer-file Python test",
+        "pip install mcap foxglove-schemas-protobuf protobuf",
+    )
 }
 
 /// The Foxglove viewer export decodes with the Foxglove protobuf schemas in Python
@@ -2259,4 +2281,158 @@ fn figures_of_a_ramp_a_step_and_a_one_level_run() {
     if std::env::var_os("KEEP_FIGURES").is_none() {
         std::fs::remove_dir_all(dir).unwrap();
     }
+}
+
+#[test]
+fn run_refuses_a_used_output_directory_and_writes_only_what_was_asked() {
+    let (dir, file) = ramp_fixture("overwrite");
+    let bin = env!("CARGO_BIN_EXE_analyze");
+    let out = dir.join("out");
+    let files = |dir: &Path| -> std::collections::BTreeSet<String> {
+        std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect()
+    };
+    let analyze = |extra: &[&str]| {
+        std::process::Command::new(bin)
+            .args(["run", "--all-frames", "--format", "csv"])
+            .args(extra)
+            .arg("-o")
+            .arg(&out)
+            .arg(&file)
+            .output()
+            .unwrap()
+    };
+    let first = analyze(&[]);
+    assert!(
+        first.status.success(),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    assert!(files(&out).contains("snapshot.png") && files(&out).contains("frames.csv"));
+    let before = files(&out);
+    // Again into it: refused, nothing touched.
+    let again = analyze(&["--no-plots"]);
+    assert_eq!(again.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&again.stderr);
+    assert!(
+        err.contains("is not empty") && err.contains("--overwrite"),
+        "{err}"
+    );
+    assert_eq!(files(&out), before);
+    // --overwrite --no-plots: the tables replaced, no figure left behind; a file of the
+    // user's is kept.
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    let replaced = analyze(&["--overwrite", "--no-plots"]);
+    assert!(
+        replaced.status.success(),
+        "{}",
+        String::from_utf8_lossy(&replaced.stderr)
+    );
+    let now = files(&out);
+    assert!(
+        now.iter()
+            .all(|f| !f.ends_with(".png") && !f.ends_with(".svg")),
+        "{now:?}"
+    );
+    assert!(
+        now.contains("frames.csv") && now.contains("notes.txt"),
+        "{now:?}"
+    );
+    // --only ramp,lindemann: their tables and figures only, no snapshot, no frames table.
+    let only = analyze(&["--overwrite", "--only", "ramp,lindemann"]);
+    assert!(
+        only.status.success(),
+        "{}",
+        String::from_utf8_lossy(&only.stderr)
+    );
+    let now = files(&out);
+    assert!(!now.iter().any(|f| f.starts_with("snapshot.")), "{now:?}");
+    assert!(
+        !now.contains("frames.csv") && !now.contains("profile.csv"),
+        "{now:?}"
+    );
+    assert!(
+        now.contains("ramp.csv") && now.contains("lindemann.csv"),
+        "{now:?}"
+    );
+    // An empty directory is used as it is.
+    let empty = dir.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let run = std::process::Command::new(bin)
+        .args(["run", "--all-frames", "--no-plots", "--format", "csv", "-o"])
+        .arg(&empty)
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+}
+
+/// Numbers on the command line that would size an allocation beyond memory (edge-profile
+/// bins of 1e-300 σ, a range of ±1e308) or compare false everywhere (NaN thresholds and
+/// time windows) are refused before anything is read, naming the option, for `run`,
+/// `export` and `sweep`; the output is not made.
+#[test]
+fn command_line_numbers_that_size_memory_or_are_nan_are_refused() {
+    let (dir, file) = ramp_fixture("bad-numbers");
+    let bin = env!("CARGO_BIN_EXE_analyze");
+    let out = dir.join("out");
+    let refused = |args: &[&str], wanted: &str| {
+        let run = std::process::Command::new(bin).args(args).output().unwrap();
+        let err = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.contains(wanted), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    };
+    let f = file.to_str().unwrap();
+    let o = out.to_str().unwrap();
+    for bins in [
+        &["--bin-width", "1e-300"][..],
+        &["--bin-width", "5e-324"],
+        &["--bin-width", "1e-9"],
+        &["--profile-max", "1e300"],
+        &["--profile-min", "-1e308", "--profile-max", "1e308"],
+    ] {
+        let mut args = vec!["run", "--no-plots", "-o", o, f];
+        args.extend_from_slice(bins);
+        refused(&args, "profile bins");
+    }
+    refused(
+        &["run", "--transition-threshold", "nan", "-o", o, f],
+        "--transition-threshold",
+    );
+    refused(
+        &["run", "--transition-threshold", "1.5", "-o", o, f],
+        "--transition-threshold",
+    );
+    let xyz = dir.join("x.xyz");
+    let x = xyz.to_str().unwrap();
+    refused(&["export", "--from", "nan", "-o", x, f], "from = NaN");
+    refused(&["export", "--to", "nan", "-o", x, f], "to = NaN");
+    refused(
+        &["export", "--bin-width", "1e-300", "-o", x, f],
+        "profile bins",
+    );
+    assert!(!out.exists() && !xyz.exists());
+    // A sweep of one finished run.
+    let sweep = dir.join("sw");
+    std::fs::create_dir_all(sweep.join("runs").join("0000")).unwrap();
+    std::fs::write(sweep.join("manifest.csv"), "id,x\n0000,1\n").unwrap();
+    std::fs::copy(&file, sweep.join("runs").join("0000").join("run.mcap")).unwrap();
+    let s = sweep.to_str().unwrap();
+    refused(
+        &["sweep", s, "--bin-width", "1e-300", "-o", o],
+        "profile bins",
+    );
+    refused(
+        &["sweep", s, "--transition-threshold", "nan", "-o", o],
+        "--transition-threshold",
+    );
+    assert!(!out.exists());
+    std::fs::remove_dir_all(dir).unwrap();
 }

@@ -5,7 +5,7 @@
 use crate::collision::{self, Partner};
 use crate::engine::{self, Start};
 use crate::init::initial_state;
-use crate::scene::{Boundary, ContactLaw, Damping, Elastic, Protocol, Scene};
+use crate::scene::{Boundary, ContactLaw, Protocol, Scene};
 use std::fmt::Write;
 
 /// Wall time `check` spends timing the scene's engine for its cost estimate, s.
@@ -38,8 +38,9 @@ pub fn sample_of(scene: &Scene, n: usize) -> Scene {
 }
 
 /// The engine's cost on this machine: ns per particle-step over the first steps of the
-/// scene from its initial condition, in a pool of the default size (what `run` uses
-/// without `--threads`), after untimed steps for a fifth of the budget.
+/// scene from its initial condition, in a pool of the size the run will use (the default,
+/// all cores, is what `run` uses without `--threads`), after untimed steps for a fifth of
+/// the budget.
 #[derive(Debug, Clone, Copy)]
 pub struct Timing {
     pub ns_per_particle_step: f64,
@@ -51,11 +52,15 @@ pub struct Timing {
 }
 
 /// Times the scene's engine for about `budget` seconds of wall time (at least 50 steps)
-/// after warming it up for a fifth of that, inside a pool of the default size as `run`
-/// does (stepping from outside a pool hands every step to a worker and back).
-pub fn time_engine(scene: &Scene, budget: f64) -> Result<Timing, String> {
-    rayon::ThreadPoolBuilder::new()
-        .build()
+/// after warming it up for a fifth of that, inside a pool of `threads` workers (`None`:
+/// the default size, all cores) as `run` does (stepping from outside a pool hands every
+/// step to a worker and back).
+pub fn time_engine(scene: &Scene, budget: f64, threads: Option<usize>) -> Result<Timing, String> {
+    let mut pool = rayon::ThreadPoolBuilder::new();
+    if let Some(t) = threads {
+        pool = pool.num_threads(t);
+    }
+    pool.build()
         .map_err(|e| format!("no thread pool: {e}"))?
         .install(|| time_in_pool(scene, budget))
 }
@@ -124,70 +129,21 @@ fn impacts(out: &mut String, l: &ContactLaw, plate_speed: f64) {
     let _ = writeln!(out, "{line}");
 }
 
-/// The tangential spring's stiffness, when the law has one: k_t is a fixed fraction of
-/// the normal part's tangent stiffness dF_n/dδ (constant for a linear law, growing as
-/// √δ for Hertz).
-fn spring(l: &ContactLaw) -> String {
-    if l.tangential_stiffness <= 0.0 {
-        return String::new();
-    }
-    match l.elastic {
-        Elastic::Linear => format!(
-            "   k_t = {:.4} k_n = {:.4} N/m",
-            l.tangential_stiffness,
-            l.tangential_stiffness * l.stiffness
-        ),
-        Elastic::Hertz => format!(
-            "   k_t = {:.4} dF_n/dδ = {:.4} k_h √δ",
-            l.tangential_stiffness,
-            1.5 * l.tangential_stiffness
-        ),
-    }
-}
-
+/// A law's line: its parts describe it (the elastic part its coefficients, the damping
+/// part its constant, the elastic part the tangential spring's k_t, when it has one).
 fn law(out: &mut String, name: &str, l: &ContactLaw, dt: f64) {
-    let spring = spring(l);
-    if l.elastic == Elastic::Hertz {
-        let (what, value) = match l.damping_model {
-            Damping::Tsuji => (
-                "α",
-                l.hertz_damping / (l.effective_mass * l.hertz_stiffness).sqrt(),
-            ),
-            Damping::Viscoelastic | Damping::Viscous => {
-                ("A", l.hertz_damping / (1.5 * l.hertz_stiffness))
-            }
-        };
-        let _ = writeln!(
-            out,
-            "  {name:<10} m_eff = {:.4e} kg   k_h = {:.4e} N/m^1.5   {what} = {value:.4e}   at {:.4} m/s: t_c = {:.4e} s ({:.1} steps), e = {:.4}   μ = {:.4}   γ_t = {:.4} 1/s{spring}",
-            l.effective_mass,
-            l.hertz_stiffness,
-            l.calibration_speed,
-            l.contact_time,
-            l.contact_time / dt,
-            l.restitution,
-            l.friction,
-            l.tangential_damping
-        );
-        return;
-    }
-    let _ = writeln!(
-        out,
-        "  {name:<10} m_eff = {:.4e} kg   k_n = {:.4} N/m   γ_n = {:.4} 1/s   t_c = {:.4e} s ({:.1} steps)   e = {:.4}   μ = {:.4}   γ_t = {:.4} 1/s{spring}",
-        l.effective_mass,
-        l.stiffness,
-        l.damping,
-        l.contact_time,
-        l.contact_time / dt,
-        l.restitution,
-        l.friction,
-        l.tangential_damping
-    );
+    let spring = if l.tangential_stiffness > 0.0 {
+        l.elastic.tangent_stiffness(l)
+    } else {
+        String::new()
+    };
+    let _ = writeln!(out, "  {name:<10} {}{spring}", l.elastic.describe(l, dt));
 }
 
 /// The report printed by `simulate check`, or why the scene cannot run (its initial
-/// condition cannot be made, or the engine stops within the timed steps).
-pub fn report(scene: &Scene, path: &str) -> Result<String, String> {
+/// condition cannot be made, or the engine stops within the timed steps); the cost is
+/// timed on `threads` workers (`None`: all cores, as `run` without `--threads`).
+pub fn report(scene: &Scene, path: &str, threads: Option<usize>) -> Result<String, String> {
     let s = scene;
     let sigma = s.diameter;
     let mut out = String::new();
@@ -249,15 +205,7 @@ pub fn report(scene: &Scene, path: &str) -> Result<String, String> {
             break;
         }
     }
-    let title = match (s.pair.elastic, s.pair.damping_model) {
-        (Elastic::Linear, _) => "linear spring-dashpot, F_n = k_n δ − γ_n m_eff v_n",
-        (Elastic::Hertz, Damping::Tsuji) => {
-            "Hertz with Tsuji damping, F_n = k_h δ^{3/2} − α √(m_eff k_h) δ^{1/4} v_n"
-        }
-        (Elastic::Hertz, Damping::Viscoelastic | Damping::Viscous) => {
-            "Hertz with viscoelastic damping, F_n = k_h δ^{3/2} − (3/2) A k_h √δ v_n"
-        }
-    };
+    let title = s.pair.damping_model.title();
     let _ = writeln!(out, "contact laws ({title})");
     let plate_speed = s.protocol.max_gamma() * s.gravity / s.omega;
     for (name, l) in [
@@ -330,7 +278,8 @@ pub fn report(scene: &Scene, path: &str) -> Result<String, String> {
     let duration = s.protocol.max_duration();
     let steps = (duration / s.dt).ceil();
     let particle_steps = steps * s.count as f64;
-    let timing = time_engine(s, TIMING_SECONDS).map_err(|e| format!("scene {path}: {e}"))?;
+    let timing =
+        time_engine(s, TIMING_SECONDS, threads).map_err(|e| format!("scene {path}: {e}"))?;
     let seconds = particle_steps * timing.ns_per_particle_step * 1e-9;
     let _ = writeln!(out, "cost");
     let _ = writeln!(

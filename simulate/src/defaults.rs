@@ -104,6 +104,32 @@ pub const DEFAULTS: Defaults = Defaults {
     checkpoint_every: 5.0,
 };
 
+/// One documented scene key (a row of `docs/scene.md`). The contact parts declare
+/// their own rows (`contact/keys.rs` assembles them), `scene/keys.rs` the others.
+#[derive(Debug, Clone, PartialEq)]
+pub struct KeyDoc {
+    /// Dotted path, e.g. `container.gap_diameters`.
+    pub key: &'static str,
+    pub unit: &'static str,
+    pub default: DocDefault,
+    pub allowed: std::borrow::Cow<'static, str>,
+    pub meaning: std::borrow::Cow<'static, str>,
+}
+
+/// A [`KeyDoc`] from its five cells (literals).
+macro_rules! key {
+    ($k:expr, $u:expr, $d:expr, $a:expr, $m:expr) => {
+        $crate::defaults::KeyDoc {
+            key: $k,
+            unit: $u,
+            default: $d,
+            allowed: std::borrow::Cow::Borrowed($a),
+            meaning: std::borrow::Cow::Borrowed($m),
+        }
+    };
+}
+pub(crate) use key;
+
 /// A key's default as the reference documents it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum DocDefault {

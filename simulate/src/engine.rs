@@ -10,13 +10,12 @@
 use crate::boundary::{CircularWall, PeriodicBox, Side};
 use crate::contact::{
     Clamped, Composite, ContactForce, ContactModel, CoulombViscous, Damping, Elastic, Geometry,
-    Linear, NoSpins, NoTangential, Rolling, TangentialForce, Unclamped, WithHistory, WithSpins,
-    cross,
+    Linear, NoSpins, NoTangential, Rolling, Unclamped, WithHistory, WithSpins, cross,
 };
 use crate::history::{self, History, PairHistory, Wall};
 use crate::neighbors::{CHUNK, Grid, IMAGE_SHIFT, INDEX_MASK, NeighborList};
 use crate::scene::ContactLaw;
-use crate::scene::{Boundary, Scene, Tangential};
+use crate::scene::{Boundary, Scene};
 use rayon::prelude::*;
 use std::marker::PhantomData;
 
@@ -1089,7 +1088,7 @@ fn laws(scene: &Scene) -> impl Iterator<Item = &ContactLaw> {
 /// Whether every law of the scene is one of the monomorphized common laws (a linear
 /// spring with viscous damping).
 fn common(scene: &Scene) -> bool {
-    scene.tangential != Tangential::Spring
+    !scene.tangential.history()
         && laws(scene).all(|l| {
             l.elastic == Elastic::Linear
                 && l.damping_model == Damping::Viscous
@@ -1111,11 +1110,7 @@ pub fn parts(scene: &Scene) -> [(&'static str, String); 7] {
     } else {
         "none"
     };
-    let tangential = match scene.tangential {
-        Tangential::None => NoTangential::NAME,
-        Tangential::CoulombViscous => CoulombViscous::NAME,
-        Tangential::Spring => crate::contact::spring::NAME,
-    };
+    let tangential = scene.tangential.name();
     let side = match scene.boundary {
         Boundary::Periodic { .. } => "periodic box (no side wall)",
         Boundary::Circular { .. } => "circular side wall",
@@ -1173,7 +1168,7 @@ pub fn build_with(
         };
     }
     let spins = scene.has_spins();
-    if scene.tangential == Tangential::Spring {
+    if scene.tangential.history() {
         // Per-contact history only where a law needs it, dispatched per contact.
         return Ok(with_side!(Composite<WithHistory>));
     }

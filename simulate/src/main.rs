@@ -44,24 +44,53 @@ struct RunArgs {
 struct SetArgs {
     /// Override a scene key, validated like the file: `--set contact.damping=262.5`
     /// (dotted key, TOML value; a bare word is a string). Repeatable.
-    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_override)]
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = OverrideParser)]
     pub overrides: Vec<simulate::overrides::Override>,
 }
 
-fn parse_override(s: &str) -> Result<simulate::overrides::Override, String> {
-    simulate::overrides::Override::parse(s).map_err(|e| e.to_string())
+/// Parses `--set`. A parser of its own, not a function: clap quotes a function's
+/// rejected value whole in its message (a 100 kB value printed in full), while
+/// [`simulate::overrides::OverrideError`] quotes only the start of it.
+#[derive(Clone)]
+struct OverrideParser;
+
+impl clap::builder::TypedValueParser for OverrideParser {
+    type Value = simulate::overrides::Override;
+
+    fn parse_ref(
+        &self,
+        cmd: &clap::Command,
+        _arg: Option<&clap::Arg>,
+        value: &std::ffi::OsStr,
+    ) -> Result<Self::Value, clap::Error> {
+        let refuse =
+            |kind, message: String| clap::Error::raw(kind, format!("{message}\n")).with_cmd(cmd);
+        let text = value.to_str().ok_or_else(|| {
+            refuse(
+                clap::error::ErrorKind::InvalidUtf8,
+                "--set: the value is not UTF-8".into(),
+            )
+        })?;
+        simulate::overrides::Override::parse(text)
+            .map_err(|e| refuse(clap::error::ErrorKind::ValueValidation, e.to_string()))
+    }
 }
 
 #[derive(Subcommand)]
 enum Command {
     /// Validate a scene and print its resolved constants and the run's cost.
     Check {
+        /// Scene file (TOML; every key is in docs/scene.md and `simulate scene-doc`).
         scene: PathBuf,
         #[command(flatten)]
         set: SetArgs,
+        /// Threads to time the run's cost on (default: all cores, as `run` uses).
+        #[arg(long, value_parser = simulate::cli::thread_count)]
+        threads: Option<usize>,
     },
     /// Run a scene into an archive.
     Run {
+        /// Scene file (TOML; every key is in docs/scene.md and `simulate scene-doc`).
         scene: PathBuf,
         #[command(flatten)]
         set: SetArgs,
@@ -72,6 +101,7 @@ enum Command {
     /// (from the start if it was killed before its first); a finished run only with
     /// --extend.
     Resume {
+        /// Archive of the run to continue (the last of its chain).
         archive: PathBuf,
         /// Continue a finished run this many more simulated seconds at its last Γ.
         #[arg(long, value_parser = simulate::cli::stop_after_seconds)]
@@ -87,6 +117,12 @@ enum Command {
     SweepTask(sweep_cli::TaskArgs),
     /// Print the scene-file reference (docs/scene.md).
     SceneDoc,
+    /// Print a completion script for SHELL (e.g. `simulate completions bash >
+    /// ~/.local/share/bash-completion/completions/simulate`).
+    Completions {
+        #[arg(value_enum)]
+        shell: clap_complete::Shell,
+    },
 }
 
 /// Runs `job` in a pool of the chosen size, with SIGINT and SIGTERM handled; says how
@@ -100,6 +136,9 @@ fn execute(
     // properly at the next drive-period end; a second one ends the process at once (a
     // run that cannot reach that period end stays stoppable), its archive then readable
     // up to its last complete chunk and resumable.
+    if !args.quiet {
+        simulate::progress::plain_interval().map_err(anyhow::Error::msg)?;
+    }
     let interrupt = Arc::new(AtomicUsize::new(0));
     let armed = Arc::new(AtomicBool::new(false));
     for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
@@ -143,16 +182,18 @@ fn execute(
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: anyhow::Result<RunEnd> = match cli.command {
-        Command::Check { scene, set } => {
-            simulate::overrides::scene_from_file(&scene, &set.overrides)
-                .map_err(anyhow::Error::from)
-                .and_then(|(s, _)| {
-                    let report = simulate::check::report(&s, &scene.display().to_string())
-                        .map_err(anyhow::Error::msg)?;
-                    print!("{report}");
-                    Ok(RunEnd::Finished)
-                })
-        }
+        Command::Check {
+            scene,
+            set,
+            threads,
+        } => simulate::overrides::scene_from_file(&scene, &set.overrides)
+            .map_err(anyhow::Error::from)
+            .and_then(|(s, _)| {
+                let report = simulate::check::report(&s, &scene.display().to_string(), threads)
+                    .map_err(anyhow::Error::msg)?;
+                print!("{report}");
+                Ok(RunEnd::Finished)
+            }),
         Command::Run { scene, set, args } => {
             let out = args.output.clone();
             execute(&args, set.overrides, |o| {
@@ -177,6 +218,11 @@ fn main() -> ExitCode {
         Command::SweepTask(a) => sweep_cli::sweep_task(a),
         Command::SceneDoc => {
             print!("{}", simulate::scene::reference_markdown());
+            Ok(RunEnd::Finished)
+        }
+        Command::Completions { shell } => {
+            let mut cli = <Cli as clap::CommandFactory>::command();
+            clap_complete::generate(shell, &mut cli, "simulate", &mut std::io::stdout());
             Ok(RunEnd::Finished)
         }
     };

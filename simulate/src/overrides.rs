@@ -27,23 +27,36 @@ impl fmt::Display for Override {
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum OverrideError {
-    #[error("--set {text}: expected KEY=VALUE, e.g. contact.damping=262.5")]
+    #[error(
+        "--set {}: expected KEY=VALUE, e.g. contact.damping=262.5",
+        vlayer_cli::quote(text)
+    )]
     Syntax { text: String },
     #[error(
-        "--set {key}=…: `{key}` is not a scene key (`simulate scene-doc` lists them){}",
+        "--set {}=…: not a scene key (`simulate scene-doc` lists them){}",
+        vlayer_cli::quote(key),
         suggestion.as_ref().map(|s| format!("; did you mean `{s}`?")).unwrap_or_default()
     )]
     UnknownKey {
         key: String,
         suggestion: Option<String>,
     },
-    #[error("--set {key}={value}: {message}")]
+    #[error(
+        "--set {}={}: {}",
+        vlayer_cli::quote(key),
+        vlayer_cli::quote(value),
+        vlayer_cli::cut_long_lines(message, 200)
+    )]
     Type {
         key: String,
         value: String,
         message: String,
     },
-    #[error("--set {key}=…: the scene file {path} has `{at}` as a value, not a table")]
+    #[error(
+        "--set {}=…: the scene file {path} has `{}` as a value, not a table",
+        vlayer_cli::quote(key),
+        vlayer_cli::quote(at)
+    )]
     NotATable {
         key: String,
         at: String,
@@ -109,7 +122,7 @@ impl Override {
 }
 
 /// The scene key closest to a mistyped one (same last segment, or a small edit distance).
-fn nearest_key(key: &str) -> Option<String> {
+pub(crate) fn nearest_key(key: &str) -> Option<String> {
     let last = key.rsplit('.').next().unwrap_or(key);
     KEYS.iter()
         .map(|k| k.key)
@@ -120,6 +133,15 @@ fn nearest_key(key: &str) -> Option<String> {
                 .filter(|(d, _)| *d <= 3)
                 .min()
                 .map(|(_, k)| k)
+        })
+        .or_else(|| {
+            // A mistyped table (`[contacts]`): the nearest table of keys.
+            KEYS.iter()
+                .flat_map(|k| k.key.match_indices('.').map(|(i, _)| &k.key[..i]))
+                .map(|table| (edit_distance(table, key), table))
+                .filter(|(d, _)| *d <= 3)
+                .min()
+                .map(|(_, table)| table)
         })
         .map(str::to_string)
 }
@@ -207,7 +229,7 @@ pub fn header(name: &str, overrides: &[Override]) -> String {
 /// in an overridden key are marked `(from --set)`.
 pub fn scene_from_file(path: &Path, overrides: &[Override]) -> Result<(Scene, String), SceneError> {
     let name = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+    let text = vlayer_cli::read_text(path).map_err(|source| SceneError::Io {
         path: name.clone(),
         source,
     })?;

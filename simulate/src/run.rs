@@ -756,6 +756,24 @@ pub fn resume(from: &Path, out: &Path, options: &RunOptions) -> Result<RunSummar
                 })?;
             let mut detail = format!("from {} at step {}", from.display(), c.step);
             if let Some(seconds) = extend {
+                // At least one drive period (an extension of 0 or 1e-300 s would end at
+                // once, having written nothing), and no more steps in all than a scene
+                // may take.
+                let period = 1.0 / scene.frequency;
+                if seconds < period {
+                    return Err(bad(format!(
+                        "--extend {seconds} s is less than one drive period ({period:.4e} s at drive.frequency = {} Hz): it would add no frame",
+                        scene.frequency
+                    )));
+                }
+                let steps = (c.time + seconds) / scene.dt;
+                if steps > crate::scene::MAX_RUN_STEPS {
+                    return Err(bad(format!(
+                        "--extend {seconds:e} s makes {steps:.3e} integration steps in all at dt = {:.4e} s; at most {:e}",
+                        scene.dt,
+                        crate::scene::MAX_RUN_STEPS
+                    )));
+                }
                 // The continuation is a fixed-Γ run at the last level up to the new end;
                 // its metadata says so.
                 scene.protocol = Protocol::Fixed {

@@ -29,6 +29,10 @@ pub struct SweepArgs {
     check: bool,
     #[command(flatten)]
     set: SetArgs,
+    /// Most runs the sweep may expand to; a larger one is refused before anything is
+    /// built.
+    #[arg(long, default_value_t = simulate::sweep::spec::MAX_RUNS)]
+    max_runs: usize,
     /// Run the sweep here, or write (and with --submit submit) a Slurm job array.
     /// Without a backend the sweep is only expanded.
     #[arg(long, value_enum)]
@@ -109,7 +113,7 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<RunEnd> {
         anyhow::bail!("a sweep file and -o DIR are required");
     };
     let sweep = Sweep::from_file(&file, &a.set.overrides)?;
-    let runs = sweep.expand()?;
+    let runs = sweep.expand(a.max_runs)?;
     if a.check {
         println!(
             "sweep {}: {} runs of {} ({} swept key(s): {})",
@@ -119,7 +123,16 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<RunEnd> {
             sweep.keys().len(),
             sweep.keys().join(", ")
         );
-        let rows = cost::estimate(&runs).map_err(anyhow::Error::msg)?;
+        // The threads each run will use: --threads, else the [slurm] table's
+        // cpus_per_task for the Slurm backend, else 1 (both backends' default).
+        let threads = match (a.threads, a.backend, &sweep.slurm) {
+            (Some(t), _, _) => t,
+            (None, Some(Backend::Slurm), Some(t)) => SlurmOptions::from_table(t, &file)?
+                .cpus_per_task
+                .unwrap_or(1),
+            _ => 1,
+        };
+        let rows = cost::estimate(&runs, threads).map_err(anyhow::Error::msg)?;
         print!("{}", cost::report(&rows));
         return Ok(RunEnd::Finished);
     }

@@ -409,6 +409,20 @@ fn check_estimates_the_cost_from_a_timing_of_the_scene_here() {
         (estimate - expect).abs() <= 0.06 + 0.01 * expect,
         "{estimate} vs {expect}\n{text}"
     );
+    // --threads chooses the pool the cost is timed on, as it does for `run`.
+    let out = succeed(
+        Command::new(BIN)
+            .args(["check", "data/scenes/quick.toml", "--threads", "1"])
+            .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/..")),
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains(" s on 1 thread "), "{text}");
+    let out = Command::new(BIN)
+        .args(["check", "data/scenes/quick.toml", "--threads", "0"])
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
 }
 
 #[test]
@@ -783,4 +797,107 @@ fn a_write_failure_mid_run_says_what_the_archive_kept() {
     assert!(kept > 100, "{kept} messages kept");
     let point = simulate::run::resume_point(&out).unwrap();
     assert!(point.checkpoint.is_some());
+}
+
+#[test]
+fn a_run_whose_output_is_not_a_terminal_prints_progress_lines() {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
+    let out = scratch("progress.mcap");
+    // stderr is a pipe here; an interval of 0 prints a line at every drive-period end.
+    let done = succeed(
+        Command::new(BIN)
+            .args([
+                "run",
+                "data/scenes/quick.toml",
+                "--overwrite",
+                "--threads",
+                "1",
+            ])
+            .args(["--set", "protocol.duration=0.05", "-o"])
+            .arg(&out)
+            .env(simulate::progress::INTERVAL_VAR, "0")
+            .current_dir(root),
+    );
+    let err = String::from_utf8_lossy(&done.stderr);
+    let lines: Vec<&str> = err
+        .lines()
+        .filter(|l| l.starts_with("progress: "))
+        .collect();
+    assert!(lines.len() >= 2, "{err}");
+    let last = lines.last().unwrap();
+    for part in [
+        "t = ",
+        " s of ≤ ",
+        "Γ = ",
+        "level 1 of 1 running",
+        "particle-steps/s",
+        "ETA ≤ ",
+    ] {
+        assert!(last.contains(part), "{part:?} missing from {last:?}");
+    }
+    // With --quiet, none.
+    let quiet = succeed(
+        Command::new(BIN)
+            .args(["run", "data/scenes/quick.toml", "--overwrite", "--quiet"])
+            .args(["--set", "protocol.duration=0.02", "-o"])
+            .arg(&out)
+            .env(simulate::progress::INTERVAL_VAR, "0")
+            .current_dir(root),
+    );
+    assert!(
+        quiet.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&quiet.stderr)
+    );
+    // A bad interval is refused before the run, naming the variable and the value.
+    let bad = Command::new(BIN)
+        .args(["run", "data/scenes/quick.toml", "--overwrite", "-o"])
+        .arg(scratch("progress-bad.mcap"))
+        .env(simulate::progress::INTERVAL_VAR, "soon")
+        .current_dir(root)
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(err.contains("VLAYER_PROGRESS_SECONDS=\"soon\""), "{err}");
+    assert!(!scratch("progress-bad.mcap").exists());
+}
+
+#[test]
+fn a_mistyped_key_in_a_scene_file_gets_the_hint_that_set_gives() {
+    let scene = scratch("typo.toml");
+    std::fs::write(
+        &scene,
+        "[particles]\ncount = 10\n[contact]\ndampng = 200.0\n[protocol]\ngamma = 1\nduration = 1\n",
+    )
+    .unwrap();
+    let out = Command::new(BIN).arg("check").arg(&scene).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let file = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        file.contains("typo.toml") && file.contains("line 4"),
+        "{file}"
+    );
+    assert!(
+        file.contains("`contact.dampng` is not a scene key (`simulate scene-doc` lists them); did you mean `contact.damping`?"),
+        "{file}"
+    );
+    assert!(!file.contains("expected one of"), "{file}");
+    let out = Command::new(BIN)
+        .args([
+            "check",
+            "data/scenes/quick.toml",
+            "--set",
+            "contact.dampng=200",
+        ])
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+        .output()
+        .unwrap();
+    let set = String::from_utf8_lossy(&out.stderr);
+    assert!(set.contains("did you mean `contact.damping`?"), "{set}");
+    // A key at the top level and a whole unknown table are named too.
+    std::fs::write(&scene, "[particles]\ncount = 10\n[partcles]\ncount = 3\n").unwrap();
+    let out = Command::new(BIN).arg("check").arg(&scene).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("`partcles` is not a scene key"), "{err}");
 }

@@ -63,8 +63,8 @@ fn axes_zip_groups_and_seeds_expand_as_a_product_in_file_order() {
          [[zip]]\nparticles.count = [100, 200]\ncontainer.packing_fraction = [0.7, 0.8]\n",
     );
     let sweep = Sweep::from_file(&file, &[]).unwrap();
-    assert_eq!(sweep.len(), 3 * 2 * 2);
-    let runs = sweep.expand().unwrap();
+    assert_eq!(sweep.runs(), Some(3 * 2 * 2));
+    let runs = sweep.expand(simulate::sweep::spec::MAX_RUNS).unwrap();
     // Seeds vary fastest, then the zip group (count and packing fraction together).
     let r = &runs[5];
     assert_eq!(r.id, "0005");
@@ -150,7 +150,7 @@ fn check_prints_the_runs_and_their_core_hours_without_writing() {
     assert!(text.contains("6 runs"), "{text}");
     // One timing per N: a row each, 3 runs each, 0.5 s × 60 Hz... particle-steps exact.
     let sweep = Sweep::from_file(&file, &[]).unwrap();
-    let runs = sweep.expand().unwrap();
+    let runs = sweep.expand(simulate::sweep::spec::MAX_RUNS).unwrap();
     let steps = |n: usize| {
         runs.iter()
             .filter(|r| r.scene.count == n)
@@ -169,6 +169,17 @@ fn check_prints_the_runs_and_their_core_hours_without_writing() {
     }
     assert!(text.contains("total"), "{text}");
     assert!(!out.exists());
+    // A run uses 1 thread unless told otherwise, and counts 1 core; --threads 2 counts 2.
+    let threads = |text: &str| -> Vec<String> {
+        text.lines()
+            .filter(|l| l.starts_with("    100") || l.starts_with("    200"))
+            .map(|l| l.split_whitespace().nth(4).unwrap().to_string())
+            .collect()
+    };
+    assert_eq!(threads(&text), ["1", "1"], "{text}");
+    let (code, text) = simulate_sweep(&file, &out, &["--check", "--threads", "2"]);
+    assert_eq!(code, Some(0), "{text}");
+    assert_eq!(threads(&text), ["2", "2"], "{text}");
 }
 
 /// Every particle frame, plate sample and diagnostics record of a chain of archives, as
@@ -231,6 +242,12 @@ fn the_local_backend_skips_finished_runs_and_resumes_interrupted_ones() {
         text.contains("0000   interrupted") && text.contains("0001   pending"),
         "{text}"
     );
+    // How far it came: to the period end after 0.12 s (60 Hz: 0.133 s) of at most 0.3 s.
+    assert!(text.contains("t = 0.133 s of ≤ 0.300 s (44 %)"), "{text}");
+    assert!(
+        text.contains("simulated: 0.133 s of ≤ 0.600 s (22 %"),
+        "{text}"
+    );
     // Run 0001 has an archive killed before its first checkpoint: it is replaced.
     std::fs::write(sd.archive("0001", 0), b"not an archive yet").unwrap();
     std::fs::write(sd.archive("0001", 0), {
@@ -246,13 +263,25 @@ fn the_local_backend_skips_finished_runs_and_resumes_interrupted_ones() {
         }
     );
 
-    let (code, text) = simulate_sweep(
-        &file,
-        &out,
-        &["--backend", "local", "-j", "2", "--threads", "1"],
-    );
+    // The tasks' logs get a progress line at every period end with an interval of 0.
+    let (code, text) = run(Command::new(BIN)
+        .arg("sweep")
+        .arg(&file)
+        .arg("-o")
+        .arg(&out)
+        .args(["--backend", "local", "-j", "2", "--threads", "1"])
+        .env(simulate::progress::INTERVAL_VAR, "0"));
     assert_eq!(code, Some(0), "{text}");
     assert!(text.contains("2 runs: 2 done"), "{text}");
+    assert!(
+        text.contains("simulated: 0.600 s of ≤ 0.600 s (100 %"),
+        "{text}"
+    );
+    let log = std::fs::read_to_string(sd.run_dir("0001").join("log.txt")).unwrap();
+    assert!(
+        log.contains("progress: t = ") && log.contains("level 1 of 1"),
+        "{log}"
+    );
     assert_eq!(sd.chain("0000").len(), 2);
     assert_eq!(sd.chain("0001").len(), 1);
     assert!(matches!(
@@ -309,6 +338,25 @@ fn status_reports_a_running_run_from_its_lock_and_a_signal_interrupts_it() {
         text.contains("0000   running") && text.contains(&format!("PID {}", child.id())),
         "{text}"
     );
+    // Once its first chunk is written, the run's simulated time shows, and the sweep's.
+    let reached = |text: &str| -> Option<f64> {
+        let t = text.split("t = ").nth(1)?.split(' ').next()?.parse().ok()?;
+        (t > 0.0).then_some(t)
+    };
+    let t0 = Instant::now();
+    let (t, text) = loop {
+        let (_, text) = run(Command::new(BIN).args(["sweep", "status"]).arg(&out));
+        if let Some(t) = reached(&text) {
+            break (t, text);
+        }
+        assert!(t0.elapsed() < Duration::from_secs(120), "{text}");
+        std::thread::sleep(Duration::from_millis(200));
+    };
+    assert!(text.contains(" s of ≤ 60.000 s ("), "{text}");
+    assert!(
+        text.contains(&format!("simulated: {t:.3} s of ≤ 60.000 s (")),
+        "{text}"
+    );
     // A second task of the same run is refused while the first writes.
     let (code, text) = run(Command::new(BIN).arg("sweep-task").arg(&out).arg("0000"));
     assert_eq!(code, Some(1), "{text}");
@@ -331,8 +379,10 @@ fn the_example_sweeps_expand_into_valid_scenes() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "toml") {
             let sweep = Sweep::from_file(&path, &[]).unwrap_or_else(|e| panic!("{e}"));
-            let runs = sweep.expand().unwrap_or_else(|e| panic!("{e}"));
-            assert_eq!(runs.len(), sweep.len());
+            let runs = sweep
+                .expand(simulate::sweep::spec::MAX_RUNS)
+                .unwrap_or_else(|e| panic!("{e}"));
+            assert_eq!(Some(runs.len()), sweep.runs());
             if let Some(table) = &sweep.slurm {
                 simulate::sweep::slurm::SlurmOptions::from_table(table, &path)
                     .unwrap_or_else(|e| panic!("{e}"));
@@ -342,7 +392,7 @@ fn the_example_sweeps_expand_into_valid_scenes() {
     }
     assert!(seen >= 2);
     let tiny = Sweep::from_file(&dir.join("tiny.toml"), &[]).unwrap();
-    assert_eq!(tiny.len(), 4);
+    assert_eq!(tiny.runs(), Some(4));
 }
 
 /// Run ids are names: `sweep-task DIR ../../escape-run` is refused before any path is
@@ -427,4 +477,193 @@ fn slurm_values_that_would_inject_or_wrap_are_refused() {
     );
     assert!(script.contains(&want), "{want} not in\n{script}");
     assert!(!dir.join("PWNED").exists());
+}
+
+/// `n` real-valued scene keys, each of which takes 1.5 as an override.
+fn real_keys(n: usize) -> Vec<&'static str> {
+    let keys: Vec<&str> = simulate::scene::KEYS
+        .iter()
+        .map(|k| k.key)
+        .filter(|k| {
+            *k != "initial.seed"
+                && simulate::overrides::Override::new(k, toml_edit::Value::from(1.5))
+                    .is_ok_and(|o| o.value.as_float().is_some())
+        })
+        .take(n)
+        .collect();
+    assert_eq!(keys.len(), n, "{keys:?}");
+    keys
+}
+
+/// `[axes]` of `keys`, each of `values` distinct values.
+fn axes(keys: &[&str], values: usize) -> String {
+    let list: Vec<String> = (1..=values).map(|i| format!("{i}.5")).collect();
+    let mut text = "[axes]\n".to_string();
+    for k in keys {
+        text.push_str(&format!("\"{k}\" = [{}]\n", list.join(", ")));
+    }
+    text
+}
+
+/// The number of runs is counted (with checked arithmetic) before anything is built,
+/// and more than `--max-runs` (10⁵ unless raised) is refused, `--check` or not: 10⁹
+/// runs used to abort on a 720 GB allocation and 2⁶⁴ runs wrapped to "0 runs".
+#[test]
+fn a_sweep_of_too_many_runs_is_refused_before_anything_is_built() {
+    let dir = scratch("too-many");
+    let out = dir.join("out");
+    let file = sweep_file(&dir, &axes(&real_keys(9), 10));
+    for extra in [&["--check"][..], &[]] {
+        let started = Instant::now();
+        let (code, text) = simulate_sweep(&file, &out, extra);
+        assert_eq!(code, Some(1), "{text}");
+        assert!(
+            text.contains("1000000000 runs (10 × 10 × 10 × 10 × 10 × 10 × 10 × 10 × 10), more than the 100000 allowed")
+                && text.contains("--max-runs"),
+            "{text}"
+        );
+        assert!(started.elapsed() < Duration::from_secs(10));
+    }
+    let file = sweep_file(&dir, &axes(&real_keys(16), 16));
+    let (code, text) = simulate_sweep(&file, &out, &[]);
+    assert_eq!(code, Some(1), "{text}");
+    assert!(text.contains("more than 2^64 runs"), "{text}");
+    assert!(!out.exists(), "no sweep directory is written");
+    // The limit is the flag's: 3 runs pass --max-runs 3 and not --max-runs 2.
+    let file = sweep_file(&dir, "seeds = [1, 2, 3]\n");
+    let (code, text) = simulate_sweep(&file, &out, &["--check", "--max-runs", "2"]);
+    assert_eq!(code, Some(1), "{text}");
+    assert!(
+        text.contains("3 runs (3), more than the 2 allowed"),
+        "{text}"
+    );
+    let (code, text) = simulate_sweep(&file, &out, &["--check", "--max-runs", "3"]);
+    assert_eq!(code, Some(0), "{text}");
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+/// A swept key overridden by `--set` or `[set]` (the axis value won and the override,
+/// NaN here, was never checked), and an axis, seed list or zip group with a value twice
+/// (identical runs), are refused naming the key.
+#[test]
+fn a_swept_key_set_again_or_a_value_given_twice_is_refused() {
+    let dir = scratch("set-swept");
+    let out = dir.join("out");
+    let refused = |body: &str, extra: &[&str], wanted: &[&str]| {
+        let file = sweep_file(&dir, body);
+        let (code, text) = simulate_sweep(&file, &out, extra);
+        assert_eq!(code, Some(1), "{body}: {text}");
+        for w in wanted {
+            assert!(text.contains(w), "{body}: lacks «{w}»: {text}");
+        }
+        assert!(!out.exists(), "{body}: a sweep directory was written");
+    };
+    let axis = "[axes]\n\"contact.damping\" = [150.0, 200.0]\n";
+    refused(
+        axis,
+        &["--set", "contact.damping=nan"],
+        &["`contact.damping`: is swept, so --set contact.damping=nan would be overridden"],
+    );
+    refused(
+        &format!("[set]\n\"contact.damping\" = 100.0\n{axis}"),
+        &[],
+        &["`set.contact.damping`: is also swept"],
+    );
+    refused(
+        "seeds = [1, 1]\n",
+        &[],
+        &["`initial.seed`: value 1 is given twice (positions 1 and 2)"],
+    );
+    refused(
+        "[axes]\n\"contact.damping\" = [150.0, 200.0, 1.5e2]\n",
+        &[],
+        &["`contact.damping`: value 1.5e2 is given twice (positions 1 and 3)"],
+    );
+    refused(
+        "[[zip]]\n\"contact.damping\" = [150.0, 150.0]\n\"contact.friction\" = [0.5, 0.5]\n",
+        &[],
+        &["`contact.damping, contact.friction`: value 150.0, 0.5 is given twice"],
+    );
+    // Repeats in one column of a zip group are fine when the rows differ.
+    let file = sweep_file(
+        &dir,
+        "[[zip]]\n\"contact.damping\" = [150.0, 150.0]\n\"contact.friction\" = [0.4, 0.5]\n",
+    );
+    let (code, text) = simulate_sweep(&file, &out, &["--check"]);
+    assert_eq!(code, Some(0), "{text}");
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+/// Inputs read whole are regular files of at most 16 MiB (`/dev/zero` as a scene, a
+/// sweep file or a base scene was read until memory ran out), and what an error quotes
+/// of them is cut: a 1 MB key, a 10 MB unterminated string, a 100 kB `--set`.
+#[test]
+fn special_files_and_huge_echoes_are_refused_briefly() {
+    let dir = scratch("special");
+    let out = dir.join("out");
+    // A bad --set is a usage error (2), the rest exit 1.
+    let brief = |code: Option<i32>, text: &str, wanted: &str| {
+        let usage = wanted.starts_with("--set");
+        assert_eq!(
+            code,
+            Some(if usage { 2 } else { 1 }),
+            "{}",
+            &text[..text.len().min(2000)]
+        );
+        assert!(text.len() < 4000, "{} bytes: {}", text.len(), &text[..2000]);
+        assert!(text.contains(wanted), "lacks «{wanted}»: {text}");
+    };
+    let (code, text) = run(Command::new(BIN).args(["check", "/dev/zero"]));
+    brief(
+        code,
+        &text,
+        "/dev/zero: not a regular file (a character device)",
+    );
+    let (code, text) = simulate_sweep(Path::new("/dev/zero"), &out, &["--check"]);
+    brief(code, &text, "/dev/zero: not a regular file");
+    let base = dir.join("base-zero.toml");
+    std::fs::write(&base, "scene = \"/dev/zero\"\nseeds = [1]\n").unwrap();
+    let (code, text) = simulate_sweep(&base, &out, &["--check"]);
+    brief(code, &text, "/dev/zero: not a regular file");
+    let big = dir.join("big.toml");
+    std::fs::File::create(&big)
+        .unwrap()
+        .set_len(vlayer_cli::MAX_TEXT_INPUT_BYTES + 1)
+        .unwrap();
+    let (code, text) = run(Command::new(BIN).arg("check").arg(&big));
+    brief(code, &text, "larger than 16 MiB");
+
+    let key = "k".repeat(1_000_000);
+    let file = sweep_file(&dir, &format!("[axes]\n\"{key}\" = [1.0]\n"));
+    let (code, text) = simulate_sweep(&file, &out, &["--check"]);
+    brief(code, &text, "more characters left out");
+    let file = sweep_file(
+        &dir,
+        &format!("seeds = [1]\nx = \"{}", "v".repeat(10_000_000)),
+    );
+    let (code, text) = simulate_sweep(&file, &out, &["--check"]);
+    brief(code, &text, "more characters left out");
+    let file = sweep_file(&dir, "seeds = [1]\n");
+    let long = "w".repeat(100_000);
+    for set in [format!("{long}=1"), format!("contact.damping={long}")] {
+        let (code, text) = simulate_sweep(&file, &out, &["--check", "--set", &set]);
+        brief(code, &text, "--set ");
+        assert!(text.contains("more characters left out"), "{text}");
+    }
+    let scene = dir.join("quick.toml");
+    let (code, text) = run(Command::new(BIN)
+        .arg("check")
+        .arg(&scene)
+        .args(["--set", &format!("{long}=1")]));
+    brief(code, &text, "--set ");
+    assert!(text.contains("not a scene key"), "{text}");
+    std::fs::write(
+        &scene,
+        format!("[particles]\ncount = \"{}\"\n", "s".repeat(1_000_000)),
+    )
+    .unwrap();
+    let (code, text) = run(Command::new(BIN).arg("check").arg(&scene));
+    brief(code, &text, "more characters left out");
+    assert!(!out.exists());
+    std::fs::remove_dir_all(dir).unwrap();
 }

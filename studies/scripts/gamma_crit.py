@@ -5,13 +5,14 @@ model, data/scenes/paper.toml, our Γ = 2 → 8 in steps of 0.2) reaches the thr
 A_c/A_p = 0.05 in any seed. From the bracket [LO, HI] (a crystal at LO, none at HI; both
 are run and checked), the midpoint is run and replaces the end it agrees with, until the
 bracket is at most 2 TOL wide: γ_n^crit = its midpoint ± TOL. Every point is run with all
-SEEDS. Each point is a sweep of its own (`simulate sweep`, local backend, one run at a
-time), so an interrupted search resumes where it stopped: re-run the same command. Its
+SEEDS. Each point is a sweep of its own (`simulate sweep`, local backend, JOBS runs at a
+time, one thread each), so an interrupted search resumes where it stopped: re-run the
+same command (with any JOBS). Its
 small results go to RESULTS/N<N>/g<γ_n>/ (studies/scripts/results.sh), from which the
 search is replayed without running anything.
 
     python3 studies/scripts/gamma_crit.py N OUT RESULTS ENGINE [--seeds 1 2]
-        [--bracket 200 500] [--tol 25] [--steps-per-contact K] [--bin target/release]
+        [--bracket 200 500] [--tol 25] [--steps-per-contact K] [--bin target/release] [--jobs 1]
 
 OUT holds the sweeps and archives; ENGINE is the commit the binaries were built from.
 Prints one line per point and the result, and writes RESULTS/N<N>/search.json.
@@ -52,7 +53,7 @@ def point(args, g):
     if not done:
         subprocess.run(
             [os.path.join(args.bin, "simulate"), "sweep", sweep, "-o", runs, "--backend", "local",
-             "-j", "1", "--threads", "1"],
+             "-j", str(args.jobs), "--threads", "1"],
             check=True, stdout=subprocess.DEVNULL,
         )
         env = dict(os.environ, ANALYZE=os.path.join(args.bin, "analyze"))
@@ -80,6 +81,7 @@ def main():
     p.add_argument("--tol", type=float, default=25.0)
     p.add_argument("--steps-per-contact", type=int, default=None)
     p.add_argument("--bin", default=os.path.join(ROOT, "target/release"))
+    p.add_argument("--jobs", type=int, default=1, help="runs of a point at once (one thread each)")
     args = p.parse_args()
     lo, hi = args.bracket
     log = []

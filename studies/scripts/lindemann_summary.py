@@ -4,9 +4,8 @@ For each ramp analysis directory given (`analyze run` output with lindemann.csv 
 analysis.json), prints the mean classic Lindemann ratio L and relative ratio γ_L over the
 four measured levels just below the melting Γ (the first level after the last one where
 A_c/A_p ≥ 0.05), and over the levels at our Γ = 3.0–5.0, the middle of the window. Each
-for two populations (docs/physics.md §5): every particle of the crystal (the `_all`
-columns; the one to read at melting, where the other is biased low) and the particles
-square in at least half the frames. Analyses made before the `_all` columns existed give
+for two populations (docs/physics.md §5): every particle of the crystal of the window's
+mean positions (the `_all` columns) and the particles square in at least half the frames. Analyses made before the `_all` columns existed give
 nan for them.
 
     python3 studies/scripts/lindemann_summary.py OUT/ramp-g100 OUT/ramp-g200 ...

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Regenerates the figures and numbers of docs/paper.md. Long (about 3 hours of one core
-# for everything): not run in CI.
+# Regenerates the figures and numbers of docs/paper.md. Long (about 5 hours of one core
+# for everything, two of them the fine ramps of (b)): not run in CI.
 #
 #   bash studies/scripts/paper.sh OUT [a|b|c|d|e|s ...]     (default: every section)
 #
@@ -10,8 +10,11 @@
 # study's row `amplitude+gap-1.80`: a 1.80 σ gap and the reference work's Γ axis scaled by
 # 2, two fitted parameters). Sections (a) and (d) read that row's seed 1, which this script runs
 # first if OUT/model-study does not hold it; (b) the ramps of paper.toml as it is (our
-# ΔΓ = 0.05, the reference's 0.025: 121 levels, about an hour of one core each); (c) and
-# (e) coarser ramps of it (our ΔΓ = 0.2, 31 levels, a quarter of that) at four γ_n; (s) is
+# ΔΓ = 0.05, the reference's 0.025: 121 levels, about an hour of one core each); (c) draws
+# the melting line and γ_n^crit from data/results/ (studies/scripts/paper_results.py;
+# the runs are made by studies/scripts/gamma_crit.py and data/sweeps/melting-line.toml;
+# with --doc it rewrites the tables of docs/paper.md); (e) the Lindemann table of the
+# same runs; (s) is
 # the standard model (the reference scene unchanged) on a ramp to Γ = 10.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -43,18 +46,17 @@ im.save(sys.argv[2], optimize=True)
 PY
 }
 
-ramp() { # γ_n [fine] → OUT/ramp-g<γ_n>.mcap (our ΔΓ 0.2) or OUT/fine-g<γ_n>.mcap
-          # (paper.toml's 0.05), and its analysis in the directory of the same name
-  local g=$1 name=ramp step=(--set protocol.gamma_step=0.2)
-  if [ "${2:-}" = fine ]; then name=fine step=(); fi
+ramp() { # γ_n → OUT/fine-g<γ_n>.mcap (paper.toml's ramp, our ΔΓ 0.05) and its analysis
+          # in the directory of the same name (section b)
+  local g=$1 name=fine step=()
   local run="$out/$name-g$g.mcap"
   if [ ! -f "$run" ]; then
     "$bin/simulate" run data/scenes/paper.toml "${step[@]}" \
       --set contact.damping="$g" -q -o "$run"
   fi
-  # Analysed once per archive: sections (c) and (e) share the coarse ramps.
+  # Analysed once per archive.
   if [ ! "$out/$name-g$g/analysis.json" -nt "$run" ]; then
-    "$bin/analyze" run "$run" -o "$out/$name-g$g" >&2
+    "$bin/analyze" run --overwrite "$run" -o "$out/$name-g$g" >&2
   fi
 }
 
@@ -69,40 +71,48 @@ for s in $sections; do
       run=$(step_run)
       for w in "before 9.0 10.0" "after3 12.9 13.1" "end 17.5 18.5"; do
         set -- $w
-        "$bin/analyze" run "$run" --all-frames --from "$2" --to "$3" --only frames \
+        "$bin/analyze" run --overwrite "$run" --all-frames --from "$2" --to "$3" --only frames \
           -o "$out/a-$1" >&2
         shrink "$out/a-$1/snapshot.png" "$figs/a-snapshot-$1.png"
       done
-      "$bin/analyze" run "$run" --only frames -o "$out/a-step" >&2
+      "$bin/analyze" run --overwrite "$run" --only frames -o "$out/a-step" >&2
       shrink "$out/a-step/area_vs_time.png" "$figs/a-area-vs-time-step.png" ;;
     b) # A_c/A_p against Γ on the fine ramp, γ_n = 200 and 262.5 s⁻¹
       for g in 200 262.5; do
-        ramp "$g" fine
+        ramp "$g"
         transitions "$out/fine-g$g/analysis.json" "$g"
         shrink "$out/fine-g$g/area_vs_gamma.png" "$figs/b-area-vs-gamma-g$g.png"
       done ;;
-    c) # nucleation and melting Γ against γ_n at N = 2000 (the rest: data/sweeps/paper.toml)
-      for g in 100 200 262.5 350; do ramp "$g"; done
-      for g in 100 200 262.5 350; do transitions "$out/ramp-g$g/analysis.json" "$g"; done ;;
+    c) # the melting line and γ_n^crit against N, from the small results kept under
+       # data/results/ (nothing is run). Where OUT holds the archives behind them (the
+       # sweeps of studies/scripts/gamma_crit.py OUT/gamma-crit, and OUT/melting-line and
+       # OUT/timestep made by the commands of data/sweeps/melting-line.toml and
+       # timestep.toml), they are analysed again first when newer than their results
+       # (delete a run's analysis.json to force it, e.g. after an analyzer change); the
+       # engine commit kept with each run stays.
+      reanalyse() { # SWEEP_DIR DEST
+        [ -d "$1/runs" ] || return 0
+        local engine
+        engine=$(cat "$(ls -d "$2"/*/ENGINE 2>/dev/null | head -n 1)" 2>/dev/null || true)
+        ANALYZE="$bin/analyze" bash studies/scripts/results.sh "$1" "$2" "${engine:-unknown}" >&2
+      }
+      for d in "$out"/gamma-crit/N*/g*/dir; do
+        [ -d "$d" ] || continue
+        rel=${d#"$out"/gamma-crit/}
+        reanalyse "$d" "data/results/gamma-crit/${rel%/dir}"
+      done
+      reanalyse "$out/melting-line" data/results/melting-line
+      reanalyse "$out/timestep" data/results/timestep
+      mkdir -p "$figs"
+      python3 studies/scripts/paper_results.py --figures "$figs" --doc docs/paper.md ;;
     d) # the temperature profile across the crystal edge, the last second before the step
       run=$(step_run)
-      "$bin/analyze" run "$run" --all-frames --from 9.0 --to 10.0 --only profile -o "$out/d" >&2
+      "$bin/analyze" run --overwrite "$run" --all-frames --from 9.0 --to 10.0 --only profile -o "$out/d" >&2
       shrink "$out/d/profile.png" "$figs/d-profile.png" ;;
-    e) # Lindemann ratios along the melting line: every level of the ramps of (c), and their
-       # means just below each melting Γ
-      for g in 100 200 262.5 350; do
-        ramp "$g"
-        echo "gamma_n $g"
-        cut -d, -f3,4,9,10,12 "$out/ramp-g$g/lindemann.csv"
-      done
-      python3 studies/scripts/lindemann_summary.py "$out/ramp-g100" "$out/ramp-g200" \
-        "$out/ramp-g262.5" "$out/ramp-g350"
-      # The fine ramps of (b), where section b has made them.
-      for g in 200 262.5; do
-        if [ -f "$out/fine-g$g/analysis.json" ]; then
-          python3 studies/scripts/lindemann_summary.py "$out/fine-g$g" | tail -n 1
-        fi
-      done ;;
+    e) # Lindemann ratios along the melting line, from the runs of (c) kept under
+       # data/results/ with their Lindemann tables (run section c first to analyse
+       # archives present in OUT again)
+      python3 studies/scripts/paper_results.py --doc docs/paper.md | sed -n '/Lindemann ratio below/,$p' ;;
     s) # the standard model (the reference scene unchanged) beyond Γ = 4: Γ = 2 → 10
       high="$out/ramp-high.mcap"
       if [ ! -f "$high" ]; then
@@ -111,7 +121,7 @@ for s in $sections; do
           --set protocol.settle_min=2.0 --set protocol.settle_max=4.0 --set protocol.measure=1.0 \
           -q -o "$high"
       fi
-      "$bin/analyze" run "$high" --only ramp,frames -o "$out/ramp-high" >&2
+      "$bin/analyze" run --overwrite "$high" --only ramp,frames -o "$out/ramp-high" >&2
       shrink "$out/ramp-high/area_vs_gamma.png" "$figs/c-area-vs-gamma-high.png" ;;
     *) echo "unknown section $s (a, b, c, d, e or s)" >&2; exit 2 ;;
   esac

@@ -42,7 +42,7 @@ enum Command {
         #[arg(long)]
         quick: bool,
         /// Output directory.
-        #[arg(long, short, default_value = "out/accuracy")]
+        #[arg(long = "output", short, alias = "out", default_value = "out/accuracy")]
         out: PathBuf,
     },
     /// The model-ingredient study (docs/model-study.md): every row of a plan, each a
@@ -58,7 +58,12 @@ enum Command {
         #[arg(long)]
         row: Vec<String>,
         /// Output directory (one sub-directory per row and seed).
-        #[arg(long, short, default_value = "out/model-study")]
+        #[arg(
+            long = "output",
+            short,
+            alias = "out",
+            default_value = "out/model-study"
+        )]
         out: PathBuf,
         /// Only validate the plan and print each row's cost.
         #[arg(long)]
@@ -91,7 +96,7 @@ enum Lammps {
         /// Our archive of the run (finished, not a continuation).
         archive: PathBuf,
         /// Output directory.
-        #[arg(long, short)]
+        #[arg(long = "output", short, alias = "out")]
         out: PathBuf,
     },
     /// Writes a deck (DIR/state.data, DIR/protocol.in) whose only run is `run 0` on the
@@ -101,7 +106,7 @@ enum Lammps {
         /// Our archive (with a checkpoint).
         archive: PathBuf,
         /// Output directory.
-        #[arg(long, short)]
+        #[arg(long = "output", short, alias = "out")]
         out: PathBuf,
     },
     /// Compares LAMMPS's forces and torques on the checkpoint's state (DIR/forces.dump)
@@ -124,7 +129,7 @@ enum Lammps {
         #[arg(long)]
         log: PathBuf,
         /// The archive to write.
-        #[arg(long, short)]
+        #[arg(long = "output", short, alias = "out")]
         out: PathBuf,
     },
 }

@@ -134,12 +134,12 @@ fn distinct_rows(path: &Path, file: &PlanFile) -> Result<()> {
 /// Reads a plan and resolves every row's scenes; every scene is validated before
 /// anything runs, so a typo in row 9 does not surface after an hour.
 pub fn plan(path: &Path, only: &[String]) -> Result<Vec<Row>> {
-    let text = std::fs::read_to_string(path)
+    let text = simulate::cli::read_text(path)
         .with_context(|| format!("cannot read the study plan {}", path.display()))?;
     let file: PlanFile =
         toml::from_str(&text).with_context(|| format!("study plan {}", path.display()))?;
     let base_path = path.parent().unwrap_or(Path::new(".")).join(&file.base);
-    let base_text = std::fs::read_to_string(&base_path)
+    let base_text = simulate::cli::read_text(&base_path)
         .with_context(|| format!("cannot read the base scene {}", base_path.display()))?;
     let base: toml::Table = toml::from_str(&base_text)
         .with_context(|| format!("base scene {}", base_path.display()))?;

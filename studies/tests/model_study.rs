@@ -170,3 +170,24 @@ fn colliding_rows_and_repeated_or_overlarge_seeds_are_refused() {
         "{text}"
     );
 }
+
+/// A study plan or base scene that is not a regular file (`/dev/zero` was read until
+/// memory ran out) is refused naming it.
+#[test]
+fn a_plan_or_base_scene_that_is_not_a_file_is_refused() {
+    let err = studies::model::plan(std::path::Path::new("/dev/zero"), &[]).unwrap_err();
+    let text = format!("{err:#}");
+    assert!(
+        text.contains("/dev/zero") && text.contains("not a regular file (a character device)"),
+        "{text}"
+    );
+    let dir = scratch("zero-base");
+    let plan = dir.join("plan.toml");
+    std::fs::write(&plan, "base = \"/dev/zero\"\nseeds = [1]\nrow = []\n").unwrap();
+    let text = format!("{:#}", studies::model::plan(&plan, &[]).unwrap_err());
+    assert!(
+        text.contains("base scene /dev/zero") && text.contains("not a regular file"),
+        "{text}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -61,7 +61,7 @@ fn finished_runs_merge_into_one_table_incrementally_and_thread_count_free() {
     std::fs::write(dir.join("quick.toml"), quick).unwrap();
     std::fs::write(dir.join("sweep.toml"), SWEEP).unwrap();
     let sweep = Sweep::from_file(&dir.join("sweep.toml"), &[]).unwrap();
-    let runs = sweep.expand().unwrap();
+    let runs = sweep.expand(simulate::sweep::spec::MAX_RUNS).unwrap();
     assert_eq!(runs.len(), 6);
     let sd = SweepDir::new(dir.join("out"));
     simulate::sweep::write(&sd, &sweep, &runs).unwrap();

@@ -39,8 +39,12 @@ echo "== building simulate and analyze"
 cargo build --quiet -p simulate -p analyze --bins
 echo "built after $(elapsed)"
 START=$(date +%s)
-SIMULATE=$ROOT/target/debug/simulate
-ANALYZE=$ROOT/target/debug/analyze
+# Where cargo put them: CARGO_TARGET_DIR, a .cargo/config target-dir, or ./target.
+TARGET=$(cargo metadata --format-version 1 --no-deps |
+    python3 -c 'import json, sys; print(json.load(sys.stdin)["target_directory"])')
+SIMULATE=$TARGET/debug/simulate
+ANALYZE=$TARGET/debug/analyze
+[ -x "$SIMULATE" ] && [ -x "$ANALYZE" ] || fail "no simulate and analyze binaries in $TARGET/debug"
 CHECK="python3 $ROOT/tests/slurm/archives.py"
 
 T=$(mktemp -d /tmp/vlayer-slurm.XXXXXX)

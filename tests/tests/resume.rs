@@ -192,6 +192,30 @@ fn a_finished_run_has_nothing_to_resume_unless_extended() {
             _ => None,
         })
         .unwrap();
+    // An extension shorter than a drive period would add nothing; one of 1e300 s would
+    // run for ever: both are refused before an output is made.
+    for (seconds, wanted) in [
+        (0.0, "less than one drive period"),
+        (1e-300, "less than one drive period"),
+        (1e300, "integration steps in all"),
+    ] {
+        let out = scratch("not-extended.mcap");
+        let err = resume(
+            &full,
+            &out,
+            &RunOptions {
+                extend: Some(seconds),
+                ..quiet()
+            },
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            err.contains(wanted) && err.contains("--extend"),
+            "{seconds}: {err}"
+        );
+        assert!(!out.exists(), "{seconds}: an archive was written");
+    }
     let extended = scratch("extended.mcap");
     let summary = resume(
         &full,

@@ -90,7 +90,7 @@ fn documented_keys_are_exactly_the_parsers_keys() {
         "keys KEYS documents but the parser does not read: {unknown:?}"
     );
     // Every documented key is accepted by the parser (rules out a serde rename).
-    for k in KEYS {
+    for k in KEYS.iter() {
         let (table, leaf) = k.key.rsplit_once('.').map_or(("", k.key), |(t, l)| (t, l));
         let text = if table.is_empty() {
             format!("{leaf} = 1\n")
@@ -129,7 +129,7 @@ fn unknown_keys_are_refused() {
         match Scene::from_toml(typo, "typo") {
             Err(SceneError::Parse { message, .. }) => {
                 assert!(
-                    message.contains(name) && message.contains("unknown field"),
+                    message.contains(name) && message.contains("is not a scene key"),
                     "{message}"
                 )
             }
@@ -174,7 +174,7 @@ fn documented_defaults_are_the_resolvers_defaults() {
         .map(|b| Scene::from_toml(b, "base").unwrap())
         .collect();
     let mut checked = 0;
-    for k in KEYS {
+    for k in KEYS.iter() {
         let Some(value) = k.default.toml_value() else {
             continue;
         };

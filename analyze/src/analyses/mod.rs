@@ -10,8 +10,8 @@
 //! clusters), whatever analyses are chosen; an analysis is an accumulator over those
 //! frames ([`FrameAccumulator`]) and never rebuilds cell lists. The pipeline also groups
 //! the frames into Γ levels ([`crate::ramp`]) and keeps the per-frame rows, the level
-//! summaries and the largest crystal (the snapshot figure) for every run: they are the
-//! run's, not an analysis's.
+//! summaries and the largest crystal for every run: they are the run's, not an
+//! analysis's (its figure, `snapshot`, is drawn with the `frames` analysis).
 //!
 //! # Adding an analysis
 //!

@@ -1,6 +1,6 @@
 //! `ramp`: the per-Γ-level means ([`crate::ramp`], which every run collects): the `ramp`
-//! table, A_c/A_p against Γ, and a ramp's nucleation and melting Γ and disappearance of
-//! the square phase in `analysis.json`.
+//! table, A_c/A_p against Γ, and a ramp's nucleation and melting Γ, the Γ from which
+//! the crystal is gone, and the disappearance of the square phase in `analysis.json`.
 
 use serde_json::json;
 
@@ -8,7 +8,7 @@ use super::{Analysis, Figure};
 use crate::error::Result;
 use crate::pipeline::{RunAnalysis, RunOptions};
 use crate::plot::plot_levels;
-use crate::ramp::{disappearance, transition_gammas};
+use crate::ramp::{GONE_AREA_FRACTION, crystal_gone_gamma, disappearance, transition_gammas};
 use crate::read::ProtocolKind;
 use crate::report::ReportOptions;
 use crate::table::ramp_table;
@@ -42,7 +42,12 @@ impl Analysis for Ramp {
     }
 
     fn record_keys(&self) -> &'static [&'static str] {
-        &["nucleation_gamma", "melting_gamma", "ramp_reading"]
+        &[
+            "nucleation_gamma",
+            "melting_gamma",
+            "crystal_gone_gamma",
+            "ramp_reading",
+        ]
     }
 
     /// Nucleation and melting Γ are readings of a ramp; a step has its own (`frames`).
@@ -68,6 +73,9 @@ impl Analysis for Ramp {
         let reading = json!({
             "levels": run.levels.len(),
             "levels_reaching_steady_state": steady,
+            "crystal_gone_note": format!(
+                "crystal_gone_gamma: the Γ of the level after the last one whose mean A_c/A_p is above {GONE_AREA_FRACTION} (null if none is, or the last level is)"
+            ),
             "disappearance": gone.map(|d| json!({
                 "gamma_max": d.gamma_max,
                 "max_area_fraction": d.max_area_fraction,
@@ -84,6 +92,10 @@ impl Analysis for Ramp {
         vec![
             ("nucleation_gamma", json!(nucleation)),
             ("melting_gamma", json!(melting)),
+            (
+                "crystal_gone_gamma",
+                json!(crystal_gone_gamma(&run.levels, GONE_AREA_FRACTION)),
+            ),
             ("ramp_reading", reading),
         ]
     }

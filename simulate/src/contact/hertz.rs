@@ -1,7 +1,8 @@
-//! Hertz's normal force F = k_h δ^{3/2} with k_h = (4/3) E* √R_eff, and its two
-//! dampings: the Tsuji form, whose restitution does not depend on the impact speed,
-//! and the viscoelastic (Kuwabara–Kono / Brilliantov) form, whose restitution falls
-//! with the impact speed.
+//! Hertz's normal force F = k_h δ^{3/2} with k_h = (4/3) E* √R_eff, and the impact
+//! that calibrates it and its dampings (each damping part gives its exponent p and its
+//! scaled damping d, [`HertzDamping`]): the Tsuji form (`tsuji.rs`), whose restitution
+//! does not depend on the impact speed, and the viscoelastic (Kuwabara–Kono /
+//! Brilliantov) form (`viscoelastic.rs`), whose restitution falls with the impact speed.
 //!
 //! Scaling an impact of speed v by the overlap δ₀ = (m_eff v²/k_h)^{2/5} and the time
 //! t₀ = δ₀/v leaves one equation, x'' = −x^{3/2} − d x^p x' (x(0) = 0, x'(0) = 1), with
@@ -11,7 +12,36 @@
 //! given restitution and contact time at a given speed, follow from it. Undamped,
 //! t_c = 3.2181 t₀ = 2.868 (m_eff²/(R_eff E*² v))^{1/5}.
 
-use super::{DampingPart, ElasticPart, Geometry};
+use super::damping::HertzDamping;
+use super::elastic::ElasticPart;
+use super::raw::RawContact;
+use super::{ContactLaw, Geometry};
+use crate::defaults::{DocDefault::*, KeyDoc, key};
+
+/// The Hertz spring's keys.
+pub const KEYS: &[KeyDoc] = &[
+    key!(
+        "contact.young_modulus",
+        "Pa",
+        Text("—"),
+        "> 0, giving a pair contact of 1e-9 to 1 s",
+        "hertz: Young's modulus E of the spheres and walls, with poisson_ratio; E* = E/(2(1−ν²)) (give this, hertz_stiffness or contact_time)"
+    ),
+    key!(
+        "contact.poisson_ratio",
+        "",
+        Text("required with young_modulus"),
+        "−1 < ν < 0.5",
+        "hertz: Poisson ratio ν"
+    ),
+    key!(
+        "contact.hertz_stiffness",
+        "N/m^{3/2}",
+        Text("—"),
+        "> 0, giving a pair contact of 1e-9 to 1 s",
+        "hertz: pair k_h directly; walls get k_h √2 (same E*, R_eff = R)"
+    ),
+];
 
 /// Hertz's spring: F = k_h δ^{3/2}, stored energy (2/5) k_h δ^{5/2}, tangent stiffness
 /// (3/2) k_h √δ; k_h in N/m^{3/2}.
@@ -24,28 +54,53 @@ impl ElasticPart for HertzSpring {
         let f = k * g.overlap * root;
         (f, 0.4 * f * g.overlap, 1.5 * k * root)
     }
-}
-
-/// Tsuji-form damping: F = −c δ^{1/4} v_n with c = α √(m_eff k_h). A Hertz contact
-/// with it has a restitution that depends on α alone, not on the impact speed.
-pub struct Tsuji;
-impl DampingPart for Tsuji {
-    const NAME: &'static str = "tsuji";
-    #[inline(always)]
-    fn force(c: f64, g: &Geometry, v_n: f64) -> f64 {
-        -c * g.overlap.sqrt().sqrt() * v_n
+    fn stiffness(l: &ContactLaw) -> f64 {
+        l.hertz_stiffness
     }
-}
-
-/// Viscoelastic damping (Kuwabara–Kono, Brilliantov et al. 1996): F = −c √δ v_n with
-/// c = (3/2) A k_h, A a material time (s). Restitution falls with the impact speed,
-/// 1 − e ∝ v^{1/5} at small speeds.
-pub struct Viscoelastic;
-impl DampingPart for Viscoelastic {
-    const NAME: &'static str = "viscoelastic";
-    #[inline(always)]
-    fn force(c: f64, g: &Geometry, v_n: f64) -> f64 {
-        -c * g.overlap.sqrt() * v_n
+    fn impact(l: &ContactLaw, v: f64) -> Option<(f64, f64)> {
+        // Every damping that pairs with Hertz has a Hertz calibration.
+        let damping = l.damping_model.hertz()?;
+        restitution_and_time(
+            damping,
+            l.hertz_damping,
+            l.effective_mass,
+            l.hertz_stiffness,
+            v,
+        )
+    }
+    fn describe(l: &ContactLaw, dt: f64) -> String {
+        let (what, value) = l.damping_model.describe(l);
+        format!(
+            "m_eff = {:.4e} kg   k_h = {:.4e} N/m^1.5   {what} = {value:.4e}   at {:.4} m/s: t_c = {:.4e} s ({:.1} steps), e = {:.4}{}",
+            l.effective_mass,
+            l.hertz_stiffness,
+            l.calibration_speed,
+            l.contact_time,
+            l.contact_time / dt,
+            l.restitution,
+            super::elastic::tangential_coefficients(l)
+        )
+    }
+    fn tangent_stiffness(l: &ContactLaw) -> String {
+        format!(
+            "   k_t = {:.4} dF_n/dδ = {:.4} k_h √δ",
+            l.tangential_stiffness,
+            1.5 * l.tangential_stiffness
+        )
+    }
+    fn keys(ct: &RawContact) -> Vec<(&'static str, Option<f64>)> {
+        vec![
+            ("contact.young_modulus", ct.young_modulus),
+            ("contact.poisson_ratio", ct.poisson_ratio),
+            ("contact.hertz_stiffness", ct.hertz_stiffness),
+            ("contact.calibration_speed", ct.calibration_speed),
+        ]
+    }
+    fn hint() -> &'static str {
+        " (a Hertz law takes young_modulus, hertz_stiffness or contact_time, and restitution)"
+    }
+    fn docs() -> &'static [KeyDoc] {
+        KEYS
     }
 }
 
@@ -102,14 +157,6 @@ pub fn impact(p: f64, d: f64) -> Option<Impact> {
     None
 }
 
-/// Damping exponent p of a Hertz damping part.
-pub fn exponent(damping: super::Damping) -> f64 {
-    match damping {
-        super::Damping::Tsuji => 0.25,
-        super::Damping::Viscoelastic | super::Damping::Viscous => 0.5,
-    }
-}
-
 /// The scaled damping d that gives restitution `e` with exponent `p` (bisection;
 /// restitution falls monotonically with d). `None` when no d gives it.
 pub fn damping_for_restitution(p: f64, e: f64) -> Option<f64> {
@@ -152,49 +199,18 @@ pub fn stiffness_for_contact_time(effective_mass: f64, time: f64, t_c: f64, v: f
     (effective_mass * effective_mass / (t0.powi(5) * v)).sqrt()
 }
 
-/// The scaled damping d of a law's damping coefficient `c` at impact speed `v`.
-pub fn scaled_damping(
-    damping: super::Damping,
-    c: f64,
-    effective_mass: f64,
-    k_h: f64,
-    v: f64,
-) -> f64 {
-    match damping {
-        // c = α √(m k_h): d = α at every speed.
-        super::Damping::Tsuji => c / (effective_mass * k_h).sqrt(),
-        // c = (3/2) A k_h: d = (3/2) A/t₀ = c/(k_h t₀).
-        super::Damping::Viscoelastic | super::Damping::Viscous => {
-            let (_, t0) = scales(effective_mass, k_h, v);
-            c / (k_h * t0)
-        }
-    }
-}
-
-/// The damping coefficient c whose scaled damping at speed `v` is `d` (inverse of
-/// [`scaled_damping`]).
-pub fn coefficient(damping: super::Damping, d: f64, effective_mass: f64, k_h: f64, v: f64) -> f64 {
-    match damping {
-        super::Damping::Tsuji => d * (effective_mass * k_h).sqrt(),
-        super::Damping::Viscoelastic | super::Damping::Viscous => {
-            let (_, t0) = scales(effective_mass, k_h, v);
-            d * k_h * t0
-        }
-    }
-}
-
-/// Restitution and contact time (s) of a Hertz law at impact speed `v`; `None` when
-/// the contact sticks.
+/// Restitution and contact time (s) of a Hertz law with damping part `damping` of
+/// coefficient `c` at impact speed `v`; `None` when the contact sticks.
 pub fn restitution_and_time(
-    damping: super::Damping,
+    damping: HertzDamping,
     c: f64,
     effective_mass: f64,
     k_h: f64,
     v: f64,
 ) -> Option<(f64, f64)> {
-    let d = scaled_damping(damping, c, effective_mass, k_h, v);
+    let d = (damping.scaled)(c, effective_mass, k_h, v);
     let (_, t0) = scales(effective_mass, k_h, v);
-    impact(exponent(damping), d).map(|i| (i.restitution, i.time * t0))
+    impact(damping.exponent, d).map(|i| (i.restitution, i.time * t0))
 }
 
 #[cfg(test)]

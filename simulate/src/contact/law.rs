@@ -1,17 +1,8 @@
 //! A resolved contact law between a particle and a partner (another particle or a wall):
 //! the coefficients the force loop reads, and the impact they give.
 
-use super::{Damping, Elastic, Rolling};
+use super::{Damping, Elastic, Rolling, Tangential};
 use serde::{Deserialize, Serialize};
-
-/// Tangential force model.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Tangential {
-    None,
-    CoulombViscous,
-    /// The Cundall–Strack spring with per-contact history (`contact::spring`).
-    Spring,
-}
 
 /// Resolved contact law between a particle and a partner (another particle or a wall).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -56,35 +47,20 @@ pub struct ContactLaw {
 }
 
 impl ContactLaw {
-    /// The elastic part's stiffness: k_n (N/m) or k_h (N/m^{3/2}).
+    /// The elastic part's stiffness: k_n (N/m) for linear, k_h (N/m^{3/2}) for Hertz.
     pub fn elastic_stiffness(&self) -> f64 {
-        match self.elastic {
-            Elastic::Linear => self.stiffness,
-            Elastic::Hertz => self.hertz_stiffness,
-        }
+        self.elastic.stiffness(self)
     }
 
     /// The damping part's coefficient: γ_n m_eff (kg/s) for viscous damping.
     pub fn damping_coefficient(&self) -> f64 {
-        match self.damping_model {
-            Damping::Viscous => self.damping * self.effective_mass,
-            Damping::Tsuji | Damping::Viscoelastic => self.hertz_damping,
-        }
+        self.damping_model.coefficient(self)
     }
 
     /// Restitution and duration (s) of an isolated unclamped collision at relative
     /// normal speed `v` (m/s); `None` if it sticks.
     pub fn impact(&self, v: f64) -> Option<(f64, f64)> {
-        match self.elastic {
-            Elastic::Linear => Some((self.restitution, self.contact_time)),
-            Elastic::Hertz => crate::contact::hertz::restitution_and_time(
-                self.damping_model,
-                self.hertz_damping,
-                self.effective_mass,
-                self.hertz_stiffness,
-                v,
-            ),
-        }
+        self.elastic.impact(self, v)
     }
 
     /// Whether this contact exerts any tangential force: a Coulomb cap, and a viscous

@@ -1,11 +1,100 @@
-//! The linear spring-dashpot: its formulas (contact time and restitution from k_n and
-//! γ_n, and back, docs/physics.md §2) and the resolution of its keys into a
-//! [`ContactLaw`], for the pair and for each wall.
+//! The linear spring-dashpot: the elastic part F = k_n δ ([`LinearSpring`]), its
+//! formulas (contact time and restitution from k_n and γ_n, and back,
+//! docs/physics.md §2) and the resolution of its keys into a [`ContactLaw`], for the
+//! pair and for each wall. Its damping part is `viscous.rs`.
 
-use super::{ContactLaw, Damping, Elastic, Rolling};
+use super::elastic::ElasticPart;
+use super::raw::RawContact;
+use super::{ContactLaw, Damping, Elastic, Geometry, Rolling};
 use crate::defaults::DEFAULTS as D;
+use crate::defaults::{DocDefault::*, KeyDoc, key};
 use crate::problems::Check;
 use std::f64::consts::PI;
+
+/// The linear spring-dashpot's keys (contact_time and restitution also calibrate a Hertz law).
+pub const KEYS: &[KeyDoc] = &[
+    key!(
+        "contact.stiffness",
+        "N/m",
+        Text("from contact_time"),
+        "> 0, giving a contact of 1e-9 to 1 s",
+        "normal spring k_n (give this or contact_time)"
+    ),
+    key!(
+        "contact.contact_time",
+        "s",
+        Number(D.contact_time),
+        "1e-9 to 1",
+        "duration t_c of a pair contact (damped); sets k_n (hertz: at calibration_speed; sets k_h)"
+    ),
+    key!(
+        "contact.damping",
+        "1/s",
+        Number(D.damping),
+        "≥ 0, not overdamped",
+        "normal damping γ_n (F = k_n δ − γ_n m_eff v_n); give this or restitution"
+    ),
+    key!(
+        "contact.restitution",
+        "",
+        ForHertz(D.hertz_restitution),
+        "0 < e ≤ 1",
+        "pair restitution e; sets γ_n (hertz: at calibration_speed; sets α or A)"
+    ),
+];
+
+/// The linear spring, F = k_n δ.
+pub struct LinearSpring;
+impl ElasticPart for LinearSpring {
+    const NAME: &'static str = "linear";
+    #[inline(always)]
+    fn force(k: f64, g: &Geometry) -> (f64, f64, f64) {
+        let f = k * g.overlap;
+        (f, 0.5 * f * g.overlap, k)
+    }
+    fn stiffness(l: &ContactLaw) -> f64 {
+        l.stiffness
+    }
+    /// A linear contact's restitution and duration do not depend on the speed.
+    fn impact(l: &ContactLaw, _: f64) -> Option<(f64, f64)> {
+        Some((l.restitution, l.contact_time))
+    }
+    fn describe(l: &ContactLaw, dt: f64) -> String {
+        format!(
+            "m_eff = {:.4e} kg   k_n = {:.4} N/m   γ_n = {:.4} 1/s   t_c = {:.4e} s ({:.1} steps)   e = {:.4}{}",
+            l.effective_mass,
+            l.stiffness,
+            l.damping,
+            l.contact_time,
+            l.contact_time / dt,
+            l.restitution,
+            super::elastic::tangential_coefficients(l)
+        )
+    }
+    fn tangent_stiffness(l: &ContactLaw) -> String {
+        format!(
+            "   k_t = {:.4} k_n = {:.4} N/m",
+            l.tangential_stiffness,
+            l.tangential_stiffness * l.stiffness
+        )
+    }
+    fn keys(ct: &RawContact) -> Vec<(&'static str, Option<f64>)> {
+        vec![
+            ("contact.stiffness", ct.stiffness),
+            ("contact.damping", ct.damping),
+            ("contact.plates.stiffness", ct.plates.stiffness),
+            ("contact.plates.damping", ct.plates.damping),
+            ("contact.side_wall.stiffness", ct.side_wall.stiffness),
+            ("contact.side_wall.damping", ct.side_wall.damping),
+        ]
+    }
+    fn hint() -> &'static str {
+        ""
+    }
+    fn docs() -> &'static [KeyDoc] {
+        KEYS
+    }
+}
 
 /// Contact duration and restitution of a linear spring-dashpot, or `None` when
 /// overdamped (ω₀ ≤ γ_n/2).
@@ -61,8 +150,27 @@ pub(crate) fn contact_law(
         (&t_key, contact_time.is_some()),
     );
     c.exclusive((&g_key, damping.is_some()), (&e_key, restitution.is_some()));
-    let stiffness = c.opt(&k_key, stiffness, |x| x > 0.0, "> 0 N/m");
-    let mut contact_time = c.opt(&t_key, contact_time, |x| x > 0.0, "> 0 s");
+    // The stiffness's own range: that of the undamped contact time π √(m_eff/k) it
+    // gives, checked before anything is derived from it (a stiffness of 1e-300 N/m was
+    // reported as overdamped, or as a bad drive.frequency at a dt of 1.8e146 s).
+    let (t_lo, t_hi) = super::CONTACT_TIME_RANGE;
+    let k_allowed = format!(
+        "> 0 N/m and a contact lasting {t_lo:e} to {t_hi} s (π √(m_eff/k) at m_eff = {effective_mass:.4e} kg), i.e. about {:.3e} to {:.3e} N/m",
+        effective_mass * (PI / t_hi).powi(2),
+        effective_mass * (PI / t_lo).powi(2)
+    );
+    let stiffness = c.opt(
+        &k_key,
+        stiffness,
+        |x| x > 0.0 && !super::contact_time_out_of_range(PI * (effective_mass / x).sqrt()),
+        &k_allowed,
+    );
+    let mut contact_time = c.opt(
+        &t_key,
+        contact_time,
+        |x| !super::contact_time_out_of_range(x) && x > 0.0,
+        super::CONTACT_TIME_ALLOWED,
+    );
     if fallback.is_none() && stiffness.is_none() && contact_time.is_none() {
         // The steel calibration of docs/physics.md §2: a 0.5 ms pair contact.
         contact_time = Some(D.contact_time);

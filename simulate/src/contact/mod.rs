@@ -14,25 +14,42 @@
 //! Coulomb-viscous friction) are monomorphized: [`Linear`] compiles to a kernel with
 //! exactly the parts the scene uses and no dispatch. Every other combination runs
 //! through [`Composite`], which picks its parts per contact at run time from small
-//! enums ([`Elastic`], [`Damping`], [`Rolling`]). The engine is therefore compiled for 4 linear
-//! models and 3 composite ones (without spins, with spins, with spins and per-contact
-//! history), on each of the 2 side boundaries: 14 variants, however many parts exist.
-//! Adding a part adds a match arm, not a type parameter; only a part that needs a new
-//! capability of the host (history was one) adds a composite variant.
+//! enums ([`Elastic`], [`Damping`], [`Tangential`], [`Rolling`]), each call an
+//! exhaustive `match` that the compiler inlines (no dynamic dispatch). The engine is
+//! therefore compiled for 4 linear models and 3 composite ones (without spins, with
+//! spins, with spins and per-contact history), on each of the 2 side boundaries: 14
+//! variants, however many parts exist. Adding a part adds a match arm, not a type
+//! parameter; only a part that needs a new capability of the host (history was one)
+//! adds a composite variant.
 //!
 //! # Adding a part
 //!
-//! 1. Write the part in its own file under `contact/` (see `hertz.rs`): a unit struct
-//!    implementing [`ElasticPart`], [`DampingPart`] or [`RollingPart`], with its `NAME`
-//!    (the scene-file spelling) and its force or torque as a pure function of the
-//!    coefficient and the [`Geometry`]. Declare the file with `mod` below.
-//! 2. Add one line to the part kind's `registry!` list below. That line creates the
-//!    enum variant, its scene-file name (the allowed values of `contact.normal`,
-//!    `contact.damping_model`, `contact.rolling` come from [`Elastic::NAMES`],
-//!    [`Damping::NAMES`], [`Rolling::NAMES`]), and the dispatch in [`Composite`].
-//! 3. If the part has parameters, resolve them into the law's coefficient where the
-//!    scene is resolved (`resolve.rs` does it for Hertz) and document the keys in the
-//!    key table; the scene-doc test fails until `docs/scene.md` is regenerated.
+//! Each part kind has a trait saying what a part declares: [`elastic::ElasticPart`],
+//! [`damping::DampingPart`], [`tangential::TangentialPart`], [`rolling::RollingPart`].
+//! A damping part, for instance, gives its scene-file `NAME`, its force, the elastic
+//! parts it pairs with (`partners`: `contact.damping_model` offers it only with them),
+//! its calibration with a Hertz spring (`hertz`: the exponent and scaled damping of
+//! `hertz.rs`'s impact, and an optional material constant the walls share), the keys
+//! only it uses (refused with the other parts), and its title and constant in
+//! `simulate check`, and its rows of the key table.
+//!
+//! 1. Write the part in its own file under `contact/` (see `tsuji.rs`): a unit struct
+//!    implementing its kind's trait. Declare the file with `mod` below.
+//! 2. Add one row to its kind's list in `registry.rs`. The row creates the enum
+//!    variant, its scene-file name (the allowed values of `contact.normal`,
+//!    `contact.damping_model`, `contact.tangential` and `contact.rolling` come from
+//!    [`Elastic::NAMES`], [`Damping::NAMES`], [`Tangential::NAMES`],
+//!    [`Rolling::NAMES`]) and an arm in every dispatch method of the kind: the
+//!    composite kernel's force, the scene's resolution and checks, `simulate check`'s
+//!    lines. These matches are the only ones on a part, and they are generated.
+//! 3. A part with a key of its own also needs the key in [`raw::RawContact`] (the
+//!    table as written, unknown keys refused); its rows of the key table are its own
+//!    (`docs()`, assembled by `keys.rs`), and the scene-doc test fails until
+//!    `docs/scene.md` is regenerated.
+//!
+//! `example_damping.rs` is such a part, compiled for tests only: its test
+//! shows that the scene offers it, calibrates it, the engine runs it and
+//! `simulate check` describes it, with no other edit than its file and its row.
 //!
 //! Both ends of a pair contact evaluate it (each particle sums its own row of a full
 //! neighbor list), so a part must be a pure function of the geometry: the geometry
@@ -51,17 +68,41 @@
 //! over, keyed by the two particle ids, when the neighbor list is rebuilt or the
 //! particles are re-sorted, and puts it in the checkpoint.
 
-pub use law::{ContactLaw, Tangential};
-use rolling::RollingPart;
-use serde::{Deserialize, Serialize};
+pub use law::ContactLaw;
+pub use registry::{Damping, Elastic, Rolling, Tangential};
+pub use tangential::{CoulombViscous, NoTangential, TangentialForce};
 
+/// Shortest and longest contact a law may give, s: every key that sets a contact's
+/// stiffness (stiffness, hertz_stiffness, young_modulus, contact_time, and for Hertz
+/// laws calibration_speed) is refused under its own name when its contact falls
+/// outside, before the time step and the drive are sized from it (a stiffness of
+/// 1e-300 N/m used to be reported as a bad drive.frequency at a dt of 1.8e146 s).
+pub const CONTACT_TIME_RANGE: (f64, f64) = (1e-9, 1.0);
+
+/// The allowed range of a contact time, as messages say it.
+pub(crate) const CONTACT_TIME_ALLOWED: &str = "1e-9 s ≤ contact time ≤ 1 s";
+
+/// Whether contact time `t` is out of [`CONTACT_TIME_RANGE`] (NaN, a problem already
+/// reported, is not).
+pub(crate) fn contact_time_out_of_range(t: f64) -> bool {
+    !t.is_nan() && !(CONTACT_TIME_RANGE.0..=CONTACT_TIME_RANGE.1).contains(&t)
+}
+
+pub mod damping;
+pub mod elastic;
 pub mod hertz;
+pub mod keys;
 mod law;
 pub mod linear;
 pub mod raw;
+mod registry;
 pub(crate) mod resolve;
 pub mod rolling;
 pub mod spring;
+pub mod tangential;
+pub mod tsuji;
+pub mod viscoelastic;
+pub mod viscous;
 
 /// Whether the normal force is clamped at zero (never pulls).
 pub trait NormalClamp: Send + Sync + 'static {
@@ -74,46 +115,6 @@ impl NormalClamp for Unclamped {
 pub struct Clamped;
 impl NormalClamp for Clamped {
     const ON: bool = true;
-}
-
-/// Tangential part. `SPINS` says whether the part needs particle spins at all.
-pub trait TangentialForce: Send + Sync + 'static {
-    const SPINS: bool;
-    const NAME: &'static str;
-    /// Tangential force for contact-point slip velocity `v_t`, normal force magnitude
-    /// `f_n`, viscous coefficient `c_t = γ_t m_eff` and Coulomb coefficient `mu`.
-    fn force(c_t: f64, mu: f64, f_n: f64, v_t: [f64; 3]) -> [f64; 3];
-}
-
-/// No tangential force: no spins, no torques.
-pub struct NoTangential;
-impl TangentialForce for NoTangential {
-    const SPINS: bool = false;
-    const NAME: &'static str = "none";
-    #[inline(always)]
-    fn force(_: f64, _: f64, _: f64, _: [f64; 3]) -> [f64; 3] {
-        [0.0; 3]
-    }
-}
-
-/// History-free Coulomb-capped viscous friction:
-/// F_t = −min(γ_t m_eff |v_t|, μ |F_n|) v_t/|v_t|.
-pub struct CoulombViscous;
-impl TangentialForce for CoulombViscous {
-    const SPINS: bool = true;
-    const NAME: &'static str = "coulomb_viscous";
-    #[inline(always)]
-    fn force(c_t: f64, mu: f64, f_n: f64, v_t: [f64; 3]) -> [f64; 3] {
-        let speed2 = dot(v_t, v_t);
-        let cap = mu * f_n.abs();
-        // Viscous while γ_t m_eff |v_t| ≤ μ |F_n| (compared squared: no root or
-        // division on this, the common, path).
-        if c_t * c_t * speed2 <= cap * cap {
-            return [-c_t * v_t[0], -c_t * v_t[1], -c_t * v_t[2]];
-        }
-        let s = -cap / speed2.sqrt();
-        [s * v_t[0], s * v_t[1], s * v_t[2]]
-    }
 }
 
 /// A contact law's coefficients in the form the kernel uses.
@@ -275,104 +276,6 @@ impl<C: NormalClamp, T: TangentialForce> ContactModel for Linear<C, T> {
     }
 }
 
-/// A normal elastic part: the force along n at overlap δ, the energy stored, and the
-/// tangent stiffness.
-pub trait ElasticPart {
-    /// Spelling in `contact.normal`.
-    const NAME: &'static str;
-    /// Elastic force (N), stored energy (J) and tangent stiffness dF/dδ (N/m, what the
-    /// tangential spring's stiffness ratio multiplies) for stiffness `k` (in the part's
-    /// unit).
-    fn force(k: f64, g: &Geometry) -> (f64, f64, f64);
-}
-
-/// A normal damping part: the non-conservative force along n.
-pub trait DampingPart {
-    /// Spelling in `contact.damping_model`.
-    const NAME: &'static str;
-    /// Damping force along n for coefficient `c` (in the part's unit) and normal
-    /// velocity `v_n` (m/s, > 0 when separating).
-    fn force(c: f64, g: &Geometry, v_n: f64) -> f64;
-}
-
-/// The linear spring, F = k_n δ.
-pub struct LinearSpring;
-impl ElasticPart for LinearSpring {
-    const NAME: &'static str = "linear";
-    #[inline(always)]
-    fn force(k: f64, g: &Geometry) -> (f64, f64, f64) {
-        let f = k * g.overlap;
-        (f, 0.5 * f * g.overlap, k)
-    }
-}
-
-/// Viscous damping, F = −c v_n with c = γ_n m_eff (kg/s).
-pub struct Viscous;
-impl DampingPart for Viscous {
-    const NAME: &'static str = "viscous";
-    #[inline(always)]
-    fn force(c: f64, _: &Geometry, v_n: f64) -> f64 {
-        -c * v_n
-    }
-}
-
-/// Generates a part enum from its registration list: the variants, their scene-file
-/// names and the run-time dispatch.
-macro_rules! registry {
-    ($(#[$doc:meta])* $kind:ident: $part:ident, fn $f:ident($($a:ident: $t:ty),*) -> $r:ty = $call:tt { $($variant:ident => $imp:ty,)* }) => {
-        $(#[$doc])*
-        #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-        pub enum $kind {
-            $($variant,)*
-        }
-        impl $kind {
-            /// Every registered part, in registration order.
-            pub const ALL: &'static [$kind] = &[$($kind::$variant,)*];
-            /// Their scene-file names, in the same order.
-            pub const NAMES: &'static [&'static str] = &[$(<$imp as $part>::NAME,)*];
-            pub fn name(self) -> &'static str {
-                match self {
-                    $($kind::$variant => <$imp as $part>::NAME,)*
-                }
-            }
-            pub fn from_name(name: &str) -> Option<Self> {
-                Self::ALL.iter().copied().find(|p| p.name() == name)
-            }
-            #[inline(always)]
-            pub fn $f(self, $($a: $t),*) -> $r {
-                match self {
-                    $($kind::$variant => <$imp as $part>::$f $call,)*
-                }
-            }
-        }
-    };
-}
-
-// Registration: one line per part.
-registry! {
-    /// The normal elastic part of a law.
-    Elastic: ElasticPart, fn force(k: f64, g: &Geometry) -> (f64, f64, f64) = (k, g) {
-        Linear => LinearSpring,
-        Hertz => hertz::HertzSpring,
-    }
-}
-registry! {
-    /// The rolling-resistance part of a law.
-    Rolling: RollingPart, fn torque(c: f64, f_n: f64, w: [f64; 3]) -> [f64; 3] = (c, f_n, w) {
-        None => rolling::NoRolling,
-        ConstantTorque => rolling::ConstantTorque,
-        Viscous => rolling::ViscousRolling,
-    }
-}
-registry! {
-    /// The normal damping part of a law.
-    Damping: DampingPart, fn force(c: f64, g: &Geometry, v_n: f64) -> f64 = (c, g, v_n) {
-        Viscous => Viscous,
-        Tsuji => hertz::Tsuji,
-        Viscoelastic => hertz::Viscoelastic,
-    }
-}
-
 /// A law's coefficients for [`Composite`]: which parts, and their coefficients.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PartsLaw {
@@ -465,21 +368,15 @@ impl<S: SpinFlag> ContactModel for Composite<S> {
         let mut dissipation = -(f_n - elastic) * v_n;
         let mut force = [f_n * n[0], f_n * n[1], f_n * n[2]];
         let mut tangential = [0.0; 3];
-        if S::HISTORY && law.tangential == Tangential::Spring {
+        // Without spins (`NoSpins`) no law has a tangential part; without history
+        // (`WithSpins`) none has one with history (`engine::build` picks the variant).
+        if S::ON && law.tangential.spins() {
+            debug_assert!(S::HISTORY || !law.tangential.history());
             let v_t = slip(g, v_n);
-            let k_t = law.stiffness_ratio * stiffness;
-            let cap = law.mu * f_n.abs();
-            let step = spring::step(k_t, law.c_t, cap, n, v_t, law.dt, history);
+            let step = law.tangential.step(law, f_n, stiffness, g, v_t, history);
             tangential = step.force;
             dissipation += step.dissipation;
             energy += step.energy;
-            for d in 0..3 {
-                force[d] += tangential[d];
-            }
-        } else if S::ON && law.tangential != Tangential::None {
-            let v_t = slip(g, v_n);
-            tangential = CoulombViscous::force(law.c_t, law.mu, f_n, v_t);
-            dissipation -= dot(tangential, v_t);
             for d in 0..3 {
                 force[d] += tangential[d];
             }

@@ -12,6 +12,7 @@
 //! `contact_time` or `restitution`, which are met at the calibration speed.
 
 use super::ContactLaw;
+use super::damping::HertzDamping;
 use super::hertz;
 use super::raw::{RawContact, RawWallContact};
 use super::{Damping, Elastic, Rolling};
@@ -19,73 +20,75 @@ use crate::defaults::DEFAULTS as D;
 use crate::problems::Check;
 
 /// Validates `contact.normal` and `contact.damping_model` and refuses the keys the
-/// chosen normal part does not use. Returns the elastic and damping parts.
+/// chosen parts do not use (each part declares its own). Returns the elastic and
+/// damping parts.
 pub(crate) fn normal_parts(c: &mut Check, ct: &RawContact) -> (Elastic, Damping) {
     let name = c.choice("contact.normal", &ct.normal, D.normal, Elastic::NAMES);
     let elastic = Elastic::from_name(name).unwrap_or(Elastic::Linear);
-    let allowed: &[&str] = match elastic {
-        Elastic::Linear => &["viscous"],
-        Elastic::Hertz => &["tsuji", "viscoelastic"],
-    };
-    let default = allowed[0];
+    // The dampings that name this elastic part as a partner; the first is the default.
+    let allowed: Vec<Damping> = Damping::ALL
+        .iter()
+        .copied()
+        .filter(|d| d.partners().contains(&elastic))
+        .collect();
+    let default = allowed.first().copied().unwrap_or(Damping::Viscous);
     let damping = match &ct.damping_model {
-        Some(m) if !allowed.contains(&m.as_str()) => {
-            let known = Damping::from_name(m).is_some();
-            c.fail(
-                "contact.damping_model",
-                format!("\"{m}\""),
-                format!(
-                    "{} with contact.normal = \"{name}\": one of {}",
-                    if known { "not available" } else { "unknown" },
-                    allowed
-                        .iter()
-                        .map(|a| format!("\"{a}\""))
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
-            );
-            Damping::from_name(default)
-        }
-        Some(m) => Damping::from_name(m),
-        None => Damping::from_name(default),
-    }
-    .unwrap_or(Damping::Viscous);
-    let hertz_only = [
-        ("contact.young_modulus", ct.young_modulus),
-        ("contact.poisson_ratio", ct.poisson_ratio),
-        ("contact.hertz_stiffness", ct.hertz_stiffness),
-        ("contact.viscoelastic_constant", ct.viscoelastic_constant),
-        ("contact.calibration_speed", ct.calibration_speed),
-    ];
-    let linear_only = [
-        ("contact.stiffness", ct.stiffness),
-        ("contact.damping", ct.damping),
-        ("contact.plates.stiffness", ct.plates.stiffness),
-        ("contact.plates.damping", ct.plates.damping),
-        ("contact.side_wall.stiffness", ct.side_wall.stiffness),
-        ("contact.side_wall.damping", ct.side_wall.damping),
-    ];
-    let (refused, why) = match elastic {
-        Elastic::Linear => (&hertz_only[..], "only with contact.normal = \"hertz\""),
-        Elastic::Hertz => (
-            &linear_only[..],
-            "only with contact.normal = \"linear\" (a Hertz law takes young_modulus, hertz_stiffness or contact_time, and restitution)",
-        ),
+        Some(m) => match Damping::from_name(m) {
+            Some(d) if allowed.contains(&d) => d,
+            known => {
+                c.fail(
+                    "contact.damping_model",
+                    format!("\"{m}\""),
+                    format!(
+                        "{} with contact.normal = \"{name}\": one of {}",
+                        if known.is_some() {
+                            "not available"
+                        } else {
+                            "unknown"
+                        },
+                        allowed
+                            .iter()
+                            .map(|a| format!("\"{}\"", a.name()))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                );
+                default
+            }
+        },
+        None => default,
     };
-    for (key, v) in refused {
-        if let Some(v) = v {
-            c.fail(key, v, why);
+    let hint = elastic.hint();
+    for other in Elastic::ALL.iter().filter(|e| **e != elastic) {
+        for (key, v) in other.keys(ct) {
+            if let Some(v) = v {
+                c.fail(
+                    key,
+                    v,
+                    format!("only with contact.normal = \"{}\"{hint}", other.name()),
+                );
+            }
         }
     }
-    if elastic == Elastic::Hertz
-        && damping == Damping::Tsuji
-        && let Some(a) = ct.viscoelastic_constant
-    {
-        c.fail(
-            "contact.viscoelastic_constant",
-            a,
-            "only with contact.damping_model = \"viscoelastic\"",
-        );
+    for other in Damping::ALL.iter().filter(|d| **d != damping) {
+        for (key, v) in other.keys(ct) {
+            let Some(v) = v else { continue };
+            let partners = other.partners();
+            if partners.contains(&elastic) {
+                c.fail(
+                    key,
+                    v,
+                    format!("only with contact.damping_model = \"{}\"", other.name()),
+                );
+            } else {
+                let owner = partners.first().map_or("", |e| e.name());
+                c.fail(
+                    key,
+                    v,
+                    format!("only with contact.normal = \"{owner}\"{hint}"),
+                );
+            }
+        }
     }
     (elastic, damping)
 }
@@ -102,7 +105,7 @@ pub(crate) struct HertzLaws {
 #[derive(Clone, Copy)]
 enum DampingSource {
     Restitution(f64),
-    /// The viscoelastic material time A, s.
+    /// The damping part's material constant ([`MaterialConstant`](super::damping::MaterialConstant)).
     Constant(f64),
 }
 
@@ -110,14 +113,14 @@ enum DampingSource {
 fn law(
     c: &mut Check,
     prefix: &str,
-    damping: Damping,
+    (damping, cal): (Damping, HertzDamping),
     effective_mass: f64,
     k_h: Option<f64>,
     contact_time: Option<f64>,
     source: DampingSource,
     v: f64,
 ) -> ContactLaw {
-    let p = hertz::exponent(damping);
+    let p = cal.exponent;
     let e_key = format!("{prefix}.restitution");
     let d = match source {
         DampingSource::Restitution(e) => {
@@ -126,10 +129,9 @@ fn law(
                 f64::NAN
             })
         }
-        DampingSource::Constant(a) => match k_h {
-            // d = (3/2) A/t₀.
-            Some(k) => 1.5 * a / hertz::scales(effective_mass, k, v).1,
-            None => f64::NAN,
+        DampingSource::Constant(a) => match (k_h, cal.constant) {
+            (Some(k), Some(constant)) => (constant.scaled)(a, effective_mass, k, v),
+            _ => f64::NAN,
         },
     };
     if d.is_nan() {
@@ -165,7 +167,7 @@ fn law(
         elastic: Elastic::Hertz,
         damping_model: damping,
         hertz_stiffness: k_h,
-        hertz_damping: hertz::coefficient(damping, d, effective_mass, k_h, v),
+        hertz_damping: (cal.coefficient)(d, effective_mass, k_h, v),
         calibration_speed: v,
         rolling: Rolling::None,
         rolling_coefficient: 0.0,
@@ -203,12 +205,26 @@ pub(crate) fn hertz_laws(
     radius: f64,
     circular: bool,
 ) -> HertzLaws {
+    let Some(cal) = damping.hertz() else {
+        // Not reached: `normal_parts` offers Hertz only the dampings that name it.
+        c.fail(
+            "contact.damping_model",
+            format!("\"{}\"", damping.name()),
+            "has no calibration with contact.normal = \"hertz\"",
+        );
+        let wall = nan_law(mass, damping, f64::NAN);
+        return HertzLaws {
+            pair: nan_law(mass / 2.0, damping, f64::NAN),
+            plates: wall,
+            side_wall: circular.then_some(wall),
+        };
+    };
     let v = c.num(
         "contact.calibration_speed",
         ct.calibration_speed,
         D.calibration_speed,
-        |x| x > 0.0,
-        "> 0 m/s",
+        |x| (1e-6..=1e3).contains(&x),
+        "1e-6 m/s ≤ v ≤ 1e3 m/s (an impact speed)",
     );
     let young = c.opt(
         "contact.young_modulus",
@@ -231,8 +247,8 @@ pub(crate) fn hertz_laws(
     let t_c = c.opt(
         "contact.contact_time",
         ct.contact_time,
-        |x| x > 0.0,
-        "> 0 s",
+        |x| x > 0.0 && !super::contact_time_out_of_range(x),
+        super::CONTACT_TIME_ALLOWED,
     );
     let given = [
         ("contact.young_modulus", ct.young_modulus.is_some()),
@@ -265,60 +281,89 @@ pub(crate) fn hertz_laws(
         (None, None) if young.is_none() && k_direct.is_none() => Some(D.contact_time),
         (None, None) => None,
     };
-    c.exclusive(
-        ("contact.restitution", ct.restitution.is_some()),
-        (
-            "contact.viscoelastic_constant",
-            ct.viscoelastic_constant.is_some(),
-        ),
-    );
+    // The damping part's own material constant, when it has one and the scene gives it.
+    let constant = cal.constant.map(|m| (m, (m.value)(ct)));
+    if let Some((m, given)) = constant {
+        c.exclusive(
+            ("contact.restitution", ct.restitution.is_some()),
+            (m.key, given.is_some()),
+        );
+    }
     let e_pair = c.opt(
         "contact.restitution",
         ct.restitution,
         |x| x > 0.0 && x <= 1.0,
         "0 < e ≤ 1",
     );
-    let a = c.opt(
-        "contact.viscoelastic_constant",
-        ct.viscoelastic_constant,
-        |x| x >= 0.0,
-        "≥ 0 s",
-    );
-    let source = match (a, damping) {
-        (Some(a), Damping::Viscoelastic) => {
+    let given = constant.and_then(|(m, given)| {
+        c.opt(m.key, given, m.allowed.0, m.allowed.1)
+            .map(|a| (m, a))
+    });
+    let source = match given {
+        Some((m, a)) => {
             if k_pair.is_none() {
                 c.fail(
-                    "contact.viscoelastic_constant",
+                    m.key,
                     a,
-                    "needs contact.young_modulus or contact.hertz_stiffness (with contact_time the stiffness would depend on A: give restitution instead)",
+                    format!(
+                        "needs contact.young_modulus or contact.hertz_stiffness (with contact_time the stiffness would depend on {}: give restitution instead)",
+                        m.symbol
+                    ),
                 );
             }
             DampingSource::Constant(a)
         }
-        (Some(_), Damping::Tsuji | Damping::Viscous) | (None, _) => {
-            DampingSource::Restitution(e_pair.unwrap_or(D.hertz_restitution))
-        }
+        None => DampingSource::Restitution(e_pair.unwrap_or(D.hertz_restitution)),
     };
-    let pair = law(c, "contact", damping, mass / 2.0, k_pair, t_pair, source, v);
+    let mut pair = law(
+        c,
+        "contact",
+        (damping, cal),
+        mass / 2.0,
+        k_pair,
+        t_pair,
+        source,
+        v,
+    );
+    // The stiffness keys' own range: that of the contact time they give.
+    if super::contact_time_out_of_range(pair.contact_time) {
+        let (key, value) = match (ct.young_modulus, ct.hertz_stiffness) {
+            (Some(e), _) => ("contact.young_modulus", format!("{e:e} Pa")),
+            (None, Some(k)) => ("contact.hertz_stiffness", format!("{k:e} N/m^{{3/2}}")),
+            // From contact_time: in range by its own check.
+            (None, None) => ("contact.contact_time", format!("{:e} s", pair.contact_time)),
+        };
+        c.fail(
+            key,
+            value,
+            format!(
+                "gives a pair contact lasting {:.4e} s at contact.calibration_speed = {v} m/s; {}",
+                pair.contact_time,
+                super::CONTACT_TIME_ALLOWED
+            ),
+        );
+        pair = nan_law(mass / 2.0, damping, v);
+    }
     // Walls: same E*, R_eff = R, so k_h = pair k_h √2; the same material damping.
     let k_wall = pair.hertz_stiffness * std::f64::consts::SQRT_2;
     let wall_source = match source {
         DampingSource::Constant(a) => DampingSource::Constant(a),
-        // Tsuji: the same α (e does not depend on m_eff or k_h); viscoelastic: the
-        // pair's A.
-        DampingSource::Restitution(e) => match damping {
-            Damping::Tsuji => DampingSource::Restitution(e),
-            Damping::Viscoelastic | Damping::Viscous => {
-                DampingSource::Constant(pair.hertz_damping / (1.5 * pair.hertz_stiffness))
-            }
+        // Without a material constant the walls keep the pair's restitution (Tsuji:
+        // the same α, e depends on nothing else); with one they share the pair's.
+        DampingSource::Restitution(e) => match cal.constant {
+            None => DampingSource::Restitution(e),
+            Some(m) => DampingSource::Constant((m.of_coefficient)(
+                pair.hertz_damping,
+                pair.hertz_stiffness,
+            )),
         },
     };
     let wall = |c: &mut Check, prefix: &str, w: &RawWallContact| {
         let t = c.opt(
             &format!("{prefix}.contact_time"),
             w.contact_time,
-            |x| x > 0.0,
-            "> 0 s",
+            |x| x > 0.0 && !super::contact_time_out_of_range(x),
+            super::CONTACT_TIME_ALLOWED,
         );
         let e = c.opt(
             &format!("{prefix}.restitution"),
@@ -336,8 +381,17 @@ pub(crate) fn hertz_laws(
             (None, _, s) => s,
         };
         match t {
-            Some(t) => law(c, prefix, damping, mass, None, Some(t), source, v),
-            None => law(c, prefix, damping, mass, Some(k_wall), None, source, v),
+            Some(t) => law(c, prefix, (damping, cal), mass, None, Some(t), source, v),
+            None => law(
+                c,
+                prefix,
+                (damping, cal),
+                mass,
+                Some(k_wall),
+                None,
+                source,
+                v,
+            ),
         }
     };
     let plates = wall(c, "contact.plates", &ct.plates);
@@ -359,28 +413,9 @@ pub(crate) fn rolling(
 ) {
     let name = c.choice("contact.rolling", &ct.rolling, D.rolling, Rolling::NAMES);
     let part = Rolling::from_name(name).unwrap_or(Rolling::None);
-    let (needed, unused) = match part {
-        Rolling::None => (
-            None,
-            [
-                ("contact.rolling_friction", ct.rolling_friction),
-                ("contact.rolling_damping", ct.rolling_damping),
-            ],
-        ),
-        Rolling::ConstantTorque => (
-            Some(("contact.rolling_friction", ct.rolling_friction)),
-            [("contact.rolling_damping", ct.rolling_damping), ("", None)],
-        ),
-        Rolling::Viscous => (
-            Some(("contact.rolling_damping", ct.rolling_damping)),
-            [
-                ("contact.rolling_friction", ct.rolling_friction),
-                ("", None),
-            ],
-        ),
-    };
-    for (key, v) in unused {
-        if let Some(v) = v {
+    let needed = part.key(ct);
+    for other in Rolling::ALL.iter().filter(|r| **r != part) {
+        if let Some((key, Some(v))) = other.key(ct) {
             c.fail(key, v, format!("not used by contact.rolling = \"{name}\""));
         }
     }
@@ -398,12 +433,7 @@ pub(crate) fn rolling(
     for (law, r_eff) in laws {
         if let Some(law) = law {
             law.rolling = part;
-            law.rolling_coefficient = match part {
-                Rolling::ConstantTorque => coefficient * r_eff,
-                Rolling::Viscous | Rolling::None => {
-                    coefficient * law.effective_mass * r_eff * r_eff
-                }
-            };
+            law.rolling_coefficient = part.coefficient(coefficient, law.effective_mass, r_eff);
         }
     }
 }

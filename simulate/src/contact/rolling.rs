@@ -11,6 +11,26 @@
 //! two spheres, so the torques are equal and opposite.
 
 use super::dot;
+use super::raw::RawContact;
+use crate::defaults::{DocDefault::*, KeyDoc, key};
+
+/// The constant torque's key.
+pub const CONSTANT_TORQUE_KEYS: &[KeyDoc] = &[key!(
+    "contact.rolling_friction",
+    "",
+    Text("required (constant_torque)"),
+    "≥ 0",
+    "rolling friction coefficient μ_r"
+)];
+
+/// The viscous rolling resistance's key.
+pub const VISCOUS_KEYS: &[KeyDoc] = &[key!(
+    "contact.rolling_damping",
+    "1/s",
+    Text("required (viscous rolling)"),
+    "≥ 0",
+    "viscous rolling coefficient γ_r"
+)];
 
 /// A rolling-resistance part: the torque on the particle for coefficient `c` (in the
 /// part's unit), normal force `f_n` (N) and rolling angular velocity `w` (rad/s).
@@ -18,6 +38,14 @@ pub trait RollingPart {
     /// Spelling in `contact.rolling`.
     const NAME: &'static str;
     fn torque(c: f64, f_n: f64, w: [f64; 3]) -> [f64; 3];
+    /// The key of its coefficient, with its value in `ct` (none for no rolling
+    /// resistance); the other parts refuse it.
+    fn key(ct: &RawContact) -> Option<(&'static str, Option<f64>)>;
+    /// The coefficient [`RollingPart::torque`] takes, from the key's `value`, for a
+    /// contact of effective mass `m_eff` (kg) and radius `r_eff` (m).
+    fn coefficient(value: f64, m_eff: f64, r_eff: f64) -> f64;
+    /// Its rows of the key table (`docs/scene.md`).
+    fn docs() -> &'static [KeyDoc];
 }
 
 /// No rolling resistance.
@@ -27,6 +55,15 @@ impl RollingPart for NoRolling {
     #[inline(always)]
     fn torque(_: f64, _: f64, _: [f64; 3]) -> [f64; 3] {
         [0.0; 3]
+    }
+    fn key(_: &RawContact) -> Option<(&'static str, Option<f64>)> {
+        None
+    }
+    fn coefficient(_: f64, _: f64, _: f64) -> f64 {
+        0.0
+    }
+    fn docs() -> &'static [KeyDoc] {
+        &[]
     }
 }
 
@@ -43,6 +80,16 @@ impl RollingPart for ConstantTorque {
         let s = -c * f_n.abs() / speed;
         [s * w[0], s * w[1], s * w[2]]
     }
+    fn key(ct: &RawContact) -> Option<(&'static str, Option<f64>)> {
+        Some(("contact.rolling_friction", ct.rolling_friction))
+    }
+    /// μ_r R_eff.
+    fn coefficient(value: f64, _: f64, r_eff: f64) -> f64 {
+        value * r_eff
+    }
+    fn docs() -> &'static [KeyDoc] {
+        CONSTANT_TORQUE_KEYS
+    }
 }
 
 /// M = −c ω_roll with c = γ_r m_eff R_eff² (kg m²/s).
@@ -52,5 +99,15 @@ impl RollingPart for ViscousRolling {
     #[inline(always)]
     fn torque(c: f64, _: f64, w: [f64; 3]) -> [f64; 3] {
         [-c * w[0], -c * w[1], -c * w[2]]
+    }
+    fn key(ct: &RawContact) -> Option<(&'static str, Option<f64>)> {
+        Some(("contact.rolling_damping", ct.rolling_damping))
+    }
+    /// γ_r m_eff R_eff².
+    fn coefficient(value: f64, m_eff: f64, r_eff: f64) -> f64 {
+        value * m_eff * r_eff * r_eff
+    }
+    fn docs() -> &'static [KeyDoc] {
+        VISCOUS_KEYS
     }
 }

@@ -30,10 +30,52 @@
 //! symmetric), so the two ends, each updating its own copy of ξ, keep copies that are
 //! exact negations and exert exactly opposite forces.
 
-use super::dot;
+use super::tangential::{TangentialPart, TangentialStep};
+use super::{Geometry, PartsLaw, dot};
+use crate::defaults::{DEFAULTS as D, DocDefault::*, KeyDoc, key};
 
-/// Spelling in `contact.tangential`.
-pub const NAME: &str = "spring";
+/// The spring's key.
+pub const KEYS: &[KeyDoc] = &[key!(
+    "contact.tangential_stiffness",
+    "",
+    Number(D.tangential_stiffness),
+    "0 < ratio ≤ 1",
+    "tangential = \"spring\": k_t over the normal tangent stiffness dF_n/dδ (k_n linear, (3/2) k_h √δ Hertz: k_t ∝ √δ)"
+)];
+
+/// The spring as a registered tangential part: k_t is the law's ratio times the normal
+/// tangent stiffness, the cap μ|F_n|.
+pub struct Spring;
+impl TangentialPart for Spring {
+    const NAME: &'static str = "spring";
+    fn spins() -> bool {
+        true
+    }
+    fn history() -> bool {
+        true
+    }
+    #[inline(always)]
+    fn step(
+        law: &PartsLaw,
+        f_n: f64,
+        stiffness: f64,
+        g: &Geometry,
+        v_t: [f64; 3],
+        history: &mut [f64; 3],
+    ) -> TangentialStep {
+        let k_t = law.stiffness_ratio * stiffness;
+        let cap = law.mu * f_n.abs();
+        let s = step(k_t, law.c_t, cap, g.normal, v_t, law.dt, history);
+        TangentialStep {
+            force: s.force,
+            dissipation: s.dissipation,
+            energy: s.energy,
+        }
+    }
+    fn docs() -> &'static [KeyDoc] {
+        KEYS
+    }
+}
 
 /// Below this fraction of the Coulomb cap the normal component of ξ is not rotated out
 /// (LAMMPS's `EPSILON`).

@@ -26,13 +26,14 @@ pub(super) fn resolve(
     diameter: f64,
     boundary: Boundary,
 ) -> Contacts {
-    let tangential = c.choice(
+    let name = c.choice(
         "contact.tangential",
         &ct.tangential,
         D.tangential,
-        &["none", "coulomb_viscous", crate::contact::spring::NAME],
+        Tangential::NAMES,
     );
-    let spring = tangential == crate::contact::spring::NAME;
+    let tangential = Tangential::from_name(name).unwrap_or(Tangential::None);
+    let spring = tangential.history();
     let mut tangential_stiffness = 0.0;
     if spring {
         tangential_stiffness = c.num(
@@ -65,7 +66,7 @@ pub(super) fn resolve(
         |x| x >= 0.0,
         "≥ 0 1/s",
     );
-    if tangential == "none" {
+    if !tangential.spins() {
         for (key, v) in [
             ("contact.friction", ct.friction),
             ("contact.tangential_damping", ct.tangential_damping),
@@ -106,7 +107,7 @@ pub(super) fn resolve(
             tangential_damping,
         ),
     };
-    if ct.tangential_damping.is_none() && tangential != "none" {
+    if ct.tangential_damping.is_none() && tangential.spins() {
         pair.tangential_damping = pair.damping / 2.0;
     }
     pair.tangential_stiffness = tangential_stiffness;
@@ -115,7 +116,7 @@ pub(super) fn resolve(
     resolve_contact::rolling(
         c,
         ct,
-        tangential == "none",
+        !tangential.spins(),
         [
             (Some(&mut pair), diameter / 4.0),
             (Some(&mut plates), diameter / 2.0),
@@ -126,17 +127,18 @@ pub(super) fn resolve(
     let any_tangential = pair.has_tangential()
         || plates.has_tangential()
         || side_wall.as_ref().is_some_and(ContactLaw::has_tangential);
-    if !any_tangential && tangential != "none" && pair.rolling != Rolling::None {
+    if !any_tangential && tangential.spins() && pair.rolling != Rolling::None {
         c.fail(
             "contact.rolling",
             format!("\"{}\"", pair.rolling.name()),
             "rolling resistance needs spins, which need a tangential force: friction > 0 and tangential_damping > 0",
         );
     }
-    let tangential = match (any_tangential, spring) {
-        (false, _) => Tangential::None,
-        (true, false) => Tangential::CoulombViscous,
-        (true, true) => Tangential::Spring,
+    // A tangential part that no contact uses is left out.
+    let tangential = if any_tangential {
+        tangential
+    } else {
+        Tangential::None
     };
     Contacts {
         pair,

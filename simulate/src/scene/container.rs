@@ -132,6 +132,21 @@ pub(super) fn resolve(
                     c.fail(key, v, "finite > 0 m");
                 }
             }
+            match rho {
+                Some(r) => too_wide(
+                    c,
+                    "container.packing_fraction",
+                    r,
+                    lx.max(ly),
+                    diameter,
+                    count,
+                ),
+                None => {
+                    for (key, v) in [("container.box_x", lx), ("container.box_y", ly)] {
+                        too_wide(c, key, v, v, diameter, count);
+                    }
+                }
+            }
             (Boundary::Periodic { lx, ly }, lx * ly)
         }
         _ => {
@@ -174,6 +189,10 @@ pub(super) fn resolve(
                     f64::NAN
                 }
             };
+            match rho {
+                Some(r) => too_wide(c, "container.packing_fraction", r, d, diameter, count),
+                None => too_wide(c, "container.cell_diameter", d, d, diameter, count),
+            }
             (Boundary::Circular { diameter: d }, PI * d * d / 4.0)
         }
     };
@@ -192,5 +211,26 @@ pub(super) fn resolve(
         plate_area,
         n_max,
         packing_fraction,
+    }
+}
+
+/// Widest box side or cell diameter, in sphere diameters: far beyond any layer this
+/// code is for (10⁷ spheres at ρ = 0.8 make a square box of about 3300 σ), and it keeps
+/// every position of an f32 frame finite and resolved to a small fraction of σ
+/// (`packing_fraction = 1e-300` with N = 1 made a box of 1.5e147 m).
+pub const MAX_BOX_DIAMETERS: f64 = 1e6;
+
+/// Refuses a box side or cell diameter `width` wider than [`MAX_BOX_DIAMETERS`] σ, under
+/// `key` of value `value` (the key it came from).
+fn too_wide(c: &mut Check, key: &str, value: f64, width: f64, diameter: f64, count: usize) {
+    if width.is_finite() && diameter > 0.0 && width / diameter > MAX_BOX_DIAMETERS {
+        c.fail(
+            key,
+            format!("{value:e}"),
+            format!(
+                "gives a box side or cell diameter of {width:.4e} m ({:.3e} σ) for N = {count}; at most {MAX_BOX_DIAMETERS:e} σ (raise N or packing_fraction)",
+                width / diameter
+            ),
+        );
     }
 }

@@ -3,34 +3,12 @@
 
 use super::D;
 use super::DocDefault;
-use DocDefault::{Choice, Flag, ForHertz, Integer, Number, Text};
+use crate::defaults::{KeyDoc, key};
+use DocDefault::{Choice, Integer, Number, Text};
+use std::sync::LazyLock;
 
-/// One documented scene key.
-#[derive(Debug, Clone, Copy)]
-pub struct KeyDoc {
-    /// Dotted path, e.g. `container.gap_diameters`.
-    pub key: &'static str,
-    pub unit: &'static str,
-    pub default: DocDefault,
-    pub allowed: &'static str,
-    pub meaning: &'static str,
-}
-
-macro_rules! key {
-    ($k:expr, $u:expr, $d:expr, $a:expr, $m:expr) => {
-        KeyDoc {
-            key: $k,
-            unit: $u,
-            default: $d,
-            allowed: $a,
-            meaning: $m,
-        }
-    };
-}
-
-/// Every key a scene file may contain. `docs/scene.md` is generated from this table
-/// (`simulate scene-doc`) and a test keeps both in step with the parser.
-pub const KEYS: &[KeyDoc] = &[
+/// The keys before the `[contact]` table's.
+const BEFORE_CONTACT: &[KeyDoc] = &[
     key!(
         "gravity",
         "m/s²",
@@ -77,7 +55,7 @@ pub const KEYS: &[KeyDoc] = &[
         "container.packing_fraction",
         "",
         Text("—"),
-        "0 < ρ ≤ ρ_max(h)",
+        "0 < ρ ≤ ρ_max(h); box side or cell ≤ 1e6 σ",
         "ρ = N/N_max, N_max = A_p/((√3/2)σ²); fixes the box (periodic) or the cell diameter (circular)"
     ),
     key!(
@@ -122,237 +100,10 @@ pub const KEYS: &[KeyDoc] = &[
         "any finite",
         "drive phase φ at t = 0"
     ),
-    key!(
-        "contact.stiffness",
-        "N/m",
-        Text("from contact_time"),
-        "> 0",
-        "normal spring k_n (give this or contact_time)"
-    ),
-    key!(
-        "contact.contact_time",
-        "s",
-        Number(D.contact_time),
-        "> 0",
-        "duration t_c of a pair contact (damped); sets k_n (hertz: at calibration_speed; sets k_h)"
-    ),
-    key!(
-        "contact.damping",
-        "1/s",
-        Number(D.damping),
-        "≥ 0, not overdamped",
-        "normal damping γ_n (F = k_n δ − γ_n m_eff v_n); give this or restitution"
-    ),
-    key!(
-        "contact.restitution",
-        "",
-        ForHertz(D.hertz_restitution),
-        "0 < e ≤ 1",
-        "pair restitution e; sets γ_n (hertz: at calibration_speed; sets α or A)"
-    ),
-    key!(
-        "contact.tangential",
-        "",
-        Choice(D.tangential),
-        "\"none\", \"coulomb_viscous\", \"spring\"",
-        "tangential force: none; F_t = −min(γ_t m_eff |v_t|, μ|F_n|) v̂_t; or the Cundall–Strack spring F_t = −k_t ξ − γ_t m_eff v_t with per-contact history ξ, capped at μ|F_n|"
-    ),
-    key!(
-        "contact.friction",
-        "",
-        Number(D.friction),
-        "≥ 0",
-        "Coulomb coefficient μ"
-    ),
-    key!(
-        "contact.tangential_damping",
-        "1/s",
-        Text("damping/2"),
-        "≥ 0",
-        "tangential viscous coefficient γ_t"
-    ),
-    key!(
-        "contact.tangential_stiffness",
-        "",
-        Number(D.tangential_stiffness),
-        "0 < ratio ≤ 1",
-        "tangential = \"spring\": k_t over the normal tangent stiffness dF_n/dδ (k_n linear, (3/2) k_h √δ Hertz: k_t ∝ √δ)"
-    ),
-    key!(
-        "contact.no_attraction",
-        "",
-        Flag(D.no_attraction),
-        "true, false",
-        "clamp the normal force at zero so a contact never pulls"
-    ),
-    key!(
-        "contact.normal",
-        "",
-        Choice(D.normal),
-        "\"linear\", \"hertz\"",
-        "normal elastic force: linear F = k_n δ, or Hertz F = k_h δ^{3/2} with k_h = (4/3) E* √R_eff"
-    ),
-    key!(
-        "contact.damping_model",
-        "",
-        Text("\"viscous\" (linear), \"tsuji\" (hertz)"),
-        "\"viscous\" (linear); \"tsuji\", \"viscoelastic\" (hertz)",
-        "normal damping: viscous −γ_n m_eff v_n; Tsuji −α√(m_eff k_h) δ^{1/4} v_n (e independent of speed); viscoelastic −(3/2) A k_h √δ v_n (e falls with speed)"
-    ),
-    key!(
-        "contact.young_modulus",
-        "Pa",
-        Text("—"),
-        "> 0",
-        "hertz: Young's modulus E of the spheres and walls, with poisson_ratio; E* = E/(2(1−ν²)) (give this, hertz_stiffness or contact_time)"
-    ),
-    key!(
-        "contact.poisson_ratio",
-        "",
-        Text("required with young_modulus"),
-        "−1 < ν < 0.5",
-        "hertz: Poisson ratio ν"
-    ),
-    key!(
-        "contact.hertz_stiffness",
-        "N/m^{3/2}",
-        Text("—"),
-        "> 0",
-        "hertz: pair k_h directly; walls get k_h √2 (same E*, R_eff = R)"
-    ),
-    key!(
-        "contact.viscoelastic_constant",
-        "s",
-        Text("—"),
-        "≥ 0",
-        "viscoelastic: the material time A directly (instead of restitution; needs young_modulus or hertz_stiffness)"
-    ),
-    key!(
-        "contact.calibration_speed",
-        "m/s",
-        Number(D.calibration_speed),
-        "> 0",
-        "hertz: impact speed at which contact_time and restitution (pair and walls) are met"
-    ),
-    key!(
-        "contact.rolling",
-        "",
-        Choice(D.rolling),
-        "\"none\", \"constant_torque\", \"viscous\"",
-        "rolling resistance against ω_roll = (ω_i − ω_j) − ((ω_i − ω_j)·n) n: constant torque −μ_r R_eff |F_n| ω̂_roll, or viscous −γ_r m_eff R_eff² ω_roll (walls: R_eff = R, m_eff = m); needs a tangential force"
-    ),
-    key!(
-        "contact.rolling_friction",
-        "",
-        Text("required (constant_torque)"),
-        "≥ 0",
-        "rolling friction coefficient μ_r"
-    ),
-    key!(
-        "contact.rolling_damping",
-        "1/s",
-        Text("required (viscous rolling)"),
-        "≥ 0",
-        "viscous rolling coefficient γ_r"
-    ),
-    key!(
-        "contact.plates.stiffness",
-        "N/m",
-        Text("pair k_n"),
-        "> 0",
-        "plate contact spring"
-    ),
-    key!(
-        "contact.plates.contact_time",
-        "s",
-        Text("—"),
-        "> 0",
-        "duration of a plate contact (m_eff = m); sets the plate k_n"
-    ),
-    key!(
-        "contact.plates.damping",
-        "1/s",
-        Text("pair γ_n"),
-        "≥ 0, not overdamped",
-        "plate normal damping"
-    ),
-    key!(
-        "contact.plates.restitution",
-        "",
-        Text("—"),
-        "0 < e ≤ 1",
-        "restitution of a plate collision (m_eff = m); sets the plate γ_n"
-    ),
-    key!(
-        "contact.plates.friction",
-        "",
-        Text("pair μ"),
-        "≥ 0",
-        "plate Coulomb coefficient"
-    ),
-    key!(
-        "contact.plates.tangential_damping",
-        "1/s",
-        Text("pair γ_t"),
-        "≥ 0",
-        "plate tangential viscous coefficient"
-    ),
-    key!(
-        "contact.plates.tangential_stiffness",
-        "",
-        Text("pair ratio"),
-        "0 < ratio ≤ 1",
-        "plate tangential spring k_t over dF_n/dδ"
-    ),
-    key!(
-        "contact.side_wall.stiffness",
-        "N/m",
-        Text("pair k_n"),
-        "> 0",
-        "side-wall contact spring (circular cell)"
-    ),
-    key!(
-        "contact.side_wall.contact_time",
-        "s",
-        Text("—"),
-        "> 0",
-        "duration of a side-wall contact (m_eff = m)"
-    ),
-    key!(
-        "contact.side_wall.damping",
-        "1/s",
-        Text("pair γ_n"),
-        "≥ 0, not overdamped",
-        "side-wall normal damping"
-    ),
-    key!(
-        "contact.side_wall.restitution",
-        "",
-        Text("—"),
-        "0 < e ≤ 1",
-        "restitution of a side-wall collision"
-    ),
-    key!(
-        "contact.side_wall.friction",
-        "",
-        Text("pair μ"),
-        "≥ 0",
-        "side-wall Coulomb coefficient"
-    ),
-    key!(
-        "contact.side_wall.tangential_damping",
-        "1/s",
-        Text("pair γ_t"),
-        "≥ 0",
-        "side-wall tangential viscous coefficient"
-    ),
-    key!(
-        "contact.side_wall.tangential_stiffness",
-        "",
-        Text("pair ratio"),
-        "0 < ratio ≤ 1",
-        "side-wall tangential spring k_t over dF_n/dδ"
-    ),
+];
+
+/// The keys after the `[contact]` table's.
+const AFTER_CONTACT: &[KeyDoc] = &[
     key!(
         "integration.dt",
         "s",
@@ -427,7 +178,7 @@ pub const KEYS: &[KeyDoc] = &[
         "protocol.duration",
         "s",
         Text("required (fixed, step)"),
-        "> 0",
+        "≥ one drive period",
         "run length (fixed) or time before the step (step)"
     ),
     key!(
@@ -441,7 +192,7 @@ pub const KEYS: &[KeyDoc] = &[
         "protocol.duration_after",
         "s",
         Text("required (step)"),
-        "> 0",
+        "≥ one drive period",
         "time after the step"
     ),
     key!(
@@ -476,7 +227,7 @@ pub const KEYS: &[KeyDoc] = &[
         "protocol.measure",
         "s",
         Number(D.measure),
-        "> 0",
+        "≥ one drive period",
         "measurement window at each ramp level once steady"
     ),
     key!(
@@ -530,6 +281,17 @@ pub const KEYS: &[KeyDoc] = &[
     ),
 ];
 
+/// Every key a scene file may contain: the contact keys, which the contact parts
+/// declare (`contact/keys.rs` assembles them), between the others. `docs/scene.md` is
+/// generated from this table (`simulate scene-doc`) and a test keeps both in step with
+/// the parser.
+pub static KEYS: LazyLock<Vec<KeyDoc>> = LazyLock::new(|| {
+    let mut keys = BEFORE_CONTACT.to_vec();
+    keys.extend(crate::contact::keys::docs());
+    keys.extend_from_slice(AFTER_CONTACT);
+    keys
+});
+
 /// The scene-file reference, as Markdown (`docs/scene.md`).
 pub fn reference_markdown() -> String {
     let mut s = String::from(
@@ -542,7 +304,7 @@ pub fn reference_markdown() -> String {
     );
     // A `|` inside a cell (|F_n|) would end the cell: escape it.
     let cell = |t: String| t.replace('|', "\\|");
-    for k in KEYS {
+    for k in KEYS.iter() {
         s.push_str(&format!(
             "| `{}` | {} | {} | {} | {} |\n",
             k.key,

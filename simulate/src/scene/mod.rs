@@ -28,13 +28,13 @@ pub use crate::contact::linear::{
 };
 pub use crate::contact::raw::{RawContact, RawWallContact};
 pub use crate::contact::{ContactLaw, Damping, Elastic, Rolling, Tangential};
-pub use crate::defaults::{DEFAULTS, DocDefault};
+pub use crate::defaults::{DEFAULTS, DocDefault, KeyDoc};
 pub(crate) use crate::problems::Check;
 use crate::problems::shown;
 pub use crate::problems::{Problem, SceneError};
 pub use container::{Boundary, max_packing_fraction};
 pub use initial::{Initial, InitialKind};
-pub use keys::{KEYS, KeyDoc, reference_markdown};
+pub use keys::{KEYS, reference_markdown};
 pub use output::{Output, Precision};
 pub use protocol::{MAX_RAMP_LEVELS, Protocol, Steady};
 pub use raw::{
@@ -207,18 +207,18 @@ impl Scene {
 
     /// Whether particles carry spins (some contact has a tangential force).
     pub fn has_spins(&self) -> bool {
-        self.tangential != Tangential::None
+        self.tangential.spins()
     }
 
     /// Whether the contact law keeps per-contact history (the tangential spring).
     pub fn has_history(&self) -> bool {
-        self.tangential == Tangential::Spring
+        self.tangential.history()
     }
 
     /// Reads, validates and resolves a scene file.
     pub fn from_file(path: &Path) -> Result<(Scene, String), SceneError> {
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+        let text = vlayer_cli::read_text(path).map_err(|source| SceneError::Io {
             path: name.clone(),
             source,
         })?;
@@ -230,7 +230,7 @@ impl Scene {
     pub fn from_toml(text: &str, name: &str) -> Result<Scene, SceneError> {
         let raw: RawScene = toml::from_str(text).map_err(|e| SceneError::Parse {
             path: name.to_string(),
-            message: raw::truncate_long_lines(&e.to_string()),
+            message: raw::truncate_long_lines(&parse_message(text, &e)),
         })?;
         Scene::from_raw(&raw, name)
     }
@@ -280,6 +280,34 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
             0,
             "> 0 m/s² when the protocol commands Γ > 0: the drive amplitude A = Γg/ω² would be 0 (give gravity, or Γ = 0 for an undriven layer)",
         );
+    }
+    // Every stage lasts at least one drive period: a shorter one (protocol.duration =
+    // 5e-324) ends before its first step or frame, and the run would say "finished".
+    if frequency.is_finite() && frequency > 0.0 {
+        let period = 1.0 / frequency;
+        let stages: Vec<(&str, f64)> = match protocol {
+            Protocol::Fixed { duration, .. } => vec![("protocol.duration", duration)],
+            Protocol::Step {
+                duration,
+                duration_after,
+                ..
+            } => vec![
+                ("protocol.duration", duration),
+                ("protocol.duration_after", duration_after),
+            ],
+            Protocol::Ramp { measure, .. } => vec![("protocol.measure", measure)],
+        };
+        for (key, seconds) in stages {
+            if seconds.is_finite() && seconds > 0.0 && seconds < period {
+                c.fail(
+                    key,
+                    format!("{seconds:e} s"),
+                    format!(
+                        "at least one drive period, {period:.4e} s at drive.frequency = {frequency} Hz: a shorter stage ends before its first frame"
+                    ),
+                );
+            }
+        }
     }
     // Counts derived from the drive and the protocol, bounded before anything is sized
     // from them.
@@ -347,5 +375,52 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
         protocol,
         steady,
         output,
+    })
+}
+
+/// toml's message for a scene that does not parse, with its "unknown field `x`, expected
+/// one of …" (a list of dozens, cut by the line limit before the likely answer) replaced
+/// by the dotted key and the nearest scene key, as `--set` says it.
+fn parse_message(text: &str, e: &toml::de::Error) -> String {
+    let full = e.to_string();
+    if !e.message().starts_with("unknown field") {
+        return full;
+    }
+    let Some(key) = text
+        .parse::<toml::Table>()
+        .ok()
+        .and_then(|t| unknown_key(&t, ""))
+    else {
+        return full;
+    };
+    let hint = crate::overrides::nearest_key(&key)
+        .map(|s| format!("; did you mean `{s}`?"))
+        .unwrap_or_default();
+    let mine = format!("`{key}` is not a scene key (`simulate scene-doc` lists them){hint}");
+    full.replace(e.message(), &mine)
+}
+
+/// The first key of `table` (whose own dotted path is `prefix`) that is neither a scene
+/// key nor a table of them, as a dotted path.
+fn unknown_key(table: &toml::Table, prefix: &str) -> Option<String> {
+    table.iter().find_map(|(k, v)| {
+        let path = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        if KEYS.iter().any(|d| d.key == path) {
+            return None;
+        }
+        let holds_keys = KEYS.iter().any(|d| {
+            d.key
+                .strip_prefix(path.as_str())
+                .is_some_and(|r| r.starts_with('.'))
+        });
+        match v {
+            toml::Value::Table(t) if holds_keys => unknown_key(t, &path),
+            _ if holds_keys => None,
+            _ => Some(path),
+        }
     })
 }

@@ -10,18 +10,7 @@ const QUOTED_LINE_CHARS: usize = 200;
 /// `message` with every line longer than [`QUOTED_LINE_CHARS`] cut, saying how much was
 /// left out (toml quotes the offending line whole, and one line can be megabytes).
 pub(super) fn truncate_long_lines(message: &str) -> String {
-    message
-        .lines()
-        .map(|line| match line.char_indices().nth(QUOTED_LINE_CHARS) {
-            Some((cut, _)) => format!(
-                "{}… ({} more characters left out)",
-                &line[..cut],
-                line[cut..].chars().count()
-            ),
-            None => line.to_string(),
-        })
-        .collect::<Vec<_>>()
-        .join("\n")
+    vlayer_cli::cut_long_lines(message, QUOTED_LINE_CHARS)
 }
 
 #[derive(Debug, Default, Clone, Serialize, Deserialize)]

@@ -3,10 +3,10 @@
 
 use super::Check;
 use super::container::Boundary;
-use crate::contact::ContactLaw;
 use crate::contact::linear::{SPRING_RATIO, contact_law};
 use crate::contact::raw::{RawContact, RawWallContact};
 use crate::contact::resolve::HertzLaws;
+use crate::contact::{ContactLaw, Tangential};
 
 /// The plates' law and the side wall's (circular cells only). `tangential` is the
 /// `contact.tangential` choice, `hertz` the Hertz laws when the normal part is Hertz.
@@ -16,7 +16,7 @@ pub(super) fn resolve(
     boundary: Boundary,
     mass: f64,
     pair: &ContactLaw,
-    tangential: &str,
+    tangential: Tangential,
     hertz: Option<HertzLaws>,
 ) -> (ContactLaw, Option<ContactLaw>) {
     let wall = |c: &mut Check, prefix: &str, w: &RawWallContact, h: Option<ContactLaw>| {
@@ -35,7 +35,7 @@ pub(super) fn resolve(
                 0.0,
             ),
         };
-        if tangential == "none" {
+        if !tangential.spins() {
             for (key, v) in [
                 ("friction", w.friction),
                 ("tangential_damping", w.tangential_damping),
@@ -50,7 +50,7 @@ pub(super) fn resolve(
             }
         } else {
             let key = format!("{prefix}.tangential_stiffness");
-            if tangential == crate::contact::spring::NAME {
+            if tangential.history() {
                 law.tangential_stiffness = c.num(
                     &key,
                     w.tangential_stiffness,

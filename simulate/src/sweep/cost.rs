@@ -1,7 +1,9 @@
 //! `simulate sweep --check`: the number of runs and their cost in core-hours, from the
 //! engine timed here once per distinct particle count (the cost per particle-step
 //! depends on N through the neighbour structure; the other swept keys change it little),
-//! without running anything.
+//! without running anything. The timing runs on as many threads as each run will (1
+//! unless `--threads` or the `[slurm]` table's `cpus_per_task` says otherwise), so a
+//! one-thread run counts one core.
 
 use super::RunSpec;
 use crate::check::{TIMING_SECONDS, time_engine};
@@ -17,7 +19,7 @@ pub struct CostRow {
     pub particle_steps: f64,
     /// Timed on the first run of this count, ns per particle-step.
     pub ns_per_particle_step: f64,
-    /// Threads of the timing.
+    /// Threads of the timing: those each run will use.
     pub threads: usize,
 }
 
@@ -34,8 +36,9 @@ pub fn particle_steps(run: &RunSpec) -> f64 {
     (s.protocol.max_duration() / s.dt).ceil() * s.count as f64
 }
 
-/// Times the engine once per distinct N and sums the runs' particle-steps.
-pub fn estimate(runs: &[RunSpec]) -> Result<Vec<CostRow>, String> {
+/// Times the engine once per distinct N, on the `threads` each run will use, and sums
+/// the runs' particle-steps.
+pub fn estimate(runs: &[RunSpec], threads: usize) -> Result<Vec<CostRow>, String> {
     let mut by_count: BTreeMap<usize, Vec<&RunSpec>> = BTreeMap::new();
     for r in runs {
         by_count.entry(r.scene.count).or_default().push(r);
@@ -44,7 +47,7 @@ pub fn estimate(runs: &[RunSpec]) -> Result<Vec<CostRow>, String> {
         .into_iter()
         .map(|(count, of)| {
             let first = of[0];
-            let timing = time_engine(&first.scene, TIMING_SECONDS)
+            let timing = time_engine(&first.scene, TIMING_SECONDS, Some(threads))
                 .map_err(|e| format!("run {}: {e}", first.id))?;
             Ok(CostRow {
                 count,

@@ -90,7 +90,7 @@ fn spawn(dir: &SweepDir, id: &str, o: &LocalOptions) -> std::io::Result<Child> {
     cmd.arg("sweep-task")
         .arg(&dir.root)
         .arg(id)
-        .args(["--threads", &o.threads.to_string(), "--quiet"])
+        .args(["--threads", &o.threads.to_string()])
         .stdin(Stdio::null())
         .stdout(file.try_clone()?)
         .stderr(file);

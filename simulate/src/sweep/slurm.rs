@@ -431,7 +431,7 @@ pub fn script(
         s,
         "id=$(printf '%04d' \"$SLURM_ARRAY_TASK_ID\")\n\
          # exec: the batch shell becomes simulate, so Slurm's signals reach the run itself.\n\
-         exec {} sweep-task {} \"$id\" --threads \"${{SLURM_CPUS_PER_TASK:-{cpus}}}\" --quiet",
+         exec {} sweep-task {} \"$id\" --threads \"${{SLURM_CPUS_PER_TASK:-{cpus}}}\"",
         quote(exe_text),
         quote(root_text)
     );
@@ -725,10 +725,7 @@ mod tests {
             String::from_utf8_lossy(&run.stderr)
         );
         let got = std::fs::read_to_string(&args).unwrap();
-        let want = format!(
-            "sweep-task\n{}\n0003\n--threads\n2\n--quiet\n",
-            root.display()
-        );
+        let want = format!("sweep-task\n{}\n0003\n--threads\n2\n", root.display());
         assert_eq!(got, want);
         for d in [&scratch, &root] {
             assert!(!d.join("PWNED").exists(), "{}", d.display());

@@ -32,6 +32,10 @@ use std::path::{Path, PathBuf};
 /// Name of the seeds axis's key.
 pub const SEED_KEY: &str = "initial.seed";
 
+/// Most runs a sweep may expand to unless `--max-runs` raises it: 10⁵ runs take seconds
+/// and hundreds of MB just to check.
+pub const MAX_RUNS: usize = 100_000;
+
 #[derive(Debug, thiserror::Error)]
 pub enum SweepError {
     #[error("cannot read sweep file {path}: {source}")]
@@ -41,13 +45,13 @@ pub enum SweepError {
     },
     #[error("sweep file {path} is not valid TOML: {message}")]
     Parse { path: String, message: String },
-    #[error("sweep file {path}: `{key}`: {message}")]
+    #[error("sweep file {path}: `{}`: {message}", vlayer_cli::quote(key))]
     Invalid {
         path: String,
         key: String,
         message: String,
     },
-    #[error("sweep file {path}: `{key}`: {source}")]
+    #[error("sweep file {path}: `{}`: {source}", vlayer_cli::quote(key))]
     Override {
         path: String,
         key: String,
@@ -58,6 +62,16 @@ pub enum SweepError {
         path: String,
         runs: usize,
         failures: Vec<String>,
+    },
+    #[error(
+        "sweep file {path}: {runs} runs ({product}), more than the {max} allowed; \
+         a sweep that large is more likely a mistake than a plan (raise the limit with --max-runs)"
+    )]
+    TooManyRuns {
+        path: String,
+        product: String,
+        runs: String,
+        max: usize,
     },
     #[error("{path}: {message}")]
     Directory { path: String, message: String },
@@ -111,7 +125,7 @@ impl Sweep {
     /// Reads a sweep file; `extra` are command-line overrides applied to every run.
     pub fn from_file(path: &Path, extra: &[Override]) -> Result<Self, SweepError> {
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| SweepError::Io {
+        let text = vlayer_cli::read_text(path).map_err(|source| SweepError::Io {
             path: name.clone(),
             source,
         })?;
@@ -119,7 +133,8 @@ impl Sweep {
             text.parse()
                 .map_err(|e: toml_edit::TomlError| SweepError::Parse {
                     path: name.clone(),
-                    message: e.to_string(),
+                    // The parser quotes the offending line whole.
+                    message: vlayer_cli::cut_long_lines(&e.to_string(), 200),
                 })?;
         let invalid = |key: &str, message: String| SweepError::Invalid {
             path: name.clone(),
@@ -199,11 +214,35 @@ impl Sweep {
             }
         }
         factors.extend(seeds);
+        for f in &factors {
+            if let Some(message) = repeated_level(f) {
+                return Err(invalid(&f.keys.join(", "), message));
+            }
+        }
         let mut seen = std::collections::HashSet::new();
         for k in factors.iter().flat_map(|f| &f.keys) {
             if !seen.insert(k.clone()) {
                 return Err(invalid(k, "is swept twice".into()));
             }
+        }
+        // A swept key takes its values from its axis: an override of it would lose to
+        // the axis value and never be checked, while the run's scene listed it as applied.
+        if let Some(o) = fixed.iter().find(|o| seen.contains(&o.key)) {
+            return Err(invalid(
+                &format!("set.{}", o.key),
+                "is also swept: a swept key takes its values from its axis; drop one of the two"
+                    .into(),
+            ));
+        }
+        if let Some(o) = extra.iter().find(|o| seen.contains(&o.key)) {
+            return Err(SweepError::Invalid {
+                path: name.clone(),
+                key: o.key.clone(),
+                message: format!(
+                    "is swept, so --set {} would be overridden by the axis's values; drop the --set, or the key from the axes",
+                    vlayer_cli::quote(&o.to_string())
+                ),
+            });
         }
         fixed.extend(extra.iter().cloned());
         let scene_rel = scene_rel.ok_or_else(|| {
@@ -213,7 +252,7 @@ impl Sweep {
             )
         })?;
         let scene_path = path.parent().unwrap_or(Path::new(".")).join(&scene_rel);
-        let scene_text = std::fs::read_to_string(&scene_path).map_err(|source| SweepError::Io {
+        let scene_text = vlayer_cli::read_text(&scene_path).map_err(|source| SweepError::Io {
             path: scene_path.display().to_string(),
             source,
         })?;
@@ -228,13 +267,30 @@ impl Sweep {
         })
     }
 
-    /// Number of runs (the product of the factors' lengths).
-    pub fn len(&self) -> usize {
-        self.factors.iter().map(|f| f.levels.len()).product()
+    /// Number of runs, the product of the factors' lengths (`None` if it overflows).
+    pub fn runs(&self) -> Option<usize> {
+        self.factors
+            .iter()
+            .try_fold(1usize, |n, f| n.checked_mul(f.levels.len()))
     }
 
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
+    /// The number of runs, refused when above `max_runs` (or beyond `usize`), before
+    /// anything is built.
+    pub fn checked_runs(&self, max_runs: usize) -> Result<usize, SweepError> {
+        match self.runs() {
+            Some(n) if n <= max_runs => Ok(n),
+            n => Err(SweepError::TooManyRuns {
+                path: self.path.display().to_string(),
+                product: self
+                    .factors
+                    .iter()
+                    .map(|f| f.levels.len().to_string())
+                    .collect::<Vec<_>>()
+                    .join(" × "),
+                runs: n.map_or_else(|| "more than 2^64".to_string(), |n| n.to_string()),
+                max: max_runs,
+            }),
+        }
     }
 
     /// The swept keys, in manifest order.
@@ -242,9 +298,10 @@ impl Sweep {
         self.factors.iter().flat_map(|f| f.keys.clone()).collect()
     }
 
-    /// Every run, resolved and validated; fails naming every run whose scene is invalid.
-    pub fn expand(&self) -> Result<Vec<RunSpec>, SweepError> {
-        let n = self.len();
+    /// Every run, resolved and validated; fails naming every run whose scene is invalid,
+    /// or at once when there are more than `max_runs` ([`Sweep::checked_runs`]).
+    pub fn expand(&self, max_runs: usize) -> Result<Vec<RunSpec>, SweepError> {
+        let n = self.checked_runs(max_runs)?;
         let name = self.scene_path.display().to_string();
         let mut runs = Vec::with_capacity(n);
         let mut failures = Vec::new();
@@ -329,7 +386,7 @@ fn single(
     key: &str,
     list: &[toml_edit::Value],
 ) -> Result<Factor, SweepError> {
-    let levels = list
+    let levels: Vec<Vec<toml_edit::Value>> = list
         .iter()
         .map(|v| over(key, v).map(|o| vec![o.value]))
         .collect::<Result<_, _>>()?;
@@ -376,8 +433,40 @@ fn zip(
     if keys.is_empty() {
         return Err(invalid(&format!("zip[{group}]"), "is empty".into()));
     }
-    let levels = (0..columns[0].len())
+    let levels: Vec<Vec<toml_edit::Value>> = (0..columns[0].len())
         .map(|j| columns.iter().map(|c| c[j].clone()).collect())
         .collect();
     Ok(Factor { keys, levels })
+}
+
+/// A value as compared for repeats: numbers by value (`150.0`, `1.5e2` and, for a real
+/// key, `150` are one value), anything else as written.
+fn canonical(v: &toml_edit::Value) -> String {
+    match v {
+        toml_edit::Value::Float(f) => format!("{}", f.value()),
+        toml_edit::Value::Integer(i) => i.value().to_string(),
+        other => other.to_string().trim().to_string(),
+    }
+}
+
+/// What is wrong with a factor that has two equal levels (they would make identical
+/// runs), if it has.
+fn repeated_level(factor: &Factor) -> Option<String> {
+    let mut seen = std::collections::HashMap::new();
+    for (j, level) in factor.levels.iter().enumerate() {
+        let canon: Vec<String> = level.iter().map(canonical).collect();
+        if let Some(first) = seen.insert(canon, j) {
+            let shown: Vec<String> = level
+                .iter()
+                .map(|v| v.to_string().trim().to_string())
+                .collect();
+            return Some(format!(
+                "value {} is given twice (positions {} and {}): the two would be identical runs",
+                vlayer_cli::quote(&shown.join(", ")),
+                first + 1,
+                j + 1
+            ));
+        }
+    }
+    None
 }

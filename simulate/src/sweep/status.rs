@@ -1,7 +1,8 @@
 //! `simulate sweep status DIR`: where each run of a sweep is. Running is read from the
 //! output lock of its archives, done / failed / interrupted from the final state of the
 //! last archive of its chain, and, where Slurm is present, queued and running tasks from
-//! `squeue`.
+//! `squeue`. How far each run has come is its chain's last message time against the
+//! longest its scene's protocol can take.
 
 use super::SweepDir;
 use super::task::{RunState, final_state, writer};
@@ -46,6 +47,30 @@ pub struct RunRow {
     pub detail: String,
     /// The state of its Slurm array task, while Slurm knows it (`PENDING`, `RUNNING`).
     pub slurm: Option<String>,
+    /// Simulated time its chain has reached, s (the last message's time; none for a
+    /// pending run or an archive without a complete chunk).
+    pub time: Option<f64>,
+    /// The longest its protocol can take, s (none if its scene cannot be read).
+    pub budget: Option<f64>,
+}
+
+impl RunRow {
+    /// The share of its protocol's longest duration done: 1 once done.
+    pub fn fraction(&self) -> Option<f64> {
+        match (self.status, self.budget) {
+            (RunStatus::Done, _) => Some(1.0),
+            (RunStatus::Pending, _) => Some(0.0),
+            (_, Some(b)) if b > 0.0 => Some((self.time.unwrap_or(0.0) / b).clamp(0.0, 1.0)),
+            _ => None,
+        }
+    }
+}
+
+/// The last message time of an archive, s, read by a scan (a file being written has no
+/// summary section yet); `None` if it holds no complete chunk or cannot be read.
+fn last_time(archive: &std::path::Path) -> Option<f64> {
+    let summary = schemas::ArchiveReader::open(archive).ok()?.summary().ok()?;
+    summary.time_span().map(|(_, end)| end)
 }
 
 /// The status of every run of the sweep in `dir`.
@@ -63,9 +88,16 @@ pub fn status(dir: &SweepDir) -> Result<Vec<RunRow>, super::SweepError> {
                 Some(q) => format!("{s}; slurm: {q}"),
                 None => s,
             };
+            let mut time = None;
             let (status, detail) = if let Some((archive, pid)) = writer(&chain) {
                 let who = pid.map_or("a PID not yet written".into(), |p| format!("PID {p}"));
                 let name = archive.file_name().unwrap_or_default().to_string_lossy();
+                // An archive just started holds no chunk yet: its predecessor's end.
+                time = chain
+                    .iter()
+                    .rev()
+                    .skip_while(|p| **p != archive)
+                    .find_map(|p| last_time(p));
                 (RunStatus::Running, format!("{name} written by {who}"))
             } else if let Some(last) = chain.last() {
                 match final_state(last) {
@@ -81,6 +113,9 @@ pub fn status(dir: &SweepDir) -> Result<Vec<RunRow>, super::SweepError> {
             } else {
                 (RunStatus::Pending, String::new())
             };
+            if matches!(status, RunStatus::Failed | RunStatus::Interrupted) {
+                time = chain.iter().rev().find_map(|p| last_time(p));
+            }
             // Slurm knows a task is running before its run takes the lock.
             let status = match slurm.map(String::as_str) {
                 Some("RUNNING" | "COMPLETING" | "CONFIGURING") if status != RunStatus::Done => {
@@ -94,6 +129,10 @@ pub fn status(dir: &SweepDir) -> Result<Vec<RunRow>, super::SweepError> {
                 archives: chain.len(),
                 detail: with_slurm(detail),
                 slurm: slurm.cloned(),
+                time,
+                budget: crate::scene::Scene::from_file(&dir.scene(id))
+                    .ok()
+                    .map(|(scene, _)| scene.protocol.max_duration()),
             }
         })
         .collect())
@@ -108,13 +147,34 @@ pub fn report(rows: &[RunRow]) -> String {
         "run", "status", "archives"
     );
     for r in rows {
+        // How far a started, unfinished run has come.
+        let reached = match (r.status, r.time, r.budget, r.fraction()) {
+            (
+                RunStatus::Running | RunStatus::Interrupted | RunStatus::Failed,
+                t,
+                Some(b),
+                Some(f),
+            ) => {
+                format!(
+                    "t = {:.3} s of ≤ {b:.3} s ({:.0} %)",
+                    t.unwrap_or(0.0),
+                    100.0 * f
+                )
+            }
+            _ => String::new(),
+        };
+        let detail = match (reached.is_empty(), r.detail.is_empty()) {
+            (true, _) => r.detail.clone(),
+            (false, true) => reached,
+            (false, false) => format!("{reached}; {}", r.detail),
+        };
         let _ = writeln!(
             out,
             "{:<6} {:<12} {:>8}  {}",
             r.id,
             r.status.name(),
             r.archives,
-            r.detail
+            detail
         );
     }
     let mut counts = std::collections::BTreeMap::new();
@@ -126,5 +186,33 @@ pub fn report(rows: &[RunRow]) -> String {
         .map(|(s, n)| format!("{n} {}", s.name()))
         .collect();
     let _ = writeln!(out, "{} runs: {}", rows.len(), summary.join(", "));
+    let _ = writeln!(out, "{}", total(rows));
     out
+}
+
+/// The sweep's simulated time done against the longest all its runs can take (a run
+/// that is done counts in full: its protocol may have ended early).
+fn total(rows: &[RunRow]) -> String {
+    let (mut done, mut budget, mut unknown) = (0.0, 0.0, 0);
+    for r in rows {
+        match (r.budget, r.fraction()) {
+            (Some(b), Some(f)) => {
+                done += f * b;
+                budget += b;
+            }
+            _ => unknown += 1,
+        }
+    }
+    let share = if budget > 0.0 {
+        100.0 * done / budget
+    } else {
+        0.0
+    };
+    let mut line = format!(
+        "simulated: {done:.3} s of ≤ {budget:.3} s ({share:.0} %; a run that is done counts in full)"
+    );
+    if unknown > 0 {
+        let _ = write!(line, "; {unknown} run(s) left out (scene unreadable)");
+    }
+    line
 }

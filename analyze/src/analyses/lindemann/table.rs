@@ -18,7 +18,10 @@ use crate::table::{
 /// the largest rotation and drift removed, and their splits and merges (counts, and
 /// `crystallite_events` saying when and which). Beside them, the same ratios over every
 /// particle of the crystallites of the window's mean positions (`_all`), and the
-/// population's share of those particles. Levels without ratios have nulls and say why
+/// population's share of those particles. The spacing a is the projected one (a
+/// particle to its nearest neighbour in the other layer, seen from above); the
+/// `_layer` ratios are the classic ones over the in-layer spacing √2 a
+/// (`layer_spacing`), the spacing of each layer's own square lattice. Levels without ratios have nulls and say why
 /// in `lindemann_note`.
 pub fn lindemann_table(levels: &[LevelSummary]) -> Result<DataFrame> {
     let lind = |g: &dyn Fn(&crate::LindemannResult) -> f64| {
@@ -65,6 +68,14 @@ pub fn lindemann_table(levels: &[LevelSummary]) -> Result<DataFrame> {
         col_opt("lindemann_classic_all", crystal(&|c| c.classic)),
         col_opt("lindemann_relative_all", crystal(&|c| c.relative)),
         col_opt(
+            "lindemann_classic_layer",
+            lind(&|r| r.classic / std::f64::consts::SQRT_2),
+        ),
+        col_opt(
+            "lindemann_classic_all_layer",
+            crystal(&|c| c.classic / std::f64::consts::SQRT_2),
+        ),
+        col_opt(
             "population_share",
             levels
                 .iter()
@@ -72,6 +83,10 @@ pub fn lindemann_table(levels: &[LevelSummary]) -> Result<DataFrame> {
                 .collect(),
         ),
         col_opt("lattice_spacing", lind(&|r| r.lattice_spacing)),
+        col_opt(
+            "layer_spacing",
+            lind(&|r| r.lattice_spacing * std::f64::consts::SQRT_2),
+        ),
         count("crystalline_particles", &|r| r.particles),
         crystal_count("crystal_particles", &|c| c.particles),
         count("fragment_particles", &|r| r.fragment_particles),

@@ -107,6 +107,9 @@ pub struct ProfileTable {
     pub out_of_range: u64,
 }
 
+/// The most bins an edge profile may have.
+pub const MAX_PROFILE_BINS: usize = 100_000;
+
 impl EdgeProfile {
     pub fn new(params: ProfileParams) -> Result<Self> {
         positive("profile bin_width", params.bin_width)?;
@@ -117,7 +120,18 @@ impl EdgeProfile {
                 allowed: "finite and > profile min",
             });
         }
-        let n = ((params.max - params.min) / params.bin_width).ceil() as usize;
+        // Counted in f64 before anything is allocated: 1e-300 σ bins, or a range of
+        // ±1e308 (whose width overflows to inf), would otherwise ask for more memory
+        // than exists.
+        let bins = ((params.max - params.min) / params.bin_width).ceil();
+        if !(bins.is_finite() && bins <= MAX_PROFILE_BINS as f64) {
+            return Err(Error::InvalidParameter {
+                name: "profile bins, (profile max - profile min) / bin_width",
+                value: bins,
+                allowed: "at most 100000 (a wider bin or a narrower range)",
+            });
+        }
+        let n = bins as usize;
         Ok(Self {
             params,
             bins: vec![BinSums::default(); n],

@@ -1,0 +1,80 @@
+//! The normal damping part of a contact law: what a part declares (its force, the
+//! elastic parts it pairs with, its calibration, its keys and its lines in
+//! `simulate check`). The parts are `viscous.rs`, `tsuji.rs` and `viscoelastic.rs`,
+//! registered in `registry.rs`.
+
+use super::raw::RawContact;
+use super::{ContactLaw, Elastic, Geometry};
+use crate::defaults::KeyDoc;
+
+/// A normal damping part: the non-conservative force along n.
+pub trait DampingPart {
+    /// Spelling in `contact.damping_model`.
+    const NAME: &'static str;
+    /// Damping force along n for coefficient `c` (in the part's unit) and normal
+    /// velocity `v_n` (m/s, > 0 when separating).
+    fn force(c: f64, g: &Geometry, v_n: f64) -> f64;
+    /// The elastic parts this damping may go with (`contact.damping_model` offers it
+    /// only with these; an elastic part's default damping is the first registered one
+    /// that names it).
+    fn partners() -> &'static [Elastic];
+    /// The normal law it makes with its partner, as `simulate check` titles it.
+    fn title() -> &'static str;
+    /// The coefficient [`DampingPart::force`] takes, from a law resolved for this part.
+    fn coefficient(l: &ContactLaw) -> f64;
+    /// Its calibration with a Hertz spring (`None` for a part that only goes with the
+    /// linear spring, whose calibration is in `linear.rs`).
+    fn hertz() -> Option<HertzDamping>;
+    /// The symbol and value of its material constant, as `simulate check` states it.
+    fn describe(l: &ContactLaw) -> (&'static str, f64);
+    /// The keys only this part uses, with their values in `ct`: another part refuses
+    /// them.
+    fn keys(ct: &RawContact) -> Vec<(&'static str, Option<f64>)>;
+    /// Its rows of the key table (`docs/scene.md`).
+    fn docs() -> &'static [KeyDoc];
+    /// Its entry in the meaning of `contact.damping_model`.
+    fn summary() -> &'static str;
+}
+
+/// How a damping part is calibrated with a Hertz spring. An impact of speed v scales
+/// (`hertz.rs`) to x'' = −x^{3/2} − d x^p x': the part gives p and the relation between
+/// its coefficient c and the scaled damping d.
+#[derive(Clone, Copy)]
+pub struct HertzDamping {
+    /// The exponent p.
+    pub exponent: f64,
+    /// The scaled damping d of coefficient `c` for effective mass `m` (kg), Hertz
+    /// stiffness `k_h` (N/m^{3/2}) and impact speed `v` (m/s).
+    pub scaled: fn(c: f64, m: f64, k_h: f64, v: f64) -> f64,
+    /// The coefficient c of scaled damping `d` (the inverse of `scaled`).
+    pub coefficient: fn(d: f64, m: f64, k_h: f64, v: f64) -> f64,
+    /// A material constant the scene may give instead of a restitution, and which the
+    /// walls then share with the pair. Without one, the walls keep the pair's
+    /// restitution at the calibration speed.
+    pub constant: Option<MaterialConstant>,
+}
+
+/// A damping part's material constant (see [`HertzDamping::constant`]).
+#[derive(Clone, Copy)]
+pub struct MaterialConstant {
+    /// Its key, e.g. `contact.viscoelastic_constant`.
+    pub key: &'static str,
+    /// Its symbol in messages.
+    pub symbol: &'static str,
+    /// Its value in the scene.
+    pub value: fn(&RawContact) -> Option<f64>,
+    /// Its allowed range, and the range's description.
+    pub allowed: (fn(f64) -> bool, &'static str),
+    /// The scaled damping d of constant `a` for `m`, `k_h` and `v` as in
+    /// [`HertzDamping::scaled`].
+    pub scaled: fn(a: f64, m: f64, k_h: f64, v: f64) -> f64,
+    /// The constant of coefficient `c` with Hertz stiffness `k_h`.
+    pub of_coefficient: fn(c: f64, k_h: f64) -> f64,
+}
+
+/// Adding a damping part, as a test: this part is one file (`example_damping.rs`,
+/// compiled for tests only) and one row of `registry.rs`; the test shows the scene
+/// offers it, resolves and calibrates it, runs it and describes it.
+#[cfg(test)]
+#[path = "example_damping.rs"]
+pub(crate) mod example;
