@@ -94,10 +94,12 @@ def main():
               f" → {'crystal' if has else 'no crystal'}", flush=True)
         return has
 
-    if not crystal(lo):
-        sys.exit(f"no crystal at the bracket's low end γ_n = {lo:g}: widen the bracket")
+    # The high end first: at large N it is the end more likely to fail, and a failed
+    # bracket should cost as little as possible.
     if crystal(hi):
         sys.exit(f"a crystal at the bracket's high end γ_n = {hi:g}: widen the bracket")
+    if not crystal(lo):
+        sys.exit(f"no crystal at the bracket's low end γ_n = {lo:g}: widen the bracket")
     while hi - lo > 2 * args.tol:
         mid = 0.5 * (lo + hi)
         if crystal(mid):
