@@ -263,10 +263,12 @@ pub fn report(scene: &Scene, path: &str, threads: Option<usize>) -> Result<Strin
             gamma_step,
             settle_max,
             measure,
+            measure_last,
         } => format!(
-            "ramp Γ = {gamma_start} → {gamma_end} in steps of {gamma_step} ({} levels); per level settle {}–{settle_max} s, measure {measure} s",
+            "ramp Γ = {gamma_start} → {gamma_end} in steps of {gamma_step} ({} levels); per level settle {}–{settle_max} s, measure {measure} s{}",
             levels.len(),
-            s.steady.settle_min
+            s.steady.settle_min,
+            measure_last.map_or(String::new(), |last| format!(" ({last} s at the last)"))
         ),
     };
     let _ = writeln!(out, "  {desc}");

@@ -104,8 +104,21 @@ enum Command {
         /// Archive of the run to continue (the last of its chain).
         archive: PathBuf,
         /// Continue a finished run this many more simulated seconds at its last Γ.
-        #[arg(long, value_parser = simulate::cli::stop_after_seconds)]
+        #[arg(long, value_parser = simulate::cli::stop_after_seconds, conflicts_with = "remeasure")]
         extend: Option<f64>,
+        /// Measure one level of a ramp again, longer: run from the last checkpoint before
+        /// the level at this Γ was measured, end the ramp there, and measure it for
+        /// --measure seconds (its earlier levels replay the original run exactly).
+        #[arg(
+            long,
+            value_name = "GAMMA",
+            requires = "measure",
+            allow_negative_numbers = true
+        )]
+        remeasure: Option<f64>,
+        /// The re-measured level's window, simulated seconds (with --remeasure).
+        #[arg(long, value_name = "SECONDS", requires = "remeasure", value_parser = simulate::cli::stop_after_seconds)]
+        measure: Option<f64>,
         #[command(flatten)]
         args: RunArgs,
     },
@@ -153,6 +166,7 @@ fn execute(
         interrupt: Some(interrupt),
         overrides,
         extend: None,
+        remeasure: None,
     };
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(t) = args.threads {
@@ -203,12 +217,18 @@ fn main() -> ExitCode {
         Command::Resume {
             archive,
             extend,
+            remeasure,
+            measure,
             args,
         } => {
             let out = args.output.clone();
+            let remeasure = remeasure
+                .zip(measure)
+                .map(|(gamma, seconds)| simulate::run::Remeasure { gamma, seconds });
             execute(&args, Vec::new(), |o| {
                 let o = RunOptions {
                     extend,
+                    remeasure,
                     ..o.clone()
                 };
                 simulate::run::resume(&archive, &out, &o)

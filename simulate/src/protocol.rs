@@ -100,6 +100,15 @@ impl ProtocolState {
         })
     }
 
+    /// The measurement window of the current ramp level, s (a ramp's last level may
+    /// have its own, `protocol.measure_last`).
+    fn measure(&self, scene: &Scene) -> f64 {
+        scene
+            .protocol
+            .measure_at(u64::from(self.stage))
+            .unwrap_or(0.0)
+    }
+
     pub fn is_done(&self) -> bool {
         self.phase == Phase::Done
     }
@@ -158,14 +167,8 @@ impl ProtocolState {
                 });
                 self.measuring = true;
             }
-            (
-                Protocol::Ramp {
-                    settle_max,
-                    measure,
-                    ..
-                },
-                Phase::Settling,
-            ) => {
+            (Protocol::Ramp { settle_max, .. }, Phase::Settling) => {
+                let measure = self.measure(scene);
                 let steady = self.settle(scene, step, temperature);
                 let timed_out = elapsed >= settle_max - 0.5 * scene.dt;
                 if steady || timed_out {
@@ -195,8 +198,8 @@ impl ProtocolState {
                     self.phase_start = step;
                 }
             }
-            (Protocol::Ramp { measure, .. }, Phase::Measuring)
-                if elapsed >= measure - 0.5 * scene.dt =>
+            (Protocol::Ramp { .. }, Phase::Measuring)
+                if elapsed >= self.measure(scene) - 0.5 * scene.dt =>
             {
                 events.push(Event {
                     kind: EventKind::MeasurementEnded,

@@ -79,12 +79,22 @@ pub struct RunOptions {
     /// `simulate resume --extend`: continue a finished run this many simulated seconds
     /// more at its last Γ.
     pub extend: Option<f64>,
+    /// `simulate resume --remeasure`: run a ramp again from its last checkpoint before
+    /// one of its levels was measured, end the ramp at that level and measure it longer.
+    pub remeasure: Option<Remeasure>,
     /// Set by the signal handlers to the number of the signal received (0: none); the
     /// run then stops at the next period end.
     pub interrupt: Option<Arc<AtomicUsize>>,
     /// Scene overrides (`--set`) applied to a fresh run's scene file before validation;
     /// the archive embeds the overridden text and its run_started event names them.
     pub overrides: Vec<crate::overrides::Override>,
+}
+
+/// A ramp level to measure again: the level at Γ = `gamma`, for `seconds`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Remeasure {
+    pub gamma: f64,
+    pub seconds: f64,
 }
 
 /// Why a run that did not fail ended.
@@ -553,6 +563,16 @@ pub struct ResumePoint {
 /// Finds the last checkpoint in an archive (streaming, constant memory), after checking
 /// the scene its metadata holds.
 pub fn resume_point(path: &Path) -> Result<ResumePoint, RunError> {
+    resume_point_before(path, None).map(|(point, _)| point)
+}
+
+/// [`resume_point`], or for `remeasure` the last checkpoint taken before the ramp level
+/// it names began its measurement (at an earlier level, or at that level while it was
+/// still settling), with that level's index and the continuation's protocol.
+fn resume_point_before(
+    path: &Path,
+    remeasure: Option<Remeasure>,
+) -> Result<(ResumePoint, Option<(u32, Protocol)>), RunError> {
     let reader = ArchiveReader::open(path)?;
     let bad = |reason: String| RunError::Resume {
         path: path.to_owned(),
@@ -569,6 +589,11 @@ pub fn resume_point(path: &Path) -> Result<ResumePoint, RunError> {
             "its scene_json metadata is not a usable scene: {why}"
         ))
     })?;
+    let remeasured = remeasure
+        .map(|r| remeasured_level(&scene, r))
+        .transpose()
+        .map_err(bad)?;
+    let before_level = remeasured.as_ref().map(|(k, _)| *k);
     let scene_text = reader.scene()?.unwrap_or_default();
     let mut last = None;
     let mut last_history = None;
@@ -579,7 +604,22 @@ pub fn resume_point(path: &Path) -> Result<ResumePoint, RunError> {
         match m {
             Ok(Message::ContactHistory(h)) => last_history = Some(h),
             Ok(Message::Checkpoint(c)) => {
-                history_of_last = last_history.take().filter(|h| h.step == c.step);
+                let history = last_history.take().filter(|h| h.step == c.step);
+                if let Some(k) = before_level {
+                    let state: ProtocolState =
+                        serde_json::from_str(&c.protocol_state).map_err(|e| {
+                            bad(format!(
+                                "its checkpoint at step {} has an unreadable protocol state: {e}",
+                                c.step
+                            ))
+                        })?;
+                    let before =
+                        state.stage < k || (state.stage == k && state.phase == Phase::Settling);
+                    if !before {
+                        continue;
+                    }
+                }
+                history_of_last = history;
                 last = Some(c);
             }
             Ok(Message::Event(e)) => last_event = Some(e),
@@ -593,14 +633,15 @@ pub fn resume_point(path: &Path) -> Result<ResumePoint, RunError> {
             Err(e) => return Err(e.into()),
         }
     }
-    Ok(ResumePoint {
+    let point = ResumePoint {
         scene,
         scene_text,
         checkpoint: last,
         contact_history: history_of_last,
         truncated,
         state: RunState::from_events(last_event.as_ref(), truncated),
-    })
+    };
+    Ok((point, remeasured))
 }
 
 /// Refuses a checkpoint that cannot be the state of this scene: arrays of the wrong
@@ -715,14 +756,38 @@ pub fn resume(from: &Path, out: &Path, options: &RunOptions) -> Result<RunSummar
             pid,
         });
     }
-    let point = resume_point(from)?;
     let bad = |reason: String| RunError::Resume {
         path: from.to_owned(),
         reason,
     };
+    if options.remeasure.is_some() && options.extend.is_some() {
+        return Err(bad("--remeasure and --extend cannot be combined".into()));
+    }
+    let (point, remeasured) = resume_point_before(from, options.remeasure)?;
     let mut scene = point.scene;
-    let (start, protocol, from_step, detail) = match (&point.checkpoint, options.extend) {
-        (Some(c), None) if point.state == RunState::Finished => {
+    let mut remeasure_detail = String::new();
+    let remeasure = options.remeasure.zip(remeasured);
+    if let Some((r, (k, protocol))) = remeasure.clone() {
+        remeasure_detail = format!(
+            ", re-measuring ramp level {} of {} (Γ = {}) for {} s and ending there",
+            k + 1,
+            scene.protocol.level_count(),
+            r.gamma,
+            r.seconds
+        );
+        scene.protocol = protocol;
+        let steps = scene.protocol.max_duration() / scene.dt;
+        if steps > crate::scene::MAX_RUN_STEPS {
+            return Err(bad(format!(
+                "--measure {:e} s makes up to {steps:.3e} integration steps in all at dt = {:.4e} s; at most {:e}",
+                r.seconds,
+                scene.dt,
+                crate::scene::MAX_RUN_STEPS
+            )));
+        }
+    }
+    let (start, protocol, from_step, mut detail) = match (&point.checkpoint, options.extend) {
+        (Some(c), None) if point.state == RunState::Finished && remeasure.is_none() => {
             return Err(bad(format!(
                 "nothing to resume: the run finished (its last event is run_finished, at t = {} s); pass --extend SECONDS to run it longer at its last Γ",
                 c.time
@@ -807,7 +872,7 @@ pub fn resume(from: &Path, out: &Path, options: &RunOptions) -> Result<RunSummar
             return Err(bad("--extend needs a checkpoint, and it holds none".into()));
         }
         (None, None) => {
-            if !options.quiet {
+            if !options.quiet && remeasure.is_none() {
                 eprintln!(
                     "warning: {} holds no complete checkpoint (its writer was killed before the first); starting again from the initial condition, which its scene and seed reproduce",
                     from.display()
@@ -818,13 +883,21 @@ pub fn resume(from: &Path, out: &Path, options: &RunOptions) -> Result<RunSummar
                 source,
             })?;
             let protocol = ProtocolState::new(&scene);
-            let detail = format!(
-                "from {} at step 0 (it holds no checkpoint: started again from its scene and seed)",
-                from.display()
-            );
+            let detail = if remeasure.is_some() {
+                format!(
+                    "from {} at step 0 (it holds no checkpoint before that level was measured: started again from its scene and seed)",
+                    from.display()
+                )
+            } else {
+                format!(
+                    "from {} at step 0 (it holds no checkpoint: started again from its scene and seed)",
+                    from.display()
+                )
+            };
             (Begin::Fresh(state), protocol, 0, detail)
         }
     };
+    detail.push_str(&remeasure_detail);
     if point.truncated && from_step > 0 && !options.quiet {
         eprintln!(
             "warning: {} is truncated (its writer was killed); resuming from its last complete checkpoint, step {}",
@@ -849,6 +922,58 @@ pub fn resume(from: &Path, out: &Path, options: &RunOptions) -> Result<RunSummar
     rec.geometry(engine.as_ref())?;
     rec.event(engine.as_ref(), protocol.stage, EventKind::Resumed, detail)?;
     drive(&scene, rec, engine.as_mut(), protocol, from_step, options)
+}
+
+/// The level of `scene`'s ramp that `r` re-measures (its index) and the protocol of the
+/// continuation: the same ramp ended at that level, whose window is `r.seconds` long.
+fn remeasured_level(scene: &Scene, r: Remeasure) -> Result<(u32, Protocol), String> {
+    let Protocol::Ramp {
+        gamma_start,
+        gamma_step,
+        settle_max,
+        measure,
+        ..
+    } = scene.protocol
+    else {
+        return Err(
+            "--remeasure re-measures a level of a ramp, and this run's protocol is not a ramp"
+                .into(),
+        );
+    };
+    let period = 1.0 / scene.frequency;
+    if !(r.seconds.is_finite() && r.seconds >= period) {
+        return Err(format!(
+            "--measure {} s: at least one drive period ({period:.4e} s at drive.frequency = {} Hz) is needed",
+            r.seconds, scene.frequency
+        ));
+    }
+    let levels = scene.protocol.levels();
+    let tolerance = 1e-9 * gamma_step.abs().max(f64::MIN_POSITIVE);
+    let Some(k) = levels
+        .iter()
+        .position(|&g| (g - r.gamma).abs() <= tolerance)
+    else {
+        let nearest = levels
+            .iter()
+            .copied()
+            .min_by(|a, b| (a - r.gamma).abs().total_cmp(&(b - r.gamma).abs()));
+        return Err(format!(
+            "--remeasure {}: not a level of its ramp (Γ = {gamma_start} → {} in steps of {gamma_step}){}",
+            r.gamma,
+            levels.last().copied().unwrap_or(gamma_start),
+            nearest.map_or(String::new(), |g| format!("; the nearest level is Γ = {g}"))
+        ));
+    };
+    let protocol = Protocol::Ramp {
+        gamma_start,
+        gamma_end: levels[k],
+        gamma_step,
+        settle_max,
+        measure,
+        measure_last: Some(r.seconds),
+    };
+    debug_assert_eq!(protocol.levels(), levels[..=k]);
+    Ok((k as u32, protocol))
 }
 
 /// Where a continuation's engine starts.

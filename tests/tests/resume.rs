@@ -341,3 +341,177 @@ fn tampered_checkpoints_and_metadata_are_refused() {
         "{text}"
     );
 }
+
+/// A short ramp (4 levels, a checkpoint every 0.25 s) for `--remeasure`.
+const RAMP_LAYER: &str = r#"
+[particles]
+count = 200
+[container]
+packing_fraction = 0.85
+[contact]
+contact_time = 5.0e-4
+damping = 200.0
+friction = 0.5
+[initial]
+seed = 5
+[protocol]
+kind = "ramp"
+gamma = 2.0
+gamma_end = 2.6
+gamma_step = 0.2
+settle_min = 0.05
+settle_max = 0.1
+measure = 0.06
+steady_window_periods = 3
+[output]
+precision = "f64"
+checkpoint_every = 0.25
+"#;
+
+fn events(messages: &[Message]) -> Vec<schemas::ProtocolEvent> {
+    messages
+        .iter()
+        .filter_map(|m| match m {
+            Message::Event(e) => Some(e.clone()),
+            _ => None,
+        })
+        .collect()
+}
+
+#[test]
+fn a_ramp_level_is_remeasured_longer_from_the_checkpoint_before_it() {
+    use schemas::EventKind;
+    use simulate::run::Remeasure;
+    let scene = scratch("ramp.toml");
+    std::fs::write(&scene, RAMP_LAYER).unwrap();
+    let full = scratch("ramp.mcap");
+    assert_eq!(run(&scene, &full, &quiet()).unwrap().end, RunEnd::Finished);
+    let all = messages(&full);
+    let started = |ms: &[Message], level: u32| {
+        events(ms)
+            .into_iter()
+            .find(|e| e.kind == EventKind::MeasurementStarted.code() && e.stage == level)
+            .unwrap_or_else(|| panic!("level {level} was measured"))
+    };
+    // Level 3 of 4 (Γ = 2.4), measured 0.06 s in the ramp, measured again for 0.25 s.
+    let original = started(&all, 2);
+    let branch = scratch("ramp-level.mcap");
+    let options = RunOptions {
+        remeasure: Some(Remeasure {
+            gamma: 2.4,
+            seconds: 0.25,
+        }),
+        ..quiet()
+    };
+    let summary = resume(&full, &branch, &options).unwrap();
+    assert_eq!(summary.end, RunEnd::Finished);
+    let more = messages(&branch);
+    let log = events(&more);
+    let resumed = log
+        .iter()
+        .find(|e| e.kind == EventKind::Resumed.code())
+        .unwrap();
+    assert!(
+        resumed
+            .detail
+            .contains("re-measuring ramp level 3 of 4 (Γ = 2.4) for 0.25 s"),
+        "{}",
+        resumed.detail
+    );
+    // It starts from a checkpoint taken before the level's window opened.
+    let Message::Geometry(g) = &more[0] else {
+        panic!("a continuation starts with its geometry");
+    };
+    assert!(
+        g.step > 0 && g.time <= original.time,
+        "{} vs {}",
+        g.time,
+        original.time
+    );
+    // Up to that window it replays the ramp exactly: same frames, same window start.
+    let again = started(&more, 2);
+    assert_eq!((again.step, again.time), (original.step, original.time));
+    let frame_at = |ms: &[Message], step: u64| {
+        ms.iter().find_map(|m| match m {
+            Message::Frame64(f) if f.step == step => Some(f.clone()),
+            _ => None,
+        })
+    };
+    let mut compared = 0;
+    for m in &more {
+        if let Message::Frame64(f) = m
+            && f.step <= original.step
+        {
+            assert_eq!(
+                Some(f.clone()),
+                frame_at(&all, f.step),
+                "frame at step {}",
+                f.step
+            );
+            compared += 1;
+        }
+    }
+    assert!(
+        compared >= 5,
+        "only {compared} frames compared from t = {} to {}",
+        g.time,
+        original.time
+    );
+    // The level is then measured for 0.25 s, and the ramp ends there.
+    let ended = log
+        .iter()
+        .find(|e| e.kind == EventKind::MeasurementEnded.code() && e.time > again.time)
+        .expect("the level's window closes");
+    assert!(
+        (ended.time - original.time - 0.25).abs() < 0.02,
+        "window {} s",
+        ended.time - original.time
+    );
+    assert!(
+        ended.detail.starts_with("level 2 (Γ = 2.4)"),
+        "{}",
+        ended.detail
+    );
+    assert!(
+        !log.iter().any(|e| e.stage > 2),
+        "the ramp ends at the level"
+    );
+    assert_eq!(log.last().unwrap().kind, EventKind::RunFinished.code());
+
+    // Refused before an output is made: a Γ that is not a level (the nearest named), a
+    // window shorter than a period, --extend with it, and a protocol that is not a ramp.
+    for (gamma, seconds, wanted) in [
+        (2.5, 0.25, "nearest level is Γ = 2.4"),
+        (2.4, 1e-9, "at least one drive period"),
+    ] {
+        let out = scratch("not-remeasured.mcap");
+        let err = resume(
+            &full,
+            &out,
+            &RunOptions {
+                remeasure: Some(Remeasure { gamma, seconds }),
+                ..quiet()
+            },
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(err.contains(wanted), "{gamma} {seconds}: {err}");
+        assert!(!out.exists());
+    }
+    let err = resume(
+        &full,
+        &scratch("not-remeasured.mcap"),
+        &RunOptions {
+            extend: Some(0.1),
+            ..options.clone()
+        },
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(err.contains("cannot be combined"), "{err}");
+    let (_, step_run) = finished_run("not-a-ramp");
+    let err = resume(&step_run, &scratch("not-remeasured.mcap"), &options)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("not a ramp"), "{err}");
+}

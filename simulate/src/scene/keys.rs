@@ -231,6 +231,13 @@ const AFTER_CONTACT: &[KeyDoc] = &[
         "measurement window at each ramp level once steady"
     ),
     key!(
+        "protocol.measure_last",
+        "s",
+        Text("= measure"),
+        "≥ one drive period",
+        "measurement window of the ramp's last level (`simulate resume --remeasure` sets it)"
+    ),
+    key!(
         "protocol.steady_window_periods",
         "",
         Integer(D.steady_window_periods),

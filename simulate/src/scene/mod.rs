@@ -295,7 +295,15 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
                 ("protocol.duration", duration),
                 ("protocol.duration_after", duration_after),
             ],
-            Protocol::Ramp { measure, .. } => vec![("protocol.measure", measure)],
+            Protocol::Ramp {
+                measure,
+                measure_last,
+                ..
+            } => {
+                let mut stages = vec![("protocol.measure", measure)];
+                stages.extend(measure_last.map(|last| ("protocol.measure_last", last)));
+                stages
+            }
         };
         for (key, seconds) in stages {
             if seconds.is_finite() && seconds > 0.0 && seconds < period {

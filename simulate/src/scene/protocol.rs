@@ -24,6 +24,11 @@ pub enum Protocol {
         gamma_step: f64,
         settle_max: f64,
         measure: f64,
+        /// Measurement window of the last level, s (`None`: `measure`). Set by
+        /// `protocol.measure_last`, and by `simulate resume --remeasure`, which ends a
+        /// ramp at one of its levels and measures it longer.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        measure_last: Option<f64>,
     },
 }
 
@@ -103,8 +108,27 @@ impl Protocol {
             Protocol::Ramp {
                 settle_max,
                 measure,
+                measure_last,
                 ..
-            } => self.level_count() as f64 * (settle_max + measure),
+            } => {
+                self.level_count() as f64 * (settle_max + measure)
+                    + measure_last.map_or(0.0, |last| (last - measure).max(0.0))
+            }
+        }
+    }
+
+    /// The measurement window at ramp level `stage`, s (`None` for the other kinds).
+    pub fn measure_at(&self, stage: u64) -> Option<f64> {
+        match *self {
+            Protocol::Ramp {
+                measure,
+                measure_last,
+                ..
+            } => Some(match measure_last {
+                Some(last) if stage + 1 >= self.level_count() => last,
+                _ => measure,
+            }),
+            _ => None,
         }
     }
 }
@@ -190,6 +214,7 @@ pub(super) fn resolve(c: &mut Check, pr: &RawProtocol) -> (Protocol, Steady) {
         ("gamma_step", pr.gamma_step),
         ("settle_max", pr.settle_max),
         ("measure", pr.measure),
+        ("measure_last", pr.measure_last),
     ];
     let steady = Steady {
         settle_min: c.num(
@@ -274,6 +299,12 @@ pub(super) fn resolve(c: &mut Check, pr: &RawProtocol) -> (Protocol, Steady) {
                     |x| x > 0.0,
                     "> 0 s",
                 ),
+                measure_last: c.opt(
+                    "protocol.measure_last",
+                    pr.measure_last,
+                    |x| x > 0.0,
+                    "> 0 s",
+                ),
             }
         }
     };
@@ -317,6 +348,7 @@ mod tests {
             gamma_step: step,
             settle_max: 1.0,
             measure: 1.0,
+            measure_last: None,
         }
     }
 

@@ -85,6 +85,7 @@ pub struct RawProtocol {
     pub settle_min: Option<f64>,
     pub settle_max: Option<f64>,
     pub measure: Option<f64>,
+    pub measure_last: Option<f64>,
     pub steady_window_periods: Option<i64>,
     pub steady_tolerance: Option<f64>,
 }
