@@ -277,6 +277,53 @@ def main():
             f"{m('lindemann_relative_all'):.3f} | {m('population_share'):.2f} |",
         )
 
+    long_dir = os.path.join(ROOT, "data/results/lindemann-long")
+    if os.path.isdir(long_dir):
+        print("\n## The Lindemann ratio below melting over long windows (levels re-measured)\n")
+        emit("lindemann-long", "| N | γ_n (s⁻¹) | seed | melting Γ | level Γ | window (s): 1 s ramp, long | L_all over a: 1 s, long | L (population) over a: 1 s, long | population share: 1 s, long | run |")
+        emit("lindemann-long", "|---|---|---|---|---|---|---|---|---|---|")
+        means = []
+        for ramp_dir in sorted(d for d in runs([long_dir]) if os.path.basename(d) == "ramp"):
+            r = read_run(ramp_dir)
+            melt = transitions(r["levels"])[1]
+            top = os.path.dirname(ramp_dir)
+            rows = []
+            for name in sorted(os.listdir(top)):
+                if not name.startswith("level-"):
+                    continue
+                g = float(name[len("level-"):])
+                longs = [x for x in csv.DictReader(open(os.path.join(top, name, "lindemann.csv")))
+                         if abs(float(x["gamma"]) - g) < 1e-9]
+                short = r["lindemann"].get(g)
+                if not longs or short is None:
+                    continue
+                rows.append((g, short, longs[0]))
+            for g, short, lg in sorted(rows, key=lambda x: x[0]):
+                w = lambda x: float(x["time_end"]) - float(x["time_start"])
+                v = lambda x, k: fmt(float(x[k]), 3) if x.get(k) else "–"
+                emit(
+                    "lindemann-long",
+                    f"| {r['n']} | {r['gamma_n']:g} | {r['seed']} | {fmt(melt, 1)} | {g:.1f} | {w(short):.2f}, {w(lg):.2f} | "
+                    f"{v(short, 'lindemann_classic_all')}, {v(lg, 'lindemann_classic_all')} | "
+                    f"{v(short, 'lindemann_classic')}, {v(lg, 'lindemann_classic')} | "
+                    f"{v(short, 'population_share')}, {v(lg, 'population_share')} | {os.path.relpath(top, ROOT)} |",
+                )
+            pairs = [(float(a[k]), float(b[k])) for _, a, b in rows for k in ("lindemann_classic",) if a.get(k) and b.get(k)]
+            alls = [(float(a[k]), float(b[k])) for _, a, b in rows for k in ("lindemann_classic_all",) if a.get(k) and b.get(k)]
+            if pairs:
+                means.append((r["n"], r["gamma_n"], r["seed"], melt, len(rows),
+                              statistics.mean(x for x, _ in alls) if alls else math.nan,
+                              statistics.mean(y for _, y in alls) if alls else math.nan,
+                              statistics.mean(x for x, _ in pairs), statistics.mean(y for _, y in pairs)))
+        emit("lindemann-long-means", "| N | γ_n (s⁻¹) | seed | melting Γ | levels | L_all over a: 1 s, long (over √2 a: long) | L (population) over a: 1 s, long (over √2 a: long) |")
+        emit("lindemann-long-means", "|---|---|---|---|---|---|---|")
+        for n, g, seed, melt, k, a1, a5, p1, p5 in sorted(means):
+            emit(
+                "lindemann-long-means",
+                f"| {n} | {g:g} | {seed} | {fmt(melt, 1)} | {k} | {a1:.3f}, {a5:.3f} ({a5 / math.sqrt(2):.3f}) | "
+                f"{p1:.3f}, {p5:.3f} ({p5 / math.sqrt(2):.3f}) |",
+            )
+
     if args.doc:
         text = open(args.doc).read()
         for name, lines in BLOCKS.items():
