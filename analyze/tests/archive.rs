@@ -1094,11 +1094,11 @@ fn docs_tables_md_lists_every_column_with_its_unit() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/tables.md");
     let text = std::fs::read_to_string(&path).unwrap_or_default();
     if text != analyze::columns::tables_markdown() {
-        if std::env::var_os("BLESS").is_some() {
+        if std::env::var_os("VLAYER_BLESS").is_some() {
             std::fs::write(&path, analyze::columns::tables_markdown()).unwrap();
         } else {
             panic!(
-                "docs/tables.md is out of step with analyze/src/columns.rs; rerun with BLESS=1 to regenerate it"
+                "docs/tables.md is out of step with analyze/src/columns.rs; rerun with VLAYER_BLESS=1 to regenerate it"
             );
         }
     }

@@ -1,7 +1,8 @@
 //! The one list of the archive's message types. Everything that enumerates them — the
 //! [`SchemaKind`] enum and its names, channels and layout texts, the [`Message`] enum
-//! with its decoding, encoding, time and step, and the writer's per-channel streams —
-//! is generated from the [`channels!`] invocation below.
+//! with its decoding, encoding, time and step (re-exported, with its helpers, by
+//! `any_message.rs`), and the writer's per-channel streams (`write.rs`) — is generated
+//! from the [`channels!`] invocation below.
 //!
 //! **Adding a channel**: define the message struct (plain fields, `time` and `step`
 //! among them) with its schema-name and channel constants in `messages.rs`, write its

@@ -33,7 +33,7 @@
 //!    - its [`tables`](Analysis::tables) (name and polars table, built in
 //!      [`crate::table`]; each table and its columns, with their units, go into
 //!      [`crate::columns::TABLES`], from which `docs/tables.md` is regenerated with
-//!      `BLESS=1 cargo test -p analyze --test archive docs_tables_md`);
+//!      `VLAYER_BLESS=1 cargo test -p analyze --test archive docs_tables_md`);
 //!    - its [`figures`](Analysis::figures) (name, place among the figures, why it is
 //!      left out if it is, how it is drawn, in [`crate::plot`]);
 //!    - the top-level entries it adds to `analysis.json`

@@ -1,6 +1,6 @@
 //! Contact forces, composed from parts: a normal elastic force, a normal damping, a
-//! no-attraction clamp and a tangential force, each with a real "none" variant where
-//! that makes sense.
+//! no-attraction clamp, a tangential force and a rolling resistance, each with a real
+//! "none" variant where that makes sense.
 //!
 //! The host (the engine's force loop) computes the shared geometry once (overlap,
 //! normal, relative velocity, spins) and asks a [`ContactModel`] for the force. Pair
