@@ -34,7 +34,7 @@ trap 'rm -rf "$work"' EXIT
 
 ours=$("$bin" "$scene")
 echo "scene: $scene; engine commit $(git rev-parse --short HEAD 2>/dev/null || echo unknown)"
-echo "liggghts: $(liggghts -h 2>&1 | head -1)"
+echo "liggghts: $(liggghts -log none -h 2>&1 | head -1)"
 echo "lammps: $(cd "$work" && echo "" | lmp -log none 2>&1 | head -1)"
 read -r sigma mass tangential mu gt <<< "$(python3 - "$scene" <<'PY'
 import math, sys, tomllib

@@ -38,7 +38,7 @@ cp bench/lammps/in.vibrated_layer "$work/lammps/"
 cp bench/liggghts/in.vibrated_layer bench/liggghts/plate.stl "$work/liggghts/"
 echo "machine: $(nproc) cores, $(grep 'model name' /proc/cpuinfo | head -1 | cut -d: -f2), load $(cut -d' ' -f1-3 /proc/loadavg)"
 echo "lammps: $(cd "$work/lammps" && lmp -in in.vibrated_layer -var nx 2 -var ny 2 -var nequil 0 -var nrun 0 -var ndiag 0 -log none 2>&1 | head -1)"
-case " $configs " in *" liggghts"*) echo "liggghts: $(liggghts -h 2>&1 | head -1)" ;; esac
+case " $configs " in *" liggghts"*) echo "liggghts: $(liggghts -log none -h 2>&1 | head -1)" ;; esac
 echo "engine: commit $(git rev-parse --short HEAD 2>/dev/null || echo unknown), $steps_bin"
 echo "configurations: $configs"
 
