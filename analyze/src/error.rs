@@ -169,14 +169,3 @@ pub(crate) fn unit_interval(name: &'static str, value: f64) -> Result<f64> {
         })
     }
 }
-
-/// Creates (or truncates) the output file `path`, making its directory first if it is
-/// missing, as `analyze run` makes its output directory.
-pub(crate) fn create_file(path: &std::path::Path) -> Result<std::fs::File> {
-    let io = |source| Error::Io {
-        path: path.to_owned(),
-        source,
-    };
-    vlayer_cli::make_parent_dir(path).map_err(io)?;
-    std::fs::File::create(path).map_err(io)
-}

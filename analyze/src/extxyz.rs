@@ -29,13 +29,13 @@
 //! same `f64`, so in metres they equal the Parquet export's values.
 
 use std::fmt::Write as _;
-use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use crate::box2d::PlaneBox;
 use crate::columns::Units;
-use crate::error::{Error, Result, create_file};
+use crate::error::Result;
+use crate::partial::{Opener, Partial, PartialWriter, create_partial};
 use crate::phase::{AnalyzedFrame, Phase};
 
 /// The `Properties` value: the per-particle columns, in order.
@@ -74,14 +74,19 @@ pub fn phase_type(p: Phase) -> u8 {
 }
 
 /// An extended-XYZ file written frame by frame; the file is created with the first
-/// frame, so a writer that saw no frame leaves no file.
+/// frame, so a writer that saw no frame leaves no file. It is written to its partial
+/// file ([`crate::partial`]) and renamed into place by [`ExtxyzWriter::finish`]: a
+/// failed write, or a writer dropped unfinished, leaves no file.
 pub struct ExtxyzWriter {
     path: PathBuf,
     unit: LengthUnit,
     units: Units,
-    out: Option<BufWriter<File>>,
+    out: Option<BufWriter<PartialWriter>>,
     frames: u64,
     line: String,
+    open: Opener,
+    /// The partial file `out` writes (dropped after it).
+    output: Option<Partial>,
 }
 
 impl ExtxyzWriter {
@@ -95,13 +100,21 @@ impl ExtxyzWriter {
             out: None,
             frames: 0,
             line: String::new(),
+            open: create_partial,
+            output: None,
         }
+    }
+
+    /// The same writer, opening its partial file with `open`.
+    pub(crate) fn through(self, open: Opener) -> Self {
+        Self { open, ..self }
     }
 
     /// Appends one frame block.
     pub fn write(&mut self, a: &AnalyzedFrame) -> Result<()> {
         if self.out.is_none() {
-            let file = create_file(&self.path)?;
+            let (output, file) = Partial::open(&self.path, self.open)?;
+            self.output = Some(output);
             self.out = Some(BufWriter::new(file));
         }
         let (f, s) = (&a.frame, &a.structure);
@@ -140,10 +153,8 @@ impl ExtxyzWriter {
             units,
         );
         let out = self.out.as_mut().expect("created above");
-        let err = |source| Error::Io {
-            path: self.path.clone(),
-            source,
-        };
+        let output = self.output.as_ref().expect("opened with out");
+        let err = |source| output.io_error(source);
         out.write_all(line.as_bytes()).map_err(err)?;
         for k in 0..f.len() {
             line.clear();
@@ -184,14 +195,17 @@ impl ExtxyzWriter {
         Ok(())
     }
 
-    /// Flushes and closes the file; returns the frames written.
-    pub fn finish(self) -> Result<u64> {
-        if let Some(mut out) = self.out {
-            out.flush().map_err(|source| Error::Io {
-                path: self.path.clone(),
-                source,
-            })?;
-        }
+    /// Flushes and closes the file, and renames it into place; returns the frames
+    /// written.
+    pub fn finish(mut self) -> Result<u64> {
+        let (Some(out), Some(output)) = (self.out.take(), self.output.take()) else {
+            return Ok(self.frames);
+        };
+        let file = out
+            .into_inner()
+            .map_err(|e| output.io_error(e.into_error()))?;
+        drop(file);
+        output.commit()?;
         Ok(self.frames)
     }
 }

@@ -21,6 +21,7 @@ pub mod extxyz;
 pub mod frame;
 pub mod neighbors;
 pub mod order;
+mod partial;
 pub mod phase;
 pub mod pipeline;
 pub mod plot;

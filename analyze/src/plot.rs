@@ -9,11 +9,13 @@
 use std::path::Path;
 use std::sync::OnceLock;
 
+use image::ImageEncoder;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
 use crate::error::{Error, Result};
+use crate::partial::{Opener, create_partial, write_whole};
 use crate::phase::{AnalyzedFrame, Phase};
 use crate::pipeline::TimePoint;
 use crate::profile::ProfileTable;
@@ -41,28 +43,53 @@ trait Figure {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB>;
 }
 
+/// Draws `figure` into the file `path`, through its partial file ([`crate::partial`]):
+/// a figure that cannot be drawn or written leaves no file.
 fn render(figure: &impl Figure, path: &Path) -> Result<()> {
+    render_through(figure, path, create_partial)
+}
+
+/// [`render`], opening the partial file with `open`. The figure is drawn in memory and
+/// encoded there, so the file system's error is the only one its writes can meet.
+fn render_through(figure: &impl Figure, path: &Path, open: Opener) -> Result<()> {
     let fail = |reason: String| Error::Plot {
         path: path.to_owned(),
         reason,
     };
     register_font().map_err(fail)?;
-    match path.extension().and_then(|e| e.to_str()) {
+    let (width, height) = figure.size();
+    let bytes = match path.extension().and_then(|e| e.to_str()) {
         Some("png") => {
-            let root = BitMapBackend::new(path, figure.size()).into_drawing_area();
-            figure.draw(&root).map_err(|e| fail(e.to_string()))?;
-            root.present().map_err(|e| fail(e.to_string()))
+            let mut pixels = vec![0u8; width as usize * height as usize * 3];
+            {
+                let root =
+                    BitMapBackend::with_buffer(&mut pixels, (width, height)).into_drawing_area();
+                figure.draw(&root).map_err(|e| fail(e.to_string()))?;
+                root.present().map_err(|e| fail(e.to_string()))?;
+            }
+            let mut png = Vec::new();
+            image::codecs::png::PngEncoder::new(&mut png)
+                .write_image(&pixels, width, height, image::ColorType::Rgb8)
+                .map_err(|e| fail(e.to_string()))?;
+            png
         }
         Some("svg") => {
-            let root = SVGBackend::new(path, figure.size()).into_drawing_area();
-            figure.draw(&root).map_err(|e| fail(e.to_string()))?;
-            root.present().map_err(|e| fail(e.to_string()))
+            let mut text = String::new();
+            {
+                let root = SVGBackend::with_string(&mut text, (width, height)).into_drawing_area();
+                figure.draw(&root).map_err(|e| fail(e.to_string()))?;
+                root.present().map_err(|e| fail(e.to_string()))?;
+            }
+            text.into_bytes()
         }
-        _ => Err(Error::OutputFormat {
-            path: path.to_owned(),
-            allowed: "`.png`, `.svg`",
-        }),
-    }
+        _ => {
+            return Err(Error::OutputFormat {
+                path: path.to_owned(),
+                allowed: "`.png`, `.svg`",
+            });
+        }
+    };
+    write_whole(path, &bytes, open)
 }
 
 /// Padded range of finite values; `fallback` when there are none.
@@ -836,4 +863,83 @@ impl Figure for PhaseDiagramFigure<'_> {
 /// each value.
 pub fn plot_phase_diagram(series: &[PhaseSeries], x_desc: &str, path: &Path) -> Result<()> {
     render(&PhaseDiagramFigure { series, x_desc }, path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::partial::full_disk::{full_after, names_in, scratch};
+    use crate::phase::FrameSummary;
+
+    /// Two levels of 20 frames, a measurement window in each.
+    fn timeline() -> Vec<TimePoint> {
+        (0..40usize)
+            .map(|k| {
+                let square = (k * 2) as f64 / 100.0;
+                TimePoint {
+                    time: k as f64 * 0.02,
+                    gamma: if k < 20 { 2.0 } else { 2.5 },
+                    drive_phase: 0.0,
+                    stage: Some((k / 20) as u32),
+                    measuring: k % 20 >= 5,
+                    summary: FrameSummary {
+                        particles: 100,
+                        square_count: k * 2,
+                        hexagonal_count: 10,
+                        liquid_count: 90 - k * 2,
+                        square_fraction: square,
+                        hexagonal_fraction: 0.1,
+                        liquid_fraction: 0.9 - square,
+                        plate_area: 1.0,
+                        square_area: square,
+                        square_area_fraction: square,
+                        cluster_count: 1,
+                        largest_cluster_size: k * 2,
+                        largest_cluster_area: square,
+                        mean_psi4: 0.5,
+                        mean_psi6: 0.5,
+                        temperature_all: None,
+                        temperature_square: None,
+                        temperature_liquid: None,
+                    },
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_figure_on_a_full_disk_is_named_and_leaves_no_file() {
+        let dir = scratch("plot");
+        let points = timeline();
+        let figure = TimelineFigure(&points);
+        for name in ["area_vs_time.png", "area_vs_time.svg"] {
+            let path = dir.join(name);
+            let before = names_in(&dir);
+            let err = render_through(&figure, &path, full_after::<4096>)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                err.contains("No space left on device") && err.contains(name),
+                "{err}"
+            );
+            // Neither the figure nor its partial file is left.
+            assert_eq!(names_in(&dir), before, "{name}");
+            // With room it lands under its name, as plotters itself would write it.
+            plot_timeline(&points, &path).unwrap();
+            let direct = dir.join(format!("direct-{name}"));
+            if name.ends_with(".png") {
+                let root = BitMapBackend::new(&direct, figure.size()).into_drawing_area();
+                figure.draw(&root).unwrap();
+                root.present().unwrap();
+            } else {
+                let root = SVGBackend::new(&direct, figure.size()).into_drawing_area();
+                figure.draw(&root).unwrap();
+                root.present().unwrap();
+            }
+            assert!(std::fs::read(&path).unwrap() == std::fs::read(&direct).unwrap());
+            std::fs::remove_file(direct).unwrap();
+        }
+        assert_eq!(names_in(&dir), ["area_vs_time.png", "area_vs_time.svg"]);
+        std::fs::remove_dir_all(dir).unwrap();
+    }
 }

@@ -732,22 +732,8 @@ impl Iterator for RunFrames {
                         self.repeated_frames += 1;
                         continue;
                     }
-                    let file = self.next_file - 1;
-                    if self.sources[file] == GeometrySource::Record
-                        && let Some(count) = self.geometry.count
-                        && m.ids.len() as u64 != count
-                    {
-                        self.fused = true;
-                        return Some(Err(Error::Geometry {
-                            path: self.paths[file].clone(),
-                            reason: format!(
-                                "its `count` = {count}, but the frame at step {} (t = {} s) holds {} particles; the record and the frames must describe the same layer",
-                                m.step,
-                                m.time,
-                                m.ids.len()
-                            ),
-                        }));
-                    }
+                    // (A frame of another count than the file's /geometry record is
+                    // refused by the reader, ReadError::CountMismatch.)
                     self.last_time = Some(m.time);
                     let frame = self.to_frame(m);
                     return Some(Ok(StampedFrame {

@@ -10,6 +10,7 @@ use crate::analyses::ANALYSES;
 use crate::columns::Units;
 use crate::error::{Error, Result};
 use crate::extxyz::{ExtxyzWriter, LengthUnit};
+use crate::partial::{Opener, create_partial, write_whole};
 use crate::phase::analyze_frame;
 use crate::pipeline::{FrameSelection, RunAnalysis, RunOptions};
 use crate::plot::plot_snapshot;
@@ -214,10 +215,7 @@ pub fn write_report(
     without_negative_zero(&mut record);
     let path = dir.join("analysis.json");
     let text = serde_json::to_string_pretty(&record).expect("a JSON value serializes");
-    std::fs::write(&path, text + "\n").map_err(|source| Error::Io {
-        path: path.clone(),
-        source,
-    })?;
+    write_whole(&path, (text + "\n").as_bytes(), create_partial)?;
     written.push(path);
 
     if report.plots {
@@ -350,11 +348,26 @@ pub struct ExportOptions {
 /// cluster, edge distance), as extended XYZ, one block per frame, or as a Foxglove
 /// viewer file ([`crate::view`]). Returns the number
 /// of frames written.
+///
+/// The file is written under a hidden partial name and renamed to `out` once complete
+/// ([`crate::partial`]): an export that fails (a full disk, a damaged archive, no frame
+/// selected) leaves no file, and a file already at `out` as it was.
 pub fn export_particles(
     paths: &[PathBuf],
     options: &RunOptions,
     export: &ExportOptions,
     out: &Path,
+) -> Result<u64> {
+    export_through(paths, options, export, out, create_partial)
+}
+
+/// [`export_particles`], opening the partial file with `open`.
+fn export_through(
+    paths: &[PathBuf],
+    options: &RunOptions,
+    export: &ExportOptions,
+    out: &Path,
+    open: Opener,
 ) -> Result<u64> {
     RunOptions {
         every: export.every,
@@ -376,11 +389,15 @@ pub fn export_particles(
     // Before anything is opened: the foxglove writer truncates its file at once.
     vlayer_cli::output::check_output(out, paths.iter().map(PathBuf::as_path), "archive")?;
     let mut sink = match format {
-        ExportFormat::Table(f) => {
-            Sink::Table(TableStream::with_format(out, f).in_units(export.units))
+        ExportFormat::Table(f) => Sink::Table(
+            TableStream::with_format(out, f)
+                .in_units(export.units)
+                .through(open),
+        ),
+        ExportFormat::Extxyz => {
+            Sink::Extxyz(ExtxyzWriter::new(out, export.lengths, export.units).through(open))
         }
-        ExportFormat::Extxyz => Sink::Extxyz(ExtxyzWriter::new(out, export.lengths, export.units)),
-        ExportFormat::Foxglove => Sink::Foxglove(ViewWriter::new(out, export.units)?),
+        ExportFormat::Foxglove => Sink::Foxglove(ViewWriter::through(out, export.units, open)?),
     };
     let (mut selected, mut written) = (0u64, 0u64);
     for stamped in RunFrames::open(paths)? {
@@ -404,17 +421,19 @@ pub fn export_particles(
         }
         written += 1;
     }
-    match sink {
-        Sink::Table(t) => t.finish()?,
-        Sink::Extxyz(x) => x.finish()?,
-        Sink::Foxglove(v) => v.finish()?,
-    };
+    // Dropped unfinished, the sink leaves no file (a viewer file of no frame would be
+    // one).
     if written == 0 {
         return Err(Error::NoFrames {
             accumulator: "export",
             reason: "no frame matched the selection and time window",
         });
     }
+    match sink {
+        Sink::Table(t) => t.finish()?,
+        Sink::Extxyz(x) => x.finish()?,
+        Sink::Foxglove(v) => v.finish()?,
+    };
     Ok(written)
 }
 
@@ -430,5 +449,111 @@ mod tests {
         assert!(!text.contains("-0"), "{text}");
         assert_eq!(v["d"], -2.0);
         assert_eq!(v["b"][1].as_f64().map(f64::is_sign_positive), Some(true));
+    }
+}
+
+#[cfg(test)]
+mod export_tests {
+    use super::*;
+    use crate::partial::full_disk::{full_after, names_in, scratch};
+
+    fn fixture() -> PathBuf {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../data/fixtures/v1/ramp-tiny.mcap")
+    }
+
+    fn every_frame(format: ExportFormat) -> ExportOptions {
+        ExportOptions {
+            format: Some(format),
+            selection: FrameSelection::All,
+            every: 1,
+            from: f64::NEG_INFINITY,
+            to: f64::INFINITY,
+            lengths: LengthUnit::Metre,
+            units: Units::Si,
+        }
+    }
+
+    const FORMATS: [(ExportFormat, &str); 4] = [
+        (ExportFormat::Extxyz, "p.xyz"),
+        (ExportFormat::Foxglove, "p.view.mcap"),
+        (ExportFormat::Table(TableFormat::Csv), "p.csv"),
+        (ExportFormat::Table(TableFormat::Parquet), "p.parquet"),
+    ];
+
+    #[test]
+    fn an_export_on_a_full_disk_names_the_cause_and_leaves_no_file() {
+        let dir = scratch("export-full");
+        let input = [fixture()];
+        for (format, name) in FORMATS {
+            let out = dir.join(name);
+            let export = every_frame(format);
+            // The disk fills up in the first frame, or after a few.
+            for open in [full_after::<100>, full_after::<20_000>] {
+                let err = export_through(&input, &RunOptions::default(), &export, &out, open)
+                    .unwrap_err()
+                    .to_string();
+                assert!(
+                    err.contains("No space left on device") && err.contains(name),
+                    "{name}: {err}"
+                );
+                assert!(names_in(&dir).is_empty(), "{name}: {:?}", names_in(&dir));
+            }
+            // With room, the same export lands under its name.
+            let frames = export_particles(&input, &RunOptions::default(), &export, &out).unwrap();
+            assert!(frames > 3, "{frames}");
+            assert_eq!(names_in(&dir), [name], "{name}");
+            std::fs::remove_file(&out).unwrap();
+        }
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    #[test]
+    fn an_export_of_a_damaged_archive_leaves_no_file() {
+        let dir = scratch("export-damaged");
+        let bytes = std::fs::read(fixture()).unwrap();
+        // Not an archive at all: refused when it is opened, after the viewer file was
+        // started.
+        let foreign = dir.join("foreign.mcap");
+        std::fs::write(&foreign, b"not an archive, not even MCAP").unwrap();
+        // An archive damaged in its second half: refused after some frames were written.
+        let damaged = dir.join("damaged.mcap");
+        let mut broken = bytes.clone();
+        let at = broken.len() * 2 / 3;
+        for b in &mut broken[at..at + 64] {
+            *b ^= 0x5a;
+        }
+        std::fs::write(&damaged, broken).unwrap();
+        let out_dir = dir.join("out");
+        for input in [foreign, damaged] {
+            for (format, name) in FORMATS {
+                let out = out_dir.join(name);
+                let err = export_particles(
+                    std::slice::from_ref(&input),
+                    &RunOptions::default(),
+                    &every_frame(format),
+                    &out,
+                )
+                .unwrap_err()
+                .to_string();
+                let file = input.file_name().unwrap().to_str().unwrap();
+                assert!(err.contains(file), "{name}: {err}");
+                let left = if out_dir.exists() {
+                    names_in(&out_dir)
+                } else {
+                    Vec::new()
+                };
+                assert!(left.is_empty(), "{file} → {name}: {left:?}");
+            }
+        }
+        // A file already under the name is kept as it was.
+        std::fs::create_dir_all(&out_dir).unwrap();
+        let out = out_dir.join("p.view.mcap");
+        std::fs::write(&out, "an earlier export").unwrap();
+        let export = every_frame(ExportFormat::Foxglove);
+        let input = [dir.join("damaged.mcap")];
+        export_particles(&input, &RunOptions::default(), &export, &out).unwrap_err();
+        assert_eq!(std::fs::read_to_string(&out).unwrap(), "an earlier export");
+        assert_eq!(names_in(&out_dir), ["p.view.mcap"]);
+        std::fs::remove_dir_all(dir).unwrap();
     }
 }

@@ -165,10 +165,11 @@ fn analyse_one(
         warnings: analysis.warnings.clone(),
     };
     let text = serde_json::to_string_pretty(&result).expect("a plain struct serializes");
-    std::fs::write(json_path, text + "\n").map_err(|source| Error::Io {
-        path: json_path.to_owned(),
-        source,
-    })?;
+    crate::partial::write_whole(
+        json_path,
+        (text + "\n").as_bytes(),
+        crate::partial::create_partial,
+    )?;
     Ok(result)
 }
 

@@ -11,7 +11,6 @@
 //! The neighbour rules are columns of the frame and level tables, so every row says how
 //! its ψ_k were computed.
 
-use std::fs::File;
 use std::path::{Path, PathBuf};
 
 use polars::io::csv::write::BatchedWriter as CsvBatched;
@@ -20,7 +19,8 @@ use polars::io::parquet::write::KeyValueMetadata;
 use polars::prelude::*;
 
 use crate::columns::{UnitSystem, Units};
-use crate::error::{Error, Result, create_file};
+use crate::error::{Error, Result};
+use crate::partial::{Opener, Partial, PartialWriter, create_partial};
 use crate::phase::{AnalyzedFrame, PhaseParams};
 use crate::pipeline::FrameRow;
 use crate::ramp::{LevelSummary, MeanSe};
@@ -323,9 +323,7 @@ pub fn write_table(df: &mut DataFrame, path: &Path) -> Result<()> {
 /// [`write_table`] of the SI table `df` in `units` ([`in_units`]); a Parquet file's
 /// unit metadata states them.
 pub fn write_table_in(df: &mut DataFrame, path: &Path, units: &Units) -> Result<()> {
-    write_table_through(df, path, units, |partial| {
-        create_file(partial).map(|f| Box::new(f) as Box<dyn std::io::Write>)
-    })
+    write_table_through(df, path, units, create_partial)
 }
 
 /// The SI table `df` in `units`: every real column whose unit ([`crate::columns`])
@@ -352,13 +350,8 @@ pub fn in_units(df: &DataFrame, units: &Units) -> Result<DataFrame> {
     build("units", columns)
 }
 
-/// [`write_table_in`] through the writer `open` makes for the partial file.
-fn write_table_through(
-    df: &mut DataFrame,
-    path: &Path,
-    units: &Units,
-    open: impl FnOnce(&Path) -> Result<Box<dyn std::io::Write>>,
-) -> Result<()> {
+/// [`write_table_in`] through the partial file `open` opens.
+fn write_table_through(df: &mut DataFrame, path: &Path, units: &Units, open: Opener) -> Result<()> {
     let mut converted;
     let df = if *units == Units::Si {
         df
@@ -367,12 +360,7 @@ fn write_table_through(
         &mut converted
     };
     let format = TableFormat::of_path(path)?;
-    let partial = partial_path(path);
-    let io = |source| Error::Io {
-        path: path.to_owned(),
-        source,
-    };
-    let mut file = FirstIoError::new(open(&partial)?);
+    let (output, mut file) = Partial::open(path, open)?;
     let written = match format {
         TableFormat::Csv => CsvWriter::new(&mut file).finish(df),
         TableFormat::Parquet => parquet_writer(&mut file, df, units.system())
@@ -380,69 +368,10 @@ fn write_table_through(
             .map(|_| ()),
     }
     .and_then(|()| std::io::Write::flush(&mut file).map_err(PolarsError::from));
-    let first_error = file.take_error();
-    let outcome = match (written, first_error) {
-        (_, Some(source)) => Err(io(source)),
-        (Err(e), None) => Err(table_err(path.display().to_string())(e)),
-        (Ok(()), None) => {
-            drop(file);
-            std::fs::rename(&partial, path).map_err(io)
-        }
-    };
-    if outcome.is_err() {
-        let _ = std::fs::remove_file(&partial);
-    }
-    outcome
-}
-
-/// The hidden file a table is written to before it is renamed to `path`.
-fn partial_path(path: &Path) -> PathBuf {
-    let mut name = std::ffi::OsString::from(".");
-    name.push(path.file_name().unwrap_or_default());
-    name.push(".partial");
-    path.with_file_name(name)
-}
-
-/// The first I/O error a [`FirstIoError`] met, shared with its owner (the encoder owns
-/// the writer).
-type ErrorSlot = std::sync::Arc<std::sync::Mutex<Option<std::io::Error>>>;
-
-/// A writer that keeps the first I/O error it meets, which encoders tend to report as
-/// a format error of their own.
-struct FirstIoError<W> {
-    inner: W,
-    error: ErrorSlot,
-}
-
-impl<W: std::io::Write> FirstIoError<W> {
-    fn new(inner: W) -> Self {
-        Self {
-            inner,
-            error: ErrorSlot::default(),
-        }
-    }
-
-    fn take_error(&self) -> Option<std::io::Error> {
-        self.error.lock().ok()?.take()
-    }
-
-    fn keep<T>(&mut self, r: std::io::Result<T>) -> std::io::Result<T> {
-        r.inspect_err(|e| {
-            if let Ok(mut slot) = self.error.lock() {
-                slot.get_or_insert(std::io::Error::new(e.kind(), e.to_string()));
-            }
-        })
-    }
-}
-
-impl<W: std::io::Write> std::io::Write for FirstIoError<W> {
-    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        let r = self.inner.write(buf);
-        self.keep(r)
-    }
-    fn flush(&mut self) -> std::io::Result<()> {
-        let r = self.inner.flush();
-        self.keep(r)
+    drop(file);
+    match written {
+        Err(e) => Err(output.error(table_err(path.display().to_string())(e))),
+        Ok(()) => output.commit(),
     }
 }
 
@@ -460,21 +389,25 @@ fn parquet_writer<W: std::io::Write>(
 }
 
 enum Batched {
-    Csv(CsvBatched<FirstIoError<File>>),
-    Parquet(Box<ParquetBatched<FirstIoError<File>>>),
+    Csv(CsvBatched<PartialWriter>),
+    Parquet(Box<ParquetBatched<PartialWriter>>),
 }
 
 /// A table written in batches (one per frame, say) with a fixed schema: the schema of
-/// the first batch.
+/// the first batch. It is written to its partial file ([`crate::partial`]) and renamed
+/// into place by [`TableStream::finish`]; a stream dropped unfinished (the input failed
+/// half-way) leaves no file.
 pub struct TableStream {
     path: PathBuf,
     format: TableFormat,
     writer: Option<Batched>,
     rows: u64,
-    /// The first I/O error of the partial file being written.
-    io_error: ErrorSlot,
     /// The units the (SI) batches are written in.
     units: Units,
+    /// Opens the partial file.
+    open: Opener,
+    /// The partial file being written (dropped after `writer`, which writes to it).
+    output: Option<Partial>,
 }
 
 impl TableStream {
@@ -490,8 +423,9 @@ impl TableStream {
             path: path.to_owned(),
             writer: None,
             rows: 0,
-            io_error: ErrorSlot::default(),
             units: Units::Si,
+            open: create_partial,
+            output: None,
         }
     }
 
@@ -500,16 +434,19 @@ impl TableStream {
         Self { units, ..self }
     }
 
+    /// The same stream, opening its partial file with `open`.
+    pub(crate) fn through(self, open: Opener) -> Self {
+        Self { open, ..self }
+    }
+
     /// The error of a failed write: the file system's if it had one. The partial file
     /// is removed, so no partial table is left under any name.
-    fn failed(&self, e: PolarsError) -> Error {
-        let _ = std::fs::remove_file(partial_path(&self.path));
-        match self.io_error.lock().ok().and_then(|mut slot| slot.take()) {
-            Some(source) => Error::Io {
-                path: self.path.clone(),
-                source,
-            },
-            None => table_err(self.path.display().to_string())(e),
+    fn failed(&mut self, e: PolarsError) -> Error {
+        self.writer = None;
+        let other = table_err(self.path.display().to_string())(e);
+        match self.output.take() {
+            Some(output) => output.error(other),
+            None => other,
         }
     }
 
@@ -517,8 +454,8 @@ impl TableStream {
         let converted = in_units(df, &self.units)?;
         let df = &converted;
         if self.writer.is_none() {
-            let file = FirstIoError::new(create_file(&partial_path(&self.path))?);
-            self.io_error = file.error.clone();
+            let (output, file) = Partial::open(&self.path, self.open)?;
+            self.output = Some(output);
             let schema = df.schema().as_ref().clone();
             let writer = match self.format {
                 TableFormat::Csv => CsvWriter::new(file).batched(&schema).map(Batched::Csv),
@@ -526,7 +463,8 @@ impl TableStream {
                     .batched(&schema)
                     .map(|w| Batched::Parquet(Box::new(w))),
             };
-            self.writer = Some(writer.map_err(|e| self.failed(e))?);
+            let writer = writer.map_err(|e| self.failed(e))?;
+            self.writer = Some(writer);
         }
         let written = match self.writer.as_mut().expect("created above") {
             Batched::Csv(w) => w.write_batch(df),
@@ -546,17 +484,10 @@ impl TableStream {
             Some(Batched::Parquet(w)) => w.finish().map(|_| ()),
         };
         finished.map_err(|e| self.failed(e))?;
-        if let Some(source) = self.io_error.lock().ok().and_then(|mut slot| slot.take()) {
-            let _ = std::fs::remove_file(partial_path(&self.path));
-            return Err(Error::Io {
-                path: self.path.clone(),
-                source,
-            });
-        }
-        std::fs::rename(partial_path(&self.path), &self.path).map_err(|source| Error::Io {
-            path: self.path.clone(),
-            source,
-        })?;
+        self.output
+            .take()
+            .expect("opened with the writer")
+            .commit()?;
         Ok(self.rows)
     }
 }
@@ -577,59 +508,52 @@ mod tests {
         assert_eq!(o.f64().unwrap().get(1), None);
     }
 
-    /// A disk that fills up after `room` bytes.
-    struct FullAfter {
-        file: File,
-        room: usize,
-    }
-
-    impl std::io::Write for FullAfter {
-        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-            if buf.len() > self.room {
-                return Err(std::io::Error::from_raw_os_error(28)); // ENOSPC
-            }
-            self.room -= buf.len();
-            self.file.write(buf)
-        }
-        fn flush(&mut self) -> std::io::Result<()> {
-            self.file.flush()
-        }
-    }
-
     #[test]
     fn a_full_disk_is_named_and_leaves_no_partial_table() {
-        let dir = std::env::temp_dir().join(format!("vlayer-table-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+        use crate::partial::full_disk::{full_after, names_in, scratch};
+        let dir = scratch("table");
         let column = Column::new("x".into(), (0..20_000).map(f64::from).collect::<Vec<_>>());
         for name in ["t.parquet", "t.csv"] {
             let path = dir.join(name);
             let mut df = DataFrame::new_infer_height(vec![column.clone()]).unwrap();
-            let mut partial = None;
-            let err = write_table_through(&mut df, &path, &Units::Si, |p| {
-                partial = Some(p.to_owned());
-                let file = File::create(p).map_err(|source| Error::Io {
-                    path: p.to_owned(),
-                    source,
-                })?;
-                Ok(Box::new(FullAfter { file, room: 1000 }))
-            })
-            .unwrap_err();
+            let err =
+                write_table_through(&mut df, &path, &Units::Si, full_after::<1000>).unwrap_err();
             let text = err.to_string();
             assert!(
                 text.contains("No space left on device") && text.contains(name),
                 "{text}"
             );
             assert!(!path.exists(), "a partial {name} under its final name");
-            assert!(!partial.unwrap().exists(), "the partial file is removed");
+            assert!(names_in(&dir).iter().all(|n| !n.ends_with(".partial")));
+            // So does a table written in batches, whichever batch meets the full disk.
+            for room in [full_after::<100>, full_after::<200_000>] {
+                let mut stream = TableStream::new(&path).unwrap().through(room);
+                let mut outcome = Ok(());
+                for _ in 0..20 {
+                    outcome = stream.write(&df);
+                    if outcome.is_err() {
+                        break;
+                    }
+                }
+                let text = outcome.and_then(|()| stream.finish().map(|_| ()));
+                let text = text.unwrap_err().to_string();
+                assert!(
+                    text.contains("No space left on device") && text.contains(name),
+                    "{text}"
+                );
+                assert!(!path.exists(), "a partial {name} under its final name");
+                assert!(names_in(&dir).iter().all(|n| !n.ends_with(".partial")));
+            }
+            // A stream dropped half-way (its input failed) leaves no file either.
+            let mut stream = TableStream::new(&path).unwrap();
+            stream.write(&df).unwrap();
+            drop(stream);
+            assert!(!path.exists());
             // With room, the same table lands under its name and nothing else is left.
             write_table(&mut df, &path).unwrap();
             assert!(path.exists());
         }
-        let left: Vec<_> = std::fs::read_dir(&dir)
-            .unwrap()
-            .map(|e| e.unwrap().file_name())
-            .collect();
-        assert_eq!(left.len(), 2, "{left:?}");
+        assert_eq!(names_in(&dir), ["t.csv", "t.parquet"]);
         std::fs::remove_dir_all(dir).unwrap();
     }
 }

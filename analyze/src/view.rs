@@ -20,9 +20,8 @@
 //!   periods and the temperatures in m g σ, as the schema's descriptions say (the log
 //!   time stays the simulated time).
 
-use std::fs::File;
 use std::io::BufWriter;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Arc;
 
 use foxglove::schemas::{
@@ -35,7 +34,8 @@ use serde_json::json;
 
 use crate::box2d::PlaneBox;
 use crate::columns::Units;
-use crate::error::{Error, Result, create_file};
+use crate::error::{Error, Result};
+use crate::partial::{Opener, Partial, PartialWriter, create_partial};
 use crate::phase::{AnalyzedFrame, Phase};
 
 /// Sphere colour (r, g, b, a in [0, 1]) of each phase: square blue, hexagonal green,
@@ -82,16 +82,19 @@ fn readings_schema(units: &Units) -> String {
         )
 }
 
-/// Streams analysed frames into a viewer file.
+/// Streams analysed frames into a viewer file. It is written to its partial file
+/// ([`crate::partial`]) and renamed into place by [`ViewWriter::finish`]: a failed
+/// write, or a writer dropped unfinished (the input was damaged), leaves no file.
 pub struct ViewWriter {
-    path: PathBuf,
     // Kept so the channels stay registered until the file is closed.
     _context: Arc<Context>,
-    handle: McapWriterHandle<BufWriter<File>>,
+    handle: McapWriterHandle<BufWriter<PartialWriter>>,
     scene: Channel<SceneUpdate>,
     readings: Arc<RawChannel>,
     units: Units,
     frames: u64,
+    /// The partial file `handle` writes (dropped after it, which closes the file).
+    output: Partial,
 }
 
 fn viewer_error(path: &Path) -> impl Fn(foxglove::FoxgloveError) -> Error + '_ {
@@ -102,16 +105,21 @@ fn viewer_error(path: &Path) -> impl Fn(foxglove::FoxgloveError) -> Error + '_ {
 }
 
 impl ViewWriter {
-    /// Creates (or truncates) `path`, with readings in `units`.
+    /// Starts the viewer file `path` (its partial file), with readings in `units`.
     pub fn new(path: &Path, units: Units) -> Result<Self> {
-        let file = create_file(path)?;
+        Self::through(path, units, create_partial)
+    }
+
+    /// [`Self::new`], opening the partial file with `open`.
+    pub(crate) fn through(path: &Path, units: Units, open: Opener) -> Result<Self> {
+        let (output, file) = Partial::open(path, open)?;
         // A context of its own: channels of the process-wide one would be shared with
         // any other writer.
         let context = Context::new();
         let handle = context
             .mcap_writer()
             .create(BufWriter::new(file))
-            .map_err(viewer_error(path))?;
+            .map_err(|e| output.error(viewer_error(path)(e)))?;
         let scene = context.channel_builder("/scene").build::<SceneUpdate>();
         let schema = readings_schema(&units);
         let readings = context
@@ -125,13 +133,13 @@ impl ViewWriter {
             .build_raw()
             .map_err(viewer_error(path))?;
         Ok(Self {
-            path: path.to_owned(),
             _context: context,
             handle,
             scene,
             readings,
             units,
             frames: 0,
+            output,
         })
     }
 
@@ -277,19 +285,25 @@ impl ViewWriter {
         Ok(())
     }
 
-    /// Flushes and closes the file; returns the frames written.
+    /// Flushes and closes the file, and renames it into place; returns the frames
+    /// written.
     pub fn finish(self) -> Result<u64> {
-        let path = self.path;
-        let writer = self.handle.close().map_err(viewer_error(&path))?;
-        writer
+        let Self {
+            handle,
+            output,
+            frames,
+            ..
+        } = self;
+        let writer = handle
+            .close()
+            .map_err(|e| output.error(viewer_error(output.path())(e)))?;
+        let mut file = writer
             .into_inner()
-            .map_err(|e| Error::Io {
-                path: path.clone(),
-                source: e.into_error(),
-            })?
-            .sync_all()
-            .map_err(|source| Error::Io { path, source })?;
-        Ok(self.frames)
+            .map_err(|e| output.io_error(e.into_error()))?;
+        file.sync().map_err(|e| output.io_error(e))?;
+        drop(file);
+        output.commit()?;
+        Ok(frames)
     }
 }
 

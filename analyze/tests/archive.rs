@@ -574,20 +574,61 @@ fn the_geometry_source_is_named_a_disagreement_warns_and_a_wrong_count_is_refuse
         "{text}"
     );
 
-    // A record that counts other particles than the frames hold is refused.
-    let mut wrong = geometry();
-    wrong.count += 5;
-    let count = wrong.count;
-    let miscounted = write("miscounted.mcap", wrong, fixture_scene(SIGMA_M));
-    let err = analyze_run(std::slice::from_ref(&miscounted), &all, |_| {}).unwrap_err();
-    let text = err.to_string();
-    assert!(matches!(err, Error::Geometry { .. }), "{text}");
-    assert!(
-        text.contains("miscounted.mcap")
-            && text.contains(&format!("`count` = {count}"))
-            && text.contains("holds"),
-        "{text}"
-    );
+    // A record that counts other particles than the frames hold is refused by every
+    // reading: the run, each export, and info (which read the frames up to the first).
+    let frames_hold = geometry().count;
+    for count in [5, frames_hold + 5, 1 << 40] {
+        let mut wrong = geometry();
+        wrong.count = count;
+        let miscounted = write("miscounted.mcap", wrong, fixture_scene(SIGMA_M));
+        let names_both = |text: &str| {
+            text.contains("miscounted.mcap")
+                && text.contains("channel `/geometry`")
+                && text.contains(&format!("count = {count}"))
+                && text.contains(&format!("holds {frames_hold} particles"))
+        };
+        let err = analyze_run(std::slice::from_ref(&miscounted), &all, |_| {}).unwrap_err();
+        let text = err.to_string();
+        assert!(
+            matches!(
+                err,
+                Error::Archive(schemas::ReadError::CountMismatch { .. })
+            ),
+            "{text}"
+        );
+        assert!(names_both(&text), "{text}");
+        let err = analyze::read::inspect(&miscounted).unwrap_err().to_string();
+        assert!(names_both(&err), "{err}");
+        for name in ["p.parquet", "p.csv", "p.xyz", "p.view.mcap"] {
+            let out = dir.join(name);
+            let export = ExportOptions {
+                format: None,
+                selection: FrameSelection::All,
+                every: 1,
+                from: f64::NEG_INFINITY,
+                to: f64::INFINITY,
+                lengths: analyze::extxyz::LengthUnit::Metre,
+                units: analyze::columns::Units::Si,
+            };
+            let err = export_particles(std::slice::from_ref(&miscounted), &all, &export, &out)
+                .unwrap_err()
+                .to_string();
+            assert!(names_both(&err), "{name}: {err}");
+            assert!(!out.exists(), "{name}");
+        }
+        let info = std::process::Command::new(env!("CARGO_BIN_EXE_analyze"))
+            .arg("info")
+            .arg(&miscounted)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&info.stderr);
+        assert!(!info.status.success() && names_both(&err), "{err}");
+        assert!(
+            !String::from_utf8_lossy(&info.stdout).contains("N = "),
+            "{}",
+            String::from_utf8_lossy(&info.stdout)
+        );
+    }
     std::fs::remove_dir_all(dir).unwrap();
 }
 
@@ -1916,12 +1957,14 @@ fn a_step_run_gets_its_step_reading_and_no_ramp_readings() {
 }
 
 #[test]
-fn an_export_that_cannot_be_written_names_the_cause_and_leaves_no_table() {
+fn an_export_that_cannot_be_written_names_the_cause_and_leaves_no_file() {
     // The file-size limit makes the writes fail as a full disk would (EFBIG; SIGXFSZ is
     // ignored so that the write returns the error).
     let (dir, file) = ramp_fixture("export-limit");
     let bin = env!("CARGO_BIN_EXE_analyze");
-    for name in ["p.parquet", "p.csv"] {
+    // Every format (issue 37: extended XYZ left an empty file, the viewer file one too,
+    // with the MCAP writer's "attempted another write after a write method failed").
+    for name in ["p.parquet", "p.csv", "p.xyz", "p.view.mcap"] {
         let out = dir.join(name);
         let run = std::process::Command::new("bash")
             .arg("-c")

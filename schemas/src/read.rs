@@ -181,6 +181,23 @@ pub enum ReadError {
         sequence: u32,
         source: ShapeError,
     },
+    /// A particle frame or checkpoint whose particle count is not the one the file's
+    /// `/geometry` record gives: the record does not describe the layer of the frames.
+    #[error(
+        "{}: its geometry record (message {geometry_sequence} of channel `/geometry`) has \
+         count = {count}, but message {sequence} of channel `{channel}` (step {step}) holds \
+         {found} particles; the record and the frames must describe the same layer",
+        path.display()
+    )]
+    CountMismatch {
+        path: PathBuf,
+        geometry_sequence: u32,
+        count: u64,
+        channel: String,
+        sequence: u32,
+        step: u64,
+        found: usize,
+    },
     #[error("{} has no `{METADATA_RUN}` metadata record", path.display())]
     MissingMetadata { path: PathBuf },
     #[error("{}: {source}", path.display())]
@@ -317,13 +334,26 @@ impl ArchiveReader {
     /// The run's geometry and constants: the file's first message, when it is on
     /// `/geometry`. `None` for a file written before that channel existed (its `run`
     /// metadata's `scene_json` holds them) or one cut before its first complete chunk.
-    /// Only the first chunk is read.
+    ///
+    /// The file is read up to its first particle frame, which must hold the record's
+    /// particle count ([`ReadError::CountMismatch`]); a file that ends, or is damaged,
+    /// before one still gives its record (reading its messages reports the damage).
     pub fn geometry(&self) -> Result<Option<crate::Geometry>, ReadError> {
-        match self.messages()?.next() {
-            Some(Ok(Message::Geometry(g))) => Ok(Some(g)),
-            Some(Ok(_)) | Some(Err(ReadError::Truncated { .. })) | None => Ok(None),
-            Some(Err(e)) => Err(e),
+        let mut messages = self.messages()?;
+        let geometry = match messages.next() {
+            Some(Ok(Message::Geometry(g))) => g,
+            Some(Ok(_)) | Some(Err(ReadError::Truncated { .. })) | None => return Ok(None),
+            Some(Err(e)) => return Err(e),
+        };
+        for m in messages {
+            match m {
+                Ok(Message::Frame32(_) | Message::Frame64(_)) => break,
+                Ok(_) => {}
+                Err(e @ ReadError::CountMismatch { .. }) => return Err(e),
+                Err(_) => break,
+            }
         }
+        Ok(Some(geometry))
     }
 
     /// How the run written to this file ended, from its events (see [`RunState`]); a
@@ -903,6 +933,9 @@ struct Links {
     past_data_end: bool,
     /// Decode only messages of this kind (skip the others undecoded).
     only: Option<SchemaKind>,
+    /// The particle count of the last `/geometry` record, and its sequence number: every
+    /// frame and checkpoint after it must hold that many particles.
+    count: Option<(u64, u32)>,
 }
 
 impl Links {
@@ -1027,6 +1060,30 @@ impl Links {
                     sequence: header.sequence,
                     source,
                 })?;
+                let particles = match &message {
+                    Message::Geometry(g) => {
+                        self.count = Some((g.count, header.sequence));
+                        None
+                    }
+                    Message::Frame32(f) => Some((f.ids.len(), f.step)),
+                    Message::Frame64(f) => Some((f.ids.len(), f.step)),
+                    Message::Checkpoint(c) => Some((c.ids.len(), c.step)),
+                    _ => None,
+                };
+                if let (Some((found, step)), Some((count, geometry_sequence))) =
+                    (particles, self.count)
+                    && found as u64 != count
+                {
+                    return Err(ReadError::CountMismatch {
+                        path: path.to_owned(),
+                        geometry_sequence,
+                        count,
+                        channel: topic.clone(),
+                        sequence: header.sequence,
+                        step,
+                        found,
+                    });
+                }
                 Ok(Some(message))
             }
             _ => Ok(None),

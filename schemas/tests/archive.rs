@@ -870,3 +870,73 @@ fn readers_can_move_to_another_thread() {
     assert_send::<ReadError>();
     assert_send::<WriteError>();
 }
+
+/// Issue 37: a `/geometry` record whose particle count is not the frames' is refused
+/// by every pass that reads a frame, and by [`ArchiveReader::geometry`], naming the file,
+/// the record and both counts; a file cut before its first frame still gives its record.
+#[test]
+fn a_geometry_record_of_another_count_than_the_frames_is_refused() {
+    let dir = TempDir::new();
+    let geometry = |count: u64| {
+        let values = GeometryValues {
+            time: 0.0,
+            step: 0,
+            count,
+            diameter: 1e-3,
+            mass: 1e-6,
+            gap: 1.8e-3,
+            packing_fraction: 0.5,
+            gravity: 9.81,
+            frequency: 50.0,
+            drive_phase: 0.0,
+            frame_phase: 0.0,
+            frame_every_periods: 1,
+            units: "SI".into(),
+        };
+        let boundary = geometry::Boundary::Periodic { lx: 0.01, ly: 0.01 };
+        let protocol = geometry::Protocol::Fixed {
+            gamma: 1.5,
+            duration: 1.0,
+        };
+        Message::Geometry(Geometry::new(values, boundary, protocol, vec![1.5]))
+    };
+    let frames_hold = 5;
+    for count in [frames_hold, 200, 1 << 40] {
+        let mut messages = vec![geometry(count)];
+        messages.extend(sample_messages(FramePrecision::F32));
+        let bytes = write_archive(FramePrecision::F32, &messages, 1);
+        let path = dir.file("counted.mcap", &bytes);
+        let reader = ArchiveReader::open(&path).unwrap();
+        let (read, err) = read_all(&path);
+        if count == frames_hold {
+            assert_eq!(
+                (read.len(), err.map(|e| e.to_string())),
+                (messages.len(), None)
+            );
+            assert!(reader.geometry().unwrap().is_some());
+            continue;
+        }
+        let names_both = |text: &str| {
+            text.contains("counted.mcap")
+                && text.contains("channel `/geometry`")
+                && text.contains(&format!("count = {count}"))
+                && text.contains(&format!("holds {frames_hold} particles"))
+        };
+        let err = err.expect("refused").to_string();
+        assert!(names_both(&err), "{err}");
+        // Refused at the first frame: the geometry, the event and two plate samples
+        // before it were read.
+        assert_eq!(read.len(), 4, "{err}");
+        let err = reader.geometry().unwrap_err().to_string();
+        assert!(names_both(&err), "{err}");
+        // Cut before the first frame (after the chunks of the geometry and the event):
+        // nothing disagrees yet.
+        let cut = chunk_ends(&bytes)[1] as usize + 5;
+        let cut_path = dir.file("cut.mcap", &bytes[..cut]);
+        let g = ArchiveReader::open(&cut_path).unwrap().geometry().unwrap();
+        assert_eq!(g.map(|g| g.count), Some(count));
+        let (read, err) = read_all(&cut_path);
+        assert!(matches!(err, Some(ReadError::Truncated { .. })), "{err:?}");
+        assert_eq!(read.len(), 2);
+    }
+}

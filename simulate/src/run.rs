@@ -669,6 +669,69 @@ fn check_checkpoint(c: &Checkpoint, scene: &Scene) -> Result<(), String> {
     Ok(())
 }
 
+/// Refuses a checkpoint (of the right shape, [`check_checkpoint`]) whose state cannot be
+/// one of this scene's geometry at Γ = `gamma`: a particle outside the container or not
+/// between the plates, or a drive level that is not a finite Γ ≥ 0. The engine would
+/// find such a particle at its first step and blame the time step.
+///
+/// The bounds are the engine's own: a centre strictly between the bottom plate, at
+/// plate_z = A sin(ωt + φ) at the checkpoint's time (A = Γ g/ω²), and the top plate, at
+/// plate_z + h; inside a circular cell (r ≤ D/2); and in a periodic box within a quarter
+/// of a side of [0, L) (positions are wrapped into the box only every
+/// [`crate::engine::REORDER_EVERY`] steps, and with two positions that far out the
+/// engine's minimum image is still the nearest one).
+fn check_state(c: &Checkpoint, scene: &Scene, gamma: f64) -> Result<(), String> {
+    if !(gamma.is_finite() && gamma >= 0.0) {
+        return Err(format!(
+            "its checkpoint (step {}) has a protocol state of gamma = {gamma}; Γ must be finite and ≥ 0",
+            c.step
+        ));
+    }
+    let sigma = scene.diameter;
+    let plate_z = scene.amplitude(gamma) * (scene.omega * c.time + scene.phase).sin();
+    let (bottom, top) = (plate_z, plate_z + scene.gap);
+    let at = |k: usize| {
+        format!(
+            "its checkpoint (step {}, t = {} s) has particle id {} at",
+            c.step, c.time, c.ids[k]
+        )
+    };
+    for (k, p) in c.position.chunks_exact(3).enumerate() {
+        let (x, y, z) = (p[0], p[1], p[2]);
+        if !(z > bottom && z < top) {
+            return Err(format!(
+                "{} z = {z:e} m ({:.4} σ above the bottom plate): a centre must lie between the plates, {bottom:e} < z < {top:e} m at that time (bottom plate at A sin(ωt + φ) = {plate_z:e} m for Γ = {gamma}, gap h = {:e} m)",
+                at(k),
+                (z - bottom) / sigma,
+                scene.gap
+            ));
+        }
+        match scene.boundary {
+            Boundary::Periodic { lx, ly } => {
+                for (axis, v, l) in [("x", x, lx), ("y", y, ly)] {
+                    let (lo, hi) = (-0.25 * l, 1.25 * l);
+                    if !(v >= lo && v < hi) {
+                        return Err(format!(
+                            "{} {axis} = {v:e} m, outside the periodic box [0, {l:e}) m by more than the quarter side a position may lie beyond it between wraps: must be in [{lo:e}, {hi:e}) m",
+                            at(k)
+                        ));
+                    }
+                }
+            }
+            Boundary::Circular { diameter } => {
+                let (r, radius) = ((x * x + y * y).sqrt(), diameter / 2.0);
+                if x * x + y * y > radius * radius {
+                    return Err(format!(
+                        "{} r = {r:e} m from the cell's axis (x = {x:e} m, y = {y:e} m), outside the circular cell: must be at most its radius, {radius:e} m",
+                        at(k)
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 /// The engine's starting point for a continuation.
 fn snapshot_of(c: &Checkpoint) -> Snapshot {
     let [x, y, z] = split3(&c.position);
@@ -736,6 +799,13 @@ pub fn resume(from: &Path, out: &Path, options: &RunOptions) -> Result<RunSummar
         }
         (Some(c), extend) => {
             check_checkpoint(c, &scene).map_err(bad)?;
+            let mut protocol: ProtocolState =
+                serde_json::from_str(&c.protocol_state).map_err(|e| {
+                    bad(format!(
+                        "its checkpoint's protocol state is unreadable: {e}"
+                    ))
+                })?;
+            check_state(c, &scene, protocol.gamma).map_err(bad)?;
             let history = match (&point.contact_history, scene.has_history()) {
                 (Some(h), true) => Some(Box::new(
                     History::from_message(h, scene.count).map_err(bad)?,
@@ -748,12 +818,6 @@ pub fn resume(from: &Path, out: &Path, options: &RunOptions) -> Result<RunSummar
                 }
                 (_, false) => None,
             };
-            let mut protocol: ProtocolState =
-                serde_json::from_str(&c.protocol_state).map_err(|e| {
-                    bad(format!(
-                        "its checkpoint's protocol state is unreadable: {e}"
-                    ))
-                })?;
             let mut detail = format!("from {} at step {}", from.display(), c.step);
             if let Some(seconds) = extend {
                 // At least one drive period (an extension of 0 or 1e-300 s would end at

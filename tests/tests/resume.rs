@@ -340,4 +340,91 @@ fn tampered_checkpoints_and_metadata_are_refused() {
         text.contains("not a usable scene") && text.contains("lx = 1e300"),
         "{text}"
     );
+
+    // Issue 37: states and geometries the engine would fail on, blaming the time step.
+    // Each is refused before an output is made, naming the file, the field, the value
+    // and the range allowed.
+    let out = scratch("tampered-out.mcap");
+    let _ = std::fs::remove_file(&out);
+    let text = refused(
+        "a particle 1 km up",
+        &|c| c.position[3 * 7 + 2] = 1000.0,
+        &|_| {},
+    );
+    assert!(
+        text.contains("tampered.mcap")
+            && text.contains("z = 1e3 m")
+            && text.contains("between the plates")
+            && !text.contains("dt"),
+        "{text}"
+    );
+    let text = refused(
+        "a particle below the plate",
+        &|c| c.position[2] = -1e-3,
+        &|_| {},
+    );
+    assert!(
+        text.contains("z = -1e-3 m") && text.contains("between the plates"),
+        "{text}"
+    );
+    let text = refused(
+        "a particle far out of the box",
+        &|c| c.position[0] = 7.0,
+        &|_| {},
+    );
+    assert!(
+        text.contains("x = 7e0 m") && text.contains("periodic box") && !text.contains("dt"),
+        "{text}"
+    );
+    let text = refused(
+        "a negative Γ",
+        &|c| {
+            let mut state: serde_json::Value = serde_json::from_str(&c.protocol_state).unwrap();
+            state["gamma"] = serde_json::json!(-5.0);
+            c.protocol_state = state.to_string();
+        },
+        &|_| {},
+    );
+    assert!(
+        text.contains("gamma = -5") && text.contains("≥ 0"),
+        "{text}"
+    );
+    fn scene_with(m: &mut schemas::RunMetadata, edit: impl Fn(&mut serde_json::Value)) {
+        let mut scene: serde_json::Value = serde_json::from_str(&m.scene_json).unwrap();
+        edit(&mut scene);
+        m.scene_json = scene.to_string();
+    }
+    // A box of 1e300 m that keeps the plate area (so N, ρ and N_max still agree).
+    let text = refused("a consistent box of 1e300 m", &|_| {}, &|m| {
+        scene_with(m, |s| {
+            let area = s["plate_area"].as_f64().unwrap();
+            s["boundary"]["Periodic"]["lx"] = serde_json::json!(1e300);
+            s["boundary"]["Periodic"]["ly"] = serde_json::json!(area / 1e300);
+        })
+    });
+    assert!(
+        text.contains("not a usable scene")
+            && text.contains("boundary.Periodic.lx = 1e300")
+            && text.contains("1e6 σ")
+            && !text.contains("dt"),
+        "{text}"
+    );
+    let text = refused("a gap of 20 σ", &|_| {}, &|m| {
+        scene_with(m, |s| {
+            let sigma = s["diameter"].as_f64().unwrap();
+            s["gap"] = serde_json::json!(20.0 * sigma);
+        })
+    });
+    assert!(
+        text.contains("gap = ") && text.contains("1 < h/σ ≤ 10"),
+        "{text}"
+    );
+    let text = refused("a diameter of 2 m", &|_| {}, &|m| {
+        scene_with(m, |s| s["diameter"] = serde_json::json!(2.0))
+    });
+    assert!(
+        text.contains("diameter = 2e0") && text.contains("1e-9 … 1 m"),
+        "{text}"
+    );
+    assert!(!out.exists(), "an output was made");
 }

@@ -166,6 +166,7 @@ impl Scene {
                 self.count
             ));
         }
+        self.check_resolved_geometry()?;
         let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs());
         let hex = HEX_AREA_FACTOR * self.diameter * self.diameter;
         if !close(box_area, self.plate_area)
@@ -201,6 +202,102 @@ impl Scene {
         }
         if self.protocol.level_count() > MAX_RAMP_LEVELS {
             return Err(format!("its ramp has more than {MAX_RAMP_LEVELS} levels"));
+        }
+        Ok(())
+    }
+
+    /// The geometry of a resolved scene within the bounds a scene file's validation
+    /// puts on it (`particles`, `container`, `integration`), each as the resolved
+    /// value in metres: a box 1e300 m wide, or one narrower than the neighbour search
+    /// needs, would otherwise be found out only when the engine fails on it, and be
+    /// blamed on the time step.
+    fn check_resolved_geometry(&self) -> Result<(), String> {
+        let sigma = self.diameter;
+        let within = |key: &str, v: f64, ok: bool, allowed: String| {
+            if ok {
+                Ok(())
+            } else {
+                Err(format!("{key} = {v:e} is out of range: must be {allowed}"))
+            }
+        };
+        within(
+            "diameter",
+            sigma,
+            (1e-9..=1.0).contains(&sigma),
+            "within 1e-9 … 1 m (particles.diameter)".into(),
+        )?;
+        within(
+            "material_density",
+            self.material_density,
+            (1e-3..=1e5).contains(&self.material_density),
+            "within 1e-3 … 1e5 kg/m³ (particles.density)".into(),
+        )?;
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs());
+        let mass = self.material_density * PI / 6.0 * sigma.powi(3);
+        within(
+            "mass",
+            self.mass,
+            close(self.mass, mass),
+            format!("ρ_s π σ³/6 = {mass:e} kg, from diameter and material_density"),
+        )?;
+        let inertia = mass * sigma * sigma / 10.0;
+        within(
+            "inertia",
+            self.inertia,
+            close(self.inertia, inertia),
+            format!("m σ²/10 = {inertia:e} kg m², from the mass and diameter"),
+        )?;
+        // Each bound computed as the validation computes it (10 σ, not h/σ ≤ 10), so a
+        // scene on a bound stays on it.
+        within(
+            "gap",
+            self.gap,
+            self.gap > sigma && self.gap <= 10.0 * sigma,
+            format!(
+                "1 < h/σ ≤ 10 (container.gap_diameters), i.e. {sigma:e} < h ≤ {:e} m",
+                10.0 * sigma
+            ),
+        )?;
+        within(
+            "skin",
+            self.skin,
+            self.skin > 0.0 && self.skin <= 2.0 * sigma,
+            format!(
+                "0 < skin ≤ 2 σ = {:e} m (integration.skin_diameters)",
+                2.0 * sigma
+            ),
+        )?;
+        within(
+            "max_overlap",
+            self.max_overlap,
+            self.max_overlap > 0.0 && self.max_overlap <= 0.5 * sigma,
+            format!(
+                "0 < max_overlap ≤ σ/2 = {:e} m (integration.max_overlap_diameters)",
+                0.5 * sigma
+            ),
+        )?;
+        let most = container::MAX_BOX_DIAMETERS;
+        let widest = most * sigma;
+        match self.boundary {
+            Boundary::Periodic { lx, ly } => {
+                let narrowest = 2.0 * (sigma + self.skin);
+                for (key, v) in [("boundary.Periodic.lx", lx), ("boundary.Periodic.ly", ly)] {
+                    within(
+                        key,
+                        v,
+                        v >= narrowest && v / sigma <= most,
+                        format!(
+                            "from 2(σ + skin) = {narrowest:e} m, so minimum-image distances are unique, to {most:e} σ = {widest:e} m"
+                        ),
+                    )?;
+                }
+            }
+            Boundary::Circular { diameter } => within(
+                "boundary.Circular.diameter",
+                diameter,
+                diameter / sigma <= most,
+                format!("at most {most:e} σ = {widest:e} m"),
+            )?,
         }
         Ok(())
     }
