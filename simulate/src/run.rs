@@ -676,10 +676,11 @@ fn check_checkpoint(c: &Checkpoint, scene: &Scene) -> Result<(), String> {
 ///
 /// The bounds are the engine's own: a centre strictly between the bottom plate, at
 /// plate_z = A sin(ωt + φ) at the checkpoint's time (A = Γ g/ω²), and the top plate, at
-/// plate_z + h; inside a circular cell (r ≤ D/2); and in a periodic box within a quarter
-/// of a side of [0, L) (positions are wrapped into the box only every
-/// [`crate::engine::REORDER_EVERY`] steps, and with two positions that far out the
-/// engine's minimum image is still the nearest one).
+/// plate_z + h; inside a circular cell (r ≤ D/2); and in a periodic box within half a
+/// side of [0, L): positions are wrapped into the box only every
+/// [`crate::engine::REORDER_EVERY`] steps, and a particle that far out still gets the
+/// nearest image from the engine's one-shift minimum image (one further out would
+/// not).
 fn check_state(c: &Checkpoint, scene: &Scene, gamma: f64) -> Result<(), String> {
     if !(gamma.is_finite() && gamma >= 0.0) {
         return Err(format!(
@@ -709,10 +710,10 @@ fn check_state(c: &Checkpoint, scene: &Scene, gamma: f64) -> Result<(), String> 
         match scene.boundary {
             Boundary::Periodic { lx, ly } => {
                 for (axis, v, l) in [("x", x, lx), ("y", y, ly)] {
-                    let (lo, hi) = (-0.25 * l, 1.25 * l);
+                    let (lo, hi) = (-0.5 * l, 1.5 * l);
                     if !(v >= lo && v < hi) {
                         return Err(format!(
-                            "{} {axis} = {v:e} m, outside the periodic box [0, {l:e}) m by more than the quarter side a position may lie beyond it between wraps: must be in [{lo:e}, {hi:e}) m",
+                            "{} {axis} = {v:e} m, outside the periodic box [0, {l:e}) m by more than the half side a position may lie beyond it between wraps: must be in [{lo:e}, {hi:e}) m",
                             at(k)
                         ));
                     }
