@@ -142,8 +142,11 @@ pub(super) fn resolve(
                     count,
                 ),
                 None => {
+                    // A non-finite side is refused above.
                     for (key, v) in [("container.box_x", lx), ("container.box_y", ly)] {
-                        too_wide(c, key, v, v, diameter, count);
+                        if v.is_finite() {
+                            too_wide(c, key, v, v, diameter, count);
+                        }
                     }
                 }
             }
@@ -223,7 +226,9 @@ pub const MAX_BOX_DIAMETERS: f64 = 1e6;
 /// Refuses a box side or cell diameter `width` wider than [`MAX_BOX_DIAMETERS`] σ, under
 /// `key` of value `value` (the key it came from).
 fn too_wide(c: &mut Check, key: &str, value: f64, width: f64, diameter: f64, count: usize) {
-    if width.is_finite() && diameter > 0.0 && width / diameter > MAX_BOX_DIAMETERS {
+    // An infinite width (ρ = 5e-324 overflows the area) is too wide too; NaN stands for a
+    // problem reported already.
+    if !width.is_nan() && diameter > 0.0 && width / diameter > MAX_BOX_DIAMETERS {
         c.fail(
             key,
             format!("{value:e}"),
