@@ -122,14 +122,21 @@ impl Override {
 }
 
 /// The scene key closest to a mistyped one (same last segment, or a small edit distance).
-pub(crate) fn nearest_key(key: &str) -> Option<String> {
+pub fn nearest_key(key: &str) -> Option<String> {
     let last = key.rsplit('.').next().unwrap_or(key);
+    // Two texts whose lengths differ by more than 3 are more than 3 edits apart: only
+    // names of about the key's length are compared, so a key of megabytes (from a
+    // sweep file or a scene) is not compared character by character with every name.
+    let chars = key.chars().count();
+    let near = |name: &&str| name.chars().count().abs_diff(chars) <= 3;
     KEYS.iter()
         .map(|k| k.key)
         .find(|k| k.rsplit('.').next() == Some(last))
         .or_else(|| {
             KEYS.iter()
-                .map(|k| (edit_distance(k.key, key), k.key))
+                .map(|k| k.key)
+                .filter(near)
+                .map(|k| (edit_distance(k, key), k))
                 .filter(|(d, _)| *d <= 3)
                 .min()
                 .map(|(_, k)| k)
@@ -138,6 +145,7 @@ pub(crate) fn nearest_key(key: &str) -> Option<String> {
             // A mistyped table (`[contacts]`): the nearest table of keys.
             KEYS.iter()
                 .flat_map(|k| k.key.match_indices('.').map(|(i, _)| &k.key[..i]))
+                .filter(near)
                 .map(|table| (edit_distance(table, key), table))
                 .filter(|(d, _)| *d <= 3)
                 .min()

@@ -61,9 +61,9 @@ pub struct SweepArgs {
     /// Slurm account (A-Z a-z 0-9 . _ -).
     #[arg(long, value_parser = slurm::flag(slurm::check_account))]
     account: Option<String>,
-    /// Slurm: most array tasks running at once (--array=…%N).
-    #[arg(long)]
-    throttle: Option<usize>,
+    /// Slurm: most array tasks running at once (--array=…%N), at least 1.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    throttle: Option<u32>,
     /// Slurm: seconds before the time limit at which the task gets SIGTERM (default 120,
     /// at most 65535).
     #[arg(long, value_parser = slurm::signal_flag)]
@@ -98,7 +98,7 @@ pub struct TaskArgs {
     #[arg(long)]
     retry_failed: bool,
     /// Stop, as if interrupted, at the first drive-period end after this simulated time (s).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = simulate::cli::stop_after_seconds)]
     stop_after: Option<f64>,
 }
 
@@ -150,7 +150,7 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<RunEnd> {
                 cpus_per_task: a.threads,
                 mem: a.mem,
                 account: a.account,
-                throttle: a.throttle,
+                throttle: a.throttle.map(|t| t as usize),
                 signal_seconds: a.signal_seconds,
                 ..Default::default()
             });

@@ -667,3 +667,54 @@ fn special_files_and_huge_echoes_are_refused_briefly() {
     assert!(!out.exists());
     std::fs::remove_dir_all(dir).unwrap();
 }
+
+/// `sweep-task --stop-after` is parsed as `simulate run`'s is (NaN never stopped the
+/// run, `inf` neither), and `--throttle` is at least 1 as the `[slurm]` table's is (0
+/// wrote `--array=…%0`).
+#[test]
+fn sweep_task_and_throttle_numbers_are_checked_as_their_twins_are() {
+    let dir = scratch("task-numbers");
+    for bad in ["nan", "inf", "-1"] {
+        let (code, text) = run(Command::new(BIN)
+            .arg("sweep-task")
+            .arg(&dir)
+            .arg("0000")
+            .arg(format!("--stop-after={bad}")));
+        assert_eq!(code, Some(2), "{bad}: {text}");
+        assert!(
+            text.contains("--stop-after") && text.contains("not a simulated time"),
+            "{bad}: {text}"
+        );
+    }
+    let file = sweep_file(&dir, "seeds = [1]\n");
+    let out = dir.join("out");
+    let (code, text) = simulate_sweep(&file, &out, &["--backend", "slurm", "--throttle", "0"]);
+    assert_eq!(code, Some(2), "{text}");
+    assert!(text.contains("--throttle") && text.contains('0'), "{text}");
+    assert!(!out.exists(), "nothing written");
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+/// The nearest scene key of a huge unknown one is found without comparing it character
+/// by character with every name: a 1 MB key (in a sweep file, where it is not bounded by
+/// the command line's 128 kB) is refused at once.
+#[test]
+fn a_huge_unknown_key_is_refused_quickly() {
+    let start = Instant::now();
+    let key = "contact.damping".repeat(70_000);
+    let err = simulate::overrides::Override::parse(&format!("{key}=1")).unwrap_err();
+    assert!(err.to_string().contains("not a scene key"), "{err}");
+    let scene = format!("[particles]\ncount = 10\n{}x = 1\n", "k".repeat(1_000_000));
+    let err = simulate::scene::Scene::from_toml(&scene, "huge.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("huge.toml") && err.contains("more characters left out") && err.len() < 5000,
+        "{err}"
+    );
+    assert!(
+        start.elapsed() < Duration::from_secs(2),
+        "{:?}",
+        start.elapsed()
+    );
+}
