@@ -73,8 +73,8 @@ enum Command {
     /// protocol, ours or imported from LAMMPS: one CSV line per archive, then the counts
     /// with the melt fraction's 95 % Wilson interval.
     Measure {
-        /// Time of the step, s.
-        #[arg(long)]
+        /// Time of the step, s (finite, > 0).
+        #[arg(long, value_parser = step_time)]
         step_time: f64,
         /// The archives (one run each).
         #[arg(required = true)]
@@ -132,6 +132,19 @@ enum Lammps {
         #[arg(long = "output", short, alias = "out")]
         out: PathBuf,
     },
+}
+
+/// Parses `--step-time`: with a NaN or infinite step time every window of the verdicts
+/// would be the run's last half second, with a negative one no window holds a frame;
+/// either way the verdicts would come from the wrong frames.
+fn step_time(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(t) if t.is_finite() && t > 0.0 => Ok(t),
+        Ok(t) => Err(format!(
+            "{t} is not a time of the step: a finite number of simulated seconds, > 0"
+        )),
+        Err(e) => Err(format!("{e}; a number of simulated seconds, > 0")),
+    }
 }
 
 fn main() -> ExitCode {

@@ -34,6 +34,10 @@ use simulate::scene::{Protocol, Scene};
 /// Smallest crystallite that counts for the coexistence verdict.
 pub const COEXISTENCE_MIN_CLUSTER: usize = 100;
 
+/// Most runs (rows × seeds, of the rows selected) a plan may hold: each run's scene is
+/// resolved and kept before anything runs, so the count is bounded as a sweep's is.
+pub const MAX_RUNS: usize = simulate::sweep::spec::MAX_RUNS;
+
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct PlanFile {
@@ -149,11 +153,25 @@ pub fn plan(path: &Path, only: &[String]) -> Result<Vec<Row>> {
     let names: Vec<&str> = file.row.iter().map(|r| r.name.as_str()).collect();
     known_rows(path, &names, only)?;
     distinct_rows(path, &file)?;
+    let selected = |row: &&RowFile| only.is_empty() || only.contains(&row.name);
+    let runs: usize = file
+        .row
+        .iter()
+        .filter(selected)
+        .map(|row| row.seeds.as_ref().unwrap_or(&file.seeds).len())
+        .sum();
+    if runs > MAX_RUNS {
+        bail!(
+            "study plan {}: {runs} runs (rows × seeds), more than the {MAX_RUNS} allowed; every run's scene is resolved before anything runs",
+            path.display()
+        );
+    }
+    let common = scene_keys(&file.common)
+        .with_context(|| format!("study plan {}: [common]", path.display()))?;
     let mut rows = Vec::new();
-    for row in &file.row {
-        if !only.is_empty() && !only.contains(&row.name) {
-            continue;
-        }
+    for row in file.row.iter().filter(selected) {
+        let set = scene_keys(&row.set)
+            .with_context(|| format!("study plan {}: row `{}`: set", path.display(), row.name))?;
         let mut scenes = Vec::new();
         let mut step_time = None;
         let seeds = row.seeds.as_ref().unwrap_or(&file.seeds);
@@ -169,7 +187,7 @@ pub fn plan(path: &Path, only: &[String]) -> Result<Vec<Row>> {
             for key in &row.unset {
                 unset_dotted(&mut scene, key).with_context(|| format!("row `{}`", row.name))?;
             }
-            for (key, value) in file.common.iter().chain(row.set.iter()) {
+            for (key, value) in common.iter().chain(set.iter()) {
                 set_dotted(&mut scene, key, value.clone())
                     .with_context(|| format!("row `{}`", row.name))?;
             }
@@ -208,6 +226,49 @@ pub fn plan(path: &Path, only: &[String]) -> Result<Vec<Row>> {
         bail!("study plan {}: no row selected", path.display());
     }
     Ok(rows)
+}
+
+/// The keys of a `[common]` or `set` table as dotted scene keys with their values: a
+/// TOML dotted key (`contact.damping = 1`, read as a nested table) means the same as the
+/// quoted `"contact.damping" = 1`, and sets that one key instead of replacing the base
+/// scene's whole `[contact]` table. Every key must be a scene key; `initial.seed` is
+/// refused: the seeds come from `seeds`, and a seed set here would be overwritten by
+/// them.
+fn scene_keys(table: &toml::Table) -> Result<Vec<(String, toml::Value)>> {
+    fn walk(table: &toml::Table, prefix: &str, out: &mut Vec<(String, toml::Value)>) -> Result<()> {
+        for (k, v) in table {
+            let key = if prefix.is_empty() {
+                k.clone()
+            } else {
+                format!("{prefix}.{k}")
+            };
+            match v {
+                toml::Value::Table(t) if t.is_empty() => bail!(
+                    "`{}` is an empty table, not a value of a scene key",
+                    simulate::cli::quote(&key)
+                ),
+                toml::Value::Table(t) => walk(t, &key, out)?,
+                _ if key == "initial.seed" => bail!(
+                    "`initial.seed` is set by the plan's (or the row's) `seeds`, and would be overwritten by them; give the seeds there"
+                ),
+                // Checked here, before the key's parts are made tables: a quoted key of
+                // 30000 dots made a table nested that deep, whose printing overflowed
+                // the stack.
+                _ if !simulate::scene::KEYS.iter().any(|d| d.key == key) => bail!(
+                    "`{}` is not a scene key (`simulate scene-doc` lists them){}",
+                    simulate::cli::quote(&key),
+                    simulate::overrides::nearest_key(&key)
+                        .map(|s| format!("; did you mean `{s}`?"))
+                        .unwrap_or_default()
+                ),
+                _ => out.push((key, v.clone())),
+            }
+        }
+        Ok(())
+    }
+    let mut out = Vec::new();
+    walk(table, "", &mut out)?;
+    Ok(out)
 }
 
 /// Sets `a.b.c = value` in a scene document, making the tables on the way.

@@ -191,3 +191,92 @@ fn a_plan_or_base_scene_that_is_not_a_file_is_refused() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A plan's keys mean what a sweep file's do: a TOML dotted key in `[common]` or a
+/// row's `set` (`protocol.gamma_after = 3.5`, read as a nested table) sets that one key;
+/// it used to replace the scene's whole `[protocol]` table (the base's and `[common]`'s
+/// keys of it lost). `initial.seed` in a row's `set` (overwritten by the seeds) and an
+/// empty table are refused.
+#[test]
+fn dotted_keys_in_a_plan_set_one_key_and_the_seed_is_not_set_twice() {
+    let dir = scratch("dotted");
+    let plan = plan(
+        &dir,
+        "[[row]]\nname = \"dotted\"\nwhat = \"x\"\nset = { protocol.gamma_after = 3.5, contact.damping = 150.0 }\n\
+         [[row]]\nname = \"quoted\"\nwhat = \"x\"\nset = { \"protocol.gamma_after\" = 3.5, \"contact.damping\" = 150.0 }\n",
+    );
+    let rows = studies::model::plan(&plan, &["dotted".into(), "quoted".into()]).unwrap();
+    let scene = |i: usize| simulate::scene::Scene::from_toml(&rows[i].scenes[0].1, "x").unwrap();
+    let (dotted, quoted) = (scene(0), scene(1));
+    assert_eq!(dotted, quoted);
+    assert_eq!(dotted.pair.damping, 150.0);
+    assert_eq!(dotted.protocol.levels(), vec![2.0, 3.5]);
+    assert_eq!(
+        dotted.steady.window_periods, 5,
+        "quick.toml's [protocol] key kept"
+    );
+    let deep = format!("set = {{ \"{}\" = 1 }}", "a.".repeat(30_000));
+    for (extra, wanted) in [
+        (
+            "set = { \"initial.seed\" = 5 }",
+            "`initial.seed` is set by the plan's",
+        ),
+        ("set = { contact = {} }", "`contact` is an empty table"),
+        (
+            "set = { \"contact.dampin\" = 1.0 }",
+            "`contact.dampin` is not a scene key (`simulate scene-doc` lists them); did you mean `contact.damping`?",
+        ),
+        // A quoted key of 30000 dots overflowed the stack (found by fuzz_plan.rs).
+        (deep.as_str(), "is not a scene key"),
+    ] {
+        let text = refused(
+            "seed-set",
+            &format!("[[row]]\nname = \"bad\"\nwhat = \"x\"\n{extra}\n"),
+            &[],
+        );
+        assert!(
+            text.contains(wanted) && text.contains("row `bad`"),
+            "{text}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A plan counts its runs (rows × seeds) before it resolves any scene: 150000 seeds
+/// (a 1 MB file) used to resolve and keep 150000 scenes.
+#[test]
+fn a_plan_of_too_many_runs_is_refused_before_any_scene_is_resolved() {
+    let seeds: Vec<String> = (0..150_000).map(|s| s.to_string()).collect();
+    let start = std::time::Instant::now();
+    let text = refused(
+        "too-many",
+        &format!(
+            "[[row]]\nname = \"many\"\nwhat = \"x\"\nseeds = [{}]\n",
+            seeds.join(",")
+        ),
+        &[],
+    );
+    assert!(
+        text.contains("150004 runs (rows × seeds), more than the 100000 allowed"),
+        "{text}"
+    );
+    assert!(start.elapsed() < std::time::Duration::from_secs(20));
+}
+
+/// `studies measure --step-time` is a finite time > 0: NaN and ∞ made every window the
+/// run's last half second, a negative time none.
+#[test]
+fn a_step_time_that_selects_the_wrong_frames_is_refused() {
+    for bad in ["nan", "inf", "-1", "0"] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_studies"))
+            .args(["measure", &format!("--step-time={bad}"), "run.mcap"])
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{bad}: {text}");
+        assert!(
+            text.contains("--step-time") && text.contains("not a time of the step"),
+            "{bad}: {text}"
+        );
+    }
+}
