@@ -1,0 +1,107 @@
+//! What the fuzz targets of this crate share: the case count, the values that have
+//! broken validators before, and what an accepted scene promises.
+
+#![allow(dead_code)]
+
+use proptest::prelude::*;
+use simulate::scene::{DocDefault, KEYS, MAX_RAMP_LEVELS, Scene};
+
+/// Cases of each property: `VLAYER_FUZZ_CASES`, 256 by default (CI).
+pub fn cases() -> u32 {
+    std::env::var("VLAYER_FUZZ_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(256)
+}
+
+/// What an accepted scene promises: bounded, finite derived quantities.
+pub fn check_scene(scene: &Scene) {
+    assert!(scene.protocol.level_count() <= MAX_RAMP_LEVELS);
+    let levels = scene.protocol.levels();
+    assert!(levels.iter().all(|g| g.is_finite()), "{levels:?}");
+    assert!(scene.dt.is_finite() && scene.dt > 0.0);
+    assert!(scene.steps_per_period().is_finite() && scene.steps_per_period() >= 1.0);
+    assert!(scene.mass.is_finite() && scene.mass > 0.0);
+    assert!(scene.protocol.max_duration().is_finite());
+    // The checks an archive's scene gets when read back hold for a fresh one.
+    if let Err(e) = scene.check_resolved() {
+        panic!("an accepted scene fails check_resolved: {e}");
+    }
+}
+
+/// Values that have broken validators before: extremes, non-finite spellings, wrong
+/// types, huge integers.
+pub fn value() -> impl Strategy<Value = String> {
+    prop_oneof![
+        Just("0".to_string()),
+        Just("-0.0".to_string()),
+        Just("1e308".to_string()),
+        Just("-1e308".to_string()),
+        Just("1e-300".to_string()),
+        Just("5e-324".to_string()),
+        Just("nan".to_string()),
+        Just("inf".to_string()),
+        Just("-inf".to_string()),
+        Just("9223372036854775807".to_string()),
+        Just("-9223372036854775808".to_string()),
+        Just("true".to_string()),
+        Just("\"\"".to_string()),
+        Just("[]".to_string()),
+        Just("{}".to_string()),
+        any::<f64>().prop_map(|x| format!("{x:e}")),
+        any::<i64>().prop_map(|x| x.to_string()),
+        "[a-z_\"]{0,12}".prop_map(|s| format!("\"{s}\"")),
+    ]
+}
+
+/// [`value`] and the other TOML forms a value may take, written as TOML: integers in
+/// other bases and with separators, dates, inline tables, nested arrays (deep ones
+/// too), long and non-ASCII strings, and text that is no TOML value at all.
+pub fn any_value() -> impl Strategy<Value = String> {
+    prop_oneof![
+        4 => value(),
+        1 => Just("0x7fffffffffffffff".to_string()),
+        1 => Just("-0o777".to_string()),
+        1 => Just("1_000_000".to_string()),
+        1 => Just("+inf".to_string()),
+        1 => Just("-nan".to_string()),
+        1 => Just("1e400".to_string()),
+        1 => Just("18446744073709551615".to_string()),
+        1 => Just("1979-05-27T07:32:00Z".to_string()),
+        1 => Just("07:32:00".to_string()),
+        1 => Just("{ a = 1, b = [2] }".to_string()),
+        1 => Just("[1, \"two\", 3.0]".to_string()),
+        1 => Just("[[1.0], [2.0]]".to_string()),
+        1 => (1usize..300).prop_map(|n| format!("{}1{}", "[".repeat(n), "]".repeat(n))),
+        1 => (1usize..300).prop_map(|n| format!("{}1{}", "{a=".repeat(n), "}".repeat(n))),
+        1 => (1usize..300).prop_map(|n| "[".repeat(n)),
+        1 => (0usize..20_000).prop_map(|n| format!("\"{}\"", "x".repeat(n))),
+        1 => (0usize..20_000).prop_map(|n| format!("\"{}", "x".repeat(n))),
+        1 => "\\PC{0,30}".prop_map(|s| format!("{s:?}")),
+        1 => "\\PC{0,30}",
+        1 => "[a-z_]{1,12}",
+    ]
+}
+
+/// A scene key with a value of its own type near its default (a number scaled by ½ to 2,
+/// one of its choices, a flag), or any value for a key without a fixed default: most of
+/// these pass the key's type check, so the scene validator sees them.
+pub fn plausible_override() -> impl Strategy<Value = (String, String)> {
+    (
+        any::<prop::sample::Index>(),
+        0.5f64..2.0,
+        any::<bool>(),
+        any_value(),
+    )
+        .prop_map(|(i, f, b, other)| {
+            let k = &KEYS[i.index(KEYS.len())];
+            let v = match k.default {
+                DocDefault::Number(x) | DocDefault::ForHertz(x) => format!("{:e}", x * f),
+                DocDefault::Integer(n) => ((n as f64 * f).round() as i64).to_string(),
+                DocDefault::Choice(c) => format!("\"{c}\""),
+                DocDefault::Flag(_) => b.to_string(),
+                DocDefault::Text(_) => other,
+            };
+            (k.key.to_string(), v)
+        })
+}
