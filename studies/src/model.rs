@@ -98,6 +98,25 @@ fn distinct_rows(path: &Path, file: &PlanFile) -> Result<()> {
     let plan = path.display();
     let mut dirs: BTreeMap<String, &str> = BTreeMap::new();
     for row in &file.row {
+        // A row's name and text are lines of table.md and runs.csv, whose rows are told
+        // apart by their first `|` or `,` cell: a line break or a separator in a name
+        // split its row or gave it to another when the files were merged.
+        let name = simulate::cli::quote(&row.name);
+        if row.name.is_empty()
+            || row
+                .name
+                .chars()
+                .any(|c| c.is_control() || c == '|' || c == ',')
+        {
+            bail!(
+                "study plan {plan}: row name {name:?} must be non-empty, without control characters (line breaks, tabs), `|` or `,`"
+            );
+        }
+        if row.what.chars().any(char::is_control) {
+            bail!(
+                "study plan {plan}: row `{name}`: `what` must be one line, without control characters"
+            );
+        }
         let dir = slug(&row.name);
         if let Some(first) = dirs.insert(dir.clone(), &row.name) {
             if first == row.name {

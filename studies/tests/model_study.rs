@@ -156,6 +156,26 @@ fn colliding_rows_and_repeated_or_overlarge_seeds_are_refused() {
         text.contains("`A b` and `a-b`") && text.contains("directory `a-b`"),
         "{text}"
     );
+    // A name or text that would split or misplace its line of table.md or runs.csv
+    // (found by fuzz_plan.rs: a `\` typed into a name made it two lines).
+    for (name, what, wanted) in [
+        (
+            "plate\\nrow",
+            "x",
+            "row name \"plate\\nrow\" must be non-empty, without control characters",
+        ),
+        ("a,b", "x", "row name \"a,b\" must be non-empty"),
+        ("a|b", "x", "row name \"a|b\" must be non-empty"),
+        ("", "x", "row name \"\" must be non-empty"),
+        ("ok", "two\\nlines", "row `ok`: `what` must be one line"),
+    ] {
+        let text = refused(
+            "names",
+            &format!("[[row]]\nname = \"{name}\"\nwhat = \"{what}\"\n"),
+            &[],
+        );
+        assert!(text.contains(wanted), "{text}");
+    }
     let text = refused("twice", &row("reference", ""), &[]);
     assert!(text.contains("`reference` is given twice"), "{text}");
     let text = refused("seed-twice", &row("more", "seeds = [3, 4, 3]\n"), &[]);
