@@ -424,13 +424,21 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             analysis,
         } => {
             let sweep = schemas::sweep_dir::SweepDir::new(&dir);
-            let first = sweep
+            // The analysis options' lengths are in σ of the first archive that reads (a
+            // damaged one is reported with its run, below, not here).
+            let firsts: Vec<PathBuf> = sweep
                 .ids()?
                 .iter()
-                .find_map(|id| sweep.chain(id).into_iter().next())
-                .ok_or_else(|| {
-                    anyhow::anyhow!("sweep {}: no run has an archive yet", dir.display())
-                })?;
+                .filter_map(|id| sweep.chain(id).into_iter().next())
+                .collect();
+            let first = match firsts
+                .iter()
+                .find(|p| analyze::read::inspect(p).is_ok())
+                .or(firsts.first())
+            {
+                Some(p) => p.clone(),
+                None => anyhow::bail!("sweep {}: no run has an archive yet", dir.display()),
+            };
             let options = analyze::sweep::SweepOptions {
                 // A sweep draws no time plot.
                 run: RunOptions {
@@ -443,9 +451,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             };
             let report = analyze::sweep::analyze_sweep(&dir, &out, &options)?;
             eprintln!(
-                "{} runs analysed, {} unchanged since the last analysis, {} not finished{}",
+                "{} runs analysed, {} unchanged since the last analysis, {}{} not finished{}",
                 report.analysed.len(),
                 report.cached.len(),
+                match report.bad.len() {
+                    0 => String::new(),
+                    n => format!("{n} could not be used, "),
+                },
                 report.skipped.len(),
                 if report.skipped.is_empty() {
                     String::new()
@@ -461,8 +473,31 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                     )
                 }
             );
+            for note in &report.notes {
+                eprintln!("note: {note}");
+            }
+            for bad in &report.bad {
+                eprintln!("{bad}");
+            }
             for p in report.written {
                 say(p.display());
+            }
+            if !report.bad.is_empty() {
+                anyhow::bail!(
+                    "{} of {} runs could not be used ({}; listed above and in the `problem` \
+                     column of runs.csv); the tables hold the other runs",
+                    report.bad.len(),
+                    report.analysed.len()
+                        + report.cached.len()
+                        + report.skipped.len()
+                        + report.bad.len(),
+                    report
+                        .bad
+                        .iter()
+                        .map(|b| format!("{} {}", b.id, b.state))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                );
             }
         }
         Command::Export {

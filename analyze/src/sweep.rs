@@ -12,13 +12,20 @@
 //!
 //! Outputs: `OUT/levels.{parquet,csv}` (one row per run × Γ level), `OUT/runs.{parquet,
 //! csv}` (one row per run of the manifest, with its state), `OUT/phase_diagram.{png,svg}`.
+//!
+//! Every archive of every run is checked for damage first
+//! (`schemas::sweep_dir::check_chain`). A run with a damaged or unreadable archive, or
+//! whose analysis fails, is left out and listed in [`SweepReport::bad`] (and in the
+//! `state` and `problem` columns of the runs table); the other runs are merged all the
+//! same. A cache file that does not read (cut short, overwritten) is rebuilt from the
+//! run's archives, with a note in [`SweepReport::notes`].
 
 use std::collections::{BTreeMap, HashSet};
 use std::path::{Path, PathBuf};
 
 use polars::prelude::*;
 use rayon::prelude::*;
-use schemas::sweep_dir::SweepDir;
+use schemas::sweep_dir::{ChainCheck, SweepDir, brief_reason, check_chain};
 use schemas::{ArchiveReader, EventKind, Message, ReadError, RunState};
 use serde::{Deserialize, Serialize};
 
@@ -63,7 +70,51 @@ pub struct SweepReport {
     pub cached: Vec<String>,
     /// Runs not analysed, with their state (pending, interrupted, …).
     pub skipped: Vec<(String, String)>,
+    /// Runs that could not be used: a damaged or unreadable archive, or an analysis
+    /// that failed. They are left out of the tables; the other runs are merged.
+    pub bad: Vec<BadRun>,
+    /// What the user should know although nothing failed (a cache file rebuilt).
+    pub notes: Vec<String>,
     pub written: Vec<PathBuf>,
+}
+
+/// A run left out of a sweep analysis because it could not be used.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BadRun {
+    pub id: String,
+    /// The file at fault (the damaged archive; the run's last archive when its
+    /// analysis failed).
+    pub file: PathBuf,
+    /// Its state in the runs table: `damaged`, `unreadable` or `analysis failed`.
+    pub state: String,
+    pub reason: String,
+}
+
+impl std::fmt::Display for BadRun {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "run {} ({}): {}: {}",
+            self.id,
+            self.state,
+            self.file.display(),
+            self.reason
+        )
+    }
+}
+
+/// One run's level table, read back from its cache file.
+fn read_levels(path: &Path) -> Result<DataFrame> {
+    let file = std::fs::File::open(path).map_err(|source| Error::Io {
+        path: path.to_owned(),
+        source,
+    })?;
+    ParquetReader::new(file)
+        .finish()
+        .map_err(|source| Error::Table {
+            table: path.display().to_string(),
+            source,
+        })
 }
 
 fn sweep_err(path: &Path, reason: impl ToString) -> Error {
@@ -201,23 +252,45 @@ pub fn analyze_sweep(dir: &Path, out: &Path, options: &SweepOptions) -> Result<S
         source,
     })?;
     let mut report = SweepReport::default();
+    // Every chain checked for damage, in parallel (the result is in manifest order).
+    let checks: Vec<(Vec<PathBuf>, std::result::Result<ChainCheck, ReadError>)> = rows
+        .par_iter()
+        .map(|row| {
+            let chain = sd.chain(&row[0]);
+            let check = check_chain(&chain);
+            (chain, check)
+        })
+        .collect();
     // (id, chain, key) of the finished runs, in manifest order.
     let mut finished = Vec::new();
     let mut states = BTreeMap::new();
-    for row in &rows {
+    for (row, (chain, check)) in rows.iter().zip(checks) {
         let id = row[0].clone();
-        let chain = sd.chain(&id);
-        let state = match chain.last() {
-            None => "pending".to_string(),
-            Some(last) => match ArchiveReader::open(last).and_then(|r| r.final_state()) {
-                Ok(s) => s.name().to_string(),
-                Err(e) => format!("unreadable ({e})"),
-            },
+        let bad = |file: &Path, state: &str, reason: String| BadRun {
+            id: id.clone(),
+            file: file.to_owned(),
+            state: state.into(),
+            reason,
+        };
+        let state = match check {
+            Ok(ChainCheck::Empty) => "pending".to_string(),
+            Ok(ChainCheck::Intact(s)) => s.name().to_string(),
+            Ok(ChainCheck::Damaged { archive, error, .. }) => {
+                let reason = brief_reason(&error, &archive, usize::MAX);
+                report.bad.push(bad(&archive, "damaged", reason));
+                "damaged".to_string()
+            }
+            Err(e) => {
+                let file = chain.last().cloned().unwrap_or_else(|| sd.run_dir(&id));
+                let reason = brief_reason(&e, &file, usize::MAX);
+                report.bad.push(bad(&file, "unreadable", reason));
+                "unreadable".to_string()
+            }
         };
         if state == RunState::Finished.name() {
             let key = cache_key(&chain, options)?;
             finished.push((id.clone(), chain, key));
-        } else {
+        } else if !matches!(state.as_str(), "damaged" | "unreadable") {
             report.skipped.push((id.clone(), state.clone()));
         }
         states.insert(id, state);
@@ -228,34 +301,75 @@ pub fn analyze_sweep(dir: &Path, out: &Path, options: &SweepOptions) -> Result<S
             cache.join(format!("{id}.json")),
         )
     };
-    let results: Vec<(String, bool, Result<RunResult>)> = finished
+    type Analysed = (RunResult, DataFrame);
+    let results: Vec<(String, bool, Vec<String>, Result<Analysed>)> = finished
         .par_iter()
         .map(|(id, chain, key)| {
             let (table, json) = paths(id);
-            let cached = std::fs::read_to_string(&json)
-                .ok()
-                .and_then(|t| serde_json::from_str::<RunResult>(&t).ok())
-                .filter(|r| &r.key == key && table.is_file());
+            let mut notes = Vec::new();
+            let cached = match std::fs::read_to_string(&json) {
+                Err(_) => None,
+                Ok(text) => match serde_json::from_str::<RunResult>(&text) {
+                    Ok(r) => Some(r),
+                    Err(e) => {
+                        notes.push(format!(
+                            "run {id}: the cache file {} does not read ({e}); the run is analysed again",
+                            json.display()
+                        ));
+                        None
+                    }
+                },
+            }
+            .filter(|r| &r.key == key && table.is_file());
+            let cached = cached.and_then(|r| match read_levels(&table) {
+                Ok(df) => Some((r, df)),
+                Err(e) => {
+                    notes.push(format!(
+                        "run {id}: the cache file {} does not read ({}); it is rebuilt from the run's archives",
+                        table.display(),
+                        vlayer_cli::error_message(&anyhow::Error::new(e))
+                    ));
+                    None
+                }
+            });
             match cached {
-                Some(r) => (id.clone(), true, Ok(r)),
-                None => (
-                    id.clone(),
-                    false,
-                    analyse_one(chain, key.clone(), options, &table, &json),
-                ),
+                Some(r) => (id.clone(), true, notes, Ok(r)),
+                None => {
+                    let r = analyse_one(chain, key.clone(), options, &table, &json)
+                        .and_then(|r| Ok((r, read_levels(&table)?)));
+                    (id.clone(), false, notes, r)
+                }
             }
         })
         .collect();
     let mut by_id = BTreeMap::new();
-    for (id, cached, r) in results {
-        let r = r.map_err(|e| sweep_err(&sd.run_dir(&id), e))?;
-        if cached {
-            report.cached.push(id.clone());
-        } else {
-            report.analysed.push(id.clone());
+    let mut tables = BTreeMap::new();
+    for ((id, cached, notes, r), (_, chain, _)) in results.into_iter().zip(&finished) {
+        report.notes.extend(notes);
+        match r {
+            Ok((r, df)) => {
+                if cached {
+                    report.cached.push(id.clone());
+                } else {
+                    report.analysed.push(id.clone());
+                }
+                by_id.insert(id.clone(), r);
+                tables.insert(id, df);
+            }
+            Err(e) => {
+                report.bad.push(BadRun {
+                    id: id.clone(),
+                    file: chain.last().cloned().unwrap_or_else(|| sd.run_dir(&id)),
+                    state: "analysis failed".into(),
+                    reason: vlayer_cli::error_message(&anyhow::Error::new(e)),
+                });
+                states.insert(id, "analysis failed".into());
+            }
         }
-        by_id.insert(id, r);
     }
+    report
+        .bad
+        .sort_by_key(|b| rows.iter().position(|r| r[0] == b.id));
 
     let swept = &header[1..];
     let index_of: BTreeMap<&str, usize> = rows
@@ -266,16 +380,14 @@ pub fn analyze_sweep(dir: &Path, out: &Path, options: &SweepOptions) -> Result<S
     // The tidy table: one row per run × level.
     let mut levels: Option<DataFrame> = None;
     for (id, _, _) in &finished {
+        let Some(df) = tables.remove(id) else {
+            continue;
+        };
         let (path, _) = paths(id);
-        let file = std::fs::File::open(&path).map_err(|source| Error::Io {
-            path: path.clone(),
-            source,
-        })?;
         let table = |source| Error::Table {
             table: path.display().to_string(),
             source,
         };
-        let df = ParquetReader::new(file).finish().map_err(table)?;
         let row = &rows[index_of[id.as_str()]];
         let n = df.height();
         let mut columns = vec![Column::new("id".into(), vec![id.clone(); n])];
@@ -336,6 +448,20 @@ pub fn analyze_sweep(dir: &Path, out: &Path, options: &SweepOptions) -> Result<S
         Column::new("nucleation_gamma".into(), get(&|r| r.nucleation_gamma)),
         Column::new("melting_gamma".into(), get(&|r| r.melting_gamma)),
         Column::new("frames_read".into(), count(&|r| r.frames_read)),
+        Column::new(
+            "problem".into(),
+            rows.iter()
+                .map(|r| {
+                    report
+                        .bad
+                        .iter()
+                        .find(|b| b.id == r[0])
+                        .map_or(String::new(), |b| {
+                            format!("{}: {}", b.file.display(), b.reason)
+                        })
+                })
+                .collect::<Vec<_>>(),
+        ),
     ]);
     let summary_err = |source| Error::Table {
         table: "runs".into(),

@@ -2436,3 +2436,147 @@ fn command_line_numbers_that_size_memory_or_are_nan_are_refused() {
     assert!(!out.exists());
     std::fs::remove_dir_all(dir).unwrap();
 }
+
+/// The summary section's first byte of a finished archive (from its footer).
+fn summary_start(bytes: &[u8]) -> usize {
+    let footer = bytes.len() - 8 - 29;
+    u64::from_le_bytes(bytes[footer + 9..footer + 17].try_into().unwrap()) as usize
+}
+
+/// `analyze sweep` over a sweep whose members are a finished archive, the same with a
+/// byte flipped in its data, the same with a byte flipped in its summary section, and
+/// random bytes: the good member is merged, the others are listed (id, file, reason) on
+/// stderr and in the runs table, and the exit status is 1. A cache table under
+/// OUT/runs/ that does not read (junk, cut short) is rebuilt from the archives.
+#[test]
+fn a_damaged_or_junk_member_is_listed_and_the_good_ones_are_merged() {
+    let dir = scratch("sweep-damaged");
+    let mut steps = ramp_steps();
+    let last = steps.len() - 1;
+    steps[last].events.push((EventKind::RunFinished, 1));
+    let good = dir.join("good.mcap");
+    write_fixture(&good, &steps, true, 1 << 20);
+    let bytes = std::fs::read(&good).unwrap();
+    let sweep = dir.join("sw");
+    let member = |id: &str| sweep.join("runs").join(id).join("run.mcap");
+    let mut data_flip = bytes.clone();
+    data_flip[summary_start(&bytes) / 2] ^= 0x04;
+    let mut summary_flip = bytes.clone();
+    summary_flip[(summary_start(&bytes) + bytes.len() - 37) / 2] ^= 0x04;
+    let mut x = 0x9e37_79b9_7f4a_7c15u64;
+    let junk: Vec<u8> = (0..3000)
+        .map(|_| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 24) as u8
+        })
+        .collect();
+    std::fs::create_dir_all(&sweep).unwrap();
+    std::fs::write(
+        sweep.join("manifest.csv"),
+        "id,x\n0000,1\n0001,2\n0002,3\n0003,4\n",
+    )
+    .unwrap();
+    for (id, content) in [
+        ("0000", &bytes),
+        ("0001", &data_flip),
+        ("0002", &summary_flip),
+        ("0003", &junk),
+    ] {
+        std::fs::create_dir_all(member(id).parent().unwrap()).unwrap();
+        std::fs::write(member(id), content).unwrap();
+    }
+    let out = dir.join("out");
+    let analyse = || {
+        let run = std::process::Command::new(env!("CARGO_BIN_EXE_analyze"))
+            .args(["sweep", "--no-plots", "-o"])
+            .arg(&out)
+            .arg(&sweep)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&run.stderr).into_owned();
+        assert!(!err.contains("panicked"), "{err}");
+        (run.status.code(), err)
+    };
+    let (code, err) = analyse();
+    assert_eq!(code, Some(1), "{err}");
+    let line = |err: &str, id: &str| -> String {
+        err.lines()
+            .find(|l| l.starts_with(&format!("run {id} (damaged): ")))
+            .unwrap_or_else(|| panic!("run {id} is not listed: {err}"))
+            .to_string()
+    };
+    for (id, reason) in [
+        ("0001", "is corrupt"),
+        ("0002", "its summary section is damaged"),
+        ("0003", "is not a vlayer archive"),
+    ] {
+        let l = line(&err, id);
+        assert!(
+            l.contains(member(id).to_str().unwrap()) && l.contains(reason),
+            "{id}: {l}"
+        );
+    }
+    assert!(!err.contains("run 0000 ("), "{err}");
+    assert!(
+        err.contains("3 of 4 runs could not be used (0001 damaged, 0002 damaged, 0003 damaged;"),
+        "{err}"
+    );
+    // The good member's levels are merged; the runs table names the bad ones.
+    let levels = read_parquet(&out.join("levels.parquet"));
+    let ids = levels.column("id").unwrap().str().unwrap().clone();
+    let ids: Vec<&str> = (0..ids.len()).map(|k| ids.get(k).unwrap()).collect();
+    assert_eq!(ids, ["0000", "0000"]);
+    let runs = read_parquet(&out.join("runs.parquet"));
+    let text = |name: &str| -> Vec<String> {
+        let c = runs.column(name).unwrap().str().unwrap().clone();
+        (0..c.len())
+            .map(|k| c.get(k).unwrap().to_string())
+            .collect()
+    };
+    assert_eq!(text("state"), ["finished", "damaged", "damaged", "damaged"]);
+    let problems = text("problem");
+    assert_eq!(problems[0], "");
+    for (k, id) in ["0001", "0002", "0003"].iter().enumerate() {
+        assert!(
+            problems[k + 1].starts_with(&format!("{}: ", member(id).display())),
+            "{problems:?}"
+        );
+    }
+    let merged = std::fs::read(out.join("levels.csv")).unwrap();
+
+    // A cache table that does not read is rebuilt, with a note; the merge is the same.
+    let cache = out.join("runs").join("0000.parquet");
+    let whole = std::fs::read(&cache).unwrap();
+    for damaged in [junk[..1000].to_vec(), whole[..whole.len() / 2].to_vec()] {
+        std::fs::write(&cache, &damaged).unwrap();
+        let (code, err) = analyse();
+        assert_eq!(code, Some(1), "{err}");
+        assert!(
+            err.contains(&format!(
+                "note: run 0000: the cache file {}",
+                cache.display()
+            )) && err.contains("it is rebuilt from the run's archives"),
+            "{err}"
+        );
+        assert!(err.contains("1 runs analysed, 0 unchanged"), "{err}");
+        assert_eq!(std::fs::read(out.join("levels.csv")).unwrap(), merged);
+        assert!(read_parquet(&cache).height() == 2);
+    }
+    // An intact cache is used as it is.
+    let (_, err) = analyse();
+    assert!(
+        err.contains("0 runs analysed, 1 unchanged") && !err.contains("note:"),
+        "{err}"
+    );
+
+    // Once the members are whole again, all four are merged and the exit status is 0.
+    for id in ["0001", "0002", "0003"] {
+        std::fs::write(member(id), &bytes).unwrap();
+    }
+    let (code, err) = analyse();
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(read_parquet(&out.join("levels.parquet")).height(), 8);
+    std::fs::remove_dir_all(dir).unwrap();
+}

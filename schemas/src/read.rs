@@ -190,6 +190,26 @@ pub enum ReadError {
     },
     #[error("{}: the `{ATTACHMENT_SCENE}` attachment is not UTF-8 text", path.display())]
     SceneNotText { path: PathBuf },
+    /// A scan that stops as if the file were cut short, in a file that ends with the
+    /// end magic of a finished archive: a damaged length field, not a killed writer.
+    #[error(
+        "{} is damaged: it reads as cut short after {offset} bytes, yet it ends with the \
+         end magic of a finished archive, so a record length before that byte is wrong",
+        path.display()
+    )]
+    CutInsideFinished { path: PathBuf, offset: u64 },
+}
+
+impl ReadError {
+    /// Whether the error says the file's bytes are damaged, or are not a vlayer archive
+    /// at all: everything but a failure to open or read it (I/O) and a file that ends
+    /// early as a killed writer leaves it ([`ReadError::Truncated`]).
+    pub fn is_damage(&self) -> bool {
+        !matches!(
+            self,
+            ReadError::Open { .. } | ReadError::Io { .. } | ReadError::Truncated { .. }
+        )
+    }
 }
 
 /// An MCAP error on one line: the record parser's message carries a decorated, coloured
@@ -343,6 +363,68 @@ impl ArchiveReader {
         Ok(RunState::from_events(last.as_ref(), truncated))
     }
 
+    /// How the run written to this file ended, checking every byte on the way: as
+    /// [`Self::final_state`], but a damaged summary section is an error too
+    /// ([`ReadError::SummaryDamaged`]), and so is a file that reads as cut short although
+    /// it ends with a finished archive's end magic ([`ReadError::CutInsideFinished`]),
+    /// or that ends with `run_finished` without a summary whose CRC holds. The pass
+    /// checks the CRC of every chunk, of the data section and of the summary section,
+    /// and decodes the protocol events only (not the frames), so its cost is reading and
+    /// decompressing the file once. `Ok` means no damage was found: the file is a
+    /// finished, interrupted, failed or (killed writer) incomplete archive as it was
+    /// written.
+    pub fn verified_state(&self) -> Result<RunState, ReadError> {
+        let mut last = None;
+        let mut truncated = None;
+        for m in self.events()? {
+            match m {
+                Ok(Message::Event(e)) => last = Some(e),
+                Ok(_) => {}
+                Err(ReadError::Truncated { offset, .. }) => truncated = Some(offset),
+                Err(e) => return Err(e),
+            }
+        }
+        // A killed writer's file does not end in the end magic; a damaged length field
+        // (in the data or in the summary section) makes a whole file read as cut short.
+        if let Some(offset) = truncated
+            && self.ends_with_magic()
+        {
+            return Err(ReadError::CutInsideFinished {
+                path: self.path.clone(),
+                offset,
+            });
+        }
+        let state = RunState::from_events(last.as_ref(), truncated.is_some());
+        // The linear pass checks the summary CRC as it reads it; checked directly once
+        // more (a few reads at the end of the file), with the end magic.
+        if state == RunState::Finished
+            && !(self.ends_with_magic() && self.summary_crc_checked() != Some(false))
+        {
+            return Err(ReadError::SummaryDamaged {
+                path: self.path.clone(),
+                offset: self.len,
+                error: McapError::BadFooter,
+            });
+        }
+        Ok(state)
+    }
+
+    /// Whether the file's last bytes are the MCAP magic, as a finished archive's are.
+    fn ends_with_magic(&self) -> bool {
+        let tail = || -> std::io::Result<bool> {
+            let magic = mcap::MAGIC.len() as u64;
+            if self.len < 2 * magic {
+                return Ok(false);
+            }
+            let mut file = File::open(&self.path)?;
+            file.seek(std::io::SeekFrom::Start(self.len - magic))?;
+            let mut end = vec![0u8; magic as usize];
+            file.read_exact(&mut end)?;
+            Ok(end == mcap::MAGIC)
+        };
+        tail().unwrap_or(false)
+    }
+
     /// The `run` metadata record. Read from the start of the file, where the writer
     /// puts it, without decompressing any chunk.
     pub fn run_metadata(&self) -> Result<RunMetadata, ReadError> {
@@ -415,13 +497,19 @@ impl ArchiveReader {
     /// footer holds none, 0). MCAP: the CRC covers the summary section and the footer up
     /// to its summary_crc field.
     fn summary_crc_ok(&self) -> bool {
-        let check = || -> std::io::Result<bool> {
+        self.summary_crc_checked().unwrap_or(true)
+    }
+
+    /// The summary CRC check: `Some(true)` if it holds, `Some(false)` if it fails or
+    /// the footer is unreadable, `None` if the footer holds no CRC (0).
+    fn summary_crc_checked(&self) -> Option<bool> {
+        let check = || -> std::io::Result<Option<bool>> {
             // Footer record: opcode, u64 length, summary_start, summary_offset_start,
             // summary_crc; then the 8-byte magic.
             const FOOTER: u64 = 1 + 8 + 8 + 8 + 4;
             let end = mcap::MAGIC.len() as u64 + FOOTER;
             if self.len < end {
-                return Ok(false);
+                return Ok(Some(false));
             }
             let mut file = File::open(&self.path)?;
             let footer_at = self.len - end;
@@ -431,21 +519,21 @@ impl ArchiveReader {
             let summary_start = u64::from_le_bytes(footer[9..17].try_into().expect("8 bytes"));
             let crc = u32::from_le_bytes(footer[25..29].try_into().expect("4 bytes"));
             if crc == 0 {
-                return Ok(true);
+                return Ok(None);
             }
             if summary_start == 0 || summary_start > footer_at {
-                return Ok(false);
+                return Ok(Some(false));
             }
             let covered = footer_at + 25 - summary_start;
             if covered > self.options.max_record_bytes as u64 {
-                return Ok(false);
+                return Ok(Some(false));
             }
             file.seek(std::io::SeekFrom::Start(summary_start))?;
             let mut bytes = vec![0u8; covered as usize];
             file.read_exact(&mut bytes)?;
-            Ok(crc32fast::hash(&bytes) == crc)
+            Ok(Some(crc32fast::hash(&bytes) == crc))
         };
-        check().unwrap_or(false)
+        check().unwrap_or(Some(false))
     }
 
     /// The summary from the file's summary section, if it has a complete one.

@@ -13,7 +13,10 @@
 //! DIR/logs/                   Slurm's per-task output
 //! ```
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+
+use crate::read::{ArchiveReader, ReadError};
+use crate::state::RunState;
 
 /// Why a sweep directory's manifest could not be read.
 #[derive(Debug, thiserror::Error)]
@@ -160,6 +163,67 @@ impl SweepDir {
             }
         }
         Ok((header, rows))
+    }
+}
+
+/// What a check of a run's chain of archives found (see [`check_chain`]).
+#[derive(Debug)]
+pub enum ChainCheck {
+    /// No archive yet.
+    Empty,
+    /// Every archive of the chain reads without damage; the state of the last one.
+    Intact(RunState),
+    /// Archive `index` of the chain (`archive`) is damaged, or is not an archive at
+    /// all; the archives before it are intact.
+    Damaged {
+        index: usize,
+        archive: PathBuf,
+        error: ReadError,
+    },
+}
+
+/// Checks every archive of a chain with [`ArchiveReader::verified_state`], in chain
+/// order, up to the first damaged one. Finding damage is not an error (it is
+/// [`ChainCheck::Damaged`]); failing to open or read a file is.
+///
+/// It costs one pass over each archive (every chunk decompressed and CRC-checked,
+/// only the protocol events decoded). Do not run it on an archive being written: its
+/// open chunk reads as a truncation, which is not damage, but the file changes under
+/// the check.
+pub fn check_chain(chain: &[PathBuf]) -> Result<ChainCheck, ReadError> {
+    let mut state = None;
+    for (index, archive) in chain.iter().enumerate() {
+        match ArchiveReader::open(archive).and_then(|r| r.verified_state()) {
+            Ok(s) => state = Some(s),
+            Err(error) if error.is_damage() => {
+                return Ok(ChainCheck::Damaged {
+                    index,
+                    archive: archive.clone(),
+                    error,
+                });
+            }
+            Err(error) => return Err(error),
+        }
+    }
+    Ok(state.map_or(ChainCheck::Empty, ChainCheck::Intact))
+}
+
+/// A reading error about `archive` in at most `max` characters, for a table: the
+/// file's path (which the table names already) is left out of the message and the
+/// rest is cut with `…`.
+pub fn brief_reason(error: &ReadError, archive: &Path, max: usize) -> String {
+    let path = archive.display().to_string();
+    let text = error.to_string();
+    let text = text
+        .replace(&format!("{path}: "), "")
+        .replace(&format!("{path} "), "")
+        .replace(&path, "the file");
+    let text = text.trim();
+    if text.chars().count() <= max {
+        text.to_string()
+    } else {
+        let cut: String = text.chars().take(max.saturating_sub(1)).collect();
+        format!("{}…", cut.trim_end())
     }
 }
 

@@ -72,6 +72,8 @@ fn the_v1_fixture_decodes_whole_with_the_values_it_was_captured_with() {
     assert_eq!(counts, expected);
     assert_eq!(events.first(), Some(&EventKind::RunStarted));
     assert_eq!(events.last(), Some(&EventKind::RunFinished));
+    // An old file passes the strict check of sweeps too (every CRC it carries holds).
+    assert_eq!(reader.verified_state().unwrap(), RunState::Finished);
     assert_eq!(last_checkpoint_step, 30_000);
 
     let frame = first_frame.expect("a particle frame");

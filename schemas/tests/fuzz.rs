@@ -279,6 +279,68 @@ fn a_damaged_summary_is_reported_and_every_message_still_reads() {
         "{end}"
     );
     assert_eq!(reader.final_state().unwrap(), RunState::Finished);
+    // Checked strictly, the damage is found.
+    let err = reader.verified_state().unwrap_err();
+    assert!(
+        matches!(err, ReadError::SummaryDamaged { .. }) && err.is_damage(),
+        "{err}"
+    );
+}
+
+/// Where to flip bytes of a finished archive, and how: both ends of every bit of the
+/// framing (the magic at both ends, every top-level record's opcode and length, in the
+/// data and in the summary section, and the footer), and one byte in 61 of the rest.
+fn flip_positions(bytes: &[u8]) -> Vec<(usize, u8)> {
+    let mut framing = std::collections::BTreeSet::new();
+    framing.extend(0..8);
+    framing.extend(bytes.len() - 8 - 29..bytes.len());
+    let mut at = 8;
+    while at + 9 <= bytes.len() - 8 {
+        framing.extend(at..at + 9);
+        let len = u64::from_le_bytes(bytes[at + 1..at + 9].try_into().unwrap()) as usize;
+        at += 9 + len;
+    }
+    assert_eq!(at, bytes.len() - 8, "the records end at the end magic");
+    let mut out = Vec::new();
+    for k in 0..bytes.len() {
+        if framing.contains(&k) {
+            out.extend([(k, 0x01), (k, 0x80)]);
+        } else if k % 61 == 0 {
+            out.push((k, 1 << (k % 8)));
+        }
+    }
+    out
+}
+
+/// `verified_state` (what `simulate sweep status` and `analyze sweep` go by) finds every
+/// flipped byte of a finished archive tried (see [`flip_positions`]), wherever it is
+/// (header, chunks, message indexes, data end, summary, footer, end magic): as damage,
+/// never as a finished run and never as a killed writer's file (which would be resumed
+/// as if intact). A cut, on the other hand, is what a killed writer leaves: incomplete,
+/// not damaged.
+#[test]
+fn verified_state_finds_flipped_bytes_in_the_framing_and_the_data() {
+    let path = scratch("flipped-everywhere.mcap");
+    let seed = seed_archive();
+    std::fs::write(&path, seed).unwrap();
+    let reader = ArchiveReader::open(&path).unwrap();
+    assert_eq!(reader.verified_state().unwrap(), RunState::Finished);
+    for (at, mask) in flip_positions(seed) {
+        let mut bytes = seed.to_vec();
+        bytes[at] ^= mask;
+        std::fs::write(&path, &bytes).unwrap();
+        match ArchiveReader::open(&path).and_then(|r| r.verified_state()) {
+            Err(e) if e.is_damage() => {}
+            other => panic!("byte {at} of {} ^ {mask:#04x}: {other:?}", seed.len()),
+        }
+    }
+    for cut in (0..seed.len()).step_by(97).chain([seed.len() - 1]) {
+        std::fs::write(&path, &seed[..cut]).unwrap();
+        match ArchiveReader::open(&path).and_then(|r| r.verified_state()) {
+            Ok(RunState::Incomplete) => {}
+            other => panic!("cut at {cut} of {}: {other:?}", seed.len()),
+        }
+    }
 }
 
 #[test]

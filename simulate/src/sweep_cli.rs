@@ -72,7 +72,8 @@ pub struct SweepArgs {
 
 #[derive(Subcommand)]
 enum SweepSub {
-    /// Where each run of a sweep is: done / running / failed / interrupted / pending.
+    /// Where each run of a sweep is: done / running / failed / damaged / interrupted /
+    /// pending (every archive is checked for damage: one pass over the file).
     Status { dir: PathBuf },
 }
 
@@ -238,7 +239,16 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<RunEnd> {
 /// `simulate sweep-task`: ends as the run does (exit 0 only when it is finished).
 pub fn sweep_task(a: TaskArgs) -> anyhow::Result<RunEnd> {
     let dir = SweepDir::new(&a.dir);
-    let action = task::plan(&dir, &a.id, a.retry_failed)?;
+    let (action, set_aside) = task::prepare(&dir, &a.id, a.retry_failed)?;
+    for s in &set_aside {
+        eprintln!(
+            "run {}: {} is kept as {} and not used: {}",
+            a.id,
+            s.from.display(),
+            s.to.display(),
+            s.reason
+        );
+    }
     let args = |output: PathBuf| RunArgs {
         output,
         threads: a.threads,

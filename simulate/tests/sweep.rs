@@ -667,3 +667,165 @@ fn special_files_and_huge_echoes_are_refused_briefly() {
     assert!(!out.exists());
     std::fs::remove_dir_all(dir).unwrap();
 }
+
+/// The summary section's first byte of a finished archive (from its footer).
+fn summary_start(bytes: &[u8]) -> usize {
+    let footer = bytes.len() - 8 - 29;
+    u64::from_le_bytes(bytes[footer + 9..footer + 17].try_into().unwrap()) as usize
+}
+
+/// Flips one byte of the file at `path`, at `at(bytes)`.
+fn flip(path: &Path, at: impl Fn(&[u8]) -> usize) {
+    let mut bytes = std::fs::read(path).unwrap();
+    let k = at(&bytes);
+    bytes[k] ^= 0x20;
+    std::fs::write(path, bytes).unwrap();
+}
+
+/// A member archive with one flipped byte (in a chunk of a finished archive, in its
+/// summary section, in an earlier archive of a resumed chain) or replaced by junk is
+/// `damaged` in `sweep status`, never `done`; re-running the sweep keeps the damaged
+/// file as `<name>.damaged` (the archives resumed from it as `.superseded`) and runs
+/// the run again, to the messages the undamaged run had.
+#[test]
+fn a_damaged_member_is_reported_kept_aside_and_run_again() {
+    let dir = scratch("damaged");
+    let file = sweep_file(
+        &dir,
+        "seeds = [1, 2, 3, 4]\n[set]\n\"protocol.duration\" = 0.2\n\"output.checkpoint_every\" = 0.05\n",
+    );
+    let out = dir.join("out");
+    let (code, text) = simulate_sweep(&file, &out, &[]);
+    assert_eq!(code, Some(0), "{text}");
+    let sd = SweepDir::new(&out);
+    // Run 0000 is a chain of two archives: stopped part-way, then resumed.
+    let (_, text) = run(Command::new(BIN).arg("sweep-task").arg(&out).args([
+        "0000",
+        "--quiet",
+        "--stop-after",
+        "0.08",
+    ]));
+    assert_eq!(
+        task::final_state(&sd.archive("0000", 0)).unwrap().name(),
+        "interrupted",
+        "{text}"
+    );
+    let local = ["--backend", "local", "-j", "2"];
+    let (code, text) = simulate_sweep(&file, &out, &local);
+    assert_eq!(code, Some(0), "{text}");
+    assert!(text.contains("4 runs: 4 done"), "{text}");
+    assert_eq!(sd.chain("0000").len(), 2);
+    let before: Vec<_> = ["0000", "0001", "0002"]
+        .iter()
+        .map(|id| physics(&sd.chain(id)))
+        .collect();
+
+    // 0000: a byte of a chunk of its first (interrupted) archive; 0001: a byte in the
+    // middle of the data of its finished archive; 0002: a byte of its summary section;
+    // 0003: its archive replaced by random bytes.
+    flip(&sd.archive("0000", 0), |b| b.len() / 2);
+    flip(&sd.archive("0001", 0), |b| summary_start(b) / 2);
+    flip(&sd.archive("0002", 0), |b| {
+        (summary_start(b) + b.len() - 37) / 2
+    });
+    let mut x = 0x2545_f491_4f6c_dd1du64;
+    let junk: Vec<u8> = (0..5000)
+        .map(|_| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x as u8
+        })
+        .collect();
+    std::fs::write(sd.archive("0003", 0), &junk).unwrap();
+    let flipped: Vec<Vec<u8>> = [
+        sd.archive("0000", 0),
+        sd.archive("0001", 0),
+        sd.archive("0002", 0),
+    ]
+    .iter()
+    .map(|p| std::fs::read(p).unwrap())
+    .collect();
+
+    let (code, text) = run(Command::new(BIN).args(["sweep", "status"]).arg(&out));
+    assert_eq!(code, Some(0), "{text}");
+    for id in ["0000", "0001", "0002", "0003"] {
+        assert!(text.contains(&format!("{id}   damaged")), "{id}: {text}");
+    }
+    assert!(!text.contains("   done"), "{text}");
+    assert!(text.contains("4 runs: 4 damaged"), "{text}");
+    let line = |id: &str| {
+        text.lines()
+            .find(|l| l.starts_with(id))
+            .unwrap_or_else(|| panic!("no {id} in {text}"))
+            .to_string()
+    };
+    assert!(line("0000").contains("run.mcap: is corrupt"), "{text}");
+    assert!(line("0001").contains("run.mcap: is corrupt"), "{text}");
+    assert!(
+        line("0002").contains("run.mcap: its summary section is damaged"),
+        "{text}"
+    );
+    assert!(
+        line("0003").contains("run.mcap: is not a vlayer archive"),
+        "{text}"
+    );
+    assert!(
+        line("0001").contains("keeps it as run.mcap.damaged"),
+        "{text}"
+    );
+    // The reason is cut short; the table names the file, not its whole path.
+    for id in ["0000", "0001", "0002", "0003"] {
+        assert!(!line(id).contains(out.to_str().unwrap()), "{text}");
+        assert!(line(id).chars().count() < 250, "{text}");
+    }
+    // Nothing of the damaged archives counts as done: 0000's first archive is
+    // damaged, so its chain holds nothing intact.
+    assert!(
+        text.contains("simulated: 0.000 s of ≤ 0.800 s (0 %"),
+        "{text}"
+    );
+    // A task's plan sets the junk aside and starts afresh.
+    assert!(matches!(
+        task::plan(&sd, "0003", false),
+        Ok(Action::Fresh { .. })
+    ));
+    assert_eq!(
+        std::fs::read(sd.run_dir("0003").join("run.mcap.damaged")).unwrap(),
+        junk
+    );
+
+    // Re-running the sweep runs them again; the damaged files are kept.
+    let (code, text) = simulate_sweep(&file, &out, &local);
+    assert_eq!(code, Some(0), "{text}");
+    assert!(text.contains("4 runs: 4 done"), "{text}");
+    assert!(
+        text.contains("kept aside: run-1.mcap.superseded, run.mcap.damaged"),
+        "{text}"
+    );
+    for (k, id) in ["0000", "0001", "0002"].iter().enumerate() {
+        let kept = sd.run_dir(id).join("run.mcap.damaged");
+        assert_eq!(std::fs::read(&kept).unwrap(), flipped[k], "{id}");
+        assert_eq!(sd.chain(id).len(), 1, "{id}");
+        assert!(physics(&sd.chain(id)) == before[k], "run {id} differs");
+        let log = std::fs::read_to_string(sd.run_dir(id).join("log.txt")).unwrap();
+        assert!(
+            log.contains(&format!("run {id}: ")) && log.contains("run.mcap.damaged and not used"),
+            "{log}"
+        );
+    }
+    assert!(sd.run_dir("0000").join("run-1.mcap.superseded").is_file());
+    let (_, text) = run(Command::new(BIN).args(["sweep", "status"]).arg(&out));
+    assert!(text.contains("4 runs: 4 done"), "{text}");
+    // A second damage never overwrites the first one kept.
+    flip(&sd.archive("0001", 0), |b| summary_start(b) / 2);
+    let (_, text) = run(Command::new(BIN)
+        .arg("sweep-task")
+        .arg(&out)
+        .args(["0001", "--quiet"]));
+    assert!(text.contains("run.mcap.damaged.1"), "{text}");
+    assert_eq!(
+        std::fs::read(sd.run_dir("0001").join("run.mcap.damaged")).unwrap(),
+        flipped[1]
+    );
+}

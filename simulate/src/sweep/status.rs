@@ -1,12 +1,20 @@
 //! `simulate sweep status DIR`: where each run of a sweep is. Running is read from the
-//! output lock of its archives, done / failed / interrupted from the final state of the
-//! last archive of its chain, and, where Slurm is present, queued and running tasks from
-//! `squeue`. How far each run has come is its chain's last message time against the
-//! longest its scene's protocol can take.
+//! output lock of its archives; done / failed / interrupted from the final state of the
+//! last archive of its chain, after every archive of the chain has been checked for
+//! damage (`schemas::sweep_dir::check_chain`: the CRC of every chunk, of the data and
+//! of the summary section; a damaged archive makes the run `damaged`, never `done`);
+//! and, where Slurm is present, queued and running tasks from `squeue`. How far each
+//! run has come is its chain's last message time against the longest its scene's
+//! protocol can take.
 
 use super::SweepDir;
-use super::task::{RunState, final_state, writer};
+use super::task::{RunState, set_aside_files, writer};
+use rayon::prelude::*;
+use schemas::sweep_dir::{ChainCheck, brief_reason, check_chain};
 use std::fmt::Write;
+
+/// Longest reason for a damaged archive in the status table, characters.
+pub const REASON_CHARS: usize = 90;
 
 /// Where one run is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -15,8 +23,12 @@ pub enum RunStatus {
     Done,
     /// Being written now (its output lock is held), or running according to Slurm.
     Running,
-    /// Its archive ends with run_failed.
+    /// Its archive ends with run_failed (or cannot be read at all).
     Failed,
+    /// An archive of its chain is damaged (a CRC fails, a record does not parse) or is
+    /// not an archive; re-running the sweep sets it aside and runs it again from the
+    /// archive before it.
+    Damaged,
     /// Stopped before finishing (a signal, `--stop-after`, or a killed writer: the
     /// archive is incomplete); resumable.
     Interrupted,
@@ -30,6 +42,7 @@ impl RunStatus {
             RunStatus::Done => "done",
             RunStatus::Running => "running",
             RunStatus::Failed => "failed",
+            RunStatus::Damaged => "damaged",
             RunStatus::Interrupted => "interrupted",
             RunStatus::Pending => "pending",
         }
@@ -77,8 +90,10 @@ fn last_time(archive: &std::path::Path) -> Option<f64> {
 pub fn status(dir: &SweepDir) -> Result<Vec<RunRow>, super::SweepError> {
     let ids = dir.ids()?;
     let queue = super::slurm::queue(dir);
+    // Runs are checked in parallel (each check reads its chain once); the rows keep
+    // the manifest's order.
     Ok(ids
-        .iter()
+        .par_iter()
         .enumerate()
         .map(|(index, id)| {
             let chain = dir.chain(id);
@@ -99,19 +114,46 @@ pub fn status(dir: &SweepDir) -> Result<Vec<RunRow>, super::SweepError> {
                     .skip_while(|p| **p != archive)
                     .find_map(|p| last_time(p));
                 (RunStatus::Running, format!("{name} written by {who}"))
-            } else if let Some(last) = chain.last() {
-                match final_state(last) {
-                    Ok(RunState::Finished) => (RunStatus::Done, String::new()),
-                    Ok(RunState::Failed) => (RunStatus::Failed, "ends with run_failed".into()),
-                    Ok(RunState::Interrupted) => (RunStatus::Interrupted, String::new()),
-                    Ok(RunState::Incomplete) => (
+            } else {
+                match check_chain(&chain) {
+                    Ok(ChainCheck::Empty) => (RunStatus::Pending, String::new()),
+                    Ok(ChainCheck::Intact(RunState::Finished)) => {
+                        let aside = set_aside_files(dir, id);
+                        let detail = if aside.is_empty() {
+                            String::new()
+                        } else {
+                            format!("kept aside: {}", aside.join(", "))
+                        };
+                        (RunStatus::Done, detail)
+                    }
+                    Ok(ChainCheck::Intact(RunState::Failed)) => {
+                        (RunStatus::Failed, "ends with run_failed".into())
+                    }
+                    Ok(ChainCheck::Intact(RunState::Interrupted)) => {
+                        (RunStatus::Interrupted, String::new())
+                    }
+                    Ok(ChainCheck::Intact(RunState::Incomplete)) => (
                         RunStatus::Interrupted,
                         "incomplete archive (its writer was killed)".into(),
                     ),
+                    Ok(ChainCheck::Damaged {
+                        index,
+                        archive,
+                        error,
+                    }) => {
+                        // What survives is the chain before the damaged archive.
+                        time = chain[..index].iter().rev().find_map(|p| last_time(p));
+                        let name = archive.file_name().unwrap_or_default().to_string_lossy();
+                        (
+                            RunStatus::Damaged,
+                            format!(
+                                "{name}: {}; `simulate sweep` keeps it as {name}.damaged and runs it again",
+                                brief_reason(&error, &archive, REASON_CHARS)
+                            ),
+                        )
+                    }
                     Err(e) => (RunStatus::Failed, format!("unreadable: {e}")),
                 }
-            } else {
-                (RunStatus::Pending, String::new())
             };
             if matches!(status, RunStatus::Failed | RunStatus::Interrupted) {
                 time = chain.iter().rev().find_map(|p| last_time(p));
@@ -150,7 +192,10 @@ pub fn report(rows: &[RunRow]) -> String {
         // How far a started, unfinished run has come.
         let reached = match (r.status, r.time, r.budget, r.fraction()) {
             (
-                RunStatus::Running | RunStatus::Interrupted | RunStatus::Failed,
+                RunStatus::Running
+                | RunStatus::Interrupted
+                | RunStatus::Failed
+                | RunStatus::Damaged,
                 t,
                 Some(b),
                 Some(f),
