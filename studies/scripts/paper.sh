@@ -14,7 +14,8 @@
 # the melting line and γ_n^crit from data/results/ (studies/scripts/paper_results.py;
 # the runs are made by studies/scripts/gamma_crit.py and data/sweeps/melting-line.toml;
 # with --doc it rewrites the tables of docs/paper.md); (e) the Lindemann table of the
-# same runs; (s) is
+# same runs, and of the levels re-measured over 5 s by studies/scripts/lindemann_long.py
+# (data/results/lindemann-long); (s) is
 # the standard model (the reference scene unchanged) on a ramp to Γ = 10.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
