@@ -311,7 +311,7 @@ def main():
             pairs = [(float(a[k]), float(b[k])) for _, a, b in rows for k in ("lindemann_classic",) if a.get(k) and b.get(k)]
             alls = [(float(a[k]), float(b[k])) for _, a, b in rows for k in ("lindemann_classic_all",) if a.get(k) and b.get(k)]
             if pairs:
-                means.append((r["n"], r["gamma_n"], r["seed"], melt, len(rows),
+                means.append((r["n"], r["gamma_n"], r["seed"], melt, f"{len(rows)} ({len(alls)} with a long L_all)",
                               statistics.mean(x for x, _ in alls) if alls else math.nan,
                               statistics.mean(y for _, y in alls) if alls else math.nan,
                               statistics.mean(x for x, _ in pairs), statistics.mean(y for _, y in pairs)))
