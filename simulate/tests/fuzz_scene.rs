@@ -4,15 +4,11 @@
 //! counts (levels, steps per period, duration) must be usable. Short in CI; scale it
 //! with `VLAYER_FUZZ_CASES` (see docs/hardening.md for the long run).
 
+mod fuzz_common;
+
+use fuzz_common::{cases, value};
 use proptest::prelude::*;
 use simulate::scene::{KEYS, MAX_RAMP_LEVELS, Scene};
-
-fn cases() -> u32 {
-    std::env::var("VLAYER_FUZZ_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(256)
-}
 
 const BASE: &str = include_str!("../../data/scenes/quick.toml");
 const RAMP: &str = include_str!("../../data/scenes/ramp.toml");
@@ -28,31 +24,6 @@ fn use_scene(text: &str) {
         assert!(scene.mass.is_finite() && scene.mass > 0.0);
         assert!(scene.protocol.max_duration().is_finite());
     }
-}
-
-/// Values that have broken validators before: extremes, non-finite spellings, wrong
-/// types, huge integers.
-fn value() -> impl Strategy<Value = String> {
-    prop_oneof![
-        Just("0".to_string()),
-        Just("-0.0".to_string()),
-        Just("1e308".to_string()),
-        Just("-1e308".to_string()),
-        Just("1e-300".to_string()),
-        Just("5e-324".to_string()),
-        Just("nan".to_string()),
-        Just("inf".to_string()),
-        Just("-inf".to_string()),
-        Just("9223372036854775807".to_string()),
-        Just("-9223372036854775808".to_string()),
-        Just("true".to_string()),
-        Just("\"\"".to_string()),
-        Just("[]".to_string()),
-        Just("{}".to_string()),
-        any::<f64>().prop_map(|x| format!("{x:e}")),
-        any::<i64>().prop_map(|x| x.to_string()),
-        "[a-z_\"]{0,12}".prop_map(|s| format!("\"{s}\"")),
-    ]
 }
 
 /// A scene with one documented key set to `value` (its table made if missing).
