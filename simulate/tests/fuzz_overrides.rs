@@ -139,3 +139,42 @@ fn the_generated_overrides_are_both_accepted_and_refused_by_the_validator() {
         "accepted {accepted}, refused by the validator {invalid}, overrides parsed {parsed}"
     );
 }
+
+/// Every scene key, one at a time, at each extreme that has broken a validator before
+/// (`integration.skin_diameters = 5e-324` was accepted and rounded the skin to 0 m): the
+/// value is refused with a message, or the scene keeps an accepted scene's promises.
+/// Exhaustive rather than sampled, so no extreme of any key is left to chance.
+#[test]
+fn every_key_at_every_extreme_is_refused_or_gives_a_sound_scene() {
+    let extremes = [
+        "0", "-0.0", "1e308", "-1e308", "1e-300", "5e-324", "-5e-324", "1", "2", "0.5",
+    ];
+    let (mut accepted, mut refused) = (0, 0);
+    for key in KEYS.iter() {
+        for v in extremes {
+            // An integer key refuses a float when parsed, before any scene is made.
+            let o = match Override::parse(&format!("{}={v}", key.key)) {
+                Ok(o) => o,
+                Err(e) => {
+                    check_error(&e);
+                    refused += 1;
+                    continue;
+                }
+            };
+            match scene_from_text(BASE, "quick.toml", &[o]) {
+                Ok((scene, _)) => {
+                    check_scene(&scene);
+                    accepted += 1;
+                }
+                Err(e) => {
+                    assert!(!e.to_string().is_empty());
+                    refused += 1;
+                }
+            }
+        }
+    }
+    assert!(
+        accepted > 0 && refused > 0,
+        "{accepted} accepted, {refused} refused"
+    );
+}

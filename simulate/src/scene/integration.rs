@@ -12,8 +12,9 @@ pub(super) fn lengths(c: &mut Check, i: &RawIntegration, diameter: f64) -> (f64,
         "integration.skin_diameters",
         i.skin_diameters,
         D.skin_diameters,
-        |x| x > 0.0 && x <= 2.0,
-        "0 < skin ≤ 2 diameters",
+        // The second test refuses a skin so small that it rounds to 0 m (5e-324 σ).
+        |x| x > 0.0 && x <= 2.0 && !(x * diameter == 0.0 && diameter > 0.0),
+        "0 < skin ≤ 2 diameters, and skin × σ not rounding to 0 m",
     );
     let skin = skin_d * diameter;
     let max_overlap = diameter
@@ -21,8 +22,8 @@ pub(super) fn lengths(c: &mut Check, i: &RawIntegration, diameter: f64) -> (f64,
             "integration.max_overlap_diameters",
             i.max_overlap_diameters,
             D.max_overlap_diameters,
-            |x| x > 0.0 && x <= 0.5,
-            "0 < max overlap ≤ 0.5 diameters",
+            |x| x > 0.0 && x <= 0.5 && !(x * diameter == 0.0 && diameter > 0.0),
+            "0 < max overlap ≤ 0.5 diameters, and max overlap × σ not rounding to 0 m",
         );
     (skin, max_overlap)
 }
