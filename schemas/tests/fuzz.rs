@@ -10,12 +10,8 @@ use std::sync::OnceLock;
 use proptest::prelude::*;
 use schemas::*;
 
-fn cases() -> u32 {
-    std::env::var("VLAYER_FUZZ_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(256)
-}
+mod fuzz_config;
+use fuzz_config::config;
 
 /// A small valid archive: every channel, small chunks, a finished summary.
 fn seed_archive() -> &'static [u8] {
@@ -207,7 +203,7 @@ fn read_everything(bytes: &[u8]) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: cases(), failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(config())]
 
     #[test]
     fn mutated_archives_never_panic_the_reader(

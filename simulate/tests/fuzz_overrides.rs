@@ -7,7 +7,7 @@
 
 mod fuzz_common;
 
-use fuzz_common::{any_value, cases, check_scene, plausible_override};
+use fuzz_common::{any_value, check_scene, config, plausible_override};
 use proptest::prelude::*;
 use simulate::overrides::{Override, OverrideError, scene_from_text};
 use simulate::scene::KEYS;
@@ -85,7 +85,7 @@ fn check_error(e: &OverrideError) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: cases(), failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(config())]
 
     #[test]
     fn random_overrides_of_the_quick_scene_never_panic(

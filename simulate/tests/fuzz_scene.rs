@@ -6,7 +6,7 @@
 
 mod fuzz_common;
 
-use fuzz_common::{cases, value};
+use fuzz_common::{config, value};
 use proptest::prelude::*;
 use simulate::scene::{KEYS, MAX_RAMP_LEVELS, Scene};
 
@@ -66,7 +66,7 @@ fn with_key(base: &str, key: &str, value: &str) -> String {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: cases(), failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(config())]
 
     #[test]
     fn extreme_values_of_documented_keys_never_panic(

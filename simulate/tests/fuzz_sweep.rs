@@ -11,7 +11,7 @@
 
 mod fuzz_common;
 
-use fuzz_common::{any_value, cases, check_scene, plausible_override, value};
+use fuzz_common::{any_value, check_scene, config, plausible_override, value};
 use proptest::prelude::*;
 use simulate::overrides::Override;
 use simulate::scene::{DocDefault, KEYS};
@@ -336,7 +336,7 @@ fn render(s: &Spec) -> String {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: cases(), failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(config())]
 
     #[test]
     fn extreme_values_in_a_sweep_file_never_panic(s in spec()) {

@@ -11,7 +11,7 @@
 #[path = "../../simulate/tests/fuzz_common/mod.rs"]
 mod fuzz_common;
 
-use fuzz_common::{any_value, cases, check_scene, plausible_override, value};
+use fuzz_common::{any_value, check_scene, config, plausible_override, value};
 use proptest::prelude::*;
 use simulate::scene::{KEYS, Protocol, Scene};
 use std::path::{Path, PathBuf};
@@ -284,7 +284,7 @@ fn render(p: &PlanSpec) -> String {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: cases(), failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(config())]
 
     #[test]
     fn extreme_values_in_a_study_plan_never_panic(p in plan_spec()) {

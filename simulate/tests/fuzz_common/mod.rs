@@ -6,13 +6,9 @@
 use proptest::prelude::*;
 use simulate::scene::{DocDefault, KEYS, MAX_RAMP_LEVELS, Scene};
 
-/// Cases of each property: `VLAYER_FUZZ_CASES`, 256 by default (CI).
-pub fn cases() -> u32 {
-    std::env::var("VLAYER_FUZZ_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(256)
-}
+#[path = "../../../schemas/tests/fuzz_config/mod.rs"]
+mod fuzz_config;
+pub use fuzz_config::config;
 
 /// What an accepted scene promises: bounded, finite derived quantities.
 pub fn check_scene(scene: &Scene) {
