@@ -234,7 +234,10 @@ fn main() -> ExitCode {
                 simulate::run::resume(&archive, &out, &o)
             })
         }
-        Command::Sweep(a) => sweep_cli::sweep(a),
+        Command::Sweep(a) => match a.status_dir() {
+            Some(dir) => return sweep_cli::status_command(dir),
+            None => sweep_cli::sweep(a),
+        },
         Command::SweepTask(a) => sweep_cli::sweep_task(a),
         Command::SceneDoc => {
             print!("{}", simulate::scene::reference_markdown());

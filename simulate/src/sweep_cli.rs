@@ -103,13 +103,73 @@ pub struct TaskArgs {
     stop_after: Option<f64>,
 }
 
+impl SweepArgs {
+    /// The directory of `simulate sweep status DIR`, if that is the command.
+    pub fn status_dir(&self) -> Option<&std::path::Path> {
+        match &self.sub {
+            Some(SweepSub::Status { dir }) => Some(dir),
+            None => None,
+        }
+    }
+}
+
+/// What `simulate sweep status` exits with, from its rows: 0 when every run is done, 1
+/// when a run failed or is damaged (it needs a look: `--retry-failed`, or the sweep sets
+/// a damaged file aside), [`STATUS_NOT_DONE`] when runs are still running, interrupted
+/// or pending and none is broken (run the sweep again to go on). A script can then
+/// chain `simulate sweep status DIR && analyze sweep DIR`.
+pub fn status_exit(rows: &[status::RunRow]) -> (u8, Option<String>) {
+    use status::RunStatus::{Damaged, Done, Failed};
+    let n = rows.len();
+    let broken = rows
+        .iter()
+        .filter(|r| matches!(r.status, Failed | Damaged))
+        .count();
+    let left = rows.iter().filter(|r| r.status != Done).count();
+    if broken > 0 {
+        (
+            1,
+            Some(format!("{broken} of {n} runs failed or are damaged")),
+        )
+    } else if left > 0 {
+        (
+            STATUS_NOT_DONE,
+            Some(format!(
+                "{left} of {n} runs are not done yet (running, interrupted or pending)"
+            )),
+        )
+    } else {
+        (0, None)
+    }
+}
+
+/// `simulate sweep status`'s exit code when runs are left and none is broken: 3, as a
+/// run stopped by `--stop-after` (interrupted, resumable).
+pub const STATUS_NOT_DONE: u8 = 3;
+
+/// `simulate sweep status DIR`: prints the table, and exits as [`status_exit`] says.
+pub fn status_command(dir: &std::path::Path) -> std::process::ExitCode {
+    match status::status(&SweepDir::new(dir.to_path_buf())) {
+        Ok(rows) => {
+            print!("{}", status::report(&rows));
+            let (code, why) = status_exit(&rows);
+            if let Some(why) = why {
+                eprintln!("{}: {why}", dir.display());
+            }
+            std::process::ExitCode::from(code)
+        }
+        Err(e) => {
+            eprintln!(
+                "error: {}",
+                simulate::cli::error_message(&anyhow::Error::from(e))
+            );
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
 /// `simulate sweep`; a sweep that leaves runs unfinished is an error.
 pub fn sweep(a: SweepArgs) -> anyhow::Result<RunEnd> {
-    if let Some(SweepSub::Status { dir }) = a.sub {
-        let rows = status::status(&SweepDir::new(dir))?;
-        print!("{}", status::report(&rows));
-        return Ok(RunEnd::Finished);
-    }
     let (Some(file), Some(out)) = (a.file, a.output) else {
         anyhow::bail!("a sweep file and -o DIR are required");
     };

@@ -236,8 +236,10 @@ fn the_local_backend_skips_finished_runs_and_resumes_interrupted_ones() {
         "interrupted",
         "{text}"
     );
+    // Runs left and none broken: exit 3 (not done yet), saying so.
     let (code, text) = run(Command::new(BIN).args(["sweep", "status"]).arg(&out));
-    assert_eq!(code, Some(0), "{text}");
+    assert_eq!(code, Some(3), "{text}");
+    assert!(text.contains("2 of 2 runs are not done yet"), "{text}");
     assert!(
         text.contains("0000   interrupted") && text.contains("0001   pending"),
         "{text}"
@@ -798,8 +800,10 @@ fn a_damaged_member_is_reported_kept_aside_and_run_again() {
     .map(|p| std::fs::read(p).unwrap())
     .collect();
 
+    // A damaged run needs a look: exit 1, saying how many.
     let (code, text) = run(Command::new(BIN).args(["sweep", "status"]).arg(&out));
-    assert_eq!(code, Some(0), "{text}");
+    assert_eq!(code, Some(1), "{text}");
+    assert!(text.contains("4 of 4 runs failed or are damaged"), "{text}");
     for id in ["0000", "0001", "0002", "0003"] {
         assert!(text.contains(&format!("{id}   damaged")), "{id}: {text}");
     }
@@ -866,8 +870,9 @@ fn a_damaged_member_is_reported_kept_aside_and_run_again() {
         );
     }
     assert!(sd.run_dir("0000").join("run-1.mcap.superseded").is_file());
-    let (_, text) = run(Command::new(BIN).args(["sweep", "status"]).arg(&out));
+    let (code, text) = run(Command::new(BIN).args(["sweep", "status"]).arg(&out));
     assert!(text.contains("4 runs: 4 done"), "{text}");
+    assert_eq!(code, Some(0), "every run done: {text}");
     // A second damage never overwrites the first one kept.
     flip(&sd.archive("0001", 0), |b| summary_start(b) / 2);
     let (_, text) = run(Command::new(BIN)

@@ -186,7 +186,10 @@ SW=$T/tiny
 JOB=$("$SIMULATE" sweep data/sweeps/tiny.toml -o "$SW" --backend slurm --submit)
 echo "submitted job $JOB"
 sleep 2
-"$SIMULATE" sweep status "$SW"
+# While runs are queued or running and none is broken, status exits 3 (not done yet).
+code=0
+"$SIMULATE" sweep status "$SW" || code=$?
+[ "$code" -eq 3 ] || fail "sweep status of a queued sweep exited $code, not 3"
 wait_job "$JOB" 420
 "$SIMULATE" sweep status "$SW" | tee "$T/tiny-status.txt"
 grep -q "4 runs: 4 done" "$T/tiny-status.txt" || fail "the tiny sweep is not done: $(cat "$SW"/logs/*.out)"
