@@ -771,6 +771,118 @@ fn check_state(c: &Checkpoint, scene: &Scene, gamma: f64) -> Result<(), String> 
             }
         }
     }
+    check_overlaps(c, scene, bottom, top)
+}
+
+/// Refuses a checkpoint (its centres inside the container, [`check_state`]) in which two
+/// particles, or a particle and a plate or the side wall, overlap by more than
+/// `integration.max_overlap_diameters`. The engine checks that bound at every step, the
+/// checkpoint's among them, so no checkpoint of a run it wrote breaks it; without this
+/// check the continuation's first step would find the overlap and blame the time step.
+///
+/// Pairs are found on a grid of x–y cells at least σ wide (an overlapping pair is less
+/// than σ apart), with the periodic box's minimum image.
+fn check_overlaps(c: &Checkpoint, scene: &Scene, bottom: f64, top: f64) -> Result<(), String> {
+    let (sigma, r, most) = (scene.diameter, scene.diameter / 2.0, scene.max_overlap);
+    let p: Vec<[f64; 3]> = c
+        .position
+        .chunks_exact(3)
+        .map(|q| [q[0], q[1], q[2]])
+        .collect();
+    let refuse = |what: String, overlap: f64| {
+        format!(
+            "its checkpoint (step {}, t = {} s) has {what} overlapping by {:.4} σ, more than integration.max_overlap_diameters = {:.4}: the run checks that bound at every step, so this cannot be a state it wrote",
+            c.step,
+            c.time,
+            overlap / sigma,
+            most / sigma
+        )
+    };
+    for (k, q) in p.iter().enumerate() {
+        let side = match scene.boundary {
+            Boundary::Circular { diameter } => r + q[0].hypot(q[1]) - diameter / 2.0,
+            Boundary::Periodic { .. } => f64::NEG_INFINITY,
+        };
+        for (wall, overlap) in [
+            ("the bottom plate", r - (q[2] - bottom)),
+            ("the top plate", r - (top - q[2])),
+            ("the side wall", side),
+        ] {
+            if overlap > most {
+                return Err(refuse(
+                    format!("particle id {} and {wall}", c.ids[k]),
+                    overlap,
+                ));
+            }
+        }
+    }
+    // The grid: origin, extent and period (periodic axes wrap; a circular cell's grid
+    // covers its bounding square).
+    let (origin, extent, periodic) = match scene.boundary {
+        Boundary::Periodic { lx, ly } => ([0.0, 0.0], [lx, ly], true),
+        Boundary::Circular { diameter } => {
+            let h = diameter / 2.0;
+            ([-h, -h], [diameter, diameter], false)
+        }
+    };
+    // At most 2048 cells a side (wider cells are still at least σ).
+    let cells = extent.map(|e| ((e / sigma).floor() as usize).clamp(1, 2048));
+    let cell_of = |q: &[f64; 3], axis: usize| -> usize {
+        let mut u = q[axis] - origin[axis];
+        if periodic {
+            u = u.rem_euclid(extent[axis]);
+        }
+        ((u / extent[axis] * cells[axis] as f64).floor().max(0.0) as usize).min(cells[axis] - 1)
+    };
+    let mut grid = vec![Vec::new(); cells[0] * cells[1]];
+    for (k, q) in p.iter().enumerate() {
+        grid[cell_of(q, 0) * cells[1] + cell_of(q, 1)].push(k);
+    }
+    let neighbours = |c0: usize, axis: usize| -> Vec<usize> {
+        let n = cells[axis] as i64;
+        let mut v: Vec<usize> = (-1i64..=1)
+            .map(|d| c0 as i64 + d)
+            .filter_map(|i| match periodic {
+                true => Some(i.rem_euclid(n) as usize),
+                false => (0..n).contains(&i).then_some(i as usize),
+            })
+            .collect();
+        v.sort_unstable();
+        v.dedup();
+        v
+    };
+    let image = |d: f64, axis: usize| {
+        if periodic {
+            d - extent[axis] * (d / extent[axis]).round()
+        } else {
+            d
+        }
+    };
+    for cx in 0..cells[0] {
+        for cy in 0..cells[1] {
+            for &i in &grid[cx * cells[1] + cy] {
+                for nx in neighbours(cx, 0) {
+                    for ny in neighbours(cy, 1) {
+                        for &j in &grid[nx * cells[1] + ny] {
+                            if j <= i {
+                                continue;
+                            }
+                            let (a, b) = (&p[i], &p[j]);
+                            let d = [image(a[0] - b[0], 0), image(a[1] - b[1], 1), a[2] - b[2]];
+                            let overlap = sigma - (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+                            if overlap > most {
+                                let (lo, hi) = (c.ids[i].min(c.ids[j]), c.ids[i].max(c.ids[j]));
+                                return Err(refuse(
+                                    format!("particles id {lo} and id {hi}"),
+                                    overlap,
+                                ));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
     Ok(())
 }
 

@@ -376,6 +376,25 @@ fn tampered_checkpoints_and_metadata_are_refused() {
         text.contains("x = 7e0 m") && text.contains("periodic box") && !text.contains("dt"),
         "{text}"
     );
+    // Two particles a thousandth of σ apart: an overlap of almost σ, which the engine
+    // would have found at its first step and blamed on dt.
+    let text = refused(
+        "two particles on top of each other",
+        &|c| {
+            for d in 0..3 {
+                c.position[3 + d] = c.position[d];
+            }
+            c.position[3] += 1e-6;
+        },
+        &|_| {},
+    );
+    assert!(
+        text.contains("tampered.mcap")
+            && text.contains("overlapping by 0.999")
+            && text.contains("max_overlap_diameters")
+            && !text.contains("dt"),
+        "{text}"
+    );
     let text = refused(
         "a negative Γ",
         &|c| {
