@@ -198,6 +198,27 @@ pub enum ReadError {
         step: u64,
         found: usize,
     },
+    /// A file without a `/geometry` record (format 1) in which a particle frame or
+    /// checkpoint holds another number of particles than the first one did: a run's
+    /// layer keeps its particles.
+    #[error(
+        "{}: message {sequence} of channel `{channel}` (step {step}) holds {found} \
+         particles, but the file's first particle message (message {first_sequence} of \
+         channel `{first_channel}`, step {first_step}) held {first}; a run keeps its \
+         particles, and the file has no `/geometry` record to say which count is right",
+        path.display()
+    )]
+    CountChange {
+        path: PathBuf,
+        first_channel: String,
+        first_sequence: u32,
+        first_step: u64,
+        first: usize,
+        channel: String,
+        sequence: u32,
+        step: u64,
+        found: usize,
+    },
     #[error("{} has no `{METADATA_RUN}` metadata record", path.display())]
     MissingMetadata { path: PathBuf },
     #[error("{}: {source}", path.display())]
@@ -1024,6 +1045,9 @@ struct Links {
     /// The particle count of the last `/geometry` record, and its sequence number: every
     /// frame and checkpoint after it must hold that many particles.
     count: Option<(u64, u32)>,
+    /// Without a `/geometry` record (format 1): the first particle message's count,
+    /// channel, sequence number and step, which every later one must match.
+    first_count: Option<(usize, String, u32, u64)>,
 }
 
 impl Links {
@@ -1171,6 +1195,29 @@ impl Links {
                         step,
                         found,
                     });
+                }
+                if let (Some((found, step)), None) = (particles, self.count) {
+                    match &self.first_count {
+                        None => {
+                            self.first_count = Some((found, topic.clone(), header.sequence, step))
+                        }
+                        Some((first, first_channel, first_sequence, first_step))
+                            if *first != found =>
+                        {
+                            return Err(ReadError::CountChange {
+                                path: path.to_owned(),
+                                first_channel: first_channel.clone(),
+                                first_sequence: *first_sequence,
+                                first_step: *first_step,
+                                first: *first,
+                                channel: topic.clone(),
+                                sequence: header.sequence,
+                                step,
+                                found,
+                            });
+                        }
+                        Some(_) => {}
+                    }
                 }
                 Ok(Some(message))
             }

@@ -90,3 +90,66 @@ fn the_v1_fixture_decodes_whole_with_the_values_it_was_captured_with() {
     // Times are step · dt (dt = 10 µs here), exactly as written.
     assert_eq!(summary.time_span(), Some((0.0, 30_000.0 * 1e-5)));
 }
+
+/// A file without a `/geometry` record has no count to check frames against, so the
+/// first particle message's count is the one every later frame and checkpoint must hold:
+/// the v1 fixture, copied with its last checkpoint one particle short, is refused when
+/// read, naming both messages (it used to read as if nothing were wrong).
+#[test]
+fn a_v1_file_whose_particle_count_changes_is_refused() {
+    let reader = ArchiveReader::open(fixture()).unwrap();
+    let meta = reader.run_metadata().unwrap();
+    let scene = reader.scene().unwrap().unwrap();
+    let mut all: Vec<Message> = reader.messages().unwrap().map(|m| m.unwrap()).collect();
+    let last = all
+        .iter()
+        .rposition(|m| matches!(m, Message::Checkpoint(_)))
+        .expect("the fixture has a checkpoint");
+    let Message::Checkpoint(c) = &mut all[last] else {
+        unreachable!()
+    };
+    let n = c.ids.len() - 1;
+    let step = c.step;
+    c.ids.retain(|&id| (id as usize) < n);
+    for v in [
+        &mut c.position,
+        &mut c.velocity,
+        &mut c.force,
+        &mut c.spin,
+        &mut c.torque,
+    ] {
+        v.truncate(if v.is_empty() { 0 } else { 3 * n });
+    }
+    let dir = std::env::temp_dir().join(format!("vlayer-v1-count-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("short.mcap");
+    let mut w = ArchiveWriter::create(&path, &WriterOptions::new(), &meta, &scene).unwrap();
+    for m in &all {
+        w.write_message(m).unwrap();
+    }
+    w.finish().unwrap();
+
+    let copy = ArchiveReader::open(&path).unwrap();
+    assert_eq!(
+        copy.geometry().unwrap(),
+        None,
+        "still a file without /geometry"
+    );
+    let err = copy
+        .messages()
+        .unwrap()
+        .find_map(|m| m.err())
+        .expect("the short checkpoint is refused");
+    let text = err.to_string();
+    assert!(
+        matches!(err, ReadError::CountChange { found, first: 48, .. } if found == n),
+        "{text}"
+    );
+    assert!(
+        text.contains("short.mcap")
+            && text.contains(&format!("step {step}) holds {n} particles"))
+            && text.contains("held 48"),
+        "{text}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
