@@ -7,29 +7,12 @@
 
 mod fuzz_common;
 
-use fuzz_common::{any_value, check_scene, config, plausible_override};
+use fuzz_common::{any_value, check_scene, config, edits, mutate, plausible_override};
 use proptest::prelude::*;
 use simulate::overrides::{Override, OverrideError, scene_from_text};
 use simulate::scene::KEYS;
 
 const BASE: &str = include_str!("../../data/scenes/quick.toml");
-
-/// A scene key with `edits` characters changed, inserted or removed.
-fn typo(key: &str, edits: &[(prop::sample::Index, char, u8)]) -> String {
-    let mut chars: Vec<char> = key.chars().collect();
-    for (at, c, op) in edits {
-        let at = at.index(chars.len().max(1)).min(chars.len());
-        match op {
-            0 if at < chars.len() => chars[at] = *c,
-            1 => chars.insert(at, *c),
-            _ if at < chars.len() => {
-                chars.remove(at);
-            }
-            _ => {}
-        }
-    }
-    chars.into_iter().collect()
-}
 
 fn real_key() -> impl Strategy<Value = String> {
     any::<prop::sample::Index>().prop_map(|i| KEYS[i.index(KEYS.len())].key.to_string())
@@ -42,9 +25,9 @@ fn key() -> impl Strategy<Value = String> {
         6 => real_key(),
         4 => (
             real_key(),
-            prop::collection::vec((any::<prop::sample::Index>(), any::<char>(), 0u8..3), 1..4)
+            edits(4)
         )
-            .prop_map(|(k, edits)| typo(&k, &edits)),
+            .prop_map(|(k, e)| mutate(&k, &e)),
         1 => real_key().prop_map(|k| format!("\"{k}\"")),
         1 => real_key().prop_map(|k| format!(".{k}")),
         1 => real_key().prop_map(|k| format!("{k}.")),

@@ -6,23 +6,17 @@
 
 mod fuzz_common;
 
-use fuzz_common::{config, value};
+use fuzz_common::{check_scene, config, edits, mutate, value};
 use proptest::prelude::*;
-use simulate::scene::{KEYS, MAX_RAMP_LEVELS, Scene};
+use simulate::scene::{KEYS, Scene};
 
 const BASE: &str = include_str!("../../data/scenes/quick.toml");
 const RAMP: &str = include_str!("../../data/scenes/ramp.toml");
 
-/// What an accepted scene promises: bounded, finite derived quantities.
+/// An accepted scene keeps an accepted scene's promises ([`check_scene`]).
 fn use_scene(text: &str) {
     if let Ok(scene) = Scene::from_toml(text, "fuzz.toml") {
-        assert!(scene.protocol.level_count() <= MAX_RAMP_LEVELS);
-        let levels = scene.protocol.levels();
-        assert!(levels.iter().all(|g| g.is_finite()), "{levels:?}");
-        assert!(scene.dt.is_finite() && scene.dt > 0.0);
-        assert!(scene.steps_per_period().is_finite() && scene.steps_per_period() >= 1.0);
-        assert!(scene.mass.is_finite() && scene.mass > 0.0);
-        assert!(scene.protocol.max_duration().is_finite());
+        check_scene(&scene);
     }
 }
 
@@ -82,19 +76,9 @@ proptest! {
 
     #[test]
     fn mutated_scene_text_never_panics(
-        edits in prop::collection::vec((any::<prop::sample::Index>(), any::<char>(), 0u8..3), 1..8),
+        edits in edits(8),
     ) {
-        let mut chars: Vec<char> = BASE.chars().collect();
-        for (at, c, op) in &edits {
-            let at = at.index(chars.len().max(1)).min(chars.len());
-            match op {
-                0 if at < chars.len() => chars[at] = *c,
-                1 => chars.insert(at, *c),
-                _ if at < chars.len() => { chars.remove(at); }
-                _ => {}
-            }
-        }
-        use_scene(&chars.into_iter().collect::<String>());
+        use_scene(&mutate(BASE, &edits));
     }
 
     #[test]

@@ -11,7 +11,7 @@
 
 mod fuzz_common;
 
-use fuzz_common::{any_value, check_scene, config, plausible_override, value};
+use fuzz_common::{any_value, check_scene, config, edits, mutate, plausible_override, value};
 use proptest::prelude::*;
 use simulate::overrides::Override;
 use simulate::scene::{DocDefault, KEYS};
@@ -347,19 +347,9 @@ proptest! {
     #[test]
     fn mutated_sweep_files_never_panic(
         which in any::<prop::sample::Index>(),
-        edits in prop::collection::vec((any::<prop::sample::Index>(), any::<char>(), 0u8..3), 1..8),
+        edits in edits(8),
     ) {
-        let mut chars: Vec<char> = SWEEPS[which.index(SWEEPS.len())].chars().collect();
-        for (at, c, op) in &edits {
-            let at = at.index(chars.len().max(1)).min(chars.len());
-            match op {
-                0 if at < chars.len() => chars[at] = *c,
-                1 => chars.insert(at, *c),
-                _ if at < chars.len() => { chars.remove(at); }
-                _ => {}
-            }
-        }
-        check_sweep(&chars.into_iter().collect::<String>(), &[]);
+        check_sweep(&mutate(SWEEPS[which.index(SWEEPS.len())], &edits), &[]);
     }
 
     #[test]

@@ -11,7 +11,7 @@
 #[path = "../../simulate/tests/fuzz_common/mod.rs"]
 mod fuzz_common;
 
-use fuzz_common::{any_value, check_scene, config, plausible_override, value};
+use fuzz_common::{any_value, check_scene, config, edits, mutate, plausible_override, value};
 use proptest::prelude::*;
 use simulate::scene::{KEYS, Protocol, Scene};
 use std::path::{Path, PathBuf};
@@ -293,19 +293,9 @@ proptest! {
 
     #[test]
     fn a_mutated_study_plan_never_panics(
-        edits in prop::collection::vec((any::<prop::sample::Index>(), any::<char>(), 0u8..3), 1..8),
+        edits in edits(8),
     ) {
-        let mut chars: Vec<char> = plan_head().chars().collect();
-        for (at, c, op) in &edits {
-            let at = at.index(chars.len().max(1)).min(chars.len());
-            match op {
-                0 if at < chars.len() => chars[at] = *c,
-                1 => chars.insert(at, *c),
-                _ if at < chars.len() => { chars.remove(at); }
-                _ => {}
-            }
-        }
-        check_plan(&chars.into_iter().collect::<String>(), &[]);
+        check_plan(&mutate(plan_head(), &edits), &[]);
     }
 
     #[test]

@@ -101,3 +101,31 @@ pub fn plausible_override() -> impl Strategy<Value = (String, String)> {
             (k.key.to_string(), v)
         })
 }
+
+/// One edit of a text: where, which character, and 0 replace, 1 insert, 2 delete.
+pub type Edit = (prop::sample::Index, char, u8);
+
+/// From 1 to `most − 1` edits.
+pub fn edits(most: usize) -> impl Strategy<Value = Vec<Edit>> {
+    prop::collection::vec(
+        (any::<prop::sample::Index>(), any::<char>(), 0u8..3),
+        1..most,
+    )
+}
+
+/// `text` with `edits` applied in turn (characters changed, inserted or removed).
+pub fn mutate(text: &str, edits: &[Edit]) -> String {
+    let mut chars: Vec<char> = text.chars().collect();
+    for (at, c, op) in edits {
+        let at = at.index(chars.len().max(1)).min(chars.len());
+        match op {
+            0 if at < chars.len() => chars[at] = *c,
+            1 => chars.insert(at, *c),
+            _ if at < chars.len() => {
+                chars.remove(at);
+            }
+            _ => {}
+        }
+    }
+    chars.into_iter().collect()
+}
