@@ -213,29 +213,44 @@ fn physics(chain: &[PathBuf]) -> Vec<(u8, u64, String)> {
     out
 }
 
-#[test]
-fn the_local_backend_skips_finished_runs_and_resumes_interrupted_ones() {
-    let dir = scratch("local");
+/// A sweep of `seeds` (runs of `duration` s, a checkpoint every 0.05 s) expanded in
+/// `scratch(name)/out`, with run 0000 run and stopped by `--stop-after stop` (its archive
+/// `interrupted`): the sweep file, the sweep directory, and its layout.
+fn sweep_with_0000_stopped(
+    name: &str,
+    seeds: &str,
+    duration: f64,
+    stop: f64,
+) -> (PathBuf, PathBuf, SweepDir) {
+    let dir = scratch(name);
     let file = sweep_file(
         &dir,
-        "seeds = [3, 4]\n[set]\n\"protocol.duration\" = 0.3\n\"output.checkpoint_every\" = 0.05\n",
+        &format!(
+            "seeds = {seeds}\n[set]\n\"protocol.duration\" = {duration}\n\"output.checkpoint_every\" = 0.05\n"
+        ),
     );
     let out = dir.join("out");
     let (code, text) = simulate_sweep(&file, &out, &[]);
     assert_eq!(code, Some(0), "{text}");
     let sd = SweepDir::new(&out);
-    // Run 0000 is stopped part-way, as a requeued or preempted task would be.
     let (_, text) = run(Command::new(BIN).arg("sweep-task").arg(&out).args([
         "0000",
         "--quiet",
         "--stop-after",
-        "0.12",
+        &stop.to_string(),
     ]));
     assert_eq!(
         task::final_state(&sd.archive("0000", 0)).unwrap().name(),
         "interrupted",
         "{text}"
     );
+    (file, out, sd)
+}
+
+#[test]
+fn the_local_backend_skips_finished_runs_and_resumes_interrupted_ones() {
+    // Run 0000 is stopped part-way, as a requeued or preempted task would be.
+    let (file, out, sd) = sweep_with_0000_stopped("local", "[3, 4]", 0.3, 0.12);
     // Runs left and none broken: exit 3 (not done yet), saying so.
     let (code, text) = run(Command::new(BIN).args(["sweep", "status"]).arg(&out));
     assert_eq!(code, Some(3), "{text}");
@@ -292,7 +307,7 @@ fn the_local_backend_skips_finished_runs_and_resumes_interrupted_ones() {
     ));
 
     // The resumed chain carries exactly the messages of an uninterrupted run.
-    let whole = dir.join("whole.mcap");
+    let whole = out.parent().unwrap().join("whole.mcap");
     let (code, text) = run(Command::new(BIN)
         .arg("run")
         .arg(sd.scene("0000"))
@@ -742,27 +757,8 @@ fn flip(path: &Path, at: impl Fn(&[u8]) -> usize) {
 /// the run again, to the messages the undamaged run had.
 #[test]
 fn a_damaged_member_is_reported_kept_aside_and_run_again() {
-    let dir = scratch("damaged");
-    let file = sweep_file(
-        &dir,
-        "seeds = [1, 2, 3, 4]\n[set]\n\"protocol.duration\" = 0.2\n\"output.checkpoint_every\" = 0.05\n",
-    );
-    let out = dir.join("out");
-    let (code, text) = simulate_sweep(&file, &out, &[]);
-    assert_eq!(code, Some(0), "{text}");
-    let sd = SweepDir::new(&out);
     // Run 0000 is a chain of two archives: stopped part-way, then resumed.
-    let (_, text) = run(Command::new(BIN).arg("sweep-task").arg(&out).args([
-        "0000",
-        "--quiet",
-        "--stop-after",
-        "0.08",
-    ]));
-    assert_eq!(
-        task::final_state(&sd.archive("0000", 0)).unwrap().name(),
-        "interrupted",
-        "{text}"
-    );
+    let (file, out, sd) = sweep_with_0000_stopped("damaged", "[1, 2, 3, 4]", 0.2, 0.08);
     let local = ["--backend", "local", "-j", "2"];
     let (code, text) = simulate_sweep(&file, &out, &local);
     assert_eq!(code, Some(0), "{text}");
