@@ -75,12 +75,15 @@ pub const AMPLITUDE_CONVENTIONS: [(u8, &str); 1] = [(
     "plate z = A sin(omega t + phi), Gamma = A omega^2 / g (A is half the peak-to-peak travel)",
 )];
 
-/// The side boundary of a run.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// The side boundary of a run: the one type for it, which the scene resolves to
+/// (`simulate::scene::Boundary` is this type) and the geometry record carries. Its serde
+/// form (`{"Periodic":{"lx":…,"ly":…}}`, `{"Circular":{"diameter":…}}`) is the one every
+/// archive's `scene_json` holds.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub enum Boundary {
     /// Periodic box [0, lx) × [0, ly), m.
     Periodic { lx: f64, ly: f64 },
-    /// Circular cell of this diameter centred on the origin, m.
+    /// Circular side wall of this diameter, centred on the origin, m.
     Circular { diameter: f64 },
 }
 

@@ -393,10 +393,7 @@ const UNITS: &str =
 /// The run's geometry and constants, as written on `/geometry` at the file's first
 /// step (`time`, `step`).
 pub fn geometry_of(scene: &Scene, time: f64, step: u64) -> Geometry {
-    let boundary = match scene.boundary {
-        Boundary::Periodic { lx, ly } => geometry::Boundary::Periodic { lx, ly },
-        Boundary::Circular { diameter } => geometry::Boundary::Circular { diameter },
-    };
+    let boundary = scene.boundary;
     let protocol = match scene.protocol {
         Protocol::Fixed { gamma, duration } => geometry::Protocol::Fixed { gamma, duration },
         Protocol::Step {

@@ -5,17 +5,10 @@
 use super::particles::Particles;
 use super::raw::RawContainer;
 use super::{Check, D, HEX_AREA_FACTOR};
-use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
-/// Side boundary of the layer.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub enum Boundary {
-    /// Periodic in x and y; box [0, lx) × [0, ly), m.
-    Periodic { lx: f64, ly: f64 },
-    /// Circular side wall of this diameter, centred on the origin, m.
-    Circular { diameter: f64 },
-}
+/// Side boundary of the layer: the archive's own type (the geometry record carries it).
+pub use schemas::geometry::Boundary;
 
 /// Largest ρ a gap of `gap` diameters can hold: the hexagonal monolayer (ρ = 1) or the
 /// square bilayer whose projected spacing a satisfies a² + (h−σ)² ≥ σ² and a√2 ≥ σ.
