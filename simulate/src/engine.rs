@@ -143,7 +143,7 @@ impl Drive {
     }
     pub fn set_gamma(&mut self, gamma: f64) {
         self.gamma = gamma;
-        self.amplitude = gamma * self.gravity / (self.omega * self.omega);
+        self.amplitude = crate::scene::drive_amplitude(gamma, self.gravity, self.omega);
     }
 }
 

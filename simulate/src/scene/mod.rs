@@ -33,6 +33,7 @@ pub(crate) use crate::problems::Check;
 use crate::problems::shown;
 pub use crate::problems::{Problem, SceneError};
 pub use container::{Boundary, max_packing_fraction};
+pub use drive::amplitude as drive_amplitude;
 pub use initial::{Initial, InitialKind};
 pub use keys::{KEYS, reference_markdown};
 pub use output::{Output, Precision};
@@ -121,7 +122,7 @@ pub struct Scene {
 impl Scene {
     /// Drive amplitude A = Γ g/ω², m.
     pub fn amplitude(&self, gamma: f64) -> f64 {
-        gamma * self.gravity / (self.omega * self.omega)
+        drive::amplitude(gamma, self.gravity, self.omega)
     }
 
     /// Drive period, s.
