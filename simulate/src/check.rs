@@ -130,14 +130,15 @@ fn impacts(out: &mut String, l: &ContactLaw, plate_speed: f64) {
 }
 
 /// A law's line: its parts describe it (the elastic part its coefficients, the damping
-/// part its constant, the elastic part the tangential spring's k_t, when it has one).
+/// part its constant, the tangential part its own, with a spring's k_t as the elastic
+/// part states it).
 fn law(out: &mut String, name: &str, l: &ContactLaw, dt: f64) {
-    let spring = if l.tangential_stiffness > 0.0 {
-        l.elastic.tangent_stiffness(l)
-    } else {
-        String::new()
-    };
-    let _ = writeln!(out, "  {name:<10} {}{spring}", l.elastic.describe(l, dt));
+    let _ = writeln!(
+        out,
+        "  {name:<10} {}{}",
+        l.elastic.describe(l, dt),
+        l.tangential.describe(l)
+    );
 }
 
 /// The report printed by `simulate check`, or why the scene cannot run (its initial

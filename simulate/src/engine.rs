@@ -1092,7 +1092,7 @@ fn common(scene: &Scene) -> bool {
         && laws(scene).all(|l| {
             l.elastic == Elastic::Linear
                 && l.damping_model == Damping::Viscous
-                && l.rolling == Rolling::None
+                && l.rolling.part() == Rolling::None
         })
 }
 
@@ -1125,7 +1125,7 @@ pub fn parts(scene: &Scene) -> [(&'static str, String); 7] {
         ("normal damping", damping),
         ("normal clamp", clamp.to_string()),
         ("tangential", tangential.to_string()),
-        ("rolling", scene.pair.rolling.name().to_string()),
+        ("rolling", scene.pair.rolling.part().name().to_string()),
         ("side", side.to_string()),
         ("kernel", kernel.to_string()),
     ]

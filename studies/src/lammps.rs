@@ -114,7 +114,7 @@ pub fn covered(scene: &Scene) -> Result<()> {
             law.damping_model.name()
         );
         ensure!(
-            law.rolling == Rolling::None,
+            law.rolling.part() == Rolling::None,
             "{who}: rolling resistance (gran/hooke has none)"
         );
     }
@@ -210,12 +210,12 @@ fn constants(s: &Scene, what: &str) -> String {
         ("phase", s.phase),
         ("kn", pair.stiffness),
         ("gn", pair.damping),
-        ("gt", pair.tangential_damping),
-        ("mu", pair.friction),
+        ("gt", pair.tangential_damping()),
+        ("mu", pair.friction()),
         ("knw", walls.stiffness),
         ("gnw", walls.damping),
-        ("gtw", walls.tangential_damping),
-        ("muw", walls.friction),
+        ("gtw", walls.tangential_damping()),
+        ("muw", walls.friction()),
     ] {
         let _ = writeln!(p, "variable {name} equal {value:.17e}");
     }

@@ -33,15 +33,15 @@ fn every_part_keeps_its_archive_layout() {
             std::fs::write(&json, &written).unwrap();
             continue;
         }
-        let stored = std::fs::read_to_string(&json)
-            .unwrap_or_else(|e| panic!("{}: {e}", json.display()));
+        let stored =
+            std::fs::read_to_string(&json).unwrap_or_else(|e| panic!("{}: {e}", json.display()));
         assert!(
             written == stored,
             "{}: this build writes another scene_json",
             toml.display()
         );
-        let back: Scene = serde_json::from_str(&stored)
-            .unwrap_or_else(|e| panic!("{}: {e}", json.display()));
+        let back: Scene =
+            serde_json::from_str(&stored).unwrap_or_else(|e| panic!("{}: {e}", json.display()));
         assert!(
             back == resolved,
             "{}: reads back as another scene",

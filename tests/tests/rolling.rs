@@ -120,7 +120,7 @@ fn viscous_sliding_ends_rolling_at_five_sevenths() {
     // Viscous slip decays as exp(−(7/2) γ_t t) and v_x loses 2/7 of that slip, so the
     // mean deceleration over T = 1 ms is (2/7) v0 (1 − exp(−(7/2) γ_t T))/T. Within 1 %:
     // the force uses half-step velocities, a lag of order γ_t dt ≈ 0.4 %.
-    let (gamma_t, t) = (s.plates.tangential_damping, 1e-3);
+    let (gamma_t, t) = (s.plates.tangential_damping(), 1e-3);
     let expected = 2.0 / 7.0 * V0 * (1.0 - (-3.5 * gamma_t * t).exp()) / t;
     println!("viscous: mean deceleration over 1 ms expected {expected:.4} m/s²");
     assert!(

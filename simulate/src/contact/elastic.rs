@@ -22,11 +22,12 @@ pub trait ElasticPart {
     /// normal speed `v` (m/s); `None` if it sticks.
     fn impact(l: &ContactLaw, v: f64) -> Option<(f64, f64)>;
     /// The law's line in `simulate check` after its name (m_eff, stiffness, damping,
-    /// contact time, restitution, tangential coefficients); `dt` is the time step, s.
+    /// contact time, restitution; the tangential part adds its own); `dt` is the time
+    /// step, s.
     fn describe(l: &ContactLaw, dt: f64) -> String;
     /// The tangential spring's stiffness k_t of a law with one, as `simulate check`
-    /// states it (k_t is the law's ratio times this part's tangent stiffness).
-    fn tangent_stiffness(l: &ContactLaw) -> String;
+    /// states it (k_t is the spring's `ratio` times this part's tangent stiffness).
+    fn tangent_stiffness(l: &ContactLaw, ratio: f64) -> String;
     /// The keys only this part uses, with their values in `ct`: another part refuses
     /// them.
     fn keys(ct: &RawContact) -> Vec<(&'static str, Option<f64>)>;
@@ -34,12 +35,4 @@ pub trait ElasticPart {
     fn hint() -> &'static str;
     /// Its rows of the key table (`docs/scene.md`).
     fn docs() -> &'static [KeyDoc];
-}
-
-/// The tangential coefficients at the end of a law's line in `simulate check`.
-pub fn tangential_coefficients(l: &ContactLaw) -> String {
-    format!(
-        "   μ = {:.4}   γ_t = {:.4} 1/s",
-        l.friction, l.tangential_damping
-    )
 }

@@ -71,22 +71,17 @@ impl ElasticPart for HertzSpring {
     fn describe(l: &ContactLaw, dt: f64) -> String {
         let (what, value) = l.damping_model.describe(l);
         format!(
-            "m_eff = {:.4e} kg   k_h = {:.4e} N/m^1.5   {what} = {value:.4e}   at {:.4} m/s: t_c = {:.4e} s ({:.1} steps), e = {:.4}{}",
+            "m_eff = {:.4e} kg   k_h = {:.4e} N/m^1.5   {what} = {value:.4e}   at {:.4} m/s: t_c = {:.4e} s ({:.1} steps), e = {:.4}",
             l.effective_mass,
             l.hertz_stiffness,
             l.calibration_speed,
             l.contact_time,
             l.contact_time / dt,
             l.restitution,
-            super::elastic::tangential_coefficients(l)
         )
     }
-    fn tangent_stiffness(l: &ContactLaw) -> String {
-        format!(
-            "   k_t = {:.4} dF_n/dδ = {:.4} k_h √δ",
-            l.tangential_stiffness,
-            1.5 * l.tangential_stiffness
-        )
+    fn tangent_stiffness(_: &ContactLaw, ratio: f64) -> String {
+        format!("   k_t = {:.4} dF_n/dδ = {:.4} k_h √δ", ratio, 1.5 * ratio)
     }
     fn keys(ct: &RawContact) -> Vec<(&'static str, Option<f64>)> {
         vec![

@@ -5,7 +5,7 @@
 
 use super::elastic::ElasticPart;
 use super::raw::RawContact;
-use super::{ContactLaw, Damping, Elastic, Geometry, Rolling};
+use super::{ContactLaw, Damping, Elastic, Geometry, NoCoefficients, RollingLaw, TangentialLaw};
 use crate::defaults::DEFAULTS as D;
 use crate::defaults::{DocDefault::*, KeyDoc, key};
 use crate::problems::Check;
@@ -61,22 +61,17 @@ impl ElasticPart for LinearSpring {
     }
     fn describe(l: &ContactLaw, dt: f64) -> String {
         format!(
-            "m_eff = {:.4e} kg   k_n = {:.4} N/m   γ_n = {:.4} 1/s   t_c = {:.4e} s ({:.1} steps)   e = {:.4}{}",
+            "m_eff = {:.4e} kg   k_n = {:.4} N/m   γ_n = {:.4} 1/s   t_c = {:.4e} s ({:.1} steps)   e = {:.4}",
             l.effective_mass,
             l.stiffness,
             l.damping,
             l.contact_time,
             l.contact_time / dt,
             l.restitution,
-            super::elastic::tangential_coefficients(l)
         )
     }
-    fn tangent_stiffness(l: &ContactLaw) -> String {
-        format!(
-            "   k_t = {:.4} k_n = {:.4} N/m",
-            l.tangential_stiffness,
-            l.tangential_stiffness * l.stiffness
-        )
+    fn tangent_stiffness(l: &ContactLaw, ratio: f64) -> String {
+        format!("   k_t = {:.4} k_n = {:.4} N/m", ratio, ratio * l.stiffness)
     }
     fn keys(ct: &RawContact) -> Vec<(&'static str, Option<f64>)> {
         vec![
@@ -128,7 +123,8 @@ pub fn damping_for_restitution(e: f64, stiffness: f64, effective_mass: f64) -> f
 pub(crate) const SPRING_RATIO: (fn(f64) -> bool, &str) = (|x| x > 0.0 && x <= 1.0, "0 < ratio ≤ 1");
 
 /// One linear spring-dashpot law from its parameters (the keys `{prefix}.stiffness`,
-/// `.contact_time`, `.damping`, `.restitution`); records problems under `prefix`.
+/// `.contact_time`, `.damping`, `.restitution`), without a tangential force or rolling
+/// resistance (the scene adds them); records problems under `prefix`.
 pub(crate) fn contact_law(
     c: &mut Check,
     prefix: &str,
@@ -138,8 +134,6 @@ pub(crate) fn contact_law(
     damping: Option<f64>,
     restitution: Option<f64>,
     fallback: Option<&ContactLaw>,
-    friction: f64,
-    tangential_damping: f64,
 ) -> ContactLaw {
     let k_key = format!("{prefix}.stiffness");
     let t_key = format!("{prefix}.contact_time");
@@ -227,8 +221,6 @@ pub(crate) fn contact_law(
         effective_mass,
         stiffness: k,
         damping: gamma,
-        friction,
-        tangential_damping,
         omega0: (k / effective_mass).sqrt(),
         contact_time: t_c,
         restitution: e,
@@ -236,9 +228,8 @@ pub(crate) fn contact_law(
         damping_model: Damping::Viscous,
         hertz_stiffness: 0.0,
         hertz_damping: 0.0,
-        tangential_stiffness: 0.0,
         calibration_speed: D.calibration_speed,
-        rolling: Rolling::None,
-        rolling_coefficient: 0.0,
+        tangential: TangentialLaw::None(NoCoefficients),
+        rolling: RollingLaw::None(NoCoefficients),
     }
 }

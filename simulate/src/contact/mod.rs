@@ -68,9 +68,9 @@
 //! over, keyed by the two particle ids, when the neighbor list is rebuilt or the
 //! particles are re-sorted, and puts it in the checkpoint.
 
-pub use law::ContactLaw;
-pub use registry::{Damping, Elastic, Rolling, Tangential};
-pub use tangential::{CoulombViscous, NoTangential, TangentialForce};
+pub use law::{ContactLaw, FlatLaw};
+pub use registry::{Damping, Elastic, Rolling, RollingLaw, Tangential, TangentialLaw};
+pub use tangential::{CoulombViscous, NoTangential, TangentialCoefficients, TangentialForce};
 
 /// Shortest and longest contact a law may give, s: every key that sets a contact's
 /// stiffness (stiffness, hertz_stiffness, young_modulus, contact_time, and for Hertz
@@ -104,6 +104,10 @@ pub mod tsuji;
 pub mod viscoelastic;
 pub mod viscous;
 
+/// The law of a part without coefficients (no tangential force, no rolling resistance).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NoCoefficients;
+
 /// Whether the normal force is clamped at zero (never pulls).
 pub trait NormalClamp: Send + Sync + 'static {
     const ON: bool;
@@ -132,11 +136,12 @@ pub struct Coefficients {
 
 impl From<&ContactLaw> for Coefficients {
     fn from(l: &ContactLaw) -> Self {
+        let t = l.tangential.coefficients();
         Coefficients {
             k: l.stiffness,
             c_n: l.damping * l.effective_mass,
-            c_t: l.tangential_damping * l.effective_mass,
-            mu: l.friction,
+            c_t: t.damping * l.effective_mass,
+            mu: t.friction,
         }
     }
 }
@@ -313,10 +318,10 @@ impl PartsLaw {
             tangential: l.tangential_part(),
             c_t: c.c_t,
             mu: c.mu,
-            stiffness_ratio: l.tangential_stiffness,
+            stiffness_ratio: l.tangential_stiffness(),
             dt,
-            rolling: l.rolling,
-            c_r: l.rolling_coefficient,
+            rolling: l.rolling.part(),
+            c_r: l.rolling.coefficient(),
         }
     }
 }

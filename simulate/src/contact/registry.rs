@@ -9,7 +9,7 @@ use super::damping::DampingPart;
 use super::elastic::ElasticPart;
 use super::raw::RawContact;
 use super::rolling::RollingPart;
-use super::tangential::{TangentialPart, TangentialStep};
+use super::tangential::{TangentialCoefficients, TangentialPart, TangentialStep};
 use super::{ContactLaw, Geometry, PartsLaw};
 use crate::defaults::KeyDoc;
 use serde::{Deserialize, Serialize};
@@ -18,6 +18,27 @@ use serde::{Deserialize, Serialize};
 /// exhaustive dispatch method per listed function of the part trait (`fn f(self, args)`
 /// calls `<Part as Trait>::f(args)`). A row may carry attributes (`#[cfg(test)]`).
 macro_rules! registry {
+    // A kind whose parts own a typed law (`Part::Law`): the rows also make `$law`, the
+    // enum of the parts' laws, one variant per row holding that part's law; `build`
+    // lists the part functions that make a law (`fn f(self, args)` on the kind returns
+    // the `$law` variant of the part's result), and `law` the functions that take one
+    // (`fn g(&self, args)` on `$law` calls `<Part as Trait>::g(law, args)`).
+    (
+        $(#[$doc:meta])*
+        $kind:ident: $part:ident => $law:ident $rows:tt
+        dispatch { $(fn $f:ident($($a:ident: $t:ty),*) -> $r:ty;)* }
+        build { $(fn $b:ident($($ba:ident: $bt:ty),*);)* }
+        law { $(fn $g:ident($($ga:ident: $gt:ty),*) -> $gr:ty;)* }
+    ) => {
+        registry!($(#[$doc])* $kind: $part $rows dispatch { $(fn $f($($a: $t),*) -> $r;)* });
+        registry!(@law $kind $part $law $rows);
+        impl $kind {
+            $(registry!(@build $kind $part $law $rows $b ($($ba: $bt),*));)*
+        }
+        impl $law {
+            $(registry!(@lawfn $part $law $rows $g ($($ga: $gt),*) -> $gr);)*
+        }
+    };
     (
         $(#[$doc:meta])*
         $kind:ident: $part:ident $rows:tt
@@ -63,6 +84,48 @@ macro_rules! registry {
             $($(#[$attr])* $kind::$variant => <$imp as $part>::$f $args,)*
         }
     };
+    (@law $kind:ident $part:ident $law:ident
+        { $($(#[$attr:meta])* $variant:ident => $imp:ty,)* }) => {
+        #[doc = concat!("A resolved law's [`", stringify!($kind), "`] part: the part and its own coefficients.")]
+        #[derive(Debug, Clone, Copy, PartialEq)]
+        pub enum $law {
+            $($(#[$attr])* $variant(<$imp as $part>::Law),)*
+        }
+        impl $law {
+            /// Which part this is.
+            pub fn part(&self) -> $kind {
+                match self {
+                    $($(#[$attr])* $law::$variant(_) => $kind::$variant,)*
+                }
+            }
+        }
+    };
+    (@build $kind:ident $part:ident $law:ident $rows:tt $b:ident ($($ba:ident: $bt:ty),*)) => {
+        pub fn $b(self, $($ba: $bt),*) -> $law {
+            registry!(@buildmatch self $kind $part $law $rows $b ($($ba),*))
+        }
+    };
+    (@buildmatch $self:ident $kind:ident $part:ident $law:ident
+        { $($(#[$attr:meta])* $variant:ident => $imp:ty,)* } $b:ident $args:tt) => {
+        match $self {
+            $($(#[$attr])* $kind::$variant => $law::$variant(<$imp as $part>::$b $args),)*
+        }
+    };
+    (@lawfn $part:ident $law:ident $rows:tt $g:ident ($($ga:ident: $gt:ty),*) -> $gr:ty) => {
+        #[inline(always)]
+        pub fn $g(&self, $($ga: $gt),*) -> $gr {
+            registry!(@lawmatch self $part $law $rows $g ($($ga),*))
+        }
+    };
+    (@lawmatch $self:ident $part:ident $law:ident
+        { $($(#[$attr:meta])* $variant:ident => $imp:ty,)* } $g:ident $args:tt) => {
+        match $self {
+            $($(#[$attr])* $law::$variant(l) => registry!(@call $imp, $part, $g, l, $args),)*
+        }
+    };
+    (@call $imp:ty, $part:ident, $g:ident, $l:ident, ($($ga:ident),*)) => {
+        <$imp as $part>::$g($l $(, $ga)*)
+    };
 }
 
 // Registration: one row per part.
@@ -78,7 +141,7 @@ registry! {
         fn stiffness(l: &ContactLaw) -> f64;
         fn impact(l: &ContactLaw, v: f64) -> Option<(f64, f64)>;
         fn describe(l: &ContactLaw, dt: f64) -> String;
-        fn tangent_stiffness(l: &ContactLaw) -> String;
+        fn tangent_stiffness(l: &ContactLaw, ratio: f64) -> String;
         fn keys(ct: &RawContact) -> Vec<(&'static str, Option<f64>)>;
         fn hint() -> &'static str;
         fn docs() -> &'static [KeyDoc];
@@ -109,7 +172,7 @@ registry! {
 
 registry! {
     /// The tangential part of a law.
-    Tangential: TangentialPart {
+    Tangential: TangentialPart => TangentialLaw {
         None => super::tangential::NoTangential,
         CoulombViscous => super::tangential::CoulombViscous,
         Spring => super::spring::Spring,
@@ -127,11 +190,19 @@ registry! {
         ) -> TangentialStep;
         fn docs() -> &'static [KeyDoc];
     }
+    build {
+        fn law(c: TangentialCoefficients);
+    }
+    law {
+        fn coefficients() -> TangentialCoefficients;
+        fn acts() -> bool;
+        fn describe(contact: &ContactLaw) -> String;
+    }
 }
 
 registry! {
     /// The rolling-resistance part of a law.
-    Rolling: RollingPart {
+    Rolling: RollingPart => RollingLaw {
         None => super::rolling::NoRolling,
         ConstantTorque => super::rolling::ConstantTorque,
         Viscous => super::rolling::ViscousRolling,
@@ -139,7 +210,13 @@ registry! {
     dispatch {
         fn torque(c: f64, f_n: f64, w: [f64; 3]) -> [f64; 3];
         fn key(ct: &RawContact) -> Option<(&'static str, Option<f64>)>;
-        fn coefficient(value: f64, m_eff: f64, r_eff: f64) -> f64;
         fn docs() -> &'static [KeyDoc];
+    }
+    build {
+        fn calibrate(value: f64, m_eff: f64, r_eff: f64);
+        fn of_coefficient(c: f64);
+    }
+    law {
+        fn coefficient() -> f64;
     }
 }

@@ -15,7 +15,7 @@ use super::ContactLaw;
 use super::damping::HertzDamping;
 use super::hertz;
 use super::raw::{RawContact, RawWallContact};
-use super::{Damping, Elastic, Rolling};
+use super::{Damping, Elastic, NoCoefficients, Rolling, RollingLaw, TangentialLaw};
 use crate::defaults::DEFAULTS as D;
 use crate::problems::Check;
 
@@ -159,8 +159,6 @@ fn law(
         effective_mass,
         stiffness,
         damping: -2.0 * e.ln() / t_c,
-        friction: 0.0,
-        tangential_damping: 0.0,
         omega0: (stiffness / effective_mass).sqrt(),
         contact_time: t_c,
         restitution: e,
@@ -169,9 +167,8 @@ fn law(
         hertz_stiffness: k_h,
         hertz_damping: (cal.coefficient)(d, effective_mass, k_h, v),
         calibration_speed: v,
-        rolling: Rolling::None,
-        rolling_coefficient: 0.0,
-        tangential_stiffness: 0.0,
+        tangential: TangentialLaw::None(NoCoefficients),
+        rolling: RollingLaw::None(NoCoefficients),
     }
 }
 
@@ -180,8 +177,6 @@ fn nan_law(effective_mass: f64, damping: Damping, v: f64) -> ContactLaw {
         effective_mass,
         stiffness: f64::NAN,
         damping: f64::NAN,
-        friction: 0.0,
-        tangential_damping: 0.0,
         omega0: f64::NAN,
         contact_time: f64::NAN,
         restitution: f64::NAN,
@@ -190,9 +185,8 @@ fn nan_law(effective_mass: f64, damping: Damping, v: f64) -> ContactLaw {
         hertz_stiffness: f64::NAN,
         hertz_damping: f64::NAN,
         calibration_speed: v,
-        rolling: Rolling::None,
-        rolling_coefficient: 0.0,
-        tangential_stiffness: 0.0,
+        tangential: TangentialLaw::None(NoCoefficients),
+        rolling: RollingLaw::None(NoCoefficients),
     }
 }
 
@@ -432,8 +426,7 @@ pub(crate) fn rolling(
     let coefficient = c.required(key, value, |x| x >= 0.0, "≥ 0");
     for (law, r_eff) in laws {
         if let Some(law) = law {
-            law.rolling = part;
-            law.rolling_coefficient = part.coefficient(coefficient, law.effective_mass, r_eff);
+            law.rolling = part.calibrate(coefficient, law.effective_mass, r_eff);
         }
     }
 }

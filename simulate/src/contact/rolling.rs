@@ -10,8 +10,8 @@
 //! Each end of a pair evaluates its own torque; ω_roll is odd in the exchange of the
 //! two spheres, so the torques are equal and opposite.
 
-use super::dot;
 use super::raw::RawContact;
+use super::{NoCoefficients, dot};
 use crate::defaults::{DocDefault::*, KeyDoc, key};
 
 /// The constant torque's key.
@@ -37,21 +37,37 @@ pub const VISCOUS_KEYS: &[KeyDoc] = &[key!(
 pub trait RollingPart {
     /// Spelling in `contact.rolling`.
     const NAME: &'static str;
+    /// Its coefficients in a resolved law.
+    type Law: Copy + std::fmt::Debug + PartialEq;
     fn torque(c: f64, f_n: f64, w: [f64; 3]) -> [f64; 3];
     /// The key of its coefficient, with its value in `ct` (none for no rolling
     /// resistance); the other parts refuse it.
     fn key(ct: &RawContact) -> Option<(&'static str, Option<f64>)>;
-    /// The coefficient [`RollingPart::torque`] takes, from the key's `value`, for a
-    /// contact of effective mass `m_eff` (kg) and radius `r_eff` (m).
-    fn coefficient(value: f64, m_eff: f64, r_eff: f64) -> f64;
+    /// Its calibration: its law from the key's `value`, for a contact of effective mass
+    /// `m_eff` (kg) and radius `r_eff` (m).
+    fn calibrate(value: f64, m_eff: f64, r_eff: f64) -> Self::Law;
+    /// The coefficient [`RollingPart::torque`] takes (the `rolling_coefficient` of an
+    /// archive's law).
+    fn coefficient(l: &Self::Law) -> f64;
+    /// The law of that coefficient (an archive's law read back).
+    fn of_coefficient(c: f64) -> Self::Law;
     /// Its rows of the key table (`docs/scene.md`).
     fn docs() -> &'static [KeyDoc];
+}
+
+/// The coefficient of a rolling resistance with one (in its part's unit).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RollingCoefficient {
+    /// μ_r R_eff (m) for the constant torque, γ_r m_eff R_eff² (kg m²/s) for the
+    /// viscous one.
+    pub c: f64,
 }
 
 /// No rolling resistance.
 pub struct NoRolling;
 impl RollingPart for NoRolling {
     const NAME: &'static str = "none";
+    type Law = NoCoefficients;
     #[inline(always)]
     fn torque(_: f64, _: f64, _: [f64; 3]) -> [f64; 3] {
         [0.0; 3]
@@ -59,8 +75,14 @@ impl RollingPart for NoRolling {
     fn key(_: &RawContact) -> Option<(&'static str, Option<f64>)> {
         None
     }
-    fn coefficient(_: f64, _: f64, _: f64) -> f64 {
+    fn calibrate(_: f64, _: f64, _: f64) -> NoCoefficients {
+        NoCoefficients
+    }
+    fn coefficient(_: &NoCoefficients) -> f64 {
         0.0
+    }
+    fn of_coefficient(_: f64) -> NoCoefficients {
+        NoCoefficients
     }
     fn docs() -> &'static [KeyDoc] {
         &[]
@@ -71,6 +93,7 @@ impl RollingPart for NoRolling {
 pub struct ConstantTorque;
 impl RollingPart for ConstantTorque {
     const NAME: &'static str = "constant_torque";
+    type Law = RollingCoefficient;
     #[inline(always)]
     fn torque(c: f64, f_n: f64, w: [f64; 3]) -> [f64; 3] {
         let speed = dot(w, w).sqrt();
@@ -84,8 +107,14 @@ impl RollingPart for ConstantTorque {
         Some(("contact.rolling_friction", ct.rolling_friction))
     }
     /// μ_r R_eff.
-    fn coefficient(value: f64, _: f64, r_eff: f64) -> f64 {
-        value * r_eff
+    fn calibrate(value: f64, _: f64, r_eff: f64) -> RollingCoefficient {
+        RollingCoefficient { c: value * r_eff }
+    }
+    fn coefficient(l: &RollingCoefficient) -> f64 {
+        l.c
+    }
+    fn of_coefficient(c: f64) -> RollingCoefficient {
+        RollingCoefficient { c }
     }
     fn docs() -> &'static [KeyDoc] {
         CONSTANT_TORQUE_KEYS
@@ -96,6 +125,7 @@ impl RollingPart for ConstantTorque {
 pub struct ViscousRolling;
 impl RollingPart for ViscousRolling {
     const NAME: &'static str = "viscous";
+    type Law = RollingCoefficient;
     #[inline(always)]
     fn torque(c: f64, _: f64, w: [f64; 3]) -> [f64; 3] {
         [-c * w[0], -c * w[1], -c * w[2]]
@@ -104,8 +134,16 @@ impl RollingPart for ViscousRolling {
         Some(("contact.rolling_damping", ct.rolling_damping))
     }
     /// γ_r m_eff R_eff².
-    fn coefficient(value: f64, m_eff: f64, r_eff: f64) -> f64 {
-        value * m_eff * r_eff * r_eff
+    fn calibrate(value: f64, m_eff: f64, r_eff: f64) -> RollingCoefficient {
+        RollingCoefficient {
+            c: value * m_eff * r_eff * r_eff,
+        }
+    }
+    fn coefficient(l: &RollingCoefficient) -> f64 {
+        l.c
+    }
+    fn of_coefficient(c: f64) -> RollingCoefficient {
+        RollingCoefficient { c }
     }
     fn docs() -> &'static [KeyDoc] {
         VISCOUS_KEYS

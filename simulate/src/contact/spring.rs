@@ -30,8 +30,8 @@
 //! symmetric), so the two ends, each updating its own copy of ξ, keep copies that are
 //! exact negations and exert exactly opposite forces.
 
-use super::tangential::{TangentialPart, TangentialStep};
-use super::{Geometry, PartsLaw, dot};
+use super::tangential::{Coulomb, TangentialCoefficients, TangentialPart, TangentialStep};
+use super::{ContactLaw, Geometry, PartsLaw, dot};
 use crate::defaults::{DEFAULTS as D, DocDefault::*, KeyDoc, key};
 
 /// The spring's key.
@@ -46,8 +46,44 @@ pub const KEYS: &[KeyDoc] = &[key!(
 /// The spring as a registered tangential part: k_t is the law's ratio times the normal
 /// tangent stiffness, the cap μ|F_n|.
 pub struct Spring;
+
+/// The spring's coefficients: its Coulomb cap and damping, and k_t over the normal part's
+/// tangent stiffness dF_n/dδ.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpringLaw {
+    pub coulomb: Coulomb,
+    pub stiffness_ratio: f64,
+}
+
 impl TangentialPart for Spring {
     const NAME: &'static str = "spring";
+    type Law = SpringLaw;
+    fn law(c: TangentialCoefficients) -> SpringLaw {
+        SpringLaw {
+            coulomb: Coulomb {
+                friction: c.friction,
+                damping: c.damping,
+            },
+            stiffness_ratio: c.stiffness_ratio,
+        }
+    }
+    fn coefficients(l: &SpringLaw) -> TangentialCoefficients {
+        TangentialCoefficients {
+            friction: l.coulomb.friction,
+            damping: l.coulomb.damping,
+            stiffness_ratio: l.stiffness_ratio,
+        }
+    }
+    fn acts(l: &SpringLaw) -> bool {
+        l.coulomb.acts(l.stiffness_ratio)
+    }
+    /// μ and γ_t, then k_t as the elastic part states it.
+    fn describe(l: &SpringLaw, contact: &ContactLaw) -> String {
+        l.coulomb.describe()
+            + &contact
+                .elastic
+                .tangent_stiffness(contact, l.stiffness_ratio)
+    }
     fn spins() -> bool {
         true
     }

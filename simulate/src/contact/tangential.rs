@@ -4,7 +4,7 @@
 //! `registry.rs`; the monomorphized kernels take the history-free ones through
 //! [`TangentialForce`].
 
-use super::{Geometry, PartsLaw, dot};
+use super::{ContactLaw, Geometry, NoCoefficients, PartsLaw, dot};
 use crate::defaults::{DEFAULTS as D, DocDefault::*, KeyDoc, key};
 
 /// The keys of a tangential force with a Coulomb cap (the spring takes them too).
@@ -25,10 +25,67 @@ pub const COULOMB_KEYS: &[KeyDoc] = &[
     ),
 ];
 
+/// A tangential law's coefficients as the scene resolves them and an archive stores
+/// them (each part keeps those it uses; the others are 0).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TangentialCoefficients {
+    /// Coulomb coefficient μ.
+    pub friction: f64,
+    /// Viscous coefficient γ_t, 1/s.
+    pub damping: f64,
+    /// The spring's k_t over the normal part's tangent stiffness dF_n/dδ.
+    pub stiffness_ratio: f64,
+}
+
+impl TangentialCoefficients {
+    /// No tangential force.
+    pub const ZERO: Self = TangentialCoefficients {
+        friction: 0.0,
+        damping: 0.0,
+        stiffness_ratio: 0.0,
+    };
+}
+
+/// A Coulomb-capped tangential force's coefficients (the Coulomb-viscous part's law).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Coulomb {
+    /// μ.
+    pub friction: f64,
+    /// γ_t, 1/s.
+    pub damping: f64,
+}
+
+impl Coulomb {
+    /// Whether a force with these coefficients and spring ratio `ratio` ever acts: a
+    /// Coulomb cap, and a viscous coefficient or a spring.
+    pub fn acts(&self, ratio: f64) -> bool {
+        self.friction > 0.0 && (self.damping > 0.0 || ratio > 0.0)
+    }
+
+    /// μ and γ_t as `simulate check` states them at the end of a law's line.
+    pub fn describe(&self) -> String {
+        format!(
+            "   μ = {:.4}   γ_t = {:.4} 1/s",
+            self.friction, self.damping
+        )
+    }
+}
+
 /// A tangential part as the composite kernel runs it.
 pub trait TangentialPart {
     /// Spelling in `contact.tangential`.
     const NAME: &'static str;
+    /// Its coefficients in a resolved law.
+    type Law: Copy + std::fmt::Debug + PartialEq;
+    /// Its law of the resolved coefficients `c` (it keeps those it uses).
+    fn law(c: TangentialCoefficients) -> Self::Law;
+    /// Its coefficients as an archive stores them (0 for those it does not use).
+    fn coefficients(l: &Self::Law) -> TangentialCoefficients;
+    /// Whether a contact with this law exerts a tangential force at all.
+    fn acts(l: &Self::Law) -> bool;
+    /// The end of the law's line in `simulate check` (`contact` is the whole law, whose
+    /// elastic part states a spring's k_t).
+    fn describe(l: &Self::Law, contact: &ContactLaw) -> String;
     /// Whether it exerts a force at all (and so needs spins).
     fn spins() -> bool;
     /// Whether it keeps per-contact history (the engine then stores a vector per
@@ -80,6 +137,23 @@ impl TangentialForce for NoTangential {
 }
 impl TangentialPart for NoTangential {
     const NAME: &'static str = "none";
+    type Law = NoCoefficients;
+    fn law(_: TangentialCoefficients) -> NoCoefficients {
+        NoCoefficients
+    }
+    fn coefficients(_: &NoCoefficients) -> TangentialCoefficients {
+        TangentialCoefficients::ZERO
+    }
+    fn acts(_: &NoCoefficients) -> bool {
+        false
+    }
+    fn describe(_: &NoCoefficients, _: &ContactLaw) -> String {
+        Coulomb {
+            friction: 0.0,
+            damping: 0.0,
+        }
+        .describe()
+    }
     fn spins() -> bool {
         false
     }
@@ -126,6 +200,26 @@ impl TangentialForce for CoulombViscous {
 }
 impl TangentialPart for CoulombViscous {
     const NAME: &'static str = "coulomb_viscous";
+    type Law = Coulomb;
+    fn law(c: TangentialCoefficients) -> Coulomb {
+        Coulomb {
+            friction: c.friction,
+            damping: c.damping,
+        }
+    }
+    fn coefficients(l: &Coulomb) -> TangentialCoefficients {
+        TangentialCoefficients {
+            friction: l.friction,
+            damping: l.damping,
+            stiffness_ratio: 0.0,
+        }
+    }
+    fn acts(l: &Coulomb) -> bool {
+        l.acts(0.0)
+    }
+    fn describe(l: &Coulomb, _: &ContactLaw) -> String {
+        l.describe()
+    }
     fn spins() -> bool {
         true
     }

@@ -7,7 +7,7 @@ use super::{Check, D, Elastic, Rolling, walls};
 use crate::contact::linear::{SPRING_RATIO, contact_law};
 use crate::contact::raw::RawContact;
 use crate::contact::resolve as resolve_contact;
-use crate::contact::{ContactLaw, Tangential};
+use crate::contact::{ContactLaw, Tangential, TangentialCoefficients};
 
 /// The resolved contact laws.
 pub(super) struct Contacts {
@@ -88,12 +88,7 @@ pub(super) fn resolve(
         resolve_contact::hertz_laws(c, ct, damping_model, mass, diameter / 2.0, circular)
     });
     let mut pair = match &hertz {
-        Some(h) => ContactLaw {
-            friction,
-            tangential_damping,
-            tangential_stiffness,
-            ..h.pair
-        },
+        Some(h) => h.pair,
         None => contact_law(
             c,
             "contact",
@@ -103,14 +98,16 @@ pub(super) fn resolve(
             ct.damping,
             ct.restitution,
             None,
-            friction,
-            tangential_damping,
         ),
     };
     if ct.tangential_damping.is_none() && tangential.spins() {
-        pair.tangential_damping = pair.damping / 2.0;
+        tangential_damping = pair.damping / 2.0;
     }
-    pair.tangential_stiffness = tangential_stiffness;
+    pair.set_tangential(TangentialCoefficients {
+        friction,
+        damping: tangential_damping,
+        stiffness_ratio: tangential_stiffness,
+    });
     let (mut plates, mut side_wall) =
         walls::resolve(c, ct, boundary, mass, &pair, tangential, hertz);
     resolve_contact::rolling(
@@ -127,10 +124,10 @@ pub(super) fn resolve(
     let any_tangential = pair.has_tangential()
         || plates.has_tangential()
         || side_wall.as_ref().is_some_and(ContactLaw::has_tangential);
-    if !any_tangential && tangential.spins() && pair.rolling != Rolling::None {
+    if !any_tangential && tangential.spins() && pair.rolling.part() != Rolling::None {
         c.fail(
             "contact.rolling",
-            format!("\"{}\"", pair.rolling.name()),
+            format!("\"{}\"", pair.rolling.part().name()),
             "rolling resistance needs spins, which need a tangential force: friction > 0 and tangential_damping > 0",
         );
     }

@@ -6,7 +6,7 @@ use super::container::Boundary;
 use crate::contact::linear::{SPRING_RATIO, contact_law};
 use crate::contact::raw::{RawContact, RawWallContact};
 use crate::contact::resolve::HertzLaws;
-use crate::contact::{ContactLaw, Tangential};
+use crate::contact::{ContactLaw, Tangential, TangentialCoefficients};
 
 /// The plates' law and the side wall's (circular cells only). `tangential` is the
 /// `contact.tangential` choice, `hertz` the Hertz laws when the normal part is Hertz.
@@ -31,8 +31,6 @@ pub(super) fn resolve(
                 w.damping,
                 w.restitution,
                 Some(pair),
-                0.0,
-                0.0,
             ),
         };
         if !tangential.spins() {
@@ -50,31 +48,37 @@ pub(super) fn resolve(
             }
         } else {
             let key = format!("{prefix}.tangential_stiffness");
+            let mut stiffness_ratio = 0.0;
             if tangential.history() {
-                law.tangential_stiffness = c.num(
+                stiffness_ratio = c.num(
                     &key,
                     w.tangential_stiffness,
-                    pair.tangential_stiffness,
+                    pair.tangential_stiffness(),
                     SPRING_RATIO.0,
                     SPRING_RATIO.1,
                 );
             } else if let Some(v) = w.tangential_stiffness {
                 c.fail(&key, v, "only with contact.tangential = \"spring\"");
             }
-            law.friction = c.num(
+            let friction = c.num(
                 &format!("{prefix}.friction"),
                 w.friction,
-                pair.friction,
+                pair.friction(),
                 |x| x >= 0.0,
                 "≥ 0",
             );
-            law.tangential_damping = c.num(
+            let damping = c.num(
                 &format!("{prefix}.tangential_damping"),
                 w.tangential_damping,
-                pair.tangential_damping,
+                pair.tangential_damping(),
                 |x| x >= 0.0,
                 "≥ 0 1/s",
             );
+            law.set_tangential(TangentialCoefficients {
+                friction,
+                damping,
+                stiffness_ratio,
+            });
         }
         law
     };

@@ -122,7 +122,9 @@ mod tests {
         assert!((s.pair.contact_time - 1e-4).abs() < 1e-15);
         assert!((s.pair.stiffness * c * c / b.pair.stiffness - 1.0).abs() < 1e-12);
         assert!((s.pair.damping * c / b.pair.damping - 1.0).abs() < 1e-12);
-        assert!((s.pair.tangential_damping * c / b.pair.tangential_damping - 1.0).abs() < 1e-12);
+        assert!(
+            (s.pair.tangential_damping() * c / b.pair.tangential_damping() - 1.0).abs() < 1e-12
+        );
         assert!((s.plates.restitution - b.plates.restitution).abs() < 1e-12);
         assert!(
             (s.dt / b.dt - c).abs() < 1e-12,
