@@ -41,7 +41,10 @@
 //!    [`Elastic::NAMES`], [`Damping::NAMES`], [`Tangential::NAMES`],
 //!    [`Rolling::NAMES`]) and an arm in every dispatch method of the kind: the
 //!    composite kernel's force, the scene's resolution and checks, `simulate check`'s
-//!    lines. These matches are the only ones on a part, and they are generated.
+//!    lines. For a tangential or rolling part it also creates the variant of
+//!    [`TangentialLaw`] or [`RollingLaw`] holding the part's own `Law` (its
+//!    coefficients, which [`ContactLaw`] carries) and the arms of the methods on it.
+//!    These matches are the only ones on a part, and they are generated.
 //! 3. A part with a key of its own also needs the key in [`raw::RawContact`] (the
 //!    table as written, unknown keys refused); its rows of the key table are its own
 //!    (`docs()`, assembled by `keys.rs`), and the scene-doc test fails until
