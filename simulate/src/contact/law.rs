@@ -192,3 +192,31 @@ impl ContactLaw {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::scene::Scene;
+
+    /// A law and its archived (flat) form are the same law, also for a Coulomb-viscous
+    /// force whose coefficients are all zero, which the flat layout cannot tell from no
+    /// tangential force: the scene resolves it to none, as the archive reads it back.
+    #[test]
+    fn a_law_reads_back_from_its_archive_layout_as_itself() {
+        for contact in [
+            "tangential = \"coulomb_viscous\"\nfriction = 0.0\ntangential_damping = 0.0\n",
+            "tangential = \"coulomb_viscous\"\nfriction = 0.0\n",
+            "tangential = \"spring\"\nfriction = 0.0\n",
+            "tangential = \"none\"\n",
+        ] {
+            let s = Scene::from_toml(
+                &format!("[particles]\ncount = 20\n[container]\npacking_fraction = 0.5\n[protocol]\ngamma = 2.0\nduration = 0.1\n[contact]\n{contact}"),
+                "flat",
+            )
+            .unwrap();
+            let json = serde_json::to_string(&s).unwrap();
+            let back: Scene = serde_json::from_str(&json).unwrap();
+            assert!(back == s, "{contact}");
+            assert!(!s.pair.has_tangential(), "{contact}");
+        }
+    }
+}
