@@ -28,13 +28,13 @@ pub mod plot;
 pub mod ramp;
 pub mod read;
 pub mod report;
-pub mod step;
 pub mod sweep;
 pub mod table;
 pub mod temperature;
 pub mod view;
 pub mod voronoi;
 
+pub use analyses::frames::step;
 pub use analyses::lindemann::compute as lindemann;
 pub use analyses::profile::compute as profile;
 pub use box2d::PlaneBox;

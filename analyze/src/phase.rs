@@ -48,7 +48,6 @@ use crate::error::{Result, unit_interval};
 use crate::frame::Frame;
 use crate::neighbors::{NeighborList, NeighborQuery, NeighborRule};
 use crate::order::{BondOrder, phase_coherence};
-use crate::profile::signed_edge_distance;
 use crate::temperature::{GroupTemperature, group_temperature};
 
 /// The phase label of one particle.
@@ -447,6 +446,28 @@ fn square_clusters(
         .collect();
     let clusters = order.into_iter().map(|c| found[c]).collect();
     (cluster, clusters)
+}
+
+/// Signed distance of each particle to the crystal boundary (negative inside the
+/// square phase, positive outside; see [`crate::profile`]), or `None` when the frame
+/// has no square particle or no other one.
+pub fn signed_edge_distance(query: &NeighborQuery, phase: &[Phase]) -> Option<Vec<f64>> {
+    use rayon::prelude::*;
+    let square: Vec<bool> = phase.iter().map(|&p| p == Phase::Square).collect();
+    let other: Vec<bool> = square.iter().map(|s| !s).collect();
+    if square.iter().all(|&s| s) || other.iter().all(|&o| o) {
+        return None;
+    }
+    (0..phase.len())
+        .into_par_iter()
+        .map(|i| {
+            if square[i] {
+                query.nearest_distance_to(i, &other).map(|d| -d)
+            } else {
+                query.nearest_distance_to(i, &square)
+            }
+        })
+        .collect()
 }
 
 #[cfg(test)]

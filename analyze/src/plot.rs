@@ -1,6 +1,7 @@
-//! Figures of a run analysis, PNG or SVG by the file extension: the square phase across
-//! the Γ levels and against time, the edge profile, and a snapshot of one frame
-//! coloured by phase.
+//! Figures, PNG or SVG by the file extension: what every figure shares (the font, the
+//! [`Figure`] trait and [`render`], ranges, titles, legends), the snapshot of one frame
+//! coloured by phase, and the figures of `studies` and `analyze sweep`. An analysis's
+//! own figures are in its folder (`crate::analyses::*::figure`).
 //!
 //! plotters is built without system font libraries, so text uses the bundled DejaVu
 //! Sans (`assets/DejaVuSans.ttf`, Bitstream Vera licence, see the file next to it),
@@ -17,11 +18,8 @@ use plotters::style::FontStyle;
 use crate::error::{Error, Result};
 use crate::partial::{Opener, create_partial, write_whole};
 use crate::phase::{AnalyzedFrame, Phase};
-use crate::pipeline::TimePoint;
-use crate::profile::ProfileTable;
-use crate::ramp::LevelSummary;
 
-const FONT: &str = "sans-serif";
+pub(crate) const FONT: &str = "sans-serif";
 static FONT_BYTES: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 
 fn register_font() -> std::result::Result<(), String> {
@@ -34,24 +32,24 @@ fn register_font() -> std::result::Result<(), String> {
         .clone()
 }
 
-type DrawResult<DB> =
+pub(crate) type DrawResult<DB> =
     std::result::Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
 
 /// Something that can draw itself on any plotters backend.
-trait Figure {
+pub(crate) trait Figure {
     fn size(&self) -> (u32, u32);
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB>;
 }
 
 /// Draws `figure` into the file `path`, through its partial file ([`crate::partial`]):
 /// a figure that cannot be drawn or written leaves no file.
-fn render(figure: &impl Figure, path: &Path) -> Result<()> {
+pub(crate) fn render(figure: &impl Figure, path: &Path) -> Result<()> {
     render_through(figure, path, create_partial)
 }
 
 /// [`render`], opening the partial file with `open`. The figure is drawn in memory and
 /// encoded there, so the file system's error is the only one its writes can meet.
-fn render_through(figure: &impl Figure, path: &Path, open: Opener) -> Result<()> {
+pub(crate) fn render_through(figure: &impl Figure, path: &Path, open: Opener) -> Result<()> {
     let fail = |reason: String| Error::Plot {
         path: path.to_owned(),
         reason,
@@ -93,7 +91,10 @@ fn render_through(figure: &impl Figure, path: &Path, open: Opener) -> Result<()>
 }
 
 /// Padded range of finite values; `fallback` when there are none.
-fn range(values: impl Iterator<Item = f64>, fallback: (f64, f64)) -> std::ops::Range<f64> {
+pub(crate) fn range(
+    values: impl Iterator<Item = f64>,
+    fallback: (f64, f64),
+) -> std::ops::Range<f64> {
     let (lo, hi) = values
         .filter(|v| v.is_finite())
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
@@ -124,7 +125,7 @@ pub fn drive_phase_note(phases: &[f64]) -> String {
 }
 
 /// An angle for a subtitle: two decimals, or two significant digits below 0.01.
-fn short_angle(a: f64) -> String {
+pub(crate) fn short_angle(a: f64) -> String {
     if a < 0.01 {
         format!("{a:.1e}")
     } else {
@@ -134,13 +135,13 @@ fn short_angle(a: f64) -> String {
 
 /// Γ for a label: at most six decimals, trailing zeros dropped (1.9000000000000001 is
 /// 1.9).
-fn short_gamma(g: f64) -> String {
+pub(crate) fn short_gamma(g: f64) -> String {
     let s = format!("{g:.6}");
     s.trim_end_matches('0').trim_end_matches('.').to_owned()
 }
 
 /// `root` below a title and smaller subtitle lines.
-fn titled<DB: DrawingBackend>(
+pub(crate) fn titled<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     title: &str,
     subtitles: &[&str],
@@ -153,7 +154,7 @@ fn titled<DB: DrawingBackend>(
 }
 
 /// A legend box in the upper-left corner of a chart.
-fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+pub(crate) fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
     chart: &mut ChartContext<'a, DB, CT>,
 ) -> DrawResult<DB> {
     chart
@@ -165,308 +166,11 @@ fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
         .draw()
 }
 
-/// (mean, standard error) of one quantity of a level.
-type MeanOf = dyn Fn(&LevelSummary) -> (f64, f64);
-
-struct LevelsFigure<'a>(&'a [LevelSummary]);
-
-impl Figure for LevelsFigure<'_> {
-    fn size(&self) -> (u32, u32) {
-        (900, 600)
-    }
-
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
-        root.fill(&WHITE)?;
-        let levels = self.0;
-        let phases: Vec<f64> = levels.iter().map(|l| l.drive_phase).collect();
-        let within = levels
-            .iter()
-            .map(|l| l.drive_phase_spread)
-            .fold(0.0, f64::max);
-        let subtitle = format!(
-            "level means; levels' first {}; within a level up to {} rad",
-            drive_phase_note(&phases),
-            short_angle(within)
-        );
-        let area = titled(root, "Square phase across Γ levels", &[&subtitle])?;
-        let x = range(levels.iter().map(|l| l.gamma), (0.0, 1.0));
-        let top = levels
-            .iter()
-            .flat_map(|l| {
-                [
-                    l.square_area_fraction.mean + l.square_area_fraction.std_error.max(0.0),
-                    l.square_fraction.mean,
-                    l.hexagonal_fraction.mean,
-                ]
-            })
-            .filter(|v| v.is_finite())
-            .fold(0.05, f64::max);
-        let mut chart = ChartBuilder::on(&area)
-            .margin(15)
-            .x_label_area_size(45)
-            .y_label_area_size(60)
-            .build_cartesian_2d(x, 0.0..1.1 * top)?;
-        chart
-            .configure_mesh()
-            .x_desc("Γ")
-            .y_desc("fraction")
-            .label_style((FONT, 15))
-            .draw()?;
-        let series: [(&str, RGBColor, &MeanOf); 3] = [
-            ("A_c / A_p", RED_LINE, &|l| {
-                (
-                    l.square_area_fraction.mean,
-                    l.square_area_fraction.std_error,
-                )
-            }),
-            ("square fraction", SQUARE_LINE, &|l| {
-                (l.square_fraction.mean, l.square_fraction.std_error)
-            }),
-            ("hexagonal fraction", HEXAGONAL_LINE, &|l| {
-                (l.hexagonal_fraction.mean, l.hexagonal_fraction.std_error)
-            }),
-        ];
-        for (name, color, get) in series {
-            let points: Vec<(f64, f64)> = levels.iter().map(|l| (l.gamma, get(l).0)).collect();
-            chart
-                .draw_series(LineSeries::new(points.clone(), color.stroke_width(2)))?
-                .label(name)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                });
-            chart.draw_series(points.iter().map(|&p| Circle::new(p, 3, color.filled())))?;
-            chart.draw_series(levels.iter().filter_map(|l| {
-                let (m, se) = get(l);
-                se.is_finite()
-                    .then(|| PathElement::new(vec![(l.gamma, m - se), (l.gamma, m + se)], color))
-            }))?;
-        }
-        legend(&mut chart)
-    }
-}
-
-const RED_LINE: RGBColor = RGBColor(200, 30, 30);
-const SQUARE_LINE: RGBColor = RGBColor(30, 60, 200);
-const HEXAGONAL_LINE: RGBColor = RGBColor(20, 140, 60);
+pub(crate) const RED_LINE: RGBColor = RGBColor(200, 30, 30);
+pub(crate) const SQUARE_LINE: RGBColor = RGBColor(30, 60, 200);
+pub(crate) const HEXAGONAL_LINE: RGBColor = RGBColor(20, 140, 60);
 /// Fill of the measurement windows on the time plot.
-const WINDOW_FILL: RGBColor = RGBColor(225, 232, 245);
-
-/// One quantity of a timeline point.
-type PointValue = dyn Fn(&TimePoint) -> f64;
-
-/// The stretches of consecutive measured points of a timeline: (first, last) times.
-pub fn measurement_windows(timeline: &[TimePoint]) -> Vec<(f64, f64)> {
-    let mut out: Vec<(f64, f64)> = Vec::new();
-    let mut open = false;
-    for p in timeline {
-        match (p.measuring, open) {
-            (true, true) => out.last_mut().expect("open").1 = p.time,
-            (true, false) => out.push((p.time, p.time)),
-            _ => {}
-        }
-        open = p.measuring;
-    }
-    out
-}
-
-struct TimelineFigure<'a>(&'a [TimePoint]);
-
-impl Figure for TimelineFigure<'_> {
-    fn size(&self) -> (u32, u32) {
-        (900, 620)
-    }
-
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
-        root.fill(&WHITE)?;
-        let points = self.0;
-        let phases: Vec<f64> = points.iter().map(|p| p.drive_phase).collect();
-        let lines = [
-            format!(
-                "all {} frames, transients included; dashed: Γ changes; shaded: measurement windows",
-                points.len()
-            ),
-            format!(
-                "(the tables' frames by default); {}",
-                drive_phase_note(&phases)
-            ),
-        ];
-        let area = titled(root, "Square phase against time", &[&lines[0], &lines[1]])?;
-        let x = range(points.iter().map(|p| p.time), (0.0, 1.0));
-        let top = points
-            .iter()
-            .flat_map(|p| {
-                [
-                    p.summary.square_area_fraction,
-                    p.summary.square_fraction,
-                    p.summary.hexagonal_fraction,
-                ]
-            })
-            .filter(|v| v.is_finite())
-            .fold(0.05, f64::max);
-        // Room above the curves for the Γ labels and, below them, the legend.
-        let y_top = 1.6 * top;
-        let mut chart = ChartBuilder::on(&area)
-            .margin(15)
-            .x_label_area_size(45)
-            .y_label_area_size(60)
-            .build_cartesian_2d(x, 0.0..y_top)?;
-        chart
-            .configure_mesh()
-            .x_desc("t / s")
-            .y_desc("fraction")
-            .label_style((FONT, 15))
-            .draw()?;
-        chart
-            .draw_series(
-                measurement_windows(points)
-                    .into_iter()
-                    .map(|(a, b)| Rectangle::new([(a, 0.0), (b, y_top)], WINDOW_FILL.filled())),
-            )?
-            .label("measurement window")
-            .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], WINDOW_FILL.filled()));
-        let changes = crate::pipeline::gamma_changes(points);
-        let grey = RGBColor(90, 90, 90);
-        chart
-            .draw_series(changes.iter().map(|&(t, _)| {
-                plotters::element::DashedPathElement::new(
-                    vec![(t, 0.0), (t, y_top)],
-                    6,
-                    4,
-                    grey.stroke_width(1),
-                )
-            }))?
-            .label("Γ change")
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], grey));
-        let label_y = 0.97 * y_top;
-        let first = points.first().map(|p| (p.time, p.gamma));
-        chart.draw_series(
-            first
-                .into_iter()
-                .chain(changes.iter().copied())
-                .map(|(t, g)| {
-                    Text::new(
-                        format!(" Γ = {}", short_gamma(g)),
-                        (t, label_y),
-                        (FONT, 13).into_font(),
-                    )
-                }),
-        )?;
-        let series: [(&str, RGBColor, &PointValue); 3] = [
-            ("A_c / A_p", RED_LINE, &|p| p.summary.square_area_fraction),
-            ("square fraction", SQUARE_LINE, &|p| {
-                p.summary.square_fraction
-            }),
-            ("hexagonal fraction", HEXAGONAL_LINE, &|p| {
-                p.summary.hexagonal_fraction
-            }),
-        ];
-        for (name, color, get) in series {
-            let line: Vec<(f64, f64)> = points.iter().map(|p| (p.time, get(p))).collect();
-            chart
-                .draw_series(LineSeries::new(line, color.stroke_width(2)))?
-                .label(name)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                });
-        }
-        chart
-            .configure_series_labels()
-            .label_font((FONT, 14))
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::Coordinate(10, 28))
-            .draw()
-    }
-}
-
-/// The edge profiles of the levels that have one, one curve per level in each of four
-/// panels: T_xy, T_z, local density, |ψ₄|.
-struct ProfilesFigure<'a> {
-    profiles: &'a [(usize, f64, ProfileTable)],
-    subtitle: &'a str,
-}
-
-/// One binned quantity of an edge profile.
-type BinValues = dyn Fn(&ProfileTable) -> &[f64];
-
-impl Figure for ProfilesFigure<'_> {
-    fn size(&self) -> (u32, u32) {
-        (1200, 900)
-    }
-
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
-        root.fill(&WHITE)?;
-        let area = titled(root, "Edge profile per Γ level", &[self.subtitle])?;
-        let panels = area.split_evenly((2, 2));
-        let populated = self.profiles.iter().flat_map(|(_, _, p)| {
-            p.distance
-                .iter()
-                .zip(&p.count)
-                .filter(|(_, n)| **n > 0)
-                .map(|(d, _)| *d)
-        });
-        let x = range(populated, (-1.0, 1.0));
-        let quantities: [(&str, &BinValues, bool); 4] = [
-            ("T_xy / J", &|p| &p.t_xy, true),
-            ("T_z / J", &|p| &p.t_z, true),
-            ("local ρ / packing fraction", &|p| &p.density, false),
-            ("|ψ₄|", &|p| &p.psi4, false),
-        ];
-        for (k, (panel, (name, get, exponent))) in panels.iter().zip(quantities).enumerate() {
-            let y = range(
-                self.profiles
-                    .iter()
-                    .flat_map(|(_, _, p)| get(p).iter().copied()),
-                (0.0, 1.0),
-            );
-            let mut chart = ChartBuilder::on(panel)
-                .margin(12)
-                .x_label_area_size(40)
-                .y_label_area_size(80)
-                .build_cartesian_2d(x.clone(), y)?;
-            chart
-                .configure_mesh()
-                .x_desc("signed distance to the crystal edge / σ (negative inside)")
-                .y_desc(name)
-                .y_label_formatter(&|v| {
-                    if exponent {
-                        format!("{v:.2e}")
-                    } else {
-                        format!("{v:.2}")
-                    }
-                })
-                .label_style((FONT, 13))
-                .draw()?;
-            for (n, (level, gamma, p)) in self.profiles.iter().enumerate() {
-                let color = PALETTE[n % PALETTE.len()];
-                let points: Vec<(f64, f64)> = p
-                    .distance
-                    .iter()
-                    .zip(get(p))
-                    .filter(|(_, y)| y.is_finite())
-                    .map(|(&x, &y)| (x, y))
-                    .collect();
-                let drawn = chart.draw_series(LineSeries::new(points, color.stroke_width(2)))?;
-                if k == 0 {
-                    let label = format!("level {level}, Γ = {}", short_gamma(*gamma));
-                    drawn.label(label).legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                    });
-                }
-            }
-            if k == 0 {
-                chart
-                    .configure_series_labels()
-                    .label_font((FONT, 13))
-                    .background_style(WHITE.mix(0.85))
-                    .border_style(BLACK)
-                    .position(SeriesLabelPosition::UpperLeft)
-                    .draw()?;
-            }
-        }
-        Ok(())
-    }
-}
+pub(crate) const WINDOW_FILL: RGBColor = RGBColor(225, 232, 245);
 
 /// Colour of a particle on the snapshot, with its legend text.
 pub const SNAPSHOT_COLOURS: [(&str, RGBColor); 4] = [
@@ -564,30 +268,6 @@ impl Figure for SnapshotFigure<'_> {
     }
 }
 
-/// A_c/A_p, square and hexagonal fractions against Γ, with standard-error bars; the
-/// subtitle states the levels' drive phases.
-pub fn plot_levels(levels: &[LevelSummary], path: &Path) -> Result<()> {
-    render(&LevelsFigure(levels), path)
-}
-
-/// A_c/A_p, square and hexagonal fractions of every frame of the timeline against time
-/// ([`crate::RunAnalysis::timeline`]: transients included), the measurement windows
-/// shaded and each Γ change marked by a dashed vertical line labelled with the new Γ.
-pub fn plot_timeline(timeline: &[TimePoint], path: &Path) -> Result<()> {
-    render(&TimelineFigure(timeline), path)
-}
-
-/// Temperatures T_xy and T_z, local density and |ψ₄| across the crystal edge, one curve
-/// per level (level index, Γ) in each of four panels; `subtitle` states the frames'
-/// drive phase.
-pub fn plot_profiles(
-    profiles: &[(usize, f64, ProfileTable)],
-    subtitle: &str,
-    path: &Path,
-) -> Result<()> {
-    render(&ProfilesFigure { profiles, subtitle }, path)
-}
-
 /// The particles of one frame seen from above, coloured by [`SNAPSHOT_COLOURS`] with a
 /// legend below the axes: square phase red (lower layer) and orange (upper), hexagonal
 /// green, liquid grey.
@@ -615,7 +295,7 @@ struct LogLogFigure<'a> {
     series: &'a [LogSeries],
 }
 
-const PALETTE: [RGBColor; 8] = [
+pub(crate) const PALETTE: [RGBColor; 8] = [
     RGBColor(200, 30, 30),
     RGBColor(30, 60, 200),
     RGBColor(20, 140, 60),
@@ -863,83 +543,4 @@ impl Figure for PhaseDiagramFigure<'_> {
 /// each value.
 pub fn plot_phase_diagram(series: &[PhaseSeries], x_desc: &str, path: &Path) -> Result<()> {
     render(&PhaseDiagramFigure { series, x_desc }, path)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::partial::full_disk::{full_after, names_in, scratch};
-    use crate::phase::FrameSummary;
-
-    /// Two levels of 20 frames, a measurement window in each.
-    fn timeline() -> Vec<TimePoint> {
-        (0..40usize)
-            .map(|k| {
-                let square = (k * 2) as f64 / 100.0;
-                TimePoint {
-                    time: k as f64 * 0.02,
-                    gamma: if k < 20 { 2.0 } else { 2.5 },
-                    drive_phase: 0.0,
-                    stage: Some((k / 20) as u32),
-                    measuring: k % 20 >= 5,
-                    summary: FrameSummary {
-                        particles: 100,
-                        square_count: k * 2,
-                        hexagonal_count: 10,
-                        liquid_count: 90 - k * 2,
-                        square_fraction: square,
-                        hexagonal_fraction: 0.1,
-                        liquid_fraction: 0.9 - square,
-                        plate_area: 1.0,
-                        square_area: square,
-                        square_area_fraction: square,
-                        cluster_count: 1,
-                        largest_cluster_size: k * 2,
-                        largest_cluster_area: square,
-                        mean_psi4: 0.5,
-                        mean_psi6: 0.5,
-                        temperature_all: None,
-                        temperature_square: None,
-                        temperature_liquid: None,
-                    },
-                }
-            })
-            .collect()
-    }
-
-    #[test]
-    fn a_figure_on_a_full_disk_is_named_and_leaves_no_file() {
-        let dir = scratch("plot");
-        let points = timeline();
-        let figure = TimelineFigure(&points);
-        for name in ["area_vs_time.png", "area_vs_time.svg"] {
-            let path = dir.join(name);
-            let before = names_in(&dir);
-            let err = render_through(&figure, &path, full_after::<4096>)
-                .unwrap_err()
-                .to_string();
-            assert!(
-                err.contains("No space left on device") && err.contains(name),
-                "{err}"
-            );
-            // Neither the figure nor its partial file is left.
-            assert_eq!(names_in(&dir), before, "{name}");
-            // With room it lands under its name, as plotters itself would write it.
-            plot_timeline(&points, &path).unwrap();
-            let direct = dir.join(format!("direct-{name}"));
-            if name.ends_with(".png") {
-                let root = BitMapBackend::new(&direct, figure.size()).into_drawing_area();
-                figure.draw(&root).unwrap();
-                root.present().unwrap();
-            } else {
-                let root = SVGBackend::new(&direct, figure.size()).into_drawing_area();
-                figure.draw(&root).unwrap();
-                root.present().unwrap();
-            }
-            assert!(std::fs::read(&path).unwrap() == std::fs::read(&direct).unwrap());
-            std::fs::remove_file(direct).unwrap();
-        }
-        assert_eq!(names_in(&dir), ["area_vs_time.png", "area_vs_time.svg"]);
-        std::fs::remove_dir_all(dir).unwrap();
-    }
 }

@@ -12,38 +12,12 @@ use crate::error::{Error, Result};
 use crate::extxyz::{ExtxyzWriter, LengthUnit};
 use crate::partial::{Opener, create_partial, write_whole};
 use crate::phase::analyze_frame;
-use crate::pipeline::{FrameSelection, RunAnalysis, RunOptions};
+pub use crate::pipeline::{BOTH_FORMATS, ReportOptions};
+use crate::pipeline::{FrameSelection, RunAnalysis, RunOptions, selection_note};
 use crate::plot::plot_snapshot;
 use crate::read::RunFrames;
 use crate::table::{TableFormat, TableStream, particles_table, write_table_in};
 use crate::view::ViewWriter;
-
-/// Both table formats, the default of [`ReportOptions::formats`].
-pub const BOTH_FORMATS: &[TableFormat] = &[TableFormat::Parquet, TableFormat::Csv];
-
-/// How [`write_report`] writes its tables, and what it writes besides them.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ReportOptions {
-    /// Each table is written once per format, same columns. Default both.
-    pub formats: &'static [TableFormat],
-    /// Whether to draw the figures (each as PNG and SVG).
-    pub plots: bool,
-    /// A_c/A_p above which a level counts as crystalline for the transition points.
-    pub transition_threshold: f64,
-    /// Units of the tables ([`crate::columns`]). Default SI.
-    pub units: Units,
-}
-
-impl Default for ReportOptions {
-    fn default() -> Self {
-        Self {
-            formats: BOTH_FORMATS,
-            plots: true,
-            transition_threshold: 0.05,
-            units: Units::Si,
-        }
-    }
-}
 
 fn options_json(o: &RunOptions) -> serde_json::Value {
     let p = &o.phase;
@@ -268,14 +242,6 @@ pub fn figures_not_drawn(
         .into_iter()
         .filter_map(|f| Some((f.name, (f.left_out)(analysis, options)?)))
         .collect()
-}
-
-/// Which frames the tables use, in words.
-pub(crate) fn selection_note(selection: FrameSelection) -> &'static str {
-    match selection {
-        FrameSelection::Measured => "measurement windows only, the steady state",
-        FrameSelection::All => "every frame (--all-frames)",
-    }
 }
 
 /// Replaces every −0.0 in a JSON value by 0.0.

@@ -29,11 +29,13 @@ use schemas::sweep_dir::{ChainCheck, SweepDir, brief_reason, check_chain};
 use schemas::{ArchiveReader, EventKind, Message, ReadError, RunState};
 use serde::{Deserialize, Serialize};
 
+use crate::analyses::lindemann::table::lindemann_table;
+use crate::analyses::ramp::table::ramp_table;
 use crate::error::{Error, Result};
 use crate::pipeline::{RunOptions, analyze_run};
 use crate::plot::{PhaseSeries, plot_phase_diagram};
 use crate::ramp::{check_transition_threshold, transition_gammas};
-use crate::table::{lindemann_table, ramp_table, write_table};
+use crate::table::write_table;
 
 /// Options of a sweep analysis.
 #[derive(Debug, Clone)]

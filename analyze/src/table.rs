@@ -1,11 +1,10 @@
 //! The analysis results as polars tables, and writing them as CSV or Parquet (chosen
 //! by the file extension).
 //!
-//! Tables, named as in the issue: `frames` ([`frames_table`], per frame), `profile`
-//! ([`profile_table`], edge profiles in long format with a `level` column), `lindemann`
-//! ([`lindemann_table`], per measurement window; with `lindemann_convergence` and
-//! `lindemann_particles`) and `ramp` ([`ramp_table`], per Γ
-//! level); and per particle of one frame ([`particles_table`]). Units are those of the run (SI); distances in the
+//! Each analysis builds its own tables in its folder (`crate::analyses::*::table`,
+//! e.g. [`crate::analyses::frames::table::frames_table`]) from the column builders here;
+//! this module holds the per-particle table of one frame ([`particles_table`], for
+//! `analyze export`) and the writers. Units are those of the run (SI); distances in the
 //! profile are in σ. Every column's unit and meaning is in [`crate::columns`] (and
 //! `docs/tables.md`); Parquet files carry the units in their key-value metadata. Missing values (a group without particles, an empty bin) are nulls.
 //! The neighbour rules are columns of the frame and level tables, so every row says how
@@ -21,16 +20,8 @@ use polars::prelude::*;
 use crate::columns::{UnitSystem, Units};
 use crate::error::{Error, Result};
 use crate::partial::{Opener, Partial, PartialWriter, create_partial};
-use crate::phase::{AnalyzedFrame, PhaseParams};
-use crate::pipeline::FrameRow;
-use crate::ramp::{LevelSummary, MeanSe};
-use crate::temperature::GroupTemperature;
-
-pub use crate::analyses::profile::table::profile_table;
-
-pub use crate::analyses::lindemann::table::{
-    EVENTS_LISTED, lindemann_convergence_table, lindemann_particles_table, lindemann_table,
-};
+use crate::phase::AnalyzedFrame;
+use crate::ramp::LevelSummary;
 
 /// Output table format.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -94,115 +85,8 @@ pub(crate) fn col_bool(name: &str, values: Vec<bool>) -> Column {
     Series::new(name.into(), values).into()
 }
 
-fn col_opt_u32(name: &str, values: Vec<Option<u32>>) -> Column {
+pub(crate) fn col_opt_u32(name: &str, values: Vec<Option<u32>>) -> Column {
     Series::new(name.into(), values).into()
-}
-
-/// One row per analysed frame.
-pub fn frames_table(rows: &[FrameRow], params: &PhaseParams) -> Result<DataFrame> {
-    let f = |g: &dyn Fn(&FrameRow) -> f64| rows.iter().map(g).collect::<Vec<f64>>();
-    let t = |g: &dyn Fn(&FrameRow) -> Option<GroupTemperature>, z: bool| {
-        rows.iter()
-            .map(|r| g(r).map(|t| if z { t.t_z } else { t.t_xy }))
-            .collect::<Vec<_>>()
-    };
-    let u = |g: &dyn Fn(&FrameRow) -> usize| rows.iter().map(|r| g(r) as u64).collect::<Vec<u64>>();
-    build(
-        "frames",
-        vec![
-            col("time", f(&|r| r.time)),
-            col_u64("step", rows.iter().map(|r| r.step).collect()),
-            col("gamma", f(&|r| r.gamma)),
-            col("drive_phase", f(&|r| r.drive_phase)),
-            col_opt_u32("stage", rows.iter().map(|r| r.stage).collect()),
-            col_bool("measuring", rows.iter().map(|r| r.measuring).collect()),
-            col_u64("level", u(&|r| r.level)),
-            col_u64("particles", u(&|r| r.summary.particles)),
-            col("square_fraction", f(&|r| r.summary.square_fraction)),
-            col("hexagonal_fraction", f(&|r| r.summary.hexagonal_fraction)),
-            col("liquid_fraction", f(&|r| r.summary.liquid_fraction)),
-            col("square_area", f(&|r| r.summary.square_area)),
-            col("plate_area", f(&|r| r.summary.plate_area)),
-            col(
-                "square_area_fraction",
-                f(&|r| r.summary.square_area_fraction),
-            ),
-            col_u64("cluster_count", u(&|r| r.summary.cluster_count)),
-            col_u64(
-                "largest_cluster_size",
-                u(&|r| r.summary.largest_cluster_size),
-            ),
-            col(
-                "largest_cluster_area",
-                f(&|r| r.summary.largest_cluster_area),
-            ),
-            col("mean_psi4", f(&|r| r.summary.mean_psi4)),
-            col("mean_psi6", f(&|r| r.summary.mean_psi6)),
-            col_opt("t_xy_all", t(&|r| r.summary.temperature_all, false)),
-            col_opt("t_z_all", t(&|r| r.summary.temperature_all, true)),
-            col_opt("t_xy_square", t(&|r| r.summary.temperature_square, false)),
-            col_opt("t_z_square", t(&|r| r.summary.temperature_square, true)),
-            col_opt("t_xy_liquid", t(&|r| r.summary.temperature_liquid, false)),
-            col_opt("t_z_liquid", t(&|r| r.summary.temperature_liquid, true)),
-            col_str(
-                "square_rule",
-                vec![params.square_neighbors.label(); rows.len()],
-            ),
-            col_str(
-                "hexagonal_rule",
-                vec![params.hexagonal_neighbors.label(); rows.len()],
-            ),
-        ],
-    )
-}
-
-/// A level's mean of one quantity, if it has one.
-type LevelMean = dyn Fn(&LevelSummary) -> Option<MeanSe>;
-
-/// The ramp summary, one row per Γ level (steady-state frames of a measurement window
-/// by default): fractions, A_c/A_p and temperatures; every mean `x` comes with `x_se`,
-/// its standard error. The Lindemann ratios are in [`lindemann_table`].
-pub fn ramp_table(levels: &[LevelSummary], params: &PhaseParams) -> Result<DataFrame> {
-    let mut columns = level_columns(levels);
-    let means: [(&str, &LevelMean); 11] = [
-        ("square_fraction", &|l| Some(l.square_fraction)),
-        ("hexagonal_fraction", &|l| Some(l.hexagonal_fraction)),
-        ("liquid_fraction", &|l| Some(l.liquid_fraction)),
-        ("square_area_fraction", &|l| Some(l.square_area_fraction)),
-        ("largest_cluster_area_fraction", &|l| {
-            Some(l.largest_cluster_area_fraction)
-        }),
-        ("t_xy_all", &|l| l.t_xy_all),
-        ("t_z_all", &|l| l.t_z_all),
-        ("t_xy_square", &|l| l.t_xy_square),
-        ("t_z_square", &|l| l.t_z_square),
-        ("t_xy_liquid", &|l| l.t_xy_liquid),
-        ("t_z_liquid", &|l| l.t_z_liquid),
-    ];
-    for (name, get) in means {
-        columns.push(col_opt(
-            name,
-            levels.iter().map(|l| get(l).map(|m| m.mean)).collect(),
-        ));
-        columns.push(col_opt(
-            &format!("{name}_se"),
-            levels
-                .iter()
-                .map(|l| get(l).map(|m| m.std_error).filter(|s| s.is_finite()))
-                .collect(),
-        ));
-    }
-    columns.extend([
-        col_str(
-            "square_rule",
-            vec![params.square_neighbors.label(); levels.len()],
-        ),
-        col_str(
-            "hexagonal_rule",
-            vec![params.hexagonal_neighbors.label(); levels.len()],
-        ),
-    ]);
-    build("ramp", columns)
 }
 
 /// The columns that identify a level: index, stage, Γ, frames and time span.

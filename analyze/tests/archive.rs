@@ -721,10 +721,10 @@ fn reports_and_exports_round_trip_through_csv_and_parquet() {
     }
     // SVG figures carry their text (the bundled font is only needed for PNG).
     let svg = dir.join("levels.svg");
-    analyze::plot::plot_levels(&result.levels, &svg).unwrap();
+    analyze::analyses::ramp::figure::plot_levels(&result.levels, &svg).unwrap();
     assert!(std::fs::read_to_string(&svg).unwrap().contains("A_c / A_p"));
     assert!(matches!(
-        analyze::plot::plot_levels(&result.levels, &dir.join("x.jpg")),
+        analyze::analyses::ramp::figure::plot_levels(&result.levels, &dir.join("x.jpg")),
         Err(Error::OutputFormat { .. })
     ));
 
@@ -2248,7 +2248,7 @@ fn figures_of_a_ramp_a_step_and_a_one_level_run() {
         assert_eq!(changes, expected, "{name}");
         assert_eq!(changes.len(), usize::from(steps.len() > 7), "{name}");
         assert_eq!(
-            analyze::plot::measurement_windows(&result.timeline).len(),
+            analyze::analyses::frames::figure::measurement_windows(&result.timeline).len(),
             steps.len() / 7,
             "{name}: one measurement window per level"
         );

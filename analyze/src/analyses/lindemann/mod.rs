@@ -6,11 +6,10 @@ pub mod table;
 
 use serde_json::json;
 
-use super::{Analysis, FrameAccumulator, FramePlace};
 use crate::error::Result;
 use crate::lindemann::LindemannParams;
 use crate::phase::AnalyzedFrame;
-use crate::pipeline::{RunAnalysis, RunOptions};
+use crate::pipeline::{Analysis, FrameAccumulator, FramePlace, RunAnalysis, RunOptions};
 use crate::ramp::LevelSummary;
 use table::{lindemann_convergence_table, lindemann_particles_table, lindemann_table};
 

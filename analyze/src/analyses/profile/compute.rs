@@ -21,30 +21,12 @@
 
 use crate::error::{Error, Result, positive};
 use crate::frame::hexagonal_cell_area;
-use crate::neighbors::NeighborQuery;
-use crate::phase::{AnalyzedFrame, Phase};
+use crate::phase::AnalyzedFrame;
 use crate::temperature::mean_velocity;
 
-/// Signed distance of each particle to the crystal boundary (see the module docs), or
-/// `None` when the frame has no square particle or no other one.
-pub fn signed_edge_distance(query: &NeighborQuery, phase: &[Phase]) -> Option<Vec<f64>> {
-    use rayon::prelude::*;
-    let square: Vec<bool> = phase.iter().map(|&p| p == Phase::Square).collect();
-    let other: Vec<bool> = square.iter().map(|s| !s).collect();
-    if square.iter().all(|&s| s) || other.iter().all(|&o| o) {
-        return None;
-    }
-    (0..phase.len())
-        .into_par_iter()
-        .map(|i| {
-            if square[i] {
-                query.nearest_distance_to(i, &other).map(|d| -d)
-            } else {
-                query.nearest_distance_to(i, &square)
-            }
-        })
-        .collect()
-}
+/// Signed distance of each particle to the crystal boundary, which every analysed
+/// frame computes ([`crate::phase`]).
+pub use crate::phase::signed_edge_distance;
 
 /// Binning of the edge profile, in units of σ.
 #[derive(Debug, Clone, Copy, PartialEq)]

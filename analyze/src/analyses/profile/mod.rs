@@ -2,18 +2,20 @@
 //! over every analysed frame ([`crate::profile`]): the `profile` table and figure.
 
 pub mod compute;
+pub mod figure;
 pub mod table;
 
 use serde_json::json;
 
-use super::{Analysis, Figure, FrameAccumulator, FramePlace};
 use crate::error::{Error, Result};
 use crate::phase::AnalyzedFrame;
-use crate::pipeline::{RunAnalysis, RunOptions};
-use crate::plot::{drive_phase_note, plot_profiles};
+use crate::pipeline::{
+    Analysis, Figure, FrameAccumulator, FramePlace, RunAnalysis, RunOptions, selection_note,
+};
+use crate::plot::drive_phase_note;
 use crate::profile::{EdgeProfile, ProfileParams, ProfileTable};
 use crate::ramp::LevelSummary;
-use crate::report::selection_note;
+use figure::plot_profiles;
 use table::profile_table;
 
 pub struct Profile;

@@ -4,14 +4,18 @@
 
 use std::path::PathBuf;
 
-pub use crate::analyses::Analyses;
-use crate::analyses::{ExtraResults, FrameAccumulator, FramePlace};
+mod analysis;
+
 use crate::error::{Error, Result};
 use crate::lindemann::LindemannParams;
 use crate::phase::{AnalyzedFrame, FrameSummary, PhaseParams, analyze_frame};
 use crate::profile::{ProfileParams, ProfileTable};
 use crate::ramp::{LevelAccumulator, LevelSummary};
 use crate::read::{RunFrames, RunGeometry};
+pub use analysis::{
+    Analyses, Analysis, BOTH_FORMATS, ExtraResults, Figure, FrameAccumulator, FramePlace,
+    ReportOptions,
+};
 
 /// Which frames are analysed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -36,27 +40,12 @@ pub struct RunOptions {
     /// any other selection (measurement windows, stride). Default −∞..∞.
     pub from: f64,
     pub to: f64,
-    /// Which analyses to run ([`crate::analyses::ANALYSES`]). Default all.
+    /// Which analyses to run, among which list ([`Analyses`]; the default is every
+    /// analysis of [`crate::analyses::ANALYSES`]).
     pub analyses: Analyses,
     /// Whether to collect [`RunAnalysis::timeline`], the readings of every frame for the
     /// time plot, transients included (with the `frames` analysis). Default `true`.
     pub timeline: bool,
-}
-
-impl Default for RunOptions {
-    fn default() -> Self {
-        Self {
-            phase: PhaseParams::default(),
-            profile: ProfileParams::default(),
-            lindemann: LindemannParams::default(),
-            selection: FrameSelection::Measured,
-            every: 1,
-            from: f64::NEG_INFINITY,
-            to: f64::INFINITY,
-            analyses: Analyses::ALL,
-            timeline: true,
-        }
-    }
 }
 
 impl RunOptions {
@@ -65,7 +54,7 @@ impl RunOptions {
     /// and the time window (NaN refused).
     pub fn validate(&self) -> Result<()> {
         self.phase.validate()?;
-        for a in crate::analyses::ANALYSES {
+        for a in self.analyses.list() {
             a.validate(self)?;
         }
         if self.every == 0 {
@@ -334,6 +323,14 @@ pub fn analyze_run(
         a.finish(&mut run)?;
     }
     Ok(run)
+}
+
+/// Which frames the tables use, in words.
+pub fn selection_note(selection: FrameSelection) -> &'static str {
+    match selection {
+        FrameSelection::Measured => "measurement windows only, the steady state",
+        FrameSelection::All => "every frame (--all-frames)",
+    }
 }
 
 /// The `--from`/`--to` window as the command line gave it, or `None` for all of the run.

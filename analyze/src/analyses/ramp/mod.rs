@@ -2,16 +2,17 @@
 //! table, A_c/A_p against Γ, and a ramp's nucleation and melting Γ, the Γ from which
 //! the crystal is gone, and the disappearance of the square phase in `analysis.json`.
 
+pub mod figure;
+pub mod table;
+
 use serde_json::json;
 
-use super::{Analysis, Figure};
 use crate::error::Result;
-use crate::pipeline::{RunAnalysis, RunOptions};
-use crate::plot::plot_levels;
+use crate::pipeline::{Analysis, Figure, ReportOptions, RunAnalysis, RunOptions};
 use crate::ramp::{GONE_AREA_FRACTION, crystal_gone_gamma, disappearance, transition_gammas};
 use crate::read::ProtocolKind;
-use crate::report::ReportOptions;
-use crate::table::ramp_table;
+use figure::plot_levels;
+use table::ramp_table;
 
 pub struct Ramp;
 

@@ -1,17 +1,22 @@
 //! `frames`: the per-frame table, A_c/A_p against time (the frames of the time plot,
 //! transients included), and a step's response in `analysis.json`.
 
+pub mod figure;
+pub mod step;
+pub mod table;
+
 use serde_json::json;
 
-use super::{Analysis, Figure, FrameAccumulator, FramePlace};
 use crate::error::Result;
 use crate::phase::AnalyzedFrame;
-use crate::pipeline::{RunAnalysis, RunOptions, TimePoint};
-use crate::plot::plot_timeline;
+use crate::pipeline::{
+    Analysis, Figure, FrameAccumulator, FramePlace, ReportOptions, RunAnalysis, RunOptions,
+    TimePoint,
+};
 use crate::read::ProtocolKind;
-use crate::report::ReportOptions;
-use crate::step::step_response;
-use crate::table::frames_table;
+use figure::plot_timeline;
+use step::step_response;
+use table::frames_table;
 
 pub struct Frames;
 
