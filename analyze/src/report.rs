@@ -43,7 +43,7 @@ fn options_json(o: &RunOptions) -> serde_json::Value {
         },
     });
     // Every analysis's options, chosen or not.
-    for a in ANALYSES {
+    for a in o.analyses.list() {
         if let Some(v) = a.options_record(o) {
             options[a.name()] = v;
         }
@@ -176,7 +176,7 @@ pub fn write_report(
         "warnings": analysis.warnings,
     });
     // The analyses' own entries: null unless chosen and given.
-    for a in ANALYSES {
+    for a in chosen.list() {
         for key in a.record_keys() {
             record[*key] = serde_json::Value::Null;
         }
