@@ -43,6 +43,10 @@ from collections import defaultdict
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 THETA = 0.05
 THETAS = (0.03, 0.05, 0.07)
+# The bisection's tolerance (studies/scripts/gamma_crit.py --tol): a search at N is done
+# when its bracket at θ = THETA is at most 2 TOL wide. A search under way is shown as its
+# bracket, never as a value.
+TOL = 25.0
 GONE = 0.005
 # The phase temperatures are compared at one Γ, ours 3.6 (the reference work's 1.8 under the
 # fitted scale, next to its coexistence state at 1.85), where most ramps hold both phases.
@@ -112,6 +116,11 @@ def density(run, level):
     a_p = run["n"] * (math.sqrt(3) / 2) * run["sigma"] ** 2 / run["rho"]
     n_c = level["square"] * run["n"] / (level["area"] * a_p)
     return n_c * (math.sqrt(3) / 2) * run["sigma"] ** 2, n_c * run["sigma"] ** 2 / 2
+
+
+def searched(crit, n):
+    """Whether the γ_n^crit search at N is done: its bracket at θ = THETA is at most 2 TOL wide."""
+    return (n, THETA) in crit and crit[(n, THETA)][1] <= TOL
 
 
 def fmt(x, p=2):
@@ -257,6 +266,8 @@ def main():
             else:
                 cells.append(f"< {min(pts):g}")
         shown = ", ".join(f"{g:g}: " + "/".join(f"{a:.3f}" for a in pts[g]) for g in sorted(pts))
+        if not searched(crit, n):
+            shown += " (search under way: the bracket so far)"
         emit("gamma-crit", f"| {n} | {shown} | " + " | ".join(cells) + " |")
 
     print("\n## The Lindemann ratio below melting (runs with a Lindemann table)\n")
@@ -358,7 +369,7 @@ def main():
                 ys = [v[key] for g, v in pts if v[key] is not None]
                 ax.plot(xs, ys, marker, color=c, mfc="none" if key == 2 else c, label=f"N = {n}, {label}")
             for (m, t), (mid, half) in crit.items():
-                if m == n and t == THETA:
+                if m == n and t == THETA and searched(crit, n):
                     ax.axvspan(mid - half, mid + half, color=c, alpha=0.12, lw=0)
         ax.set_xlabel("γ_n (s⁻¹); shaded: γ_n^crit ± its bracket (θ = 0.05)")
         ax.set_ylabel("Γ (ours; the reference work's is half)")
@@ -368,9 +379,16 @@ def main():
         fig.savefig(os.path.join(args.figures, "c-melting-line.png"), dpi=110)
         fig, ax = plt.subplots(figsize=(5.0, 3.6))
         for t, marker in zip(THETAS, ("v", "o", "^")):
-            ns = sorted(n for (n, tt) in crit if tt == t)
+            ns = sorted(n for (n, tt) in crit if tt == t and searched(crit, n))
             ax.errorbar(ns, [crit[(n, t)][0] for n in ns], yerr=[crit[(n, t)][1] for n in ns],
                         fmt=marker + "-", capsize=3, label=f"θ = {t}")
+        # Searches under way: their bracket at θ = THETA, as a bar with no value on it.
+        open_ns = sorted({n for (n, _) in crit if not searched(crit, n)})
+        for k, n in enumerate(open_ns):
+            mid, half = crit[(n, THETA)]
+            ax.vlines(n, mid - half, mid + half, colors="grey", linestyles="dashed",
+                      label="search under way: bracket (θ = 0.05)" if k == 0 else None)
+            ax.plot([n, n], [mid - half, mid + half], "_", color="grey", ms=10)
         ax.set_xlabel("N")
         ax.set_ylabel("γ_n^crit (s⁻¹)")
         ax.set_title("γ_n^crit against N (fitted model, coarse ramp)")
