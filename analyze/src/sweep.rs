@@ -126,10 +126,36 @@ fn sweep_err(path: &Path, reason: impl ToString) -> Error {
     }
 }
 
-/// The cache key of a run: its archives' names, sizes and modification times, and the
-/// options.
+/// The analyzer build that computes the results: the running executable's size and
+/// modification time (an analyzer rebuilt with other code is another build, and the
+/// crate's version does not change with every commit). Empty if the executable cannot be
+/// found, in which case no cached result is reused.
+fn build_identity() -> Option<String> {
+    let exe = std::env::current_exe().ok()?;
+    let m = std::fs::metadata(&exe).ok()?;
+    let mtime = m
+        .modified()
+        .ok()?
+        .duration_since(std::time::UNIX_EPOCH)
+        .ok()?
+        .as_nanos();
+    Some(format!(
+        "analyze {} built {}:{mtime};",
+        env!("CARGO_PKG_VERSION"),
+        m.len()
+    ))
+}
+
+/// The cache key of a run: the analyzer build ([`build_identity`]), its archives'
+/// names, sizes and modification times, and the options (their `Debug` text: every
+/// field, numbers in shortest round-trip form) with the threshold. A cached result made
+/// by another build of the analyzer, which may compute differently, is not reused.
 fn cache_key(chain: &[PathBuf], options: &SweepOptions) -> Result<String> {
-    let mut key = String::new();
+    let mut key = match build_identity() {
+        Some(id) => id,
+        // No identity: a key no earlier cache holds (the run is analysed again).
+        None => format!("unknown build {:?};", std::time::SystemTime::now()),
+    };
     for p in chain {
         let m = std::fs::metadata(p).map_err(|source| Error::Io {
             path: p.clone(),

@@ -160,6 +160,23 @@ fn finished_runs_merge_into_one_table_incrementally_and_thread_count_free() {
         before
     );
 
+    // A result cached by another build of the analyzer (which may compute differently)
+    // is not reused: run 0000's cache claims another executable, and only it is
+    // analysed again, to the same table.
+    let json = out.join("runs").join("0000.json");
+    let text = std::fs::read_to_string(&json).unwrap();
+    let build = concat!("analyze ", env!("CARGO_PKG_VERSION"), " built ");
+    assert!(text.contains(build), "{text}");
+    let other = text.replacen(build, &format!("{build}1:2;"), 1);
+    std::fs::write(&json, other).unwrap();
+    let report = analyze_sweep(&sd.root, &out, &options).unwrap();
+    assert_eq!(report.analysed, vec!["0000".to_string()]);
+    assert_eq!(report.cached.len(), 4);
+    assert_eq!(
+        std::fs::read_to_string(out.join("levels.csv")).unwrap(),
+        before
+    );
+
     // The interrupted run is resumed: only it is analysed.
     resume(&sd.archive("0005", 0), &sd.archive("0005", 1), &quiet()).unwrap();
     let report = analyze_sweep(&sd.root, &out, &options).unwrap();
