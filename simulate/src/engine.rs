@@ -9,8 +9,8 @@
 
 use crate::boundary::{CircularWall, PeriodicBox, Side};
 use crate::contact::{
-    Clamped, Composite, ContactForce, ContactModel, CoulombViscous, Damping, Elastic, Geometry,
-    Linear, NoSpins, NoTangential, Rolling, Unclamped, WithHistory, WithSpins, cross,
+    Clamped, Composite, ContactForce, ContactGeometry, ContactModel, CoulombViscous, Damping,
+    Elastic, Linear, NoSpins, NoTangential, Rolling, Unclamped, WithHistory, WithSpins, cross,
 };
 use crate::history::{self, History, PairHistory, Wall};
 use crate::neighbors::{CHUNK, Grid, IMAGE_SHIFT, INDEX_MASK, NeighborList};
@@ -706,7 +706,7 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
                         } else {
                             [0.0; 3]
                         };
-                        let g = Geometry {
+                        let g = ContactGeometry {
                             overlap: sigma - d,
                             normal,
                             relative_velocity: {
@@ -760,7 +760,7 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
                             if overlap > 0.0 {
                                 touching[w as usize] = true;
                                 let normal = [0.0, 0.0, nz];
-                                let g = Geometry {
+                                let g = ContactGeometry {
                                     overlap,
                                     normal,
                                     relative_velocity: rel,
@@ -786,7 +786,7 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
                             [0.0; 3]
                         };
                         let normal = [n2[0], n2[1], 0.0];
-                        let g = Geometry {
+                        let g = ContactGeometry {
                             overlap,
                             normal,
                             relative_velocity: vi,

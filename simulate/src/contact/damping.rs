@@ -4,7 +4,7 @@
 //! registered in `registry.rs`.
 
 use super::raw::RawContact;
-use super::{ContactLaw, Elastic, Geometry};
+use super::{ContactGeometry, ContactLaw, Elastic};
 use crate::defaults::KeyDoc;
 
 /// A normal damping part: the non-conservative force along n.
@@ -13,7 +13,7 @@ pub trait DampingPart {
     const NAME: &'static str;
     /// Damping force along n for coefficient `c` (in the part's unit) and normal
     /// velocity `v_n` (m/s, > 0 when separating).
-    fn force(c: f64, g: &Geometry, v_n: f64) -> f64;
+    fn force(c: f64, g: &ContactGeometry, v_n: f64) -> f64;
     /// The elastic parts this damping may go with (`contact.damping_model` offers it
     /// only with these; an elastic part's default damping is the first registered one
     /// that names it).

@@ -4,7 +4,7 @@
 //! `registry.rs`.
 
 use super::raw::RawContact;
-use super::{ContactLaw, Geometry};
+use super::{ContactGeometry, ContactLaw};
 use crate::defaults::KeyDoc;
 
 /// A normal elastic part: the force along n at overlap δ, the energy stored, and the
@@ -15,7 +15,7 @@ pub trait ElasticPart {
     /// Elastic force (N), stored energy (J) and tangent stiffness dF/dδ (N/m, what the
     /// tangential spring's stiffness ratio multiplies) for stiffness `k` (in the part's
     /// unit).
-    fn force(k: f64, g: &Geometry) -> (f64, f64, f64);
+    fn force(k: f64, g: &ContactGeometry) -> (f64, f64, f64);
     /// The stiffness [`ElasticPart::force`] takes, from a law resolved for this part.
     fn stiffness(l: &ContactLaw) -> f64;
     /// Restitution and duration (s) of an isolated unclamped collision at relative

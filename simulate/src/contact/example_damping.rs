@@ -8,14 +8,14 @@
 use crate::contact::damping::{DampingPart, HertzDamping};
 use crate::contact::hertz::scales;
 use crate::contact::raw::RawContact;
-use crate::contact::{ContactLaw, Elastic, Geometry};
+use crate::contact::{ContactGeometry, ContactLaw, Elastic};
 use crate::defaults::KeyDoc;
 
 pub struct Example;
 impl DampingPart for Example {
     const NAME: &'static str = "constant_dashpot";
     #[inline(always)]
-    fn force(c: f64, _: &Geometry, v_n: f64) -> f64 {
+    fn force(c: f64, _: &ContactGeometry, v_n: f64) -> f64 {
         -c * v_n
     }
     fn partners() -> &'static [Elastic] {

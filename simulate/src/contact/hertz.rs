@@ -15,7 +15,7 @@
 use super::damping::HertzDamping;
 use super::elastic::ElasticPart;
 use super::raw::RawContact;
-use super::{ContactLaw, Geometry};
+use super::{ContactGeometry, ContactLaw};
 use crate::defaults::{DocDefault::*, KeyDoc, key};
 
 /// The Hertz spring's keys.
@@ -49,7 +49,7 @@ pub struct HertzSpring;
 impl ElasticPart for HertzSpring {
     const NAME: &'static str = "hertz";
     #[inline(always)]
-    fn force(k: f64, g: &Geometry) -> (f64, f64, f64) {
+    fn force(k: f64, g: &ContactGeometry) -> (f64, f64, f64) {
         let root = g.overlap.sqrt();
         let f = k * g.overlap * root;
         (f, 0.4 * f * g.overlap, 1.5 * k * root)

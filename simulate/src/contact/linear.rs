@@ -5,7 +5,9 @@
 
 use super::elastic::ElasticPart;
 use super::raw::RawContact;
-use super::{ContactLaw, Damping, Elastic, Geometry, NoCoefficients, RollingLaw, TangentialLaw};
+use super::{
+    ContactGeometry, ContactLaw, Damping, Elastic, NoCoefficients, RollingLaw, TangentialLaw,
+};
 use crate::defaults::DEFAULTS as D;
 use crate::defaults::{DocDefault::*, KeyDoc, key};
 use crate::problems::Check;
@@ -48,7 +50,7 @@ pub struct LinearSpring;
 impl ElasticPart for LinearSpring {
     const NAME: &'static str = "linear";
     #[inline(always)]
-    fn force(k: f64, g: &Geometry) -> (f64, f64, f64) {
+    fn force(k: f64, g: &ContactGeometry) -> (f64, f64, f64) {
         let f = k * g.overlap;
         (f, 0.5 * f * g.overlap, k)
     }

@@ -151,7 +151,7 @@ impl From<&ContactLaw> for Coefficients {
 
 /// The shared geometry of one contact, from the particle's side.
 #[derive(Debug, Clone, Copy)]
-pub struct Geometry {
+pub struct ContactGeometry {
     /// Overlap δ > 0, m.
     pub overlap: f64,
     /// Unit normal from the partner to the particle.
@@ -197,7 +197,7 @@ pub fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
 /// Slip velocity at the contact point, v − v_n n − (R_i ω_i + R_j ω_j) × n, for normal
 /// velocity `v_n` = v·n.
 #[inline(always)]
-pub fn slip(g: &Geometry, v_n: f64) -> [f64; 3] {
+pub fn slip(g: &ContactGeometry, v_n: f64) -> [f64; 3] {
     let (n, v) = (g.normal, g.relative_velocity);
     let w = cross(g.spin_sum, n);
     [
@@ -213,7 +213,7 @@ pub fn slip(g: &Geometry, v_n: f64) -> [f64; 3] {
 #[inline(always)]
 pub fn contact<C: NormalClamp, T: TangentialForce>(
     law: &Coefficients,
-    g: &Geometry,
+    g: &ContactGeometry,
 ) -> ContactForce {
     let n = g.normal;
     let v = g.relative_velocity;
@@ -254,7 +254,7 @@ pub trait ContactModel: Send + Sync + 'static {
     /// scratch value the model never reads).
     const HISTORY: bool;
     /// Whether the model may exert a rolling-resistance torque (the host then fills
-    /// [`Geometry::spin_difference`] and adds [`ContactForce::rolling`]).
+    /// [`ContactGeometry::spin_difference`] and adds [`ContactForce::rolling`]).
     const ROLLING: bool;
     /// The law's coefficients in the form [`ContactModel::force`] uses.
     type Law: Copy + Send + Sync;
@@ -263,7 +263,7 @@ pub trait ContactModel: Send + Sync + 'static {
     fn law(l: &ContactLaw, clamp: bool, dt: f64) -> Self::Law;
     /// What the contact described by `g` does to the particle; `history` is the
     /// contact's stored vector (see the module doc), updated by parts with history.
-    fn force(law: &Self::Law, g: &Geometry, history: &mut [f64; 3]) -> ContactForce;
+    fn force(law: &Self::Law, g: &ContactGeometry, history: &mut [f64; 3]) -> ContactForce;
 }
 
 /// The common laws, monomorphized: a linear spring with viscous damping, clamp `C`,
@@ -279,7 +279,7 @@ impl<C: NormalClamp, T: TangentialForce> ContactModel for Linear<C, T> {
         Coefficients::from(l)
     }
     #[inline(always)]
-    fn force(law: &Coefficients, g: &Geometry, _: &mut [f64; 3]) -> ContactForce {
+    fn force(law: &Coefficients, g: &ContactGeometry, _: &mut [f64; 3]) -> ContactForce {
         contact::<C, T>(law, g)
     }
 }
@@ -364,7 +364,7 @@ impl<S: SpinFlag> ContactModel for Composite<S> {
         PartsLaw::new(l, clamp, dt)
     }
     #[inline(always)]
-    fn force(law: &PartsLaw, g: &Geometry, history: &mut [f64; 3]) -> ContactForce {
+    fn force(law: &PartsLaw, g: &ContactGeometry, history: &mut [f64; 3]) -> ContactForce {
         let n = g.normal;
         let v = g.relative_velocity;
         let v_n = dot(v, n);

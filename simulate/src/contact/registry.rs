@@ -10,7 +10,7 @@ use super::elastic::ElasticPart;
 use super::raw::RawContact;
 use super::rolling::RollingPart;
 use super::tangential::{TangentialCoefficients, TangentialPart, TangentialStep};
-use super::{ContactLaw, Geometry, PartsLaw};
+use super::{ContactGeometry, ContactLaw, PartsLaw};
 use crate::defaults::KeyDoc;
 use serde::{Deserialize, Serialize};
 
@@ -137,7 +137,7 @@ registry! {
         Hertz => super::hertz::HertzSpring,
     }
     dispatch {
-        fn force(k: f64, g: &Geometry) -> (f64, f64, f64);
+        fn force(k: f64, g: &ContactGeometry) -> (f64, f64, f64);
         fn stiffness(l: &ContactLaw) -> f64;
         fn impact(l: &ContactLaw, v: f64) -> Option<(f64, f64)>;
         fn describe(l: &ContactLaw, dt: f64) -> String;
@@ -158,7 +158,7 @@ registry! {
         Example => super::damping::example::Example,
     }
     dispatch {
-        fn force(c: f64, g: &Geometry, v_n: f64) -> f64;
+        fn force(c: f64, g: &ContactGeometry, v_n: f64) -> f64;
         fn partners() -> &'static [Elastic];
         fn title() -> &'static str;
         fn coefficient(l: &ContactLaw) -> f64;
@@ -184,7 +184,7 @@ registry! {
             law: &PartsLaw,
             f_n: f64,
             stiffness: f64,
-            g: &Geometry,
+            g: &ContactGeometry,
             v_t: [f64; 3],
             history: &mut [f64; 3]
         ) -> TangentialStep;

@@ -31,7 +31,7 @@
 //! exact negations and exert exactly opposite forces.
 
 use super::tangential::{Coulomb, TangentialCoefficients, TangentialPart, TangentialStep};
-use super::{ContactLaw, Geometry, PartsLaw, dot};
+use super::{ContactGeometry, ContactLaw, PartsLaw, dot};
 use crate::defaults::{DEFAULTS as D, DocDefault::*, KeyDoc, key};
 
 /// The spring's key.
@@ -95,7 +95,7 @@ impl TangentialPart for Spring {
         law: &PartsLaw,
         f_n: f64,
         stiffness: f64,
-        g: &Geometry,
+        g: &ContactGeometry,
         v_t: [f64; 3],
         history: &mut [f64; 3],
     ) -> TangentialStep {

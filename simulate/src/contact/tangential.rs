@@ -4,7 +4,7 @@
 //! `registry.rs`; the monomorphized kernels take the history-free ones through
 //! [`TangentialForce`].
 
-use super::{ContactLaw, Geometry, NoCoefficients, PartsLaw, dot};
+use super::{ContactGeometry, ContactLaw, NoCoefficients, PartsLaw, dot};
 use crate::defaults::{DEFAULTS as D, DocDefault::*, KeyDoc, key};
 
 /// The keys of a tangential force with a Coulomb cap (the spring takes them too).
@@ -98,7 +98,7 @@ pub trait TangentialPart {
         law: &PartsLaw,
         f_n: f64,
         stiffness: f64,
-        g: &Geometry,
+        g: &ContactGeometry,
         v_t: [f64; 3],
         history: &mut [f64; 3],
     ) -> TangentialStep;
@@ -165,7 +165,7 @@ impl TangentialPart for NoTangential {
         _: &PartsLaw,
         _: f64,
         _: f64,
-        _: &Geometry,
+        _: &ContactGeometry,
         _: [f64; 3],
         _: &mut [f64; 3],
     ) -> TangentialStep {
@@ -231,7 +231,7 @@ impl TangentialPart for CoulombViscous {
         law: &PartsLaw,
         f_n: f64,
         _: f64,
-        _: &Geometry,
+        _: &ContactGeometry,
         v_t: [f64; 3],
         _: &mut [f64; 3],
     ) -> TangentialStep {

@@ -4,7 +4,7 @@
 
 use super::damping::{DampingPart, HertzDamping};
 use super::raw::RawContact;
-use super::{ContactLaw, Elastic, Geometry};
+use super::{ContactGeometry, ContactLaw, Elastic};
 use crate::defaults::KeyDoc;
 
 /// F = −c δ^{1/4} v_n with c = α √(m_eff k_h).
@@ -12,7 +12,7 @@ pub struct Tsuji;
 impl DampingPart for Tsuji {
     const NAME: &'static str = "tsuji";
     #[inline(always)]
-    fn force(c: f64, g: &Geometry, v_n: f64) -> f64 {
+    fn force(c: f64, g: &ContactGeometry, v_n: f64) -> f64 {
         -c * g.overlap.sqrt().sqrt() * v_n
     }
     fn partners() -> &'static [Elastic] {

@@ -7,7 +7,7 @@
 use super::damping::{DampingPart, HertzDamping, MaterialConstant};
 use super::hertz::scales;
 use super::raw::RawContact;
-use super::{ContactLaw, Elastic, Geometry};
+use super::{ContactGeometry, ContactLaw, Elastic};
 use crate::defaults::{DocDefault::*, KeyDoc, key};
 
 /// The viscoelastic damping's key.
@@ -24,7 +24,7 @@ pub struct Viscoelastic;
 impl DampingPart for Viscoelastic {
     const NAME: &'static str = "viscoelastic";
     #[inline(always)]
-    fn force(c: f64, g: &Geometry, v_n: f64) -> f64 {
+    fn force(c: f64, g: &ContactGeometry, v_n: f64) -> f64 {
         -c * g.overlap.sqrt() * v_n
     }
     fn partners() -> &'static [Elastic] {

@@ -3,7 +3,7 @@
 
 use super::damping::{DampingPart, HertzDamping};
 use super::raw::RawContact;
-use super::{ContactLaw, Elastic, Geometry};
+use super::{ContactGeometry, ContactLaw, Elastic};
 use crate::defaults::KeyDoc;
 
 /// Viscous damping, F = −c v_n with c = γ_n m_eff (kg/s).
@@ -11,7 +11,7 @@ pub struct Viscous;
 impl DampingPart for Viscous {
     const NAME: &'static str = "viscous";
     #[inline(always)]
-    fn force(c: f64, _: &Geometry, v_n: f64) -> f64 {
+    fn force(c: f64, _: &ContactGeometry, v_n: f64) -> f64 {
         -c * v_n
     }
     fn partners() -> &'static [Elastic] {
