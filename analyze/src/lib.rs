@@ -50,7 +50,7 @@ pub use phase::{
     AnalyzedFrame, Cluster, FrameStructure, FrameSummary, Phase, PhaseParams, analyze_frame,
 };
 pub use pipeline::{
-    Analyses, FrameRow, FrameSelection, RunAnalysis, RunOptions, TimePoint, analyze_run,
+    Analyses, AnalysisOptions, FrameRow, FrameSelection, RunAnalysis, TimePoint, analyze_run,
     gamma_changes,
 };
 pub use profile::{EdgeProfile, ProfileParams, ProfileTable};

@@ -11,8 +11,8 @@ use analyze::report::{
 };
 use analyze::table::TableFormat;
 use analyze::{
-    Analyses, FrameSelection, LindemannParams, NeighborRule, PhaseParams, ProfileParams,
-    RunOptions, analyze_run,
+    Analyses, AnalysisOptions, FrameSelection, LindemannParams, NeighborRule, PhaseParams,
+    ProfileParams, analyze_run,
 };
 use clap::builder::{PossibleValue, PossibleValuesParser};
 use clap::{Args, Parser, Subcommand, ValueEnum};
@@ -271,10 +271,10 @@ struct AnalysisArgs {
 }
 
 impl AnalysisArgs {
-    fn options(&self, files: &[PathBuf]) -> anyhow::Result<RunOptions> {
+    fn options(&self, files: &[PathBuf]) -> anyhow::Result<AnalysisOptions> {
         let sigma = analyze::read::inspect(&files[0])?.geometry.sigma;
         let rule = |s: &str| NeighborRule::parse(s, sigma).map_err(anyhow::Error::msg);
-        Ok(RunOptions {
+        Ok(AnalysisOptions {
             phase: PhaseParams {
                 square_neighbors: rule(&self.square_rule)?,
                 hexagonal_neighbors: rule(&self.hexagonal_rule)?,
@@ -306,7 +306,7 @@ impl AnalysisArgs {
             every: self.every,
             from: self.from,
             to: self.to,
-            ..RunOptions::default()
+            ..AnalysisOptions::default()
         })
     }
 }
@@ -366,7 +366,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         } => {
             analyze::ramp::check_transition_threshold(transition_threshold)?;
             let units = units.of_run(&files)?;
-            let options = RunOptions {
+            let options = AnalysisOptions {
                 analyses: chosen_analyses(&only, &skip),
                 timeline: !no_plots,
                 ..analysis.options(&files)?
@@ -441,7 +441,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             };
             let options = analyze::sweep::SweepOptions {
                 // A sweep draws no time plot.
-                run: RunOptions {
+                run: AnalysisOptions {
                     timeline: false,
                     ..analysis.options(&[first])?
                 },

@@ -12,14 +12,14 @@ use crate::error::{Error, Result};
 use crate::extxyz::{ExtxyzWriter, LengthUnit};
 use crate::partial::{Opener, create_partial, write_whole};
 use crate::phase::analyze_frame;
+use crate::pipeline::{AnalysisOptions, FrameSelection, RunAnalysis, selection_note};
 pub use crate::pipeline::{BOTH_FORMATS, ReportOptions};
-use crate::pipeline::{FrameSelection, RunAnalysis, RunOptions, selection_note};
 use crate::plot::plot_snapshot;
 use crate::read::RunFrames;
 use crate::table::{TableFormat, TableStream, particles_table, write_table_in};
 use crate::view::ViewWriter;
 
-fn options_json(o: &RunOptions) -> serde_json::Value {
+fn options_json(o: &AnalysisOptions) -> serde_json::Value {
     let p = &o.phase;
     let mut options = json!({
         "selection": match o.selection { FrameSelection::Measured => "measured", FrameSelection::All => "all" },
@@ -105,7 +105,7 @@ fn report_file_names() -> Vec<String> {
 const SNAPSHOT: &str = "snapshot";
 
 /// Writes into `dir` (created if needed) the tables of the chosen analyses
-/// ([`RunOptions::analyses`], in the order of [`ANALYSES`]; see
+/// ([`AnalysisOptions::analyses`], in the order of [`ANALYSES`]; see
 /// [`crate::analyses::Analysis::tables`]) in every format of `report.formats`,
 /// `analysis.json`, and (optionally) the chosen analyses' figures and, with the `frames`
 /// analysis, the `snapshot` of the largest crystal, each as PNG and SVG. Files of an
@@ -115,7 +115,7 @@ const SNAPSHOT: &str = "snapshot";
 pub fn write_report(
     analysis: &RunAnalysis,
     inputs: &[PathBuf],
-    options: &RunOptions,
+    options: &AnalysisOptions,
     report: &ReportOptions,
     dir: &Path,
 ) -> Result<Vec<PathBuf>> {
@@ -230,7 +230,7 @@ pub fn write_report(
 /// reason (printed by `analyze run`, and listed in `analysis.json`).
 pub fn figures_not_drawn(
     analysis: &RunAnalysis,
-    options: &RunOptions,
+    options: &AnalysisOptions,
     report: &ReportOptions,
 ) -> Vec<(&'static str, String)> {
     if !report.plots {
@@ -320,7 +320,7 @@ pub struct ExportOptions {
 /// selected) leaves no file, and a file already at `out` as it was.
 pub fn export_particles(
     paths: &[PathBuf],
-    options: &RunOptions,
+    options: &AnalysisOptions,
     export: &ExportOptions,
     out: &Path,
 ) -> Result<u64> {
@@ -330,12 +330,12 @@ pub fn export_particles(
 /// [`export_particles`], opening the partial file with `open`.
 fn export_through(
     paths: &[PathBuf],
-    options: &RunOptions,
+    options: &AnalysisOptions,
     export: &ExportOptions,
     out: &Path,
     open: Opener,
 ) -> Result<u64> {
-    RunOptions {
+    AnalysisOptions {
         every: export.every,
         from: export.from,
         to: export.to,
@@ -455,7 +455,7 @@ mod export_tests {
             let export = every_frame(format);
             // The disk fills up in the first frame, or after a few.
             for open in [full_after::<100>, full_after::<20_000>] {
-                let err = export_through(&input, &RunOptions::default(), &export, &out, open)
+                let err = export_through(&input, &AnalysisOptions::default(), &export, &out, open)
                     .unwrap_err()
                     .to_string();
                 assert!(
@@ -465,7 +465,8 @@ mod export_tests {
                 assert!(names_in(&dir).is_empty(), "{name}: {:?}", names_in(&dir));
             }
             // With room, the same export lands under its name.
-            let frames = export_particles(&input, &RunOptions::default(), &export, &out).unwrap();
+            let frames =
+                export_particles(&input, &AnalysisOptions::default(), &export, &out).unwrap();
             assert!(frames > 3, "{frames}");
             assert_eq!(names_in(&dir), [name], "{name}");
             std::fs::remove_file(&out).unwrap();
@@ -495,7 +496,7 @@ mod export_tests {
                 let out = out_dir.join(name);
                 let err = export_particles(
                     std::slice::from_ref(&input),
-                    &RunOptions::default(),
+                    &AnalysisOptions::default(),
                     &every_frame(format),
                     &out,
                 )
@@ -517,7 +518,7 @@ mod export_tests {
         std::fs::write(&out, "an earlier export").unwrap();
         let export = every_frame(ExportFormat::Foxglove);
         let input = [dir.join("damaged.mcap")];
-        export_particles(&input, &RunOptions::default(), &export, &out).unwrap_err();
+        export_particles(&input, &AnalysisOptions::default(), &export, &out).unwrap_err();
         assert_eq!(std::fs::read_to_string(&out).unwrap(), "an earlier export");
         assert_eq!(names_in(&out_dir), ["p.view.mcap"]);
         std::fs::remove_dir_all(dir).unwrap();

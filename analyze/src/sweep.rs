@@ -32,7 +32,7 @@ use serde::{Deserialize, Serialize};
 use crate::analyses::lindemann::table::lindemann_table;
 use crate::analyses::ramp::table::ramp_table;
 use crate::error::{Error, Result};
-use crate::pipeline::{RunOptions, analyze_run};
+use crate::pipeline::{AnalysisOptions, analyze_run};
 use crate::plot::{PhaseSeries, plot_phase_diagram};
 use crate::ramp::{check_transition_threshold, transition_gammas};
 use crate::table::write_table;
@@ -41,7 +41,7 @@ use crate::table::write_table;
 #[derive(Debug, Clone)]
 pub struct SweepOptions {
     /// The analysis of each run (as `analyze run`).
-    pub run: RunOptions,
+    pub run: AnalysisOptions,
     /// Mean A_c/A_p above which a level counts as crystalline (nucleation/melting Γ).
     pub transition_threshold: f64,
     /// The swept key on the phase diagram's x axis (default: the first numeric swept key

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use analyze::analyses::ANALYSES;
 use analyze::report::{ReportOptions, figures_not_drawn, write_report};
 use analyze::table::TableFormat;
-use analyze::{Analyses, RunOptions, analyze_run};
+use analyze::{Analyses, AnalysisOptions, analyze_run};
 
 fn fixture() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../data/fixtures/v1/ramp-tiny.mcap")
@@ -25,9 +25,9 @@ fn each_analysis_alone_writes_its_own_tables_and_figures() {
     };
     for analysis in ANALYSES {
         let name = analysis.name();
-        let options = RunOptions {
+        let options = AnalysisOptions {
             analyses: Analyses::NONE.with(name, true).unwrap(),
-            ..RunOptions::default()
+            ..AnalysisOptions::default()
         };
         let run = analyze_run(&inputs, &options, |_| {}).unwrap();
         let out = dir.join(name);
@@ -97,9 +97,9 @@ fn each_analysis_alone_writes_its_own_tables_and_figures() {
 
 #[test]
 fn a_result_without_a_field_of_its_own_is_read_back_by_name_and_type() {
-    let options = RunOptions {
+    let options = AnalysisOptions {
         analyses: Analyses::NONE,
-        ..RunOptions::default()
+        ..AnalysisOptions::default()
     };
     let mut run = analyze_run(&[fixture()], &options, |_| {}).unwrap();
     assert!(run.extra.is_empty() && run.timeline.is_empty() && run.profiles.is_empty());

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use analyze::report::{ExportFormat, ExportOptions, ReportOptions, export_particles, write_report};
 use analyze::table::TableFormat;
-use analyze::{Error, FrameSelection, PhaseParams, RunOptions, analyze_frame, analyze_run};
+use analyze::{AnalysisOptions, Error, FrameSelection, PhaseParams, analyze_frame, analyze_run};
 use common::*;
 use polars::prelude::*;
 use schemas::geometry::{Boundary, Protocol};
@@ -279,7 +279,7 @@ fn ramp_steps() -> Vec<Step> {
 #[test]
 fn measured_frames_are_grouped_into_levels() {
     let (dir, file) = ramp_fixture("levels");
-    let options = RunOptions::default();
+    let options = AnalysisOptions::default();
     let result = analyze_run(std::slice::from_ref(&file), &options, |_| {}).unwrap();
     assert_eq!(result.frames_read, 14);
     assert_eq!(result.rows.len(), 8, "4 measured frames per level");
@@ -313,7 +313,7 @@ fn measured_frames_are_grouped_into_levels() {
     assert_eq!(result.rows[0].summary, direct);
     let all = analyze_run(
         &[file],
-        &RunOptions {
+        &AnalysisOptions {
             selection: FrameSelection::All,
             ..options
         },
@@ -329,7 +329,12 @@ fn a_run_without_measurement_events_asks_for_all_frames() {
     let dir = scratch("no-events");
     let file = dir.join("run.mcap");
     write_fixture(&file, &ramp_steps()[..3], false, 1 << 20);
-    let err = analyze_run(std::slice::from_ref(&file), &RunOptions::default(), |_| {}).unwrap_err();
+    let err = analyze_run(
+        std::slice::from_ref(&file),
+        &AnalysisOptions::default(),
+        |_| {},
+    )
+    .unwrap_err();
     assert!(
         matches!(
             err,
@@ -343,9 +348,9 @@ fn a_run_without_measurement_events_asks_for_all_frames() {
     assert!(err.to_string().contains("analyse all frames"));
     let all = analyze_run(
         &[file],
-        &RunOptions {
+        &AnalysisOptions {
             selection: FrameSelection::All,
-            ..RunOptions::default()
+            ..AnalysisOptions::default()
         },
         |_| {},
     )
@@ -373,9 +378,9 @@ fn a_resumed_run_and_a_truncated_file_read_as_one_run() {
         .collect();
     // It resumes from the checkpoint of frame 6 (step 600).
     write_chained_fixture(&second, &rest, true, 1 << 20, false, Some(600));
-    let all = RunOptions {
+    let all = AnalysisOptions {
         selection: FrameSelection::All,
-        ..RunOptions::default()
+        ..AnalysisOptions::default()
     };
     let r = analyze_run(&[first.clone(), second.clone()], &all, |_| {}).unwrap();
     assert_eq!((r.rows.len(), r.repeated_frames), (14, 3));
@@ -500,7 +505,7 @@ fn fixture_scene(diameter: f64) -> String {
 fn the_geometry_source_is_named_a_disagreement_warns_and_a_wrong_count_is_refused() {
     let dir = scratch("geometry-source");
     let steps = ramp_steps();
-    let all = RunOptions::default();
+    let all = AnalysisOptions::default();
     let write = |name: &str, geometry: Geometry, scene: String| {
         let file = dir.join(name);
         let meta = run_metadata_with(scene);
@@ -643,7 +648,7 @@ fn read_csv(path: &Path) -> DataFrame {
 #[test]
 fn reports_and_exports_round_trip_through_csv_and_parquet() {
     let (dir, file) = ramp_fixture("report");
-    let options = RunOptions::default();
+    let options = AnalysisOptions::default();
     let result = analyze_run(std::slice::from_ref(&file), &options, |_| {}).unwrap();
     for format in [TableFormat::Csv, TableFormat::Parquet] {
         let out = dir.join(format.extension());
@@ -989,9 +994,9 @@ fn files_of_different_scenes_are_not_spliced() {
     let dir = scratch("splice");
     let first = dir.join("first.mcap");
     scene_archive(&first, QUICK_SCENE_JSON, None);
-    let all = RunOptions {
+    let all = AnalysisOptions {
         selection: FrameSelection::All,
-        ..RunOptions::default()
+        ..AnalysisOptions::default()
     };
     for (from, to, key, resumed_from) in [
         (
@@ -1164,7 +1169,7 @@ fn column_names(df: &DataFrame) -> Vec<String> {
 #[test]
 fn a_report_writes_the_issue_tables_in_both_formats_with_the_same_columns() {
     let (dir, file) = ramp_fixture("both");
-    let options = RunOptions::default();
+    let options = AnalysisOptions::default();
     let result = analyze_run(std::slice::from_ref(&file), &options, |_| {}).unwrap();
     let report = ReportOptions {
         plots: false,
@@ -1304,13 +1309,13 @@ fn the_time_window_selects_frames_before_the_measurement_and_stride_selections()
     let file = dir.join("run.mcap");
     let steps = ramp_steps();
     write_fixture(&file, &steps, true, 1 << 20);
-    let all = RunOptions {
+    let all = AnalysisOptions {
         selection: FrameSelection::All,
-        ..RunOptions::default()
+        ..AnalysisOptions::default()
     };
     // Frames 3..=9 (inclusive at both ends, times k/60).
     let (from, to) = (steps[3].time, steps[9].time);
-    let windowed = RunOptions { from, to, ..all };
+    let windowed = AnalysisOptions { from, to, ..all };
     let r = analyze_run(std::slice::from_ref(&file), &windowed, |_| {}).unwrap();
     let times: Vec<f64> = r.rows.iter().map(|r| r.time).collect();
     let expected: Vec<f64> = steps[3..=9].iter().map(|s| s.time).collect();
@@ -1322,7 +1327,7 @@ fn the_time_window_selects_frames_before_the_measurement_and_stride_selections()
     // Stride counts from the first frame in the window.
     let strided = analyze_run(
         std::slice::from_ref(&file),
-        &RunOptions {
+        &AnalysisOptions {
             every: 3,
             ..windowed
         },
@@ -1334,7 +1339,7 @@ fn the_time_window_selects_frames_before_the_measurement_and_stride_selections()
     // With measurement windows: measured frames are 2..=5 and 9..=12.
     let measured = analyze_run(
         std::slice::from_ref(&file),
-        &RunOptions {
+        &AnalysisOptions {
             selection: FrameSelection::Measured,
             ..windowed
         },
@@ -1347,7 +1352,7 @@ fn the_time_window_selects_frames_before_the_measurement_and_stride_selections()
         vec![steps[3].time, steps[4].time, steps[5].time, steps[9].time]
     );
     // An empty window is named; a reversed one refused.
-    let empty = RunOptions {
+    let empty = AnalysisOptions {
         from: 100.0,
         to: 200.0,
         ..all
@@ -1361,9 +1366,9 @@ fn the_time_window_selects_frames_before_the_measurement_and_stride_selections()
         "{e}"
     );
     // So it is under the default selection of measured frames, which the run has...
-    let past_the_end = RunOptions {
+    let past_the_end = AnalysisOptions {
         from: 2.0,
-        ..RunOptions::default()
+        ..AnalysisOptions::default()
     };
     let e = analyze_run(std::slice::from_ref(&file), &past_the_end, |_| {})
         .unwrap_err()
@@ -1374,10 +1379,10 @@ fn the_time_window_selects_frames_before_the_measurement_and_stride_selections()
     );
     assert!(!e.contains("MeasurementStarted"), "{e}");
     // ...and a window between the measurement windows says where they are.
-    let between = RunOptions {
+    let between = AnalysisOptions {
         from: steps[6].time,
         to: steps[8].time,
-        ..RunOptions::default()
+        ..AnalysisOptions::default()
     };
     let e = analyze_run(std::slice::from_ref(&file), &between, |_| {})
         .unwrap_err()
@@ -1390,7 +1395,7 @@ fn the_time_window_selects_frames_before_the_measurement_and_stride_selections()
         e.contains("holds 3 frames, none in a measurement window") && e.contains(&m),
         "{e}"
     );
-    let reversed = RunOptions {
+    let reversed = AnalysisOptions {
         from: 1.0,
         to: 0.0,
         ..all
@@ -1421,9 +1426,9 @@ fn the_time_window_selects_frames_before_the_measurement_and_stride_selections()
 #[test]
 fn chosen_analyses_skip_their_work_tables_and_figures() {
     let (dir, file) = ramp_fixture("choice");
-    let options = RunOptions {
+    let options = AnalysisOptions {
         analyses: analyze::Analyses::NONE.with("ramp", true).unwrap(),
-        ..RunOptions::default()
+        ..AnalysisOptions::default()
     };
     let result = analyze_run(std::slice::from_ref(&file), &options, |_| {}).unwrap();
     // Skipped accumulators did no work.
@@ -1529,7 +1534,7 @@ fn extxyz_header(line: &str) -> std::collections::HashMap<String, String> {
 #[test]
 fn extxyz_export_reads_back_with_the_parquet_values() {
     let (dir, file) = ramp_fixture("extxyz");
-    let options = RunOptions::default();
+    let options = AnalysisOptions::default();
     let export_in = |format: Option<ExportFormat>, out: &Path, lengths| {
         let export = ExportOptions {
             format,
@@ -1873,9 +1878,9 @@ fn a_step_run_gets_its_step_reading_and_no_ramp_readings() {
     };
     let geometry = geometry_of(geometry().boundary().unwrap(), step, vec![2.0, 3.0]);
     write_fixture_of(&file, &steps, true, 1 << 20, geometry);
-    let options = RunOptions {
+    let options = AnalysisOptions {
         selection: FrameSelection::All,
-        ..RunOptions::default()
+        ..AnalysisOptions::default()
     };
     let result = analyze_run(std::slice::from_ref(&file), &options, |_| {}).unwrap();
     assert_eq!(
@@ -2005,7 +2010,7 @@ const RUN_TABLES: [&str; 6] = [
 fn report_of_one_file(
     result: &analyze::RunAnalysis,
     file: &Path,
-    options: &RunOptions,
+    options: &AnalysisOptions,
     report: &ReportOptions,
     out: &Path,
 ) -> Vec<PathBuf> {
@@ -2103,7 +2108,7 @@ fn reduced_units_are_the_si_values_over_the_run_scales() {
     };
     assert_eq!((s.sigma, s.mass, s.gravity), (SIGMA_M, MASS, gravity));
     assert!((s.period - 1.0 / 60.0).abs() < 1e-15);
-    let options = RunOptions::default();
+    let options = AnalysisOptions::default();
     let result = analyze_run(std::slice::from_ref(&file), &options, |_| {}).unwrap();
     let mut outs = Vec::new();
     for (sub, units) in [("si", Units::Si), ("reduced", units)] {
@@ -2225,7 +2230,7 @@ fn figures_of_a_ramp_a_step_and_a_one_level_run() {
     for (name, steps, geometry, left_out) in cases {
         let file = dir.join(format!("{name}.mcap"));
         write_fixture_of(&file, &steps, true, 1 << 20, geometry);
-        let options = RunOptions::default();
+        let options = AnalysisOptions::default();
         let result = analyze_run(std::slice::from_ref(&file), &options, |_| {}).unwrap();
         // The timeline: every frame; the tables: the 4 measured frames of each level.
         let times: Vec<f64> = result.timeline.iter().map(|p| p.time).collect();
@@ -2310,9 +2315,9 @@ fn figures_of_a_ramp_a_step_and_a_one_level_run() {
     }
     // Without the timeline there is no time plot, and the reason is given.
     let file = dir.join("ramp.mcap");
-    let options = RunOptions {
+    let options = AnalysisOptions {
         timeline: false,
-        ..RunOptions::default()
+        ..AnalysisOptions::default()
     };
     let result = analyze_run(std::slice::from_ref(&file), &options, |_| {}).unwrap();
     assert!(result.timeline.is_empty());

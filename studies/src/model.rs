@@ -26,7 +26,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use analyze::{FrameSelection, RunOptions, analyze_run};
+use analyze::{AnalysisOptions, FrameSelection, analyze_run};
 use anyhow::{Context, Result, bail};
 use serde::Deserialize;
 use simulate::scene::{Protocol, Scene};
@@ -405,7 +405,7 @@ fn complete(archive: &Path) -> bool {
 pub fn measure(archive: &Path, step_time: f64) -> Result<RunMeasure> {
     let analysis = analyze_run(
         &[archive.to_path_buf()],
-        &RunOptions {
+        &AnalysisOptions {
             selection: FrameSelection::All,
             analyses: analyze::Analyses::NONE
                 .with("frames", true)

@@ -31,7 +31,7 @@ fn simulate_then_analyze_finds_the_crystal_measured_once() {
 
     let analysis = analyze::analyze_run(
         std::slice::from_ref(&archive),
-        &analyze::RunOptions {
+        &analyze::AnalysisOptions {
             selection: analyze::FrameSelection::All,
             from: 2.5,
             ..Default::default()

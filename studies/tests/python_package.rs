@@ -15,7 +15,7 @@ use std::process::Command;
 
 use analyze::report::{ExportOptions, ReportOptions, export_particles, write_report};
 use analyze::table::TableFormat;
-use analyze::{RunFrames, RunOptions, analyze_run};
+use analyze::{AnalysisOptions, RunFrames, analyze_run};
 use schemas::{ArchiveReader, Message};
 use serde_json::{Value, json};
 use simulate::run::{RunEnd, RunOptions as SimOptions, resume, run};
@@ -130,7 +130,7 @@ fn write_archives(dir: &Path) {
         RunEnd::Finished
     );
     let ramp_files = std::slice::from_ref(&ramp);
-    let options = RunOptions::default();
+    let options = AnalysisOptions::default();
     let analysis = analyze_run(ramp_files, &options, |_| {}).unwrap();
     let report = ReportOptions {
         formats: &[TableFormat::Parquet],

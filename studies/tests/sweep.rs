@@ -77,7 +77,7 @@ fn finished_runs_merge_into_one_table_incrementally_and_thread_count_free() {
 
     let out = dir.join("analysis");
     let options = SweepOptions {
-        run: analyze::RunOptions::default(),
+        run: analyze::AnalysisOptions::default(),
         transition_threshold: 0.05,
         x_key: None,
         plots: true,

@@ -3,7 +3,7 @@
 //! ([`crate::pipeline`], which imports no analysis); this list lives above both.
 //! Everything that names the analyses derives from the list: the values (and their
 //! help) of `--only` and `--skip`, the set of chosen ones ([`Analyses`]: `ALL` and
-//! `NONE` are defined here, over this list, as is the default [`RunOptions`]) and its
+//! `NONE` are defined here, over this list, as is the default [`AnalysisOptions`]) and its
 //! `"analyses"` list in `analysis.json`, the tables and figures `write_report` writes,
 //! the reasons of the figures it leaves out, and the entries an analysis adds to
 //! `analysis.json`.
@@ -48,7 +48,7 @@
 //! 2. Declare the folder below (`pub mod`) and add one line, the unit struct, to
 //!    [`ANALYSES`]. Its place there is the order of its tables and of its name in
 //!    `analysis.json` among the others'.
-//! 3. If it has options, add them to [`RunOptions`] (`crate::pipeline`), to its
+//! 3. If it has options, add them to [`AnalysisOptions`] (`crate::pipeline`), to its
 //!    default here and to `AnalysisArgs` in `main.rs`, check them in
 //!    [`validate`](Analysis::validate) and record them in
 //!    [`options_record`](Analysis::options_record) (`analysis.json`'s `"options"`).
@@ -60,7 +60,7 @@
 pub use crate::pipeline::{
     Analyses, Analysis, ExtraResults, Figure, FrameAccumulator, FramePlace, ReportOptions,
 };
-use crate::pipeline::{FrameSelection, RunOptions};
+use crate::pipeline::{AnalysisOptions, FrameSelection};
 
 pub mod frames;
 pub mod lindemann;
@@ -94,7 +94,7 @@ impl Default for Analyses {
 }
 
 /// Every option at its documented default, with every analysis of [`ANALYSES`].
-impl Default for RunOptions {
+impl Default for AnalysisOptions {
     fn default() -> Self {
         Self {
             phase: Default::default(),

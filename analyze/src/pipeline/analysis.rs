@@ -9,7 +9,7 @@ use std::path::Path;
 
 use polars::prelude::DataFrame;
 
-use super::{RunAnalysis, RunOptions};
+use super::{AnalysisOptions, RunAnalysis};
 use crate::columns::Units;
 use crate::error::Result;
 use crate::phase::AnalyzedFrame;
@@ -24,24 +24,24 @@ pub trait Analysis: Sync {
     fn about(&self) -> &'static str;
     /// Checks its options. Every analysis's options are checked, chosen or not, before
     /// any frame is read.
-    fn validate(&self, _options: &RunOptions) -> Result<()> {
+    fn validate(&self, _options: &AnalysisOptions) -> Result<()> {
         Ok(())
     }
     /// Its options as recorded in `analysis.json` (`"options"`, under its name); `None`
     /// when it has none. Recorded whether it was chosen or not.
-    fn options_record(&self, _options: &RunOptions) -> Option<serde_json::Value> {
+    fn options_record(&self, _options: &AnalysisOptions) -> Option<serde_json::Value> {
         None
     }
     /// A fresh accumulator over the run's frames; `None` for an analysis that reads
     /// only what every run collects (the rows and level summaries of [`RunAnalysis`]).
-    fn accumulator(&self, _options: &RunOptions) -> Result<Option<Box<dyn FrameAccumulator>>> {
+    fn accumulator(&self, _options: &AnalysisOptions) -> Result<Option<Box<dyn FrameAccumulator>>> {
         Ok(None)
     }
     /// Its tables, named (the file stem) and in order.
     fn tables(
         &self,
         run: &RunAnalysis,
-        options: &RunOptions,
+        options: &AnalysisOptions,
     ) -> Result<Vec<(&'static str, DataFrame)>>;
     /// Its figures, in order.
     fn figures(&self) -> &'static [Figure] {
@@ -56,7 +56,7 @@ pub trait Analysis: Sync {
     fn record(
         &self,
         _run: &RunAnalysis,
-        _options: &RunOptions,
+        _options: &AnalysisOptions,
         _report: &ReportOptions,
     ) -> Vec<(&'static str, serde_json::Value)> {
         Vec::new()
@@ -75,9 +75,9 @@ pub struct Figure {
     pub place: u8,
     /// Why the run has nothing to show in it, if it has not: the figure is then not
     /// drawn, and the reason is printed and recorded.
-    pub left_out: fn(&RunAnalysis, &RunOptions) -> Option<String>,
+    pub left_out: fn(&RunAnalysis, &AnalysisOptions) -> Option<String>,
     /// Draws it to `path` (format by the extension).
-    pub draw: fn(&RunAnalysis, &RunOptions, &Path) -> Result<()>,
+    pub draw: fn(&RunAnalysis, &AnalysisOptions, &Path) -> Result<()>,
 }
 
 /// Where an analysed frame lies in the run.

@@ -28,7 +28,7 @@ pub enum FrameSelection {
 
 /// Options of a run analysis.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RunOptions {
+pub struct AnalysisOptions {
     pub phase: PhaseParams,
     pub profile: ProfileParams,
     pub lindemann: LindemannParams,
@@ -48,7 +48,7 @@ pub struct RunOptions {
     pub timeline: bool,
 }
 
-impl RunOptions {
+impl AnalysisOptions {
     /// Checks every option before anything is read: the phase thresholds, each
     /// analysis's own parameters (the edge profile's bin count among them), the stride
     /// and the time window (NaN refused).
@@ -139,7 +139,7 @@ pub struct RunAnalysis {
     pub largest_crystal: Option<AnalyzedFrame>,
     /// The readings of every frame in the `from`..`to` window (each `every`-th of them),
     /// measured or not, transients included: the time plot's data. The tables use
-    /// `rows`, the frames of the selection. Empty unless [`RunOptions::timeline`] and
+    /// `rows`, the frames of the selection. Empty unless [`AnalysisOptions::timeline`] and
     /// the `frames` analysis are chosen.
     pub timeline: Vec<TimePoint>,
     /// Frames read from the files (selected or not, repeats excluded).
@@ -167,7 +167,7 @@ impl RunAnalysis {
 /// accumulator of every chosen analysis ([`crate::analyses`]).
 pub fn analyze_run(
     paths: &[PathBuf],
-    options: &RunOptions,
+    options: &AnalysisOptions,
     mut progress: impl FnMut(&FrameRow),
 ) -> Result<RunAnalysis> {
     options.validate()?;

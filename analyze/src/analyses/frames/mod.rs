@@ -10,7 +10,7 @@ use serde_json::json;
 use crate::error::Result;
 use crate::phase::AnalyzedFrame;
 use crate::pipeline::{
-    Analysis, Figure, FrameAccumulator, FramePlace, ReportOptions, RunAnalysis, RunOptions,
+    Analysis, AnalysisOptions, Figure, FrameAccumulator, FramePlace, ReportOptions, RunAnalysis,
     TimePoint,
 };
 use crate::read::ProtocolKind;
@@ -29,7 +29,7 @@ impl Analysis for Frames {
         "Per-frame table and A_c/A_p against time"
     }
 
-    fn accumulator(&self, options: &RunOptions) -> Result<Option<Box<dyn FrameAccumulator>>> {
+    fn accumulator(&self, options: &AnalysisOptions) -> Result<Option<Box<dyn FrameAccumulator>>> {
         Ok(Some(Box::new(Timeline {
             wanted: options.timeline,
             points: Vec::new(),
@@ -39,7 +39,7 @@ impl Analysis for Frames {
     fn tables(
         &self,
         run: &RunAnalysis,
-        options: &RunOptions,
+        options: &AnalysisOptions,
     ) -> Result<Vec<(&'static str, polars::prelude::DataFrame)>> {
         Ok(vec![("frames", frames_table(&run.rows, &options.phase)?)])
     }
@@ -50,7 +50,7 @@ impl Analysis for Frames {
             place: 10,
             left_out: |run, _| {
                 run.timeline.is_empty().then(|| {
-                    "the run was analysed without its timeline (RunOptions::timeline off)"
+                    "the run was analysed without its timeline (AnalysisOptions::timeline off)"
                         .to_owned()
                 })
             },
@@ -65,7 +65,7 @@ impl Analysis for Frames {
     fn record(
         &self,
         run: &RunAnalysis,
-        _options: &RunOptions,
+        _options: &AnalysisOptions,
         _report: &ReportOptions,
     ) -> Vec<(&'static str, serde_json::Value)> {
         let ProtocolKind::Step {
@@ -107,7 +107,7 @@ impl Analysis for Frames {
 /// The readings of the time plot's frames ([`RunAnalysis::timeline`]); the per-frame
 /// rows are the run's own.
 struct Timeline {
-    /// [`RunOptions::timeline`].
+    /// [`AnalysisOptions::timeline`].
     wanted: bool,
     points: Vec<TimePoint>,
 }

@@ -9,7 +9,7 @@ use serde_json::json;
 use crate::error::Result;
 use crate::lindemann::LindemannParams;
 use crate::phase::AnalyzedFrame;
-use crate::pipeline::{Analysis, FrameAccumulator, FramePlace, RunAnalysis, RunOptions};
+use crate::pipeline::{Analysis, AnalysisOptions, FrameAccumulator, FramePlace, RunAnalysis};
 use crate::ramp::LevelSummary;
 use table::{lindemann_convergence_table, lindemann_particles_table, lindemann_table};
 
@@ -24,11 +24,11 @@ impl Analysis for Lindemann {
         "Lindemann ratios per measurement window"
     }
 
-    fn validate(&self, options: &RunOptions) -> Result<()> {
+    fn validate(&self, options: &AnalysisOptions) -> Result<()> {
         options.lindemann.validate()
     }
 
-    fn options_record(&self, options: &RunOptions) -> Option<serde_json::Value> {
+    fn options_record(&self, options: &AnalysisOptions) -> Option<serde_json::Value> {
         let l = &options.lindemann;
         Some(json!({
             "phase": "square",
@@ -40,7 +40,7 @@ impl Analysis for Lindemann {
         }))
     }
 
-    fn accumulator(&self, options: &RunOptions) -> Result<Option<Box<dyn FrameAccumulator>>> {
+    fn accumulator(&self, options: &AnalysisOptions) -> Result<Option<Box<dyn FrameAccumulator>>> {
         Ok(Some(Box::new(Windows {
             params: options.lindemann,
             current: Ok(crate::Lindemann::new(options.lindemann)?),
@@ -50,7 +50,7 @@ impl Analysis for Lindemann {
     fn tables(
         &self,
         run: &RunAnalysis,
-        _options: &RunOptions,
+        _options: &AnalysisOptions,
     ) -> Result<Vec<(&'static str, polars::prelude::DataFrame)>> {
         let levels = &run.levels;
         Ok(vec![

@@ -10,7 +10,7 @@ use serde_json::json;
 use crate::error::{Error, Result};
 use crate::phase::AnalyzedFrame;
 use crate::pipeline::{
-    Analysis, Figure, FrameAccumulator, FramePlace, RunAnalysis, RunOptions, selection_note,
+    Analysis, AnalysisOptions, Figure, FrameAccumulator, FramePlace, RunAnalysis, selection_note,
 };
 use crate::plot::drive_phase_note;
 use crate::profile::{EdgeProfile, ProfileParams, ProfileTable};
@@ -29,16 +29,16 @@ impl Analysis for Profile {
         "Temperature profile across the crystal edge"
     }
 
-    fn validate(&self, options: &RunOptions) -> Result<()> {
+    fn validate(&self, options: &AnalysisOptions) -> Result<()> {
         EdgeProfile::new(options.profile).map(drop)
     }
 
-    fn options_record(&self, options: &RunOptions) -> Option<serde_json::Value> {
+    fn options_record(&self, options: &AnalysisOptions) -> Option<serde_json::Value> {
         let p = &options.profile;
         Some(json!({ "bin_width_sigma": p.bin_width, "min_sigma": p.min, "max_sigma": p.max }))
     }
 
-    fn accumulator(&self, options: &RunOptions) -> Result<Option<Box<dyn FrameAccumulator>>> {
+    fn accumulator(&self, options: &AnalysisOptions) -> Result<Option<Box<dyn FrameAccumulator>>> {
         Ok(Some(Box::new(Profiles {
             params: options.profile,
             level: EdgeProfile::new(options.profile)?,
@@ -50,7 +50,7 @@ impl Analysis for Profile {
     fn tables(
         &self,
         run: &RunAnalysis,
-        _options: &RunOptions,
+        _options: &AnalysisOptions,
     ) -> Result<Vec<(&'static str, polars::prelude::DataFrame)>> {
         Ok(vec![(
             "profile",

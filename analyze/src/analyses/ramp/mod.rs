@@ -8,7 +8,7 @@ pub mod table;
 use serde_json::json;
 
 use crate::error::Result;
-use crate::pipeline::{Analysis, Figure, ReportOptions, RunAnalysis, RunOptions};
+use crate::pipeline::{Analysis, AnalysisOptions, Figure, ReportOptions, RunAnalysis};
 use crate::ramp::{GONE_AREA_FRACTION, crystal_gone_gamma, disappearance, transition_gammas};
 use crate::read::ProtocolKind;
 use figure::plot_levels;
@@ -28,7 +28,7 @@ impl Analysis for Ramp {
     fn tables(
         &self,
         run: &RunAnalysis,
-        options: &RunOptions,
+        options: &AnalysisOptions,
     ) -> Result<Vec<(&'static str, polars::prelude::DataFrame)>> {
         Ok(vec![("ramp", ramp_table(&run.levels, &options.phase)?)])
     }
@@ -55,7 +55,7 @@ impl Analysis for Ramp {
     fn record(
         &self,
         run: &RunAnalysis,
-        _options: &RunOptions,
+        _options: &AnalysisOptions,
         report: &ReportOptions,
     ) -> Vec<(&'static str, serde_json::Value)> {
         if run.geometry.protocol != ProtocolKind::Ramp {
