@@ -78,6 +78,72 @@ impl ProtocolState {
         }
     }
 
+    /// Refuses a saved state (a checkpoint's) that this scene's protocol cannot be in: a
+    /// phase of another kind of protocol, a phase or checkpoint begun after the
+    /// checkpoint's step `step`, a ramp stage beyond the ramp's levels, or a Γ that is not
+    /// its stage's (a ramp's level, a step protocol's Γ before or after the step, a fixed
+    /// one's Γ). A fixed protocol's stage is not checked: `--extend` keeps the ramp's.
+    pub fn check(&self, scene: &Scene, step: u64) -> Result<(), String> {
+        use Phase::*;
+        let (kind, phases): (&str, &[Phase]) = match scene.protocol {
+            Protocol::Fixed { .. } => ("fixed", &[Running, Done]),
+            Protocol::Step { .. } => ("step", &[Running, After, Done]),
+            Protocol::Ramp { .. } => ("ramp", &[Settling, Measuring, Done]),
+        };
+        if !phases.contains(&self.phase) {
+            return Err(format!(
+                "its checkpoint's protocol state is in phase {:?}, which a {kind} protocol does not have (its phases: {phases:?})",
+                self.phase
+            ));
+        }
+        for (name, at) in [
+            ("phase_start", self.phase_start),
+            ("last_checkpoint", self.last_checkpoint),
+        ] {
+            if at > step {
+                return Err(format!(
+                    "its checkpoint's protocol state has {name} = step {at}, after the checkpoint's own step {step}"
+                ));
+            }
+        }
+        let expected = match scene.protocol {
+            Protocol::Fixed { gamma, .. } => gamma,
+            Protocol::Step {
+                gamma, gamma_after, ..
+            } => match (self.stage, self.phase) {
+                (0, Running) => gamma,
+                (1, After | Done) => gamma_after,
+                (stage, phase) => {
+                    return Err(format!(
+                        "its checkpoint's protocol state is at stage {stage} in phase {phase:?}; a step protocol is at stage 0 before the step (Running) and 1 after it (After, Done)"
+                    ));
+                }
+            },
+            Protocol::Ramp { .. } => {
+                let levels = scene.protocol.levels();
+                match levels.get(self.stage as usize) {
+                    Some(&g) => g,
+                    None => {
+                        return Err(format!(
+                            "its checkpoint's protocol state is at stage {}, but the scene's ramp has {} levels (stages 0 to {})",
+                            self.stage,
+                            levels.len(),
+                            levels.len().saturating_sub(1)
+                        ));
+                    }
+                }
+            }
+        };
+        // Γ is copied from the level, not computed again: equal to within rounding.
+        if (self.gamma - expected).abs() > 1e-12 * expected.abs().max(1.0) {
+            return Err(format!(
+                "its checkpoint's protocol state has gamma = {} at stage {}, but that stage of the scene's {kind} protocol is at Γ = {expected}",
+                self.gamma, self.stage
+            ));
+        }
+        Ok(())
+    }
+
     /// Records a period's temperature; true once the last 2W periods are steady and
     /// `settle_min` has passed since `phase_start`.
     fn settle(&mut self, scene: &Scene, step: u64, temperature: f64) -> bool {

@@ -981,6 +981,7 @@ pub fn resume(from: &Path, out: &Path, options: &RunOptions) -> Result<RunSummar
                     ))
                 })?;
             check_state(c, &scene, protocol.gamma).map_err(bad)?;
+            protocol.check(&scene, c.step).map_err(bad)?;
             let history = match (&point.contact_history, scene.has_history()) {
                 (Some(h), true) => Some(Box::new(
                     History::from_message(h, scene.count).map_err(bad)?,

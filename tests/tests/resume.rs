@@ -395,6 +395,35 @@ fn tampered_checkpoints_and_metadata_are_refused() {
             && !text.contains("dt"),
         "{text}"
     );
+    // A protocol state the scene's protocol cannot be in: a ramp's phase in a step run,
+    // and a Γ other than the run's.
+    let text = refused(
+        "a ramp's phase",
+        &|c| {
+            let mut state: serde_json::Value = serde_json::from_str(&c.protocol_state).unwrap();
+            state["phase"] = serde_json::json!("Measuring");
+            c.protocol_state = state.to_string();
+        },
+        &|_| {},
+    );
+    assert!(
+        text.contains("phase Measuring") && text.contains("a step protocol does not have"),
+        "{text}"
+    );
+    let text = refused(
+        "another Γ",
+        &|c| {
+            let mut state: serde_json::Value = serde_json::from_str(&c.protocol_state).unwrap();
+            let g = state["gamma"].as_f64().unwrap();
+            state["gamma"] = serde_json::json!(g + 0.5);
+            c.protocol_state = state.to_string();
+        },
+        &|_| {},
+    );
+    assert!(
+        text.contains("gamma = ") && text.contains("that stage of the scene's step protocol"),
+        "{text}"
+    );
     let text = refused(
         "a negative Γ",
         &|c| {
