@@ -395,14 +395,19 @@ fn tampered_checkpoints_and_metadata_are_refused() {
             && !text.contains("dt"),
         "{text}"
     );
+    fn state_with(c: &mut schemas::Checkpoint, edit: impl Fn(&mut serde_json::Value)) {
+        let mut state: serde_json::Value = serde_json::from_str(&c.protocol_state).unwrap();
+        edit(&mut state);
+        c.protocol_state = state.to_string();
+    }
     // A protocol state the scene's protocol cannot be in: a ramp's phase in a step run,
     // and a Γ other than the run's.
     let text = refused(
         "a ramp's phase",
         &|c| {
-            let mut state: serde_json::Value = serde_json::from_str(&c.protocol_state).unwrap();
-            state["phase"] = serde_json::json!("Measuring");
-            c.protocol_state = state.to_string();
+            state_with(c, |s| {
+                s["phase"] = serde_json::json!("Measuring");
+            })
         },
         &|_| {},
     );
@@ -413,10 +418,10 @@ fn tampered_checkpoints_and_metadata_are_refused() {
     let text = refused(
         "another Γ",
         &|c| {
-            let mut state: serde_json::Value = serde_json::from_str(&c.protocol_state).unwrap();
-            let g = state["gamma"].as_f64().unwrap();
-            state["gamma"] = serde_json::json!(g + 0.5);
-            c.protocol_state = state.to_string();
+            state_with(c, |s| {
+                let g = s["gamma"].as_f64().unwrap();
+                s["gamma"] = serde_json::json!(g + 0.5);
+            })
         },
         &|_| {},
     );
@@ -427,9 +432,9 @@ fn tampered_checkpoints_and_metadata_are_refused() {
     let text = refused(
         "a negative Γ",
         &|c| {
-            let mut state: serde_json::Value = serde_json::from_str(&c.protocol_state).unwrap();
-            state["gamma"] = serde_json::json!(-5.0);
-            c.protocol_state = state.to_string();
+            state_with(c, |s| {
+                s["gamma"] = serde_json::json!(-5.0);
+            })
         },
         &|_| {},
     );
