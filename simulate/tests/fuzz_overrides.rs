@@ -7,16 +7,12 @@
 
 mod fuzz_common;
 
-use fuzz_common::{any_value, check_scene, config, edits, mutate, plausible_override};
+use fuzz_common::{any_value, check_scene, config, edits, mutate, plausible_override, real_key};
 use proptest::prelude::*;
 use simulate::overrides::{Override, OverrideError, scene_from_text};
 use simulate::scene::KEYS;
 
 const BASE: &str = include_str!("../../data/scenes/quick.toml");
-
-fn real_key() -> impl Strategy<Value = String> {
-    any::<prop::sample::Index>().prop_map(|i| KEYS[i.index(KEYS.len())].key.to_string())
-}
 
 /// Keys: real ones, misspelt ones, dotted forms the parser does not know, tables,
 /// non-ASCII text and huge ones.

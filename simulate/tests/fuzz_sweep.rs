@@ -11,7 +11,10 @@
 
 mod fuzz_common;
 
-use fuzz_common::{any_value, check_scene, config, edits, mutate, plausible_override, value};
+use fuzz_common::{
+    any_value, check_scene, config, edits, mutate, plausible_override, real_key,
+    scratch_with_scenes, value,
+};
 use proptest::prelude::*;
 use simulate::overrides::Override;
 use simulate::scene::{DocDefault, KEYS};
@@ -43,18 +46,7 @@ const EXPANDED: usize = 64;
 /// `scene = "../scenes/…"` resolve.
 fn scratch() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
-    DIR.get_or_init(|| {
-        let dir = std::env::temp_dir().join(format!("vlayer-fuzz-sweep-{}", std::process::id()));
-        let scenes = dir.join("scenes");
-        std::fs::create_dir_all(&scenes).unwrap();
-        std::fs::create_dir_all(dir.join("sweeps")).unwrap();
-        let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/scenes");
-        for entry in std::fs::read_dir(data).unwrap() {
-            let entry = entry.unwrap();
-            std::fs::copy(entry.path(), scenes.join(entry.file_name())).unwrap();
-        }
-        dir
-    })
+    DIR.get_or_init(|| scratch_with_scenes("fuzz-sweep", "sweeps"))
 }
 
 /// Reads `text` as a sweep file with the command-line overrides `extra`, as
@@ -130,10 +122,6 @@ fn check_sweep(text: &str, extra: &[Override]) {
             &options,
         );
     }
-}
-
-fn real_key() -> impl Strategy<Value = String> {
-    any::<prop::sample::Index>().prop_map(|i| KEYS[i.index(KEYS.len())].key.to_string())
 }
 
 /// Keys of `[set]`, `[axes]` and `[[zip]]`: scene keys (quoted, or as TOML dotted keys),

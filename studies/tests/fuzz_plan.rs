@@ -11,9 +11,12 @@
 #[path = "../../simulate/tests/fuzz_common/mod.rs"]
 mod fuzz_common;
 
-use fuzz_common::{any_value, check_scene, config, edits, mutate, plausible_override, value};
+use fuzz_common::{
+    any_value, check_scene, config, edits, mutate, plausible_override, real_key,
+    scratch_with_scenes, value,
+};
 use proptest::prelude::*;
-use simulate::scene::{KEYS, Protocol, Scene};
+use simulate::scene::{Protocol, Scene};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -32,18 +35,7 @@ fn plan_head() -> &'static str {
 /// resolves.
 fn scratch() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
-    DIR.get_or_init(|| {
-        let dir = std::env::temp_dir().join(format!("vlayer-fuzz-plan-{}", std::process::id()));
-        let scenes = dir.join("scenes");
-        std::fs::create_dir_all(&scenes).unwrap();
-        std::fs::create_dir_all(dir.join("studies")).unwrap();
-        let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/scenes");
-        for entry in std::fs::read_dir(data).unwrap() {
-            let entry = entry.unwrap();
-            std::fs::copy(entry.path(), scenes.join(entry.file_name())).unwrap();
-        }
-        dir
-    })
+    DIR.get_or_init(|| scratch_with_scenes("fuzz-plan", "studies"))
 }
 
 /// Reads `text` as a study plan (rows `only`, all if empty) and checks what an accepted
@@ -97,10 +89,6 @@ fn check_plan(text: &str, only: &[String]) -> bool {
     let report = check.unwrap();
     assert_eq!(report.lines().count(), rows.len() + 1, "{report}");
     true
-}
-
-fn real_key() -> impl Strategy<Value = String> {
-    any::<prop::sample::Index>().prop_map(|i| KEYS[i.index(KEYS.len())].key.to_string())
 }
 
 /// Keys of `[common]` and of a row's `set`: scene keys quoted or as TOML dotted keys,

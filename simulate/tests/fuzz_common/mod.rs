@@ -129,3 +129,24 @@ pub fn mutate(text: &str, edits: &[Edit]) -> String {
     }
     chars.into_iter().collect()
 }
+
+/// A real scene key, any of [`KEYS`].
+pub fn real_key() -> impl Strategy<Value = String> {
+    any::<prop::sample::Index>().prop_map(|i| KEYS[i.index(KEYS.len())].key.to_string())
+}
+
+/// A fresh scratch directory `vlayer-<name>-<pid>` in the temporary directory, holding
+/// `scenes/` (a copy of `data/scenes/`) beside an empty `<sub>/`, where each case's file
+/// is written so that its `"../scenes/…"` paths resolve.
+pub fn scratch_with_scenes(name: &str, sub: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("vlayer-{name}-{}", std::process::id()));
+    let scenes = dir.join("scenes");
+    std::fs::create_dir_all(&scenes).unwrap();
+    std::fs::create_dir_all(dir.join(sub)).unwrap();
+    let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/scenes");
+    for entry in std::fs::read_dir(data).unwrap() {
+        let entry = entry.unwrap();
+        std::fs::copy(entry.path(), scenes.join(entry.file_name())).unwrap();
+    }
+    dir
+}
