@@ -6,7 +6,8 @@
 # Each code runs twice with the same equilibration and two lengths of its timed run; the
 # difference of the two instruction totals over the difference of particle-steps is the
 # cost of a step after equilibration, start-up and equilibration cancelled. Both codes run
-# one thread (LAMMPS one rank), friction on; the engine also frictionless.
+# one thread (LAMMPS one rank), friction on; the engine also frictionless and with the
+# tangential spring. STEPS_BIN overrides the engine's binary (another target dir).
 # Needs valgrind, Debian's `lammps` and a release build
 # (cargo build --release -p simulate --examples).
 # Usage: bench/callgrind_vs_lammps.sh [N] [EQUIL] [SHORT] [LONG]   (default 2000 5000 500 1500)
@@ -16,7 +17,7 @@ n=${1:-2000}
 equil=${2:-5000}
 short=${3:-500}
 long=${4:-1500}
-steps_bin=target/release/examples/steps
+steps_bin=${STEPS_BIN:-target/release/examples/steps}
 [ -x "$steps_bin" ] || { echo "build first: cargo build --release -p simulate --examples" >&2; exit 1; }
 command -v valgrind > /dev/null || { echo "valgrind missing (apt-get install -y valgrind)" >&2; exit 1; }
 case $n in
@@ -47,11 +48,12 @@ engine() { # friction steps -> instructions
   total "$work/engine.$1.$2"
 }
 per() { # instructions_short instructions_long -> per particle-step
-  python3 -c "print(f'{($2 - $1) / ($n * ($long - $short)):.0f}')"
+  python3 -c "print(f'{($2 - $1) / ($n * ($long - $short)):.2f}')"
 }
 l1=$(lammps "$short"); l2=$(lammps "$long")
 e1=$(engine 1 "$short"); e2=$(engine 1 "$long")
 f1=$(engine 0 "$short"); f2=$(engine 0 "$long")
-lp=$(per "$l1" "$l2"); ep=$(per "$e1" "$e2"); fp=$(per "$f1" "$f2")
-echo "instructions per particle-step: LAMMPS gran/hooke $lp, engine friction $ep, engine frictionless $fp"
+s1=$(engine 2 "$short"); s2=$(engine 2 "$long")
+lp=$(per "$l1" "$l2"); ep=$(per "$e1" "$e2"); fp=$(per "$f1" "$f2"); sp=$(per "$s1" "$s2")
+echo "instructions per particle-step: LAMMPS gran/hooke $lp, engine friction $ep, engine frictionless $fp, engine spring $sp"
 python3 -c "print(f'LAMMPS / engine (friction): {$lp / $ep:.2f}')"

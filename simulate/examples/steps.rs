@@ -1,6 +1,7 @@
 //! Runs one configuration of the reference scene for a fixed number of steps, for
 //! instruction counting (`valgrind --tool=callgrind`) and profiling:
-//! `steps N FRICTION(0|1) WARM_STEPS STEPS`.
+//! `steps N FRICTION WARM_STEPS STEPS`, FRICTION 0 (frictionless), 1 (the reference
+//! scene's Coulomb-viscous friction) or 2 (the Cundall–Strack tangential spring).
 
 use simulate::engine::build;
 use simulate::init::initial_state;
@@ -11,12 +12,21 @@ mod reference;
 fn main() {
     let a: Vec<String> = std::env::args().skip(1).collect();
     let arg = |i: usize, d: usize| a.get(i).and_then(|v| v.parse().ok()).unwrap_or(d);
-    let (n, friction, warm, steps) = (arg(0, 2000), arg(1, 1) == 1, arg(2, 5000), arg(3, 2000));
+    let (n, friction, warm, steps) = (arg(0, 2000), arg(1, 1), arg(2, 5000), arg(3, 2000));
+    if friction > 2 {
+        eprintln!(
+            "steps: FRICTION is {friction}; allowed: 0 (none), 1 (Coulomb-viscous), 2 (spring)"
+        );
+        std::process::exit(2);
+    }
     let scene = reference::scene(n, |raw| {
         if let Some(skin) = std::env::var("SKIN").ok().and_then(|v| v.parse().ok()) {
             raw.integration.skin_diameters = Some(skin);
         }
-        if !friction {
+        if friction == 2 {
+            raw.contact.tangential = Some("spring".into());
+        }
+        if friction == 0 {
             raw.contact.tangential = Some("none".into());
             raw.contact.friction = None;
             raw.contact.tangential_damping = None;
