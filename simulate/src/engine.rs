@@ -5,19 +5,23 @@
 //! velocities, as LAMMPS's nve/sphere does), completes v_{n+1} = v_{n+½} + a dt/2, and
 //! predicts v_{n+3/2} and x_{n+2} into the other half of a double buffer. Each particle
 //! sums its own contacts over a full neighbor list in index order, so no two tasks write
-//! the same value and the trajectory is bit-identical for any number of threads.
+//! the same value and the trajectory is bit-identical for any number of threads. The
+//! pass's stages (pair row, plates, side wall, integration, health check) and what each
+//! may read and write are in `engine/pass.rs`.
 
 use crate::boundary::{CircularWall, PeriodicBox, Side};
 use crate::contact::{
-    Clamped, Composite, ContactForce, ContactGeometry, ContactModel, CoulombViscous, Damping,
-    Elastic, Linear, NoSpins, NoTangential, Rolling, Unclamped, WithHistory, WithSpins, cross,
+    Clamped, Composite, ContactModel, CoulombViscous, Damping, Elastic, Linear, NoSpins,
+    NoTangential, Rolling, Unclamped, WithHistory, WithSpins,
 };
-use crate::history::{self, History, PairHistory, Wall};
-use crate::neighbors::{CHUNK, Grid, IMAGE_SHIFT, INDEX_MASK, NeighborList};
+use crate::history::{self, History, PairHistory};
+use crate::neighbors::{Grid, NeighborList};
 use crate::scene::ContactLaw;
 use crate::scene::{Boundary, Scene};
 use rayon::prelude::*;
 use std::marker::PhantomData;
+
+mod pass;
 
 /// Particle state at one step, SI units, in id order.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -173,73 +177,6 @@ pub trait Dynamics: Send {
     /// Entries in the current neighbor list (each pair appears twice).
     fn neighbor_entries(&self) -> usize;
 }
-
-/// Raw output pointers written by disjoint index ranges of one pass: the observed
-/// outputs (SoA) and the predicted state (AoS).
-struct Out {
-    ptr: [*mut f64; 12],
-    next: [*mut V3; 3],
-    /// Per-contact history: one vector per neighbor-list entry (a row's entries belong
-    /// to its particle's task), three per particle (null without history).
-    pair_history: *mut V3,
-    wall_history: *mut [V3; 3],
-}
-// SAFETY: every task of a pass writes only the indices of its own chunk, the chunks are
-// disjoint, and the arrays outlive the pass and are not otherwise accessed during it.
-unsafe impl Sync for Out {}
-unsafe impl Send for Out {}
-
-impl Out {
-    #[inline(always)]
-    fn copy(&self) -> Out {
-        Out {
-            ptr: self.ptr,
-            next: self.next,
-            pair_history: self.pair_history,
-            wall_history: self.wall_history,
-        }
-    }
-    /// The history of neighbor-list entry `e`, which belongs to the calling task's row.
-    ///
-    /// # Safety
-    /// Only with history; `e` < the entry count (asserted at the start of the pass) and
-    /// in a row of the caller's chunk, and no other reference to the entry is live.
-    #[inline(always)]
-    #[allow(clippy::mut_from_ref)]
-    unsafe fn pair_history(&self, e: usize) -> &mut V3 {
-        unsafe { &mut *self.pair_history.add(e) }
-    }
-    /// The wall histories of particle `i` of the caller's chunk.
-    ///
-    /// # Safety
-    /// As for [`Out::pair_history`], with `i` < n.
-    #[inline(always)]
-    #[allow(clippy::mut_from_ref)]
-    unsafe fn wall_history(&self, i: usize) -> &mut [V3; 3] {
-        unsafe { &mut *self.wall_history.add(i) }
-    }
-    #[inline(always)]
-    fn set(&self, array: usize, i: usize, value: f64) {
-        // SAFETY: see the `Sync` impl; `i < n`, and every array written (the spin and
-        // torque ones only with spins) has length n, asserted at the start of the pass.
-        unsafe { *self.ptr[array].add(i) = value }
-    }
-    #[inline(always)]
-    fn set3(&self, array: usize, i: usize, value: V3) {
-        // SAFETY: as for `set`.
-        unsafe { *self.next[array].add(i) = value }
-    }
-}
-
-// Output array slots of a pass.
-const VX: usize = 0; // full-step velocity (3)
-const WX: usize = 3; // full-step spin (3)
-const FX: usize = 6; // force (3)
-const TX: usize = 9; // torque (3)
-// Predicted-state slots.
-const P: usize = 0; // position
-const H: usize = 1; // half-step velocity
-const Q: usize = 2; // half-step spin
 
 /// One particle's 3-vector, stored together so that one base pointer reaches all three.
 type V3 = [f64; 3];
@@ -530,9 +467,10 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
         let n = self.n;
         let cur = self.cur;
         let next = 1 - cur;
-        // Every array the pass reads by index, and every array `Out` writes through a raw
-        // pointer (the SAFETY argument of `Out::set` and `Out::set3`), has the length
-        // the loop assumes: checked once here, not per access.
+        // Every array the pass reads or writes has the length the stages assume (n, or
+        // 0 for what the model has no use for): checked once here. The one unchecked
+        // read, a neighbour's state by its list index, relies on it (`pass::neighbor`),
+        // and `pass::split` cuts every output into whole chunks.
         let spin_len = if M::SPINS { n } else { 0 };
         assert!(
             self.pos.iter().all(|v| v.len() == n)
@@ -555,14 +493,7 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
         let eval_step = if PRIME { self.step } else { self.step + 1 };
         let t = eval_step as f64 * self.dt;
         let (plate_z, plate_v, _) = self.drive.at(t);
-        let (h, dt) = (0.5 * self.dt, self.dt);
-        let (r, sigma) = (self.radius, self.diameter);
-        let sigma2 = sigma * sigma;
-        let (mass, inv_m, inv_i) = (self.mass, 1.0 / self.mass, 1.0 / self.inertia);
-        let gravity_force = -mass * self.drive.gravity;
-        let (pair, plates, wall) = (self.pair, self.plates, self.wall);
-        let side = self.side;
-        let (gap, max_overlap) = (self.gap, self.max_overlap);
+        let dt = self.dt;
 
         let [pos_a, pos_b] = &mut self.pos;
         let [half_a, half_b] = &mut self.half;
@@ -582,299 +513,48 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
         } else {
             (&*hs_b, hs_a)
         };
-        let mut ptr = [std::ptr::null_mut(); 12];
-        let groups = [
-            &mut self.vel,
-            &mut self.spin,
-            &mut self.force,
-            &mut self.torque,
-        ];
-        for (g, group) in groups.into_iter().enumerate() {
-            for (d, a) in group.iter_mut().enumerate() {
-                ptr[3 * g + d] = a.as_mut_ptr();
-            }
-        }
-        let next_ptr = [pos_out, half_out, hs_out].map(|v| v.as_mut_ptr());
-        let out = &Out {
-            ptr,
-            next: next_ptr,
-            pair_history: self.pair_history.as_mut_ptr(),
-            wall_history: self.wall_history.as_mut_ptr(),
-        };
-        // Plain slices and scalars, captured by value: the loop then keeps the data
-        // pointers and constants in registers or stack slots instead of reloading them
-        // through references after every store of the pass.
-        let (pin, hin, qin) = (pos_in.as_slice(), half_in.as_slice(), hs_in.as_slice());
         let list = &self.list;
-        let shifts = list.shifts;
-        let (offsets, neighbors) = (list.offsets.as_slice(), list.neighbors.as_slice());
-        assert!(offsets[n] as usize == neighbors.len());
-        let (rx, ry) = (list.reference_x.as_slice(), list.reference_y.as_slice());
-
-        let chunks: Vec<ChunkStats> = (0..n.div_ceil(CHUNK))
+        assert!(list.offsets[n] as usize == list.neighbors.len());
+        let inp = pass::PassIn::<M, B> {
+            pos: pos_in,
+            half: half_in,
+            half_spin: hs_in,
+            offsets: &list.offsets,
+            neighbors: &list.neighbors,
+            shifts: list.shifts,
+            crosses: &list.crosses,
+            reference_x: &list.reference_x,
+            reference_y: &list.reference_y,
+            pair: self.pair,
+            plates: self.plates,
+            wall: self.wall,
+            side: self.side,
+            plate_z,
+            plate_v,
+            gap: self.gap,
+            max_overlap: self.max_overlap,
+            radius: self.radius,
+            diameter: self.diameter,
+            diameter2: self.diameter * self.diameter,
+            gravity_force: -self.mass * self.drive.gravity,
+            inv_mass: 1.0 / self.mass,
+            inv_inertia: 1.0 / self.inertia,
+            dt,
+        };
+        let outputs = pass::Outputs {
+            pos: pos_out,
+            half: half_out,
+            half_spin: hs_out,
+            vel: &mut self.vel,
+            spin: &mut self.spin,
+            force: &mut self.force,
+            torque: &mut self.torque,
+            pair_history: &mut self.pair_history,
+            wall_history: &mut self.wall_history,
+        };
+        let chunks: Vec<ChunkStats> = pass::split::<M, OBSERVED>(n, &list.offsets, outputs)
             .into_par_iter()
-            .map(move |chunk| {
-                // A local copy: stores through these cannot alias the pointers themselves.
-                let out = out.copy();
-                let mut s = ChunkStats::default();
-                let lo = chunk * CHUNK;
-                let hi = (lo + CHUNK).min(n);
-                // Chunk-local views, all of length hi − lo, so that the loads indexed by
-                // the particle's place k in the chunk need no bounds checks.
-                let m = hi - lo;
-                let (ps, vs) = (&pin[lo..hi], &hin[lo..hi]);
-                let (rxs, rys) = (&rx[lo..hi], &ry[lo..hi]);
-                let crossing = &list.crosses[lo..hi];
-                let ws = if M::SPINS { &qin[lo..hi] } else { ps };
-                let starts = &offsets[lo..=hi];
-                for k in 0..m {
-                    let i = lo + k;
-                    let [xi, yi, zi] = ps[k];
-                    let vi = vs[k];
-                    let wi = if M::SPINS { ws[k] } else { [0.0; 3] };
-                    let mut f = [0.0, 0.0, gravity_force];
-                    let mut tq = [0.0; 3];
-                    let mut worst = 0.0f64;
-                    let add = |f: &mut [f64; 3],
-                               tq: &mut [f64; 3],
-                               c: ContactForce,
-                               n: [f64; 3],
-                               s: &mut ChunkStats,
-                               share: f64| {
-                        for d in 0..3 {
-                            f[d] += c.force[d];
-                        }
-                        if M::SPINS {
-                            // Torque about the centre: (−R n) × F_t = R F_t × n.
-                            let t = cross(c.tangential, n);
-                            for d in 0..3 {
-                                tq[d] += r * t[d];
-                            }
-                        }
-                        if M::ROLLING {
-                            for d in 0..3 {
-                                tq[d] += c.rolling[d];
-                            }
-                        }
-                        s.dissipation += share * c.dissipation;
-                        s.elastic += share * c.elastic_energy;
-                    };
-                    // SAFETY: offsets increase (checked at build) and end at
-                    // neighbors.len() (checked above).
-                    let mine = unsafe {
-                        neighbors.get_unchecked(starts[k] as usize..starts[k + 1] as usize)
-                    };
-                    // Rows without periodic images skip adding the zero shift (x + 0.0
-                    // is x for every x but −0.0, which no difference of positions is
-                    // unless a position is −0.0, which the engine never produces).
-                    let crosses = B::PERIODIC && crossing[k];
-                    let first = starts[k] as usize;
-                    // A scratch vector for models without history, which never read it.
-                    let mut scratch = [0.0; 3];
-                    for (place, &entry) in mine.iter().enumerate() {
-                        let j = (entry & INDEX_MASK) as usize;
-                        // SAFETY: the list was built from arrays of length n, so j < n,
-                        // and image codes are < 9 (checked at build).
-                        let [xj, yj, zj] = unsafe { *pin.get_unchecked(j) };
-                        let (mut dx, mut dy) = (xi - xj, yi - yj);
-                        if crosses {
-                            let shift =
-                                unsafe { shifts.get_unchecked((entry >> IMAGE_SHIFT) as usize) };
-                            dx += shift[0];
-                            dy += shift[1];
-                        }
-                        let dz = zi - zj;
-                        let d2 = dx * dx + dy * dy + dz * dz;
-                        if d2 >= sigma2 {
-                            if M::HISTORY {
-                                // The pair is apart: its spring, if any, is gone.
-                                // SAFETY: with history; the entry is in this row.
-                                *unsafe { out.pair_history(first + place) } = [0.0; 3];
-                            }
-                            continue;
-                        }
-                        let d = d2.sqrt();
-                        let inv = 1.0 / d;
-                        let normal = [dx * inv, dy * inv, dz * inv];
-                        let spin_sum = if M::SPINS {
-                            let wj = qin[j];
-                            [
-                                r * (wi[0] + wj[0]),
-                                r * (wi[1] + wj[1]),
-                                r * (wi[2] + wj[2]),
-                            ]
-                        } else {
-                            [0.0; 3]
-                        };
-                        let g = ContactGeometry {
-                            overlap: sigma - d,
-                            normal,
-                            relative_velocity: {
-                                let vj = hin[j];
-                                [vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]]
-                            },
-                            spin_sum,
-                            spin_difference: if M::ROLLING {
-                                let wj = qin[j];
-                                [wi[0] - wj[0], wi[1] - wj[1], wi[2] - wj[2]]
-                            } else {
-                                [0.0; 3]
-                            },
-                        };
-                        if g.overlap > worst {
-                            worst = g.overlap;
-                        }
-                        s.pair_visits += 1;
-                        let history = if M::HISTORY {
-                            // SAFETY: with history; the entry is in this row.
-                            unsafe { out.pair_history(first + place) }
-                        } else {
-                            &mut scratch
-                        };
-                        let c = M::force(&pair, &g, history);
-                        add(&mut f, &mut tq, c, normal, &mut s, 0.5);
-                    }
-                    // The particle's wall histories, each kept only while it touches
-                    // its wall (a local copy, written back below; scratch without
-                    // history).
-                    let mut walls = if M::HISTORY {
-                        // SAFETY: with history; particle i is in this chunk.
-                        *unsafe { out.wall_history(i) }
-                    } else {
-                        [[0.0; 3]; 3]
-                    };
-                    let mut touching = [false; 3];
-                    // Plates: both move with the drive; infinite-mass partners.
-                    let below = r - (zi - plate_z);
-                    let above = r - (plate_z + gap - zi);
-                    if below > 0.0 || above > 0.0 {
-                        let spin_self = if M::SPINS {
-                            [r * wi[0], r * wi[1], r * wi[2]]
-                        } else {
-                            [0.0; 3]
-                        };
-                        let rel = [vi[0], vi[1], vi[2] - plate_v];
-                        for (overlap, nz, w) in
-                            [(below, 1.0, Wall::Bottom), (above, -1.0, Wall::Top)]
-                        {
-                            if overlap > 0.0 {
-                                touching[w as usize] = true;
-                                let normal = [0.0, 0.0, nz];
-                                let g = ContactGeometry {
-                                    overlap,
-                                    normal,
-                                    relative_velocity: rel,
-                                    spin_sum: spin_self,
-                                    spin_difference: wi,
-                                };
-                                let c = M::force(&plates, &g, &mut walls[w as usize]);
-                                s.power_in += c.force[2] * plate_v;
-                                s.wall_contacts += 1;
-                                if overlap > worst {
-                                    worst = overlap;
-                                }
-                                add(&mut f, &mut tq, c, normal, &mut s, 1.0);
-                            }
-                        }
-                    }
-                    if B::WALL
-                        && let Some((overlap, n2)) = side.wall_contact(xi, yi, r)
-                    {
-                        let spin_self = if M::SPINS {
-                            [r * wi[0], r * wi[1], r * wi[2]]
-                        } else {
-                            [0.0; 3]
-                        };
-                        let normal = [n2[0], n2[1], 0.0];
-                        let g = ContactGeometry {
-                            overlap,
-                            normal,
-                            relative_velocity: vi,
-                            spin_sum: spin_self,
-                            spin_difference: wi,
-                        };
-                        s.wall_contacts += 1;
-                        if overlap > worst {
-                            worst = overlap;
-                        }
-                        touching[Wall::Side as usize] = true;
-                        let c = M::force(&wall, &g, &mut walls[Wall::Side as usize]);
-                        add(&mut f, &mut tq, c, normal, &mut s, 1.0);
-                    }
-                    if M::HISTORY {
-                        for w in Wall::ALL {
-                            if !touching[w as usize] {
-                                walls[w as usize] = [0.0; 3];
-                            }
-                        }
-                        // SAFETY: as above.
-                        *unsafe { out.wall_history(i) } = walls;
-                    }
-                    // Plain comparisons instead of f64::max (whose NaN handling costs
-                    // instructions): `worst` is never NaN, and a NaN disp2 is ignored
-                    // either way (and caught by the health test below).
-                    if worst > s.max_overlap {
-                        s.max_overlap = worst;
-                    }
-
-                    // Complete this step and predict the next.
-                    let mut xn = [0.0; 3];
-                    let mut vn = [0.0; 3];
-                    for d in 0..3 {
-                        let a = f[d] * inv_m;
-                        let v = if PRIME { vi[d] } else { vi[d] + h * a };
-                        let (x, vh) = kick_drift([xi, yi, zi][d], v, a, h, dt);
-                        xn[d] = x;
-                        vn[d] = vh;
-                        if OBSERVED {
-                            out.set(VX + d, i, v);
-                            out.set(FX + d, i, f[d]);
-                        }
-                    }
-                    out.set3(P, i, xn);
-                    out.set3(H, i, vn);
-                    if M::SPINS {
-                        let mut wn = [0.0; 3];
-                        for d in 0..3 {
-                            let alpha = tq[d] * inv_i;
-                            let w = if PRIME { wi[d] } else { wi[d] + h * alpha };
-                            if OBSERVED {
-                                out.set(WX + d, i, w);
-                                out.set(TX + d, i, tq[d]);
-                            }
-                            wn[d] = w + h * alpha;
-                        }
-                        out.set3(Q, i, wn);
-                    }
-                    let (ddx, ddy) = (xn[0] - rxs[k], xn[1] - rys[k]);
-                    let disp2 = ddx * ddx + ddy * ddy;
-                    if disp2 > s.max_disp2 {
-                        s.max_disp2 = disp2;
-                    }
-
-                    // One cheap test per particle; NaNs fail every comparison.
-                    let healthy = zi > plate_z
-                        && zi < plate_z + gap
-                        && worst <= max_overlap
-                        && (disp2 + xn[2] + f[0] + f[1] + f[2]).is_finite()
-                        && (!B::WALL || side.contains(xi, yi));
-                    if !healthy && s.fault.is_none() {
-                        let fault = if !(xn.iter().chain(f.iter()).all(|v| v.is_finite())) {
-                            Fault::NotFinite
-                        } else if zi <= plate_z {
-                            Fault::BelowPlate(zi - plate_z)
-                        } else if zi >= plate_z + gap {
-                            Fault::AbovePlate(zi - plate_z - gap)
-                        } else if worst > max_overlap {
-                            Fault::Overlap(worst)
-                        } else {
-                            Fault::OutsideWall((xi * xi + yi * yi).sqrt())
-                        };
-                        s.fault = Some((i, fault));
-                    }
-                }
-                s
-            })
+            .map(|out| pass::chunk::<M, B, PRIME, OBSERVED>(inp, out))
             .collect();
 
         let mut stats = StepStats::default();
