@@ -24,7 +24,7 @@
 
 use std::path::{Path, PathBuf};
 
-use schemas::geometry::{Boundary, Protocol};
+use schemas::geometry::{Boundary, ProtocolSummary};
 use schemas::{
     ArchiveReader, ArchiveSummary, EventKind, GeometryError, Message, Messages, ProtocolEvent,
     ReadError, RunMetadata, RunState, SceneFingerprint,
@@ -121,8 +121,8 @@ impl RunGeometry {
         }
         .map_err(|e| format!("boundary_size: {e}"))?;
         let protocol = match g.protocol().map_err(bad)? {
-            Protocol::Fixed { .. } => ProtocolKind::Fixed,
-            Protocol::Step {
+            ProtocolSummary::Fixed { .. } => ProtocolKind::Fixed,
+            ProtocolSummary::Step {
                 gamma,
                 duration,
                 gamma_after,
@@ -132,7 +132,7 @@ impl RunGeometry {
                 gamma_after,
                 step_time: duration,
             },
-            Protocol::Ramp => ProtocolKind::Ramp,
+            ProtocolSummary::Ramp => ProtocolKind::Ramp,
         };
         Ok(Self {
             sigma: g.diameter,
@@ -755,7 +755,7 @@ mod tests {
 
     #[test]
     fn geometry_is_read_from_the_record() {
-        use schemas::geometry::{Boundary, Protocol};
+        use schemas::geometry::{Boundary, ProtocolSummary};
         let values = schemas::GeometryValues {
             time: 0.0,
             step: 0,
@@ -771,7 +771,7 @@ mod tests {
             frame_every_periods: 1,
             units: "SI".into(),
         };
-        let step = Protocol::Step {
+        let step = ProtocolSummary::Step {
             gamma: 2.0,
             duration: 3.0,
             gamma_after: 3.5,
@@ -795,7 +795,7 @@ mod tests {
             (Some(48), Some(0.8), Some(60.0))
         );
         let disk = Boundary::Circular { diameter: 0.1 };
-        let ramp = schemas::Geometry::new(values, disk, Protocol::Ramp, vec![1.8, 1.9]);
+        let ramp = schemas::Geometry::new(values, disk, ProtocolSummary::Ramp, vec![1.8, 1.9]);
         let g = RunGeometry::from_record(&ramp).unwrap();
         assert_eq!(g.region, PlaneBox::Disk { diameter: 0.1 });
         assert_eq!(g.protocol, ProtocolKind::Ramp);

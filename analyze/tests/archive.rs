@@ -10,7 +10,7 @@ use analyze::table::TableFormat;
 use analyze::{AnalysisOptions, Error, FrameSelection, PhaseParams, analyze_frame, analyze_run};
 use common::*;
 use polars::prelude::*;
-use schemas::geometry::{Boundary, Protocol};
+use schemas::geometry::{Boundary, ProtocolSummary};
 use schemas::{
     ArchiveWriter, Checkpoint, EventKind, Geometry, GeometryValues, ParticleFrame32, ProtocolEvent,
     RunMetadata, WriterOptions,
@@ -57,7 +57,7 @@ fn run_metadata() -> RunMetadata {
 }
 
 /// The fixtures' geometry record, with this boundary and protocol.
-fn geometry_of(boundary: Boundary, protocol: Protocol, levels: Vec<f64>) -> Geometry {
+fn geometry_of(boundary: Boundary, protocol: ProtocolSummary, levels: Vec<f64>) -> Geometry {
     let values = GeometryValues {
         time: 0.0,
         step: 0,
@@ -80,7 +80,7 @@ fn geometry_of(boundary: Boundary, protocol: Protocol, levels: Vec<f64>) -> Geom
 fn geometry() -> Geometry {
     let side = SIDE * SIGMA_M;
     let boundary = Boundary::Periodic { lx: side, ly: side };
-    geometry_of(boundary, Protocol::Ramp, vec![2.0, 2.025])
+    geometry_of(boundary, ProtocolSummary::Ramp, vec![2.0, 2.025])
 }
 
 /// What a fixture frame is: its time, Γ, and whether to write events before it.
@@ -433,7 +433,7 @@ fn a_resumed_run_and_a_truncated_file_read_as_one_run() {
     let disk = Boundary::Circular {
         diameter: SIDE * SIGMA_M,
     };
-    w.write_geometry(&geometry_of(disk, Protocol::Ramp, vec![2.0, 2.025]))
+    w.write_geometry(&geometry_of(disk, ProtocolSummary::Ramp, vec![2.0, 2.025]))
         .unwrap();
     w.flush().unwrap();
     w.finish().unwrap();
@@ -964,7 +964,7 @@ fn scene_archive(path: &Path, scene_json: &str, resumed_from: Option<u64>) {
     let mut w = ArchiveWriter::create(path, &WriterOptions::new(), &meta, "").unwrap();
     w.write_geometry(&geometry_of(
         boundary,
-        Protocol::Fixed {
+        ProtocolSummary::Fixed {
             gamma: 2.0,
             duration: 0.5,
         },
@@ -1870,7 +1870,7 @@ fn a_step_run_gets_its_step_reading_and_no_ramp_readings() {
         s.gamma = 3.0;
     }
     let step_time = steps[7].time;
-    let step = Protocol::Step {
+    let step = ProtocolSummary::Step {
         gamma: 2.0,
         duration: step_time,
         gamma_after: 3.0,
@@ -2209,14 +2209,18 @@ fn figures_of_a_ramp_a_step_and_a_one_level_run() {
     for s in &mut step_steps[7..] {
         s.gamma = 3.0;
     }
-    let step = Protocol::Step {
+    let step = ProtocolSummary::Step {
         gamma: 2.0,
         duration: step_steps[7].time,
         gamma_after: 3.0,
         duration_after: 1.0,
     };
     let step_geometry = geometry_of(geometry().boundary().unwrap(), step, vec![2.0, 3.0]);
-    let one_level = geometry_of(geometry().boundary().unwrap(), Protocol::Ramp, vec![2.0]);
+    let one_level = geometry_of(
+        geometry().boundary().unwrap(),
+        ProtocolSummary::Ramp,
+        vec![2.0],
+    );
     let cases = [
         ("ramp", ramp_steps(), geometry(), vec![]),
         ("step", step_steps, step_geometry, vec!["area_vs_gamma"]),

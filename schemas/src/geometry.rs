@@ -87,9 +87,11 @@ pub enum Boundary {
     Circular { diameter: f64 },
 }
 
-/// The Γ protocol of a run.
+/// What the `/geometry` record says of a run's Γ protocol: its kind and times (a ramp's
+/// levels are [`Geometry::levels`]). The scene's protocol, with its steady-state rule, is
+/// the simulator's own type; this is the archive's summary of it.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Protocol {
+pub enum ProtocolSummary {
     /// One Γ for `duration` s.
     Fixed { gamma: f64, duration: f64 },
     /// Γ = `gamma` for `duration` s, then `gamma_after` for `duration_after` s.
@@ -181,7 +183,7 @@ impl Geometry {
     pub fn new(
         values: GeometryValues,
         boundary: Boundary,
-        protocol: Protocol,
+        protocol: ProtocolSummary,
         levels: Vec<f64>,
     ) -> Self {
         let (boundary, boundary_size) = match boundary {
@@ -189,13 +191,13 @@ impl Geometry {
             Boundary::Circular { diameter } => (1, vec![diameter]),
         };
         let (protocol, stage_durations) = match protocol {
-            Protocol::Fixed { duration, .. } => (0, vec![duration]),
-            Protocol::Step {
+            ProtocolSummary::Fixed { duration, .. } => (0, vec![duration]),
+            ProtocolSummary::Step {
                 duration,
                 duration_after,
                 ..
             } => (1, vec![duration, duration_after]),
-            Protocol::Ramp => (2, Vec::new()),
+            ProtocolSummary::Ramp => (2, Vec::new()),
         };
         let GeometryValues {
             time,
@@ -261,13 +263,13 @@ impl Geometry {
     }
 
     /// The protocol, with its levels and durations checked against its kind.
-    pub fn protocol(&self) -> Result<Protocol, GeometryError> {
+    pub fn protocol(&self) -> Result<ProtocolSummary, GeometryError> {
         let (l, d) = (&self.levels, &self.stage_durations);
         match self.protocol {
             0 => {
                 length("levels", l, 1, "a fixed protocol")?;
                 length("stage_durations", d, 1, "a fixed protocol")?;
-                Ok(Protocol::Fixed {
+                Ok(ProtocolSummary::Fixed {
                     gamma: l[0],
                     duration: d[0],
                 })
@@ -275,7 +277,7 @@ impl Geometry {
             1 => {
                 length("levels", l, 2, "a step protocol")?;
                 length("stage_durations", d, 2, "a step protocol")?;
-                Ok(Protocol::Step {
+                Ok(ProtocolSummary::Step {
                     gamma: l[0],
                     duration: d[0],
                     gamma_after: l[1],
@@ -284,7 +286,7 @@ impl Geometry {
             }
             2 => {
                 length("stage_durations", d, 0, "a ramp")?;
-                Ok(Protocol::Ramp)
+                Ok(ProtocolSummary::Ramp)
             }
             value => Err(GeometryError::UnknownCode {
                 field: "protocol",
@@ -321,7 +323,11 @@ impl crate::ChannelMessage for Geometry {}
 mod tests {
     use super::*;
 
-    pub(crate) fn sample(boundary: Boundary, protocol: Protocol, levels: Vec<f64>) -> Geometry {
+    pub(crate) fn sample(
+        boundary: Boundary,
+        protocol: ProtocolSummary,
+        levels: Vec<f64>,
+    ) -> Geometry {
         Geometry::new(
             GeometryValues {
                 time: 0.0,
@@ -352,14 +358,14 @@ mod tests {
         ];
         let protocols = [
             (
-                Protocol::Fixed {
+                ProtocolSummary::Fixed {
                     gamma: 2.0,
                     duration: 3.0,
                 },
                 vec![2.0],
             ),
             (
-                Protocol::Step {
+                ProtocolSummary::Step {
                     gamma: 2.0,
                     duration: 3.0,
                     gamma_after: 3.5,
@@ -367,7 +373,7 @@ mod tests {
                 },
                 vec![2.0, 3.5],
             ),
-            (Protocol::Ramp, vec![1.8, 1.85, 1.9]),
+            (ProtocolSummary::Ramp, vec![1.8, 1.85, 1.9]),
         ];
         for b in boundaries {
             for (p, levels) in &protocols {
@@ -384,7 +390,7 @@ mod tests {
         let ramp = || {
             sample(
                 Boundary::Circular { diameter: 0.1 },
-                Protocol::Ramp,
+                ProtocolSummary::Ramp,
                 vec![1.0],
             )
         };

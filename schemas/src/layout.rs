@@ -803,7 +803,7 @@ mod tests {
                 units: "SI".into(),
             },
             boundary,
-            crate::geometry::Protocol::Step {
+            crate::geometry::ProtocolSummary::Step {
                 gamma: 2.0,
                 duration: 4.0,
                 gamma_after: 3.5,

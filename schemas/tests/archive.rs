@@ -894,7 +894,7 @@ fn a_geometry_record_of_another_count_than_the_frames_is_refused() {
             units: "SI".into(),
         };
         let boundary = geometry::Boundary::Periodic { lx: 0.01, ly: 0.01 };
-        let protocol = geometry::Protocol::Fixed {
+        let protocol = geometry::ProtocolSummary::Fixed {
             gamma: 1.5,
             duration: 1.0,
         };

@@ -117,13 +117,14 @@ struct ChunkStats {
     fault: Option<(usize, Fault)>,
 }
 
-/// The plates' sinusoidal drive.
+/// The plates' sinusoidal drive: what the engine needs to move them. Γ itself is the
+/// protocol's ([`crate::protocol::ProtocolState::gamma`]); the engine is told it
+/// ([`Dynamics::set_gamma`]) and keeps only the amplitude it gives.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Drive {
     pub omega: f64,
     pub phase: f64,
     pub gravity: f64,
-    pub gamma: f64,
     pub amplitude: f64,
 }
 
@@ -133,7 +134,6 @@ impl Drive {
             omega: scene.omega,
             phase: scene.phase,
             gravity: scene.gravity,
-            gamma,
             amplitude: scene.amplitude(gamma),
         }
     }
@@ -145,8 +145,11 @@ impl Drive {
         let a = self.amplitude;
         (a * s, a * self.omega * c, -a * self.omega * self.omega * s)
     }
+    /// The drive phase ωt + φ at time t, in [0, 2π).
+    pub fn phase_at(&self, t: f64) -> f64 {
+        (self.omega * t + self.phase).rem_euclid(std::f64::consts::TAU)
+    }
     pub fn set_gamma(&mut self, gamma: f64) {
-        self.gamma = gamma;
         self.amplitude = crate::scene::drive_amplitude(gamma, self.gravity, self.omega);
     }
 }

@@ -224,6 +224,7 @@ fn split3(v: &[f64]) -> [Vec<f64>; 3] {
 /// A particle frame of the engine's current state, in id order, at precision `T`.
 fn particle_frame<T: Copy>(
     e: &dyn Dynamics,
+    gamma: f64,
     st: &State,
     conv: impl Fn(f64) -> T + Copy,
 ) -> ParticleFrame<T> {
@@ -232,8 +233,8 @@ fn particle_frame<T: Copy>(
     ParticleFrame {
         time: t,
         step: e.step(),
-        drive_phase: (drive.omega * t + drive.phase).rem_euclid(TAU),
-        gamma: drive.gamma,
+        drive_phase: drive.phase_at(t),
+        gamma,
         plate_z: drive.at(t).0,
         ids: (0..st.len() as u32).collect(),
         position: interleave(&st.x, &st.y, &st.z, conv),
@@ -266,7 +267,7 @@ impl Recorder<'_> {
     fn event(
         &mut self,
         e: &dyn Dynamics,
-        stage: u32,
+        protocol: &ProtocolState,
         kind: EventKind,
         detail: String,
     ) -> Result<(), RunError> {
@@ -274,8 +275,8 @@ impl Recorder<'_> {
             time: e.time(),
             step: e.step(),
             kind: kind.code(),
-            stage,
-            gamma: e.drive().gamma,
+            stage: protocol.stage,
+            gamma: protocol.gamma,
             detail,
         };
         let r = self.writer.write_event(&ev);
@@ -289,7 +290,7 @@ impl Recorder<'_> {
         r.map_err(self.err())
     }
 
-    fn plate(&mut self, e: &dyn Dynamics) -> Result<(), RunError> {
+    fn plate(&mut self, e: &dyn Dynamics, gamma: f64) -> Result<(), RunError> {
         let (z, v, a) = e.drive().at(e.time());
         let s = PlateSample {
             time: e.time(),
@@ -297,19 +298,21 @@ impl Recorder<'_> {
             position: z,
             velocity: v,
             acceleration: a,
-            gamma: e.drive().gamma,
+            gamma,
         };
         let r = self.writer.write_plate(&s);
         r.map_err(self.err())
     }
 
-    fn frame(&mut self, e: &dyn Dynamics) -> Result<(), RunError> {
+    fn frame(&mut self, e: &dyn Dynamics, gamma: f64) -> Result<(), RunError> {
         let st = e.state();
         let r = match self.scene.output.precision {
             Precision::F32 => self
                 .writer
-                .write_frame32(&particle_frame(e, &st, |x| x as f32)),
-            Precision::F64 => self.writer.write_frame64(&particle_frame(e, &st, |x| x)),
+                .write_frame32(&particle_frame(e, gamma, &st, |x| x as f32)),
+            Precision::F64 => self
+                .writer
+                .write_frame64(&particle_frame(e, gamma, &st, |x| x)),
         };
         self.frames += 1;
         r.map_err(self.err())
@@ -342,7 +345,12 @@ impl Recorder<'_> {
 }
 
 /// Whole-layer diagnostics at the current step.
-pub fn diagnostics(scene: &Scene, e: &mut dyn Dynamics, wall_seconds: f64) -> Diagnostics {
+pub fn diagnostics(
+    scene: &Scene,
+    e: &mut dyn Dynamics,
+    gamma: f64,
+    wall_seconds: f64,
+) -> Diagnostics {
     let st = e.state();
     let totals = e.take_totals();
     let stats = e.last_stats();
@@ -364,7 +372,7 @@ pub fn diagnostics(scene: &Scene, e: &mut dyn Dynamics, wall_seconds: f64) -> Di
     Diagnostics {
         time: e.time(),
         step: e.step(),
-        gamma: e.drive().gamma,
+        gamma,
         kinetic_xy: ke(&st.vx) + ke(&st.vy),
         kinetic_z: ke(&st.vz),
         kinetic_rot: rot,
@@ -395,19 +403,19 @@ const UNITS: &str =
 pub fn geometry_of(scene: &Scene, time: f64, step: u64) -> Geometry {
     let boundary = scene.boundary;
     let protocol = match scene.protocol {
-        Protocol::Fixed { gamma, duration } => geometry::Protocol::Fixed { gamma, duration },
+        Protocol::Fixed { gamma, duration } => geometry::ProtocolSummary::Fixed { gamma, duration },
         Protocol::Step {
             gamma,
             duration,
             gamma_after,
             duration_after,
-        } => geometry::Protocol::Step {
+        } => geometry::ProtocolSummary::Step {
             gamma,
             duration,
             gamma_after,
             duration_after,
         },
-        Protocol::Ramp { .. } => geometry::Protocol::Ramp,
+        Protocol::Ramp { .. } => geometry::ProtocolSummary::Ramp,
     };
     let values = GeometryValues {
         time,
@@ -524,7 +532,7 @@ pub fn run(scene_path: &Path, out: &Path, options: &RunOptions) -> Result<RunSum
     rec.geometry(engine.as_ref())?;
     rec.event(
         engine.as_ref(),
-        0,
+        &protocol,
         EventKind::RunStarted,
         format!(
             "scene {name}: N = {}, ρ = {:.4}, seed {}{}",
@@ -1095,7 +1103,7 @@ pub fn resume(from: &Path, out: &Path, options: &RunOptions) -> Result<RunSummar
         source,
     })?;
     rec.geometry(engine.as_ref())?;
-    rec.event(engine.as_ref(), protocol.stage, EventKind::Resumed, detail)?;
+    rec.event(engine.as_ref(), &protocol, EventKind::Resumed, detail)?;
     drive(&scene, rec, engine.as_mut(), protocol, from_step, options)
 }
 
@@ -1220,7 +1228,7 @@ fn drive(
                 .or_else(|| panic.downcast_ref::<String>().cloned())
                 .unwrap_or_else(|| "a panic without a message".into());
             let detail = format!("run failed: internal error: {message}");
-            let _ = rec.event(e, protocol.stage, EventKind::RunFailed, detail);
+            let _ = rec.event(e, &protocol, EventKind::RunFailed, detail);
             let path = rec.path.clone();
             finish(rec)?;
             Err(RunError::Panicked { path, message })
@@ -1253,11 +1261,11 @@ fn drive_loop(
         // Everything due at this step, in a fixed order.
         if step >= from {
             if clock.plate(next_plate) == step {
-                rec.plate(e)?;
+                rec.plate(e, protocol.gamma)?;
                 next_plate += 1;
             }
             if clock.frame(next_frame) == step {
-                rec.frame(e)?;
+                rec.frame(e, protocol.gamma)?;
                 next_frame += 1;
             }
         }
@@ -1269,14 +1277,14 @@ fn drive_loop(
             }
             let wall = period_started.elapsed().as_secs_f64();
             period_started = Instant::now();
-            let d = diagnostics(scene, e, wall);
+            let d = diagnostics(scene, e, protocol.gamma, wall);
             rec.writer.write_diagnostics(&d).map_err(rec.err())?;
             let events = protocol.period_end(scene, step, d.temperature_xy + d.temperature_z);
             for ev in events {
                 if ev.kind == EventKind::GammaChanged {
                     e.set_gamma(protocol.gamma);
                 }
-                rec.event(e, protocol.stage, ev.kind, ev.detail)?;
+                rec.event(e, protocol, ev.kind, ev.detail)?;
             }
             let finished = protocol.is_done() || protocol.end_step(scene) == Some(step);
             if interrupted.is_none() {
@@ -1300,13 +1308,13 @@ fn drive_loop(
             rec.flushed = Some((e.time(), step, protocol.last_checkpoint));
             progress.update(
                 e.time(),
-                e.drive().gamma,
+                protocol.gamma,
                 protocol,
                 d.particle_steps_per_second,
             );
             if finished || interrupted.is_some() {
                 if let Some(ev) = protocol.close_window().filter(|_| finished) {
-                    rec.event(e, protocol.stage, ev.kind, ev.detail)?;
+                    rec.event(e, protocol, ev.kind, ev.detail)?;
                 }
                 let (kind, detail) = match interrupted {
                     Some(RunEnd::Signal(n)) => (
@@ -1319,7 +1327,7 @@ fn drive_loop(
                         (EventKind::RunFinished, format!("{} steps", e.step()))
                     }
                 };
-                rec.event(e, protocol.stage, kind, detail)?;
+                rec.event(e, protocol, kind, detail)?;
                 break;
             }
         }
@@ -1334,7 +1342,7 @@ fn drive_loop(
         let target = target.max(step + 1);
         if let Err(source) = e.advance(target - step) {
             let detail = format!("run failed: {source}");
-            let _ = rec.event(e, protocol.stage, EventKind::RunFailed, detail);
+            let _ = rec.event(e, protocol, EventKind::RunFailed, detail);
             let path = rec.path.clone();
             return Err(RunError::Unstable { path, source });
         }

@@ -468,7 +468,7 @@ fn set_overrides_a_scene_key_and_the_archive_records_it() {
     );
     assert_eq!(
         g.protocol(),
-        Ok(schemas::geometry::Protocol::Fixed {
+        Ok(schemas::geometry::ProtocolSummary::Fixed {
             gamma: 2.0,
             duration: 0.02
         })

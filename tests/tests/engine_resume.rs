@@ -37,7 +37,7 @@ duration = 1.0
     for stop in [3000u64, 1024, 2500] {
         a.advance(stop).unwrap();
         let snap = a.snapshot();
-        let mut b = build(&s, Start::Resume(&snap), a.drive().gamma).unwrap();
+        let mut b = build(&s, Start::Resume(&snap), 2.2).unwrap();
         a.advance(2000).unwrap();
         b.advance(2000).unwrap();
         let (x, y) = (a.state(), b.state());

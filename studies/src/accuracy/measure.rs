@@ -202,8 +202,8 @@ fn frame_of(scene: &Scene, e: &dyn Dynamics, st: &State) -> Result<Frame> {
     Ok(Frame {
         time: e.time(),
         step: e.step(),
-        gamma: drive.gamma,
-        drive_phase: (drive.omega * e.time() + drive.phase).rem_euclid(std::f64::consts::TAU),
+        gamma: scene.protocol.initial_gamma(),
+        drive_phase: drive.phase_at(e.time()),
         region,
         plate_z: drive.at(e.time()).0,
         gap: scene.gap,
@@ -246,7 +246,12 @@ pub fn measure(scene: &Scene, start: &State, schedule: &Schedule) -> Result<Sett
     let energy = |d: &schemas::Diagnostics| {
         d.kinetic_xy + d.kinetic_z + d.kinetic_rot + d.potential_gravity + d.potential_elastic
     };
-    let mut previous = energy(&diagnostics(scene, e.as_mut(), 0.0));
+    let mut previous = energy(&diagnostics(
+        scene,
+        e.as_mut(),
+        scene.protocol.initial_gamma(),
+        0.0,
+    ));
     let (mut t_xy, mut t_z, mut residual, mut injected) = (vec![], vec![], vec![], vec![]);
     let (mut area, mut psi4) = (vec![], vec![]);
     let mut max_overlap = 0.0f64;
@@ -268,7 +273,7 @@ pub fn measure(scene: &Scene, start: &State, schedule: &Schedule) -> Result<Sett
     let mut windows = new_pair()?;
     let mut in_window = 0usize;
     let stepping = advance_periods(scene, e.as_mut(), schedule.measure_periods, |e, wall| {
-        let d = diagnostics(scene, e, wall);
+        let d = diagnostics(scene, e, scene.protocol.initial_gamma(), wall);
         let now = energy(&d);
         residual.push((d.energy_injected - d.energy_dissipated - (now - previous)).abs());
         injected.push(d.energy_injected);
