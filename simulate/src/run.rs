@@ -264,6 +264,7 @@ impl Recorder<'_> {
         }
     }
 
+    /// An event at the protocol's stage and Γ.
     fn event(
         &mut self,
         e: &dyn Dynamics,
@@ -271,12 +272,23 @@ impl Recorder<'_> {
         kind: EventKind,
         detail: String,
     ) -> Result<(), RunError> {
+        self.event_at(e, protocol.stage, protocol.gamma, kind, detail)
+    }
+
+    fn event_at(
+        &mut self,
+        e: &dyn Dynamics,
+        stage: u32,
+        gamma: f64,
+        kind: EventKind,
+        detail: String,
+    ) -> Result<(), RunError> {
         let ev = ProtocolEvent {
             time: e.time(),
             step: e.step(),
             kind: kind.code(),
-            stage: protocol.stage,
-            gamma: protocol.gamma,
+            stage,
+            gamma,
             detail,
         };
         let r = self.writer.write_event(&ev);
@@ -1279,12 +1291,17 @@ fn drive_loop(
             period_started = Instant::now();
             let d = diagnostics(scene, e, protocol.gamma, wall);
             rec.writer.write_diagnostics(&d).map_err(rec.err())?;
+            // Events are stamped with the Γ the engine runs at when each is written: those
+            // that close a level, with its Γ; the change, and what follows it, with the
+            // new one (the protocol has moved on before it reports either).
+            let mut in_effect = protocol.gamma;
             let events = protocol.period_end(scene, step, d.temperature_xy + d.temperature_z);
             for ev in events {
                 if ev.kind == EventKind::GammaChanged {
-                    e.set_gamma(protocol.gamma);
+                    in_effect = protocol.gamma;
+                    e.set_gamma(in_effect);
                 }
-                rec.event(e, protocol, ev.kind, ev.detail)?;
+                rec.event_at(e, protocol.stage, in_effect, ev.kind, ev.detail)?;
             }
             let finished = protocol.is_done() || protocol.end_step(scene) == Some(step);
             if interrupted.is_none() {

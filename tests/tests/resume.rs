@@ -518,6 +518,53 @@ fn events(messages: &[Message]) -> Vec<schemas::ProtocolEvent> {
         .collect()
 }
 
+/// Each event carries the Γ the plates are driven at when it is written: a level's
+/// events (its measurement's start and end) the level's Γ, though the protocol moves on
+/// to the next level before it reports the end; the change and the next level's events
+/// the new Γ. Frames and plate samples carry it too.
+#[test]
+fn a_ramp_stamps_each_event_and_frame_with_the_gamma_in_effect() {
+    use schemas::EventKind;
+    let scene = scratch("ramp-gamma.toml");
+    std::fs::write(&scene, RAMP_LAYER).unwrap();
+    let out = scratch("ramp-gamma.mcap");
+    assert_eq!(run(&scene, &out, &quiet()).unwrap().end, RunEnd::Finished);
+    let all = messages(&out);
+    let levels = [2.0, 2.2, 2.4, 2.6];
+    let level_gamma = |detail: &str| {
+        // "level k (Γ = g), …": the level the event is about.
+        let k: usize = detail["level ".len()..]
+            .split(' ')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        levels[k]
+    };
+    let (mut ended, mut changed) = (0, 0);
+    let mut current = levels[0];
+    for m in &all {
+        match m {
+            Message::Event(e) if e.kind == EventKind::MeasurementEnded.code() => {
+                let want = level_gamma(&e.detail);
+                assert!((e.gamma - want).abs() < 1e-12, "{e:?}: Γ {want} expected");
+                assert_eq!(e.gamma, current, "{e:?}");
+                ended += 1;
+            }
+            Message::Event(e) if e.kind == EventKind::GammaChanged.code() => {
+                assert!(e.gamma > current, "{e:?} after Γ = {current}");
+                current = e.gamma;
+                changed += 1;
+            }
+            Message::Event(e) => assert_eq!(e.gamma, current, "{e:?}"),
+            Message::Plate(p) => assert_eq!(p.gamma, current, "{p:?}"),
+            Message::Frame64(f) => assert_eq!(f.gamma, current, "frame at t = {}", f.time),
+            _ => {}
+        }
+    }
+    assert_eq!((ended, changed), (4, 3), "events of four levels");
+}
+
 #[test]
 fn a_ramp_level_is_remeasured_longer_from_the_checkpoint_before_it() {
     use schemas::EventKind;
