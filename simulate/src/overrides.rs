@@ -128,7 +128,7 @@ pub fn nearest_key(key: &str) -> Option<String> {
     // names of about the key's length are compared, so a key of megabytes (from a
     // sweep file or a scene) is not compared character by character with every name.
     let chars = key.chars().count();
-    let near = |name: &&str| name.chars().count().abs_diff(chars) <= 3;
+    let near = |name: &&str| comparable(name, chars);
     KEYS.iter()
         .map(|k| k.key)
         .find(|k| k.rsplit('.').next() == Some(last))
@@ -152,6 +152,12 @@ pub fn nearest_key(key: &str) -> Option<String> {
                 .map(|(_, table)| table)
         })
         .map(str::to_string)
+}
+
+/// Whether a name is compared, edit by edit, with a key of `chars` characters: only if
+/// their lengths differ by at most 3 (the most edits a suggestion may be away).
+fn comparable(name: &str, chars: usize) -> bool {
+    name.chars().count().abs_diff(chars) <= 3
 }
 
 fn edit_distance(a: &str, b: &str) -> usize {
@@ -279,6 +285,25 @@ mod tests {
     use super::*;
 
     const SCENE: &str = "# a comment that must survive\n[particles]\ncount = 200\n\n[container]\npacking_fraction = 0.8\n\n[contact]\ncontact_time = 5.0e-4\ndamping = 200.0\n\n[protocol]\nkind = \"fixed\"\ngamma = 2.0\nduration = 0.5\n";
+
+    /// A key of megabytes is compared, edit by edit, with no name (the edit distance
+    /// costs the product of the two lengths), while a typo still finds its key.
+    #[test]
+    fn only_names_of_about_the_keys_length_are_compared() {
+        let huge = "contact.damping".repeat(70_000).chars().count();
+        let names = KEYS.iter().map(|k| k.key).chain(
+            KEYS.iter()
+                .flat_map(|k| k.key.match_indices('.').map(|(i, _)| &k.key[..i])),
+        );
+        assert_eq!(names.clone().filter(|n| comparable(n, huge)).count(), 0);
+        assert!(comparable("contact.damping", "contact.dampnig".len()));
+        assert!(!comparable("contact.damping", "contact.damping".len() + 4));
+        assert_eq!(
+            nearest_key("contact.dampnig").as_deref(),
+            Some("contact.damping")
+        );
+        assert!(names.count() > 10);
+    }
 
     #[test]
     fn an_override_replaces_the_value_and_keeps_the_comments() {

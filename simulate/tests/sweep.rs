@@ -712,12 +712,12 @@ fn sweep_task_and_throttle_numbers_are_checked_as_their_twins_are() {
     std::fs::remove_dir_all(dir).unwrap();
 }
 
-/// The nearest scene key of a huge unknown one is found without comparing it character
-/// by character with every name: a 1 MB key (in a sweep file, where it is not bounded by
-/// the command line's 128 kB) is refused at once.
+/// A 1 MB unknown key (in a sweep file, where it is not bounded by the command line's
+/// 128 kB) is refused, with a message of bounded length that names the file.
 #[test]
-fn a_huge_unknown_key_is_refused_quickly() {
-    let start = Instant::now();
+fn a_huge_unknown_key_is_refused_with_a_short_message() {
+    // That it is refused without comparing megabytes edit by edit is the unit test
+    // `only_names_of_about_the_keys_length_are_compared` (simulate/src/overrides.rs).
     let key = "contact.damping".repeat(70_000);
     let err = simulate::overrides::Override::parse(&format!("{key}=1")).unwrap_err();
     assert!(err.to_string().contains("not a scene key"), "{err}");
@@ -728,11 +728,6 @@ fn a_huge_unknown_key_is_refused_quickly() {
     assert!(
         err.contains("huge.toml") && err.contains("more characters left out") && err.len() < 5000,
         "{err}"
-    );
-    assert!(
-        start.elapsed() < Duration::from_secs(2),
-        "{:?}",
-        start.elapsed()
     );
 }
 
