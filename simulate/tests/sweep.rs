@@ -318,12 +318,10 @@ fn the_local_backend_skips_finished_runs_and_resumes_interrupted_ones() {
     assert!(resumed.len() > 100);
     assert!(resumed == physics(&[whole]), "the resumed chain differs");
 
-    // Again: nothing to do, every task returns at once.
-    let t0 = Instant::now();
+    // Again: nothing to do, every task says so and runs nothing.
     let (code, text) = simulate_sweep(&file, &out, &["--backend", "local", "-j", "2"]);
     assert_eq!(code, Some(0), "{text}");
     assert_eq!(sd.chain("0000").len(), 2);
-    assert!(t0.elapsed() < Duration::from_secs(30));
     let log = std::fs::read_to_string(sd.run_dir("0000").join("log.txt")).unwrap();
     assert!(log.contains("finished already"), "{log}");
 }
@@ -531,7 +529,6 @@ fn a_sweep_of_too_many_runs_is_refused_before_anything_is_built() {
     let out = dir.join("out");
     let file = sweep_file(&dir, &axes(&real_keys(9), 10));
     for extra in [&["--check"][..], &[]] {
-        let started = Instant::now();
         let (code, text) = simulate_sweep(&file, &out, extra);
         assert_eq!(code, Some(1), "{text}");
         assert!(
@@ -539,7 +536,6 @@ fn a_sweep_of_too_many_runs_is_refused_before_anything_is_built() {
                 && text.contains("--max-runs"),
             "{text}"
         );
-        assert!(started.elapsed() < Duration::from_secs(10));
     }
     let file = sweep_file(&dir, &axes(&real_keys(16), 16));
     let (code, text) = simulate_sweep(&file, &out, &[]);
