@@ -206,7 +206,7 @@ pub fn report(scene: &Scene, path: &str, threads: Option<usize>) -> Result<Strin
             break;
         }
     }
-    let title = s.pair.damping_model.title();
+    let title = s.pair.damping.part().title();
     let _ = writeln!(out, "contact laws ({title})");
     let plate_speed = s.protocol.max_gamma() * s.gravity / s.omega;
     for (name, l) in [

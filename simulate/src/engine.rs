@@ -1090,20 +1090,20 @@ fn laws(scene: &Scene) -> impl Iterator<Item = &ContactLaw> {
 fn common(scene: &Scene) -> bool {
     !scene.tangential.history()
         && laws(scene).all(|l| {
-            l.elastic == Elastic::Linear
-                && l.damping_model == Damping::Viscous
+            l.elastic.part() == Elastic::Linear
+                && l.damping.part() == Damping::Viscous
                 && l.rolling.part() == Rolling::None
         })
 }
 
 /// The contact parts and boundary a scene resolves to, for `simulate check`.
 pub fn parts(scene: &Scene) -> [(&'static str, String); 7] {
-    let damped = laws(scene).any(|l| l.damping > 0.0);
-    let elastic = scene.pair.elastic.name();
+    let damped = laws(scene).any(|l| l.equivalent_damping() > 0.0);
+    let elastic = scene.pair.elastic.part().name();
     let damping = if !damped {
         "none".to_string()
     } else {
-        scene.pair.damping_model.name().to_string()
+        scene.pair.damping.part().name().to_string()
     };
     let clamp = if scene.no_attraction {
         "clamped at zero"

@@ -287,7 +287,7 @@ mod tests {
         assert!(text.contains("a comment that must survive"), "{text}");
         assert!(text.contains("contact.damping=262.5"), "{text}");
         assert!(text.contains("damping = 262.5"), "{text}");
-        assert_eq!(scene.pair.damping, 262.5);
+        assert_eq!(scene.pair.equivalent_damping(), 262.5);
     }
 
     #[test]

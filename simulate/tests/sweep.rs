@@ -68,7 +68,7 @@ fn axes_zip_groups_and_seeds_expand_as_a_product_in_file_order() {
     // Seeds vary fastest, then the zip group (count and packing fraction together).
     let r = &runs[5];
     assert_eq!(r.id, "0005");
-    assert_eq!(r.scene.pair.damping, 200.0);
+    assert_eq!(r.scene.pair.equivalent_damping(), 200.0);
     assert_eq!(r.scene.count, 100);
     assert!((r.scene.packing_fraction - 0.7).abs() < 1e-12);
     assert_eq!(r.scene.initial.seed, 2);

@@ -108,10 +108,10 @@ pub fn covered(scene: &Scene) -> Result<()> {
     );
     for (who, law) in [("pair", &scene.pair), ("plates", &scene.plates)] {
         ensure!(
-            law.elastic == Elastic::Linear && law.damping_model == Damping::Viscous,
+            law.elastic.part() == Elastic::Linear && law.damping.part() == Damping::Viscous,
             "{who}: contact.normal = \"{}\" with damping \"{}\" (gran/hooke is a linear spring with viscous damping)",
-            law.elastic.name(),
-            law.damping_model.name()
+            law.elastic.part().name(),
+            law.damping.part().name()
         );
         ensure!(
             law.rolling.part() == Rolling::None,
@@ -208,12 +208,12 @@ fn constants(s: &Scene, what: &str) -> String {
         ("g", s.gravity),
         ("omega", s.omega),
         ("phase", s.phase),
-        ("kn", pair.stiffness),
-        ("gn", pair.damping),
+        ("kn", pair.secant_stiffness()),
+        ("gn", pair.equivalent_damping()),
         ("gt", pair.tangential_damping()),
         ("mu", pair.friction()),
-        ("knw", walls.stiffness),
-        ("gnw", walls.damping),
+        ("knw", walls.secant_stiffness()),
+        ("gnw", walls.equivalent_damping()),
         ("gtw", walls.tangential_damping()),
         ("muw", walls.friction()),
     ] {

@@ -229,7 +229,7 @@ fn dotted_keys_in_a_plan_set_one_key_and_the_seed_is_not_set_twice() {
     let scene = |i: usize| simulate::scene::Scene::from_toml(&rows[i].scenes[0].1, "x").unwrap();
     let (dotted, quoted) = (scene(0), scene(1));
     assert_eq!(dotted, quoted);
-    assert_eq!(dotted.pair.damping, 150.0);
+    assert_eq!(dotted.pair.equivalent_damping(), 150.0);
     assert_eq!(dotted.protocol.levels(), vec![2.0, 3.5]);
     assert_eq!(
         dotted.steady.window_periods, 5,

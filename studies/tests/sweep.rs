@@ -125,7 +125,7 @@ fn finished_runs_merge_into_one_table_incrementally_and_thread_count_free() {
         let run = &runs[r[col("id")].parse::<usize>().unwrap()];
         assert_eq!(
             r[col("contact.damping")].parse::<f64>().unwrap(),
-            run.scene.pair.damping
+            run.scene.pair.equivalent_damping()
         );
         assert_eq!(
             r[col("initial.seed")].parse::<u64>().unwrap(),

@@ -66,7 +66,7 @@ struct Run {
 /// Runs `steps` steps, sampling every `every` steps.
 fn run(steps_per_contact: f64, steps: u64, every: u64) -> Run {
     let s = scene(&scene_text(steps_per_contact));
-    assert_eq!(s.pair.damping, 0.0);
+    assert_eq!(s.pair.equivalent_damping(), 0.0);
     let mut e = engine(&s, &initial_state(&s).unwrap());
     let (e0, p0, scale) = energy_and_momentum(e.as_ref(), s.mass);
     let samples = (steps / every) as usize;
@@ -91,7 +91,7 @@ fn run(steps_per_contact: f64, steps: u64, every: u64) -> Run {
     let (lo, hi) = energies
         .iter()
         .fold((e0, e0), |(lo, hi), &x| (lo.min(x), hi.max(x)));
-    let omega0_dt = s.pair.omega0 * s.dt;
+    let omega0_dt = s.pair.omega0() * s.dt;
     let r = Run {
         band: (hi - lo) / e0,
         drift: (last - first) / e0,

@@ -43,7 +43,7 @@ fn roll(friction: f64, duration: f64) -> (Roll, Scene) {
     let mut st = blank_state(&s);
     st.x = vec![2.5 * SIGMA];
     st.y = vec![2.5 * SIGMA];
-    st.z = vec![r - s.mass * s.gravity / s.plates.stiffness];
+    st.z = vec![r - s.mass * s.gravity / s.plates.secant_stiffness()];
     st.vx = vec![V0];
     let mut e = engine(&s, &st);
     let early = (1e-3 / s.dt).round() as u64;

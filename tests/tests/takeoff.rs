@@ -32,7 +32,7 @@ fn ride(gamma: f64, periods: f64) -> (Vec<f64>, Vec<f64>, Scene) {
     let r = s.diameter / 2.0;
     let mut st = blank_state(&s);
     let plate = s.amplitude(gamma) * s.phase.sin();
-    let rest = s.mass * s.gravity * (1.0 + gamma) / s.plates.stiffness;
+    let rest = s.mass * s.gravity * (1.0 + gamma) / s.plates.secant_stiffness();
     st.x = vec![2.5 * SIGMA];
     st.y = vec![2.5 * SIGMA];
     st.z = vec![plate + r - rest];
@@ -99,7 +99,7 @@ fn stays_on_the_plate_for_gamma_0_8() {
     let (_, d, s) = ride(gamma, periods);
     let least = d.iter().copied().fold(f64::INFINITY, f64::min);
     // The overlap is smallest at the plate's top, where effective gravity is g(1 − Γ).
-    let quasi_static = s.mass * s.gravity * (1.0 - gamma) / s.plates.stiffness;
+    let quasi_static = s.mass * s.gravity * (1.0 - gamma) / s.plates.secant_stiffness();
     println!(
         "Γ = {gamma}: smallest overlap over {periods} periods {least:.4e} m, quasi-static m g (1 − Γ)/k_n = {quasi_static:.4e} m"
     );

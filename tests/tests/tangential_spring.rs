@@ -289,7 +289,7 @@ fn an_elastic_spring_conserves_energy_over_a_long_contact() {
     let mut st = blank_state(&s);
     st.x = vec![2.5 * SIGMA];
     st.y = vec![2.5 * SIGMA];
-    st.z = vec![r - m * g / s.plates.stiffness];
+    st.z = vec![r - m * g / s.plates.secant_stiffness()];
     st.vx = vec![v0];
     let mut e = engine(&s, &st);
     let energy = |e: &dyn simulate::engine::Dynamics| {

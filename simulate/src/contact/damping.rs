@@ -1,16 +1,19 @@
-//! The normal damping part of a contact law: what a part declares (its force, the
-//! elastic parts it pairs with, its calibration, its keys and its lines in
-//! `simulate check`). The parts are `viscous.rs`, `tsuji.rs` and `viscoelastic.rs`,
-//! registered in `registry.rs`.
+//! The normal damping part of a contact law: what a part declares (its force, its own
+//! coefficient in a resolved law, the elastic parts it pairs with, its calibration, its
+//! archive fields, its keys and its lines in `simulate check`). The parts are
+//! `viscous.rs`, `tsuji.rs` and `viscoelastic.rs`, registered in `registry.rs`, which
+//! makes [`DampingLaw`](super::DampingLaw), one variant per part holding its `Law`.
 
 use super::raw::RawContact;
-use super::{ContactGeometry, ContactLaw, Elastic};
+use super::{ContactGeometry, ContactLaw, Elastic, FlatLaw};
 use crate::defaults::KeyDoc;
 
 /// A normal damping part: the non-conservative force along n.
 pub trait DampingPart {
     /// Spelling in `contact.damping_model`.
     const NAME: &'static str;
+    /// Its coefficients in a resolved law.
+    type Law: Copy + std::fmt::Debug + PartialEq;
     /// Damping force along n for coefficient `c` (in the part's unit) and normal
     /// velocity `v_n` (m/s, > 0 when separating).
     fn force(c: f64, g: &ContactGeometry, v_n: f64) -> f64;
@@ -20,13 +23,29 @@ pub trait DampingPart {
     fn partners() -> &'static [Elastic];
     /// The normal law it makes with its partner, as `simulate check` titles it.
     fn title() -> &'static str;
-    /// The coefficient [`DampingPart::force`] takes, from a law resolved for this part.
-    fn coefficient(l: &ContactLaw) -> f64;
+    /// The coefficient [`DampingPart::force`] takes, for a contact of effective mass
+    /// `m_eff` (kg).
+    fn coefficient(l: &Self::Law, m_eff: f64) -> f64;
+    /// Its law of force coefficient `c` for effective mass `m_eff` (what its Hertz
+    /// calibration, [`HertzDamping::coefficient`], gives).
+    fn of_coefficient(c: f64, m_eff: f64) -> Self::Law;
+    /// The damping γ_n (1/s) of the linear spring-dashpot with the same calibrated
+    /// impact, −2 ln e/t_c for restitution `e` and contact time `t_c` (s).
+    fn equivalent_damping(_: &Self::Law, t_c: f64, e: f64) -> f64 {
+        -2.0 * e.ln() / t_c
+    }
     /// Its calibration with a Hertz spring (`None` for a part that only goes with the
     /// linear spring, whose calibration is in `linear.rs`).
     fn hertz() -> Option<HertzDamping>;
-    /// The symbol and value of its material constant, as `simulate check` states it.
-    fn describe(l: &ContactLaw) -> (&'static str, f64);
+    /// The symbol and value of its material constant in the law `contact`, as
+    /// `simulate check` states it.
+    fn describe(l: &Self::Law, contact: &ContactLaw) -> (&'static str, f64);
+    /// Its law read from an archive's flat layout ([`FlatLaw`]), whose `damping` is the
+    /// equivalent damping.
+    fn of_flat(f: &FlatLaw) -> Self::Law;
+    /// `f` with this part's own fields of the flat layout written (besides the
+    /// equivalent damping, which [`FlatLaw`]'s conversion writes for every part).
+    fn flat(l: &Self::Law, f: FlatLaw) -> FlatLaw;
     /// The keys only this part uses, with their values in `ct`: another part refuses
     /// them.
     fn keys(ct: &RawContact) -> Vec<(&'static str, Option<f64>)>;
@@ -34,6 +53,28 @@ pub trait DampingPart {
     fn docs() -> &'static [KeyDoc];
     /// Its entry in the meaning of `contact.damping_model`.
     fn summary() -> &'static str;
+}
+
+/// The law of a damping part whose force coefficient is its only coefficient (the
+/// Hertz dampings): c in the part's force, in the part's unit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DampingCoefficient {
+    pub c: f64,
+}
+
+impl DampingCoefficient {
+    /// Read from the flat layout, which keeps c in `hertz_damping`.
+    pub fn of_flat(f: &FlatLaw) -> Self {
+        DampingCoefficient { c: f.hertz_damping }
+    }
+
+    /// Written into the flat layout's `hertz_damping`.
+    pub fn flat(&self, f: FlatLaw) -> FlatLaw {
+        FlatLaw {
+            hertz_damping: self.c,
+            ..f
+        }
+    }
 }
 
 /// How a damping part is calibrated with a Hertz spring. An impact of speed v scales

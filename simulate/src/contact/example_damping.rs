@@ -2,18 +2,21 @@
 //! and one row of `registry.rs` (`Example`, compiled for tests only): a constant
 //! dashpot on a Hertz spring, F = −c v_n (LAMMPS's `damping velocity`). Scaled
 //! (`hertz.rs`), d = c t₀/m_eff and p = 0, so its restitution falls with the impact
-//! speed. Nothing else in the crate names it, yet the scene offers it, resolves and
-//! calibrates it, the engine runs it and `simulate check` describes it.
+//! speed. Its law is its force coefficient c ([`DampingCoefficient`], kept in the
+//! archive layout's `hertz_damping`). Nothing else in the crate names it, yet the scene
+//! offers it, resolves and calibrates it, an archive reads it back, the engine runs it
+//! and `simulate check` describes it.
 
-use crate::contact::damping::{DampingPart, HertzDamping};
+use crate::contact::damping::{DampingCoefficient, DampingPart, HertzDamping};
 use crate::contact::hertz::scales;
 use crate::contact::raw::RawContact;
-use crate::contact::{ContactGeometry, ContactLaw, Elastic};
+use crate::contact::{ContactGeometry, ContactLaw, Elastic, FlatLaw};
 use crate::defaults::KeyDoc;
 
 pub struct Example;
 impl DampingPart for Example {
     const NAME: &'static str = "constant_dashpot";
+    type Law = DampingCoefficient;
     #[inline(always)]
     fn force(c: f64, _: &ContactGeometry, v_n: f64) -> f64 {
         -c * v_n
@@ -24,8 +27,11 @@ impl DampingPart for Example {
     fn title() -> &'static str {
         "Hertz with a constant dashpot, F_n = k_h δ^{3/2} − c v_n"
     }
-    fn coefficient(l: &ContactLaw) -> f64 {
-        l.hertz_damping
+    fn coefficient(l: &DampingCoefficient, _: f64) -> f64 {
+        l.c
+    }
+    fn of_coefficient(c: f64, _: f64) -> DampingCoefficient {
+        DampingCoefficient { c }
     }
     fn hertz() -> Option<HertzDamping> {
         Some(HertzDamping {
@@ -35,8 +41,14 @@ impl DampingPart for Example {
             constant: None,
         })
     }
-    fn describe(l: &ContactLaw) -> (&'static str, f64) {
-        ("c", l.hertz_damping)
+    fn describe(l: &DampingCoefficient, _: &ContactLaw) -> (&'static str, f64) {
+        ("c", l.c)
+    }
+    fn of_flat(f: &FlatLaw) -> DampingCoefficient {
+        DampingCoefficient::of_flat(f)
+    }
+    fn flat(l: &DampingCoefficient, f: FlatLaw) -> FlatLaw {
+        l.flat(f)
     }
     fn keys(_: &RawContact) -> Vec<(&'static str, Option<f64>)> {
         Vec::new()
@@ -64,7 +76,7 @@ mod tests {
         // The row registered it under its name, with Hertz as its partner.
         assert!(Damping::NAMES.contains(&"constant_dashpot"));
         let s = Scene::from_toml(SCENE, "example").unwrap();
-        assert_eq!(s.pair.damping_model, Damping::Example);
+        assert_eq!(s.pair.damping.part(), Damping::Example);
         // Calibrated: the pair and the walls meet e = 0.8 at the calibration speed, and
         // the restitution falls with the speed (p = 0).
         for l in [&s.pair, &s.plates] {
@@ -74,6 +86,12 @@ mod tests {
             let (fast, _) = l.impact(l.calibration_speed * 10.0).unwrap();
             assert!(slow < e && e < fast, "{slow} {e} {fast}");
         }
+        // An archive's layout (`FlatLaw`) reads it back as itself: its coefficient is
+        // kept in the layout's `hertz_damping`, and `damping_model` names it.
+        let json = serde_json::to_string(&s).unwrap();
+        assert!(json.contains("\"damping_model\":\"Example\""), "{json}");
+        let back: Scene = serde_json::from_str(&json).unwrap();
+        assert!(back == s);
         // Refused with the linear spring, with the allowed list it comes from.
         let linear = SCENE.replace("normal = \"hertz\"", "normal = \"linear\"");
         let err = Scene::from_toml(&linear, "example")

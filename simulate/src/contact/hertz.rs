@@ -15,7 +15,7 @@
 use super::damping::HertzDamping;
 use super::elastic::ElasticPart;
 use super::raw::RawContact;
-use super::{ContactGeometry, ContactLaw};
+use super::{ContactGeometry, ContactLaw, FlatLaw};
 use crate::defaults::{DocDefault::*, KeyDoc, key};
 
 /// The Hertz spring's keys.
@@ -46,42 +46,70 @@ pub const KEYS: &[KeyDoc] = &[
 /// Hertz's spring: F = k_h δ^{3/2}, stored energy (2/5) k_h δ^{5/2}, tangent stiffness
 /// (3/2) k_h √δ; k_h in N/m^{3/2}.
 pub struct HertzSpring;
+
+/// The Hertz spring's coefficients.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HertzLaw {
+    /// k_h = (4/3) E* √R_eff, N/m^{3/2}.
+    pub stiffness: f64,
+    /// F/δ at the deepest overlap of the calibrated impact, N/m (from the impact's
+    /// integration, so kept rather than recomputed).
+    pub secant_stiffness: f64,
+}
+
 impl ElasticPart for HertzSpring {
     const NAME: &'static str = "hertz";
+    type Law = HertzLaw;
     #[inline(always)]
     fn force(k: f64, g: &ContactGeometry) -> (f64, f64, f64) {
         let root = g.overlap.sqrt();
         let f = k * g.overlap * root;
         (f, 0.4 * f * g.overlap, 1.5 * k * root)
     }
-    fn stiffness(l: &ContactLaw) -> f64 {
-        l.hertz_stiffness
+    fn stiffness(l: &HertzLaw) -> f64 {
+        l.stiffness
     }
-    fn impact(l: &ContactLaw, v: f64) -> Option<(f64, f64)> {
+    fn secant_stiffness(l: &HertzLaw) -> f64 {
+        l.secant_stiffness
+    }
+    fn impact(l: &HertzLaw, contact: &ContactLaw, v: f64) -> Option<(f64, f64)> {
         // Every damping that pairs with Hertz has a Hertz calibration.
-        let damping = l.damping_model.hertz()?;
+        let damping = contact.damping.part().hertz()?;
         restitution_and_time(
             damping,
-            l.hertz_damping,
-            l.effective_mass,
-            l.hertz_stiffness,
+            contact.damping_coefficient(),
+            contact.effective_mass,
+            l.stiffness,
             v,
         )
     }
-    fn describe(l: &ContactLaw, dt: f64) -> String {
-        let (what, value) = l.damping_model.describe(l);
+    fn describe(l: &HertzLaw, contact: &ContactLaw, dt: f64) -> String {
+        let (what, value) = contact.damping.describe(contact);
         format!(
             "m_eff = {:.4e} kg   k_h = {:.4e} N/m^1.5   {what} = {value:.4e}   at {:.4} m/s: t_c = {:.4e} s ({:.1} steps), e = {:.4}",
-            l.effective_mass,
-            l.hertz_stiffness,
-            l.calibration_speed,
-            l.contact_time,
-            l.contact_time / dt,
-            l.restitution,
+            contact.effective_mass,
+            l.stiffness,
+            contact.calibration_speed,
+            contact.contact_time,
+            contact.contact_time / dt,
+            contact.restitution,
         )
     }
-    fn tangent_stiffness(_: &ContactLaw, ratio: f64) -> String {
+    fn tangent_stiffness(_: &HertzLaw, ratio: f64) -> String {
         format!("   k_t = {:.4} dF_n/dδ = {:.4} k_h √δ", ratio, 1.5 * ratio)
+    }
+    /// k_h is the flat layout's `hertz_stiffness`.
+    fn of_flat(f: &FlatLaw) -> HertzLaw {
+        HertzLaw {
+            stiffness: f.hertz_stiffness,
+            secant_stiffness: f.stiffness,
+        }
+    }
+    fn flat(l: &HertzLaw, f: FlatLaw) -> FlatLaw {
+        FlatLaw {
+            hertz_stiffness: l.stiffness,
+            ..f
+        }
     }
     fn keys(ct: &RawContact) -> Vec<(&'static str, Option<f64>)> {
         vec![

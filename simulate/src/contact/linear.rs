@@ -5,8 +5,10 @@
 
 use super::elastic::ElasticPart;
 use super::raw::RawContact;
+use super::viscous::ViscousLaw;
 use super::{
-    ContactGeometry, ContactLaw, Damping, Elastic, NoCoefficients, RollingLaw, TangentialLaw,
+    ContactGeometry, ContactLaw, DampingLaw, ElasticLaw, FlatLaw, NoCoefficients, RollingLaw,
+    TangentialLaw,
 };
 use crate::defaults::DEFAULTS as D;
 use crate::defaults::{DocDefault::*, KeyDoc, key};
@@ -47,33 +49,55 @@ pub const KEYS: &[KeyDoc] = &[
 
 /// The linear spring, F = k_n δ.
 pub struct LinearSpring;
+
+/// The linear spring's coefficient.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinearLaw {
+    /// k_n, N/m.
+    pub stiffness: f64,
+}
+
 impl ElasticPart for LinearSpring {
     const NAME: &'static str = "linear";
+    type Law = LinearLaw;
     #[inline(always)]
     fn force(k: f64, g: &ContactGeometry) -> (f64, f64, f64) {
         let f = k * g.overlap;
         (f, 0.5 * f * g.overlap, k)
     }
-    fn stiffness(l: &ContactLaw) -> f64 {
+    fn stiffness(l: &LinearLaw) -> f64 {
+        l.stiffness
+    }
+    /// k_n: the spring is its own secant.
+    fn secant_stiffness(l: &LinearLaw) -> f64 {
         l.stiffness
     }
     /// A linear contact's restitution and duration do not depend on the speed.
-    fn impact(l: &ContactLaw, _: f64) -> Option<(f64, f64)> {
-        Some((l.restitution, l.contact_time))
+    fn impact(_: &LinearLaw, contact: &ContactLaw, _: f64) -> Option<(f64, f64)> {
+        Some((contact.restitution, contact.contact_time))
     }
-    fn describe(l: &ContactLaw, dt: f64) -> String {
+    fn describe(l: &LinearLaw, contact: &ContactLaw, dt: f64) -> String {
         format!(
             "m_eff = {:.4e} kg   k_n = {:.4} N/m   γ_n = {:.4} 1/s   t_c = {:.4e} s ({:.1} steps)   e = {:.4}",
-            l.effective_mass,
+            contact.effective_mass,
             l.stiffness,
-            l.damping,
-            l.contact_time,
-            l.contact_time / dt,
-            l.restitution,
+            contact.equivalent_damping(),
+            contact.contact_time,
+            contact.contact_time / dt,
+            contact.restitution,
         )
     }
-    fn tangent_stiffness(l: &ContactLaw, ratio: f64) -> String {
+    fn tangent_stiffness(l: &LinearLaw, ratio: f64) -> String {
         format!("   k_t = {:.4} k_n = {:.4} N/m", ratio, ratio * l.stiffness)
+    }
+    /// k_n is the flat layout's `stiffness` (the secant stiffness).
+    fn of_flat(f: &FlatLaw) -> LinearLaw {
+        LinearLaw {
+            stiffness: f.stiffness,
+        }
+    }
+    fn flat(_: &LinearLaw, f: FlatLaw) -> FlatLaw {
+        f
     }
     fn keys(ct: &RawContact) -> Vec<(&'static str, Option<f64>)> {
         vec![
@@ -176,7 +200,7 @@ pub(crate) fn contact_law(
 
     // Default contact time and damping are the steel calibration (docs/physics.md §2).
     let (default_k, default_gamma) = match fallback {
-        Some(f) => (f.stiffness, f.damping),
+        Some(f) => (f.secant_stiffness(), f.equivalent_damping()),
         None => (f64::NAN, D.damping),
     };
     let (k, gamma) = match (stiffness, contact_time, damping, restitution) {
@@ -221,15 +245,10 @@ pub(crate) fn contact_law(
     };
     ContactLaw {
         effective_mass,
-        stiffness: k,
-        damping: gamma,
-        omega0: (k / effective_mass).sqrt(),
+        elastic: ElasticLaw::Linear(LinearLaw { stiffness: k }),
+        damping: DampingLaw::Viscous(ViscousLaw { damping: gamma }),
         contact_time: t_c,
         restitution: e,
-        elastic: Elastic::Linear,
-        damping_model: Damping::Viscous,
-        hertz_stiffness: 0.0,
-        hertz_damping: 0.0,
         calibration_speed: D.calibration_speed,
         tangential: TangentialLaw::None(NoCoefficients),
         rolling: RollingLaw::None(NoCoefficients),

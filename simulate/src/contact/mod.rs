@@ -26,12 +26,15 @@
 //!
 //! Each part kind has a trait saying what a part declares: [`elastic::ElasticPart`],
 //! [`damping::DampingPart`], [`tangential::TangentialPart`], [`rolling::RollingPart`].
-//! A damping part, for instance, gives its scene-file `NAME`, its force, the elastic
-//! parts it pairs with (`partners`: `contact.damping_model` offers it only with them),
-//! its calibration with a Hertz spring (`hertz`: the exponent and scaled damping of
-//! `hertz.rs`'s impact, and an optional material constant the walls share), the keys
-//! only it uses (refused with the other parts), and its title and constant in
-//! `simulate check`, and its rows of the key table.
+//! A damping part, for instance, gives its scene-file `NAME`, its coefficients in a
+//! resolved law (`type Law`, held by its variant of [`DampingLaw`]), its force, the
+//! elastic parts it pairs with (`partners`: `contact.damping_model` offers it only
+//! with them), its calibration with a Hertz spring (`hertz`: the exponent and scaled
+//! damping of `hertz.rs`'s impact, and an optional material constant the walls share;
+//! `of_coefficient` makes its law of the calibrated coefficient), which fields of the
+//! archive layout [`FlatLaw`] hold its coefficients (`of_flat`, `flat`), the keys only
+//! it uses (refused with the other parts), and its title and constant in `simulate
+//! check`, and its rows of the key table.
 //!
 //! 1. Write the part in its own file under `contact/` (see `tsuji.rs`): a unit struct
 //!    implementing its kind's trait. Declare the file with `mod` below.
@@ -39,12 +42,12 @@
 //!    variant, its scene-file name (the allowed values of `contact.normal`,
 //!    `contact.damping_model`, `contact.tangential` and `contact.rolling` come from
 //!    [`Elastic::NAMES`], [`Damping::NAMES`], [`Tangential::NAMES`],
-//!    [`Rolling::NAMES`]) and an arm in every dispatch method of the kind: the
-//!    composite kernel's force, the scene's resolution and checks, `simulate check`'s
-//!    lines. For a tangential or rolling part it also creates the variant of
-//!    [`TangentialLaw`] or [`RollingLaw`] holding the part's own `Law` (its
-//!    coefficients, which [`ContactLaw`] carries) and the arms of the methods on it.
-//!    These matches are the only ones on a part, and they are generated.
+//!    [`Rolling::NAMES`]), the variant of the kind's law ([`ElasticLaw`],
+//!    [`DampingLaw`], [`TangentialLaw`], [`RollingLaw`]) holding the part's own `Law`
+//!    (its coefficients, which [`ContactLaw`] carries), and an arm in every dispatch
+//!    method of the kind and of its law: the composite kernel's force, the scene's
+//!    resolution and checks, the archive layout, `simulate check`'s lines. These
+//!    matches are the only ones on a part, and they are generated.
 //! 3. A part with a key of its own also needs the key in [`raw::RawContact`] (the
 //!    table as written, unknown keys refused); its rows of the key table are its own
 //!    (`docs()`, assembled by `keys.rs`), and the scene-doc test fails until
@@ -72,7 +75,9 @@
 //! particles are re-sorted, and puts it in the checkpoint.
 
 pub use law::{ContactLaw, FlatLaw};
-pub use registry::{Damping, Elastic, Rolling, RollingLaw, Tangential, TangentialLaw};
+pub use registry::{
+    Damping, DampingLaw, Elastic, ElasticLaw, Rolling, RollingLaw, Tangential, TangentialLaw,
+};
 pub use tangential::{CoulombViscous, NoTangential, TangentialCoefficients, TangentialForce};
 
 /// Shortest and longest contact a law may give, s: every key that sets a contact's
@@ -141,8 +146,8 @@ impl From<&ContactLaw> for Coefficients {
     fn from(l: &ContactLaw) -> Self {
         let t = l.tangential.coefficients();
         Coefficients {
-            k: l.stiffness,
-            c_n: l.damping * l.effective_mass,
+            k: l.elastic_stiffness(),
+            c_n: l.damping_coefficient(),
             c_t: t.damping * l.effective_mass,
             mu: t.friction,
         }
@@ -313,9 +318,9 @@ impl PartsLaw {
     pub fn new(l: &ContactLaw, clamp: bool, dt: f64) -> Self {
         let c = Coefficients::from(l);
         PartsLaw {
-            elastic: l.elastic,
+            elastic: l.elastic.part(),
             k: l.elastic_stiffness(),
-            damping: l.damping_model,
+            damping: l.damping.part(),
             c_n: l.damping_coefficient(),
             clamp,
             tangential: l.tangential_part(),

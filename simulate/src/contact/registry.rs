@@ -3,14 +3,17 @@
 //! `contact.damping_model`, `contact.tangential` and `contact.rolling`), and an arm in
 //! every dispatch method listed under the kind, each an exhaustive match calling the
 //! part's own function. Nothing outside the part files and these rows matches on a part,
-//! so a row is the only edit a new part needs besides its own file.
+//! so a row is the only edit a new part needs besides its own file. Every kind's parts
+//! own a typed law (`Part::Law`, their coefficients): the rows also make the kind's law
+//! enum ([`ElasticLaw`], [`DampingLaw`], [`TangentialLaw`], [`RollingLaw`]) and the
+//! dispatch of the methods on it.
 
 use super::damping::DampingPart;
 use super::elastic::ElasticPart;
 use super::raw::RawContact;
 use super::rolling::RollingPart;
 use super::tangential::{TangentialCoefficients, TangentialPart, TangentialStep};
-use super::{ContactGeometry, ContactLaw, PartsLaw};
+use super::{ContactGeometry, ContactLaw, FlatLaw, PartsLaw};
 use crate::defaults::KeyDoc;
 use serde::{Deserialize, Serialize};
 
@@ -132,25 +135,32 @@ macro_rules! registry {
 
 registry! {
     /// The normal elastic part of a law.
-    Elastic: ElasticPart {
+    Elastic: ElasticPart => ElasticLaw {
         Linear => super::linear::LinearSpring,
         Hertz => super::hertz::HertzSpring,
     }
     dispatch {
         fn force(k: f64, g: &ContactGeometry) -> (f64, f64, f64);
-        fn stiffness(l: &ContactLaw) -> f64;
-        fn impact(l: &ContactLaw, v: f64) -> Option<(f64, f64)>;
-        fn describe(l: &ContactLaw, dt: f64) -> String;
-        fn tangent_stiffness(l: &ContactLaw, ratio: f64) -> String;
         fn keys(ct: &RawContact) -> Vec<(&'static str, Option<f64>)>;
         fn hint() -> &'static str;
         fn docs() -> &'static [KeyDoc];
+    }
+    build {
+        fn of_flat(f: &FlatLaw);
+    }
+    law {
+        fn stiffness() -> f64;
+        fn secant_stiffness() -> f64;
+        fn impact(contact: &ContactLaw, v: f64) -> Option<(f64, f64)>;
+        fn describe(contact: &ContactLaw, dt: f64) -> String;
+        fn tangent_stiffness(ratio: f64) -> String;
+        fn flat(f: FlatLaw) -> FlatLaw;
     }
 }
 
 registry! {
     /// The normal damping part of a law.
-    Damping: DampingPart {
+    Damping: DampingPart => DampingLaw {
         Viscous => super::viscous::Viscous,
         Tsuji => super::tsuji::Tsuji,
         Viscoelastic => super::viscoelastic::Viscoelastic,
@@ -161,12 +171,20 @@ registry! {
         fn force(c: f64, g: &ContactGeometry, v_n: f64) -> f64;
         fn partners() -> &'static [Elastic];
         fn title() -> &'static str;
-        fn coefficient(l: &ContactLaw) -> f64;
         fn hertz() -> Option<super::damping::HertzDamping>;
-        fn describe(l: &ContactLaw) -> (&'static str, f64);
         fn keys(ct: &RawContact) -> Vec<(&'static str, Option<f64>)>;
         fn docs() -> &'static [KeyDoc];
         fn summary() -> &'static str;
+    }
+    build {
+        fn of_flat(f: &FlatLaw);
+        fn of_coefficient(c: f64, m_eff: f64);
+    }
+    law {
+        fn coefficient(m_eff: f64) -> f64;
+        fn equivalent_damping(t_c: f64, e: f64) -> f64;
+        fn describe(contact: &ContactLaw) -> (&'static str, f64);
+        fn flat(f: FlatLaw) -> FlatLaw;
     }
 }
 

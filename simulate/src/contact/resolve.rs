@@ -13,9 +13,9 @@
 
 use super::ContactLaw;
 use super::damping::HertzDamping;
-use super::hertz;
+use super::hertz::{self, HertzLaw};
 use super::raw::{RawContact, RawWallContact};
-use super::{Damping, Elastic, NoCoefficients, Rolling, RollingLaw, TangentialLaw};
+use super::{Damping, Elastic, ElasticLaw, NoCoefficients, Rolling, RollingLaw, TangentialLaw};
 use crate::defaults::DEFAULTS as D;
 use crate::problems::Check;
 
@@ -154,18 +154,16 @@ fn law(
     let (delta0, t0) = hertz::scales(effective_mass, k_h, v);
     let t_c = imp.time * t0;
     let e = imp.restitution;
-    let stiffness = k_h * (imp.max_overlap * delta0).sqrt();
     ContactLaw {
         effective_mass,
-        stiffness,
-        damping: -2.0 * e.ln() / t_c,
-        omega0: (stiffness / effective_mass).sqrt(),
+        elastic: ElasticLaw::Hertz(HertzLaw {
+            stiffness: k_h,
+            secant_stiffness: k_h * (imp.max_overlap * delta0).sqrt(),
+        }),
+        damping: damping
+            .of_coefficient((cal.coefficient)(d, effective_mass, k_h, v), effective_mass),
         contact_time: t_c,
         restitution: e,
-        elastic: Elastic::Hertz,
-        damping_model: damping,
-        hertz_stiffness: k_h,
-        hertz_damping: (cal.coefficient)(d, effective_mass, k_h, v),
         calibration_speed: v,
         tangential: TangentialLaw::None(NoCoefficients),
         rolling: RollingLaw::None(NoCoefficients),
@@ -175,15 +173,13 @@ fn law(
 fn nan_law(effective_mass: f64, damping: Damping, v: f64) -> ContactLaw {
     ContactLaw {
         effective_mass,
-        stiffness: f64::NAN,
-        damping: f64::NAN,
-        omega0: f64::NAN,
+        elastic: ElasticLaw::Hertz(HertzLaw {
+            stiffness: f64::NAN,
+            secant_stiffness: f64::NAN,
+        }),
+        damping: damping.of_coefficient(f64::NAN, effective_mass),
         contact_time: f64::NAN,
         restitution: f64::NAN,
-        elastic: Elastic::Hertz,
-        damping_model: damping,
-        hertz_stiffness: f64::NAN,
-        hertz_damping: f64::NAN,
         calibration_speed: v,
         tangential: TangentialLaw::None(NoCoefficients),
         rolling: RollingLaw::None(NoCoefficients),
@@ -339,7 +335,7 @@ pub(crate) fn hertz_laws(
         pair = nan_law(mass / 2.0, damping, v);
     }
     // Walls: same E*, R_eff = R, so k_h = pair k_h √2; the same material damping.
-    let k_wall = pair.hertz_stiffness * std::f64::consts::SQRT_2;
+    let k_wall = pair.elastic_stiffness() * std::f64::consts::SQRT_2;
     let wall_source = match source {
         DampingSource::Constant(a) => DampingSource::Constant(a),
         // Without a material constant the walls keep the pair's restitution (Tsuji:
@@ -347,8 +343,8 @@ pub(crate) fn hertz_laws(
         DampingSource::Restitution(e) => match cal.constant {
             None => DampingSource::Restitution(e),
             Some(m) => DampingSource::Constant((m.of_coefficient)(
-                pair.hertz_damping,
-                pair.hertz_stiffness,
+                pair.damping_coefficient(),
+                pair.elastic_stiffness(),
             )),
         },
     };

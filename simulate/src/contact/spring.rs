@@ -79,10 +79,7 @@ impl TangentialPart for Spring {
     }
     /// μ and γ_t, then k_t as the elastic part states it.
     fn describe(l: &SpringLaw, contact: &ContactLaw) -> String {
-        l.coulomb.describe()
-            + &contact
-                .elastic
-                .tangent_stiffness(contact, l.stiffness_ratio)
+        l.coulomb.describe() + &contact.elastic.tangent_stiffness(l.stiffness_ratio)
     }
     fn spins() -> bool {
         true

@@ -4,10 +4,10 @@
 //! (`contact.viscoelastic_constant`) or a restitution at the calibration speed; the
 //! walls share the pair's A.
 
-use super::damping::{DampingPart, HertzDamping, MaterialConstant};
+use super::damping::{DampingCoefficient, DampingPart, HertzDamping, MaterialConstant};
 use super::hertz::scales;
 use super::raw::RawContact;
-use super::{ContactGeometry, ContactLaw, Elastic};
+use super::{ContactGeometry, ContactLaw, Elastic, FlatLaw};
 use crate::defaults::{DocDefault::*, KeyDoc, key};
 
 /// The viscoelastic damping's key.
@@ -23,6 +23,7 @@ pub const KEYS: &[KeyDoc] = &[key!(
 pub struct Viscoelastic;
 impl DampingPart for Viscoelastic {
     const NAME: &'static str = "viscoelastic";
+    type Law = DampingCoefficient;
     #[inline(always)]
     fn force(c: f64, g: &ContactGeometry, v_n: f64) -> f64 {
         -c * g.overlap.sqrt() * v_n
@@ -33,8 +34,11 @@ impl DampingPart for Viscoelastic {
     fn title() -> &'static str {
         "Hertz with viscoelastic damping, F_n = k_h δ^{3/2} − (3/2) A k_h √δ v_n"
     }
-    fn coefficient(l: &ContactLaw) -> f64 {
-        l.hertz_damping
+    fn coefficient(l: &DampingCoefficient, _: f64) -> f64 {
+        l.c
+    }
+    fn of_coefficient(c: f64, _: f64) -> DampingCoefficient {
+        DampingCoefficient { c }
     }
     /// c = (3/2) A k_h: d = (3/2) A/t₀ = c/(k_h t₀).
     fn hertz() -> Option<HertzDamping> {
@@ -52,8 +56,14 @@ impl DampingPart for Viscoelastic {
             }),
         })
     }
-    fn describe(l: &ContactLaw) -> (&'static str, f64) {
-        ("A", l.hertz_damping / (1.5 * l.hertz_stiffness))
+    fn describe(l: &DampingCoefficient, contact: &ContactLaw) -> (&'static str, f64) {
+        ("A", l.c / (1.5 * contact.elastic.stiffness()))
+    }
+    fn of_flat(f: &FlatLaw) -> DampingCoefficient {
+        DampingCoefficient::of_flat(f)
+    }
+    fn flat(l: &DampingCoefficient, f: FlatLaw) -> FlatLaw {
+        l.flat(f)
     }
     fn keys(ct: &RawContact) -> Vec<(&'static str, Option<f64>)> {
         vec![("contact.viscoelastic_constant", ct.viscoelastic_constant)]

@@ -101,7 +101,7 @@ pub(super) fn resolve(
         ),
     };
     if ct.tangential_damping.is_none() && tangential.spins() {
-        tangential_damping = pair.damping / 2.0;
+        tangential_damping = pair.equivalent_damping() / 2.0;
     }
     pair.set_tangential(TangentialCoefficients {
         friction,

@@ -61,7 +61,10 @@ pub fn apply(text: &str, base: &Scene, change: &Change, label: &str) -> Result<(
             contact.insert("contact_time".into(), Value::Float(tc));
         }
         if !contact.contains_key("restitution") && !scale(contact, "damping", 1.0 / c)? {
-            contact.insert("damping".into(), Value::Float(base.pair.damping / c));
+            contact.insert(
+                "damping".into(),
+                Value::Float(base.pair.equivalent_damping() / c),
+            );
         }
         scale(contact, "tangential_damping", 1.0 / c)?;
         for wall in ["plates", "side_wall"] {
@@ -120,8 +123,12 @@ mod tests {
         let (_, s) = apply(STEEL, &b, &change, "steel").unwrap();
         let c: f64 = 1e-4 / b.pair.contact_time;
         assert!((s.pair.contact_time - 1e-4).abs() < 1e-15);
-        assert!((s.pair.stiffness * c * c / b.pair.stiffness - 1.0).abs() < 1e-12);
-        assert!((s.pair.damping * c / b.pair.damping - 1.0).abs() < 1e-12);
+        assert!(
+            (s.pair.secant_stiffness() * c * c / b.pair.secant_stiffness() - 1.0).abs() < 1e-12
+        );
+        assert!(
+            (s.pair.equivalent_damping() * c / b.pair.equivalent_damping() - 1.0).abs() < 1e-12
+        );
         assert!(
             (s.pair.tangential_damping() * c / b.pair.tangential_damping() - 1.0).abs() < 1e-12
         );
