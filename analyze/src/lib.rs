@@ -35,8 +35,10 @@ pub mod view;
 pub mod voronoi;
 
 pub use analyses::frames::step;
+pub use analyses::frames::{TimePoint, gamma_changes};
 pub use analyses::lindemann::compute as lindemann;
 pub use analyses::profile::compute as profile;
+pub use analyses::{Analyses, AnalysisOptions, RunAnalysis};
 pub use box2d::PlaneBox;
 pub use error::{Error, Result};
 pub use frame::Frame;
@@ -49,10 +51,7 @@ pub use order::BondOrder;
 pub use phase::{
     AnalyzedFrame, Cluster, FrameStructure, FrameSummary, Phase, PhaseParams, analyze_frame,
 };
-pub use pipeline::{
-    Analyses, AnalysisOptions, FrameRow, FrameSelection, RunAnalysis, TimePoint, analyze_run,
-    gamma_changes,
-};
+pub use pipeline::{FrameRow, FrameSelection, analyze_run};
 pub use profile::{EdgeProfile, ProfileParams, ProfileTable};
 pub use ramp::{LevelSummary, MeanSe};
 pub use read::{ProtocolKind, RunFrames, RunGeometry, StampedFrame};

@@ -1,7 +1,8 @@
 //! Per-Γ-level summaries of a run: the frames of one protocol level averaged into one
-//! row (phase fractions, A_c/A_p, temperatures; the `lindemann` analysis adds the
-//! level's Lindemann ratios, and the `profile` analysis makes its edge profile, see
-//! [`crate::analyses`]). A Γ ramp then reads as a table with one row per level.
+//! row (phase fractions, A_c/A_p, temperatures; the `lindemann` analysis measures the
+//! level's Lindemann ratios, and the `profile` analysis its edge profile, each in its
+//! own result, see [`crate::analyses`]). A Γ ramp then reads as a table with one row per
+//! level.
 //!
 //! A level is a maximal run of consecutive analysed frames with the same protocol stage
 //! and Γ. Means come with the standard error of the mean over frames, s/√n, which
@@ -9,7 +10,6 @@
 //! as a lower bound.
 
 use crate::error::{Error, Result};
-use crate::lindemann::LindemannResult;
 use crate::phase::{AnalyzedFrame, FrameSummary};
 use crate::temperature::GroupTemperature;
 
@@ -74,9 +74,6 @@ pub struct LevelSummary {
     pub t_z_square: Option<MeanSe>,
     pub t_xy_liquid: Option<MeanSe>,
     pub t_z_liquid: Option<MeanSe>,
-    /// Lindemann ratios over the level's frames, or why there are none
-    /// ([`LINDEMANN_NOT_CHOSEN`] unless the `lindemann` analysis was chosen).
-    pub lindemann: std::result::Result<LindemannResult, String>,
 }
 
 /// Accumulates the frames of one level.
@@ -89,9 +86,6 @@ pub struct LevelAccumulator {
     phases: Vec<f64>,
     summaries: Vec<FrameSummary>,
 }
-
-/// The Lindemann note of a level whose Lindemann analysis was not chosen.
-pub const LINDEMANN_NOT_CHOSEN: &str = "lindemann analysis not chosen";
 
 impl LevelAccumulator {
     /// The accumulator of the level at position `level` in the run, of this stage and Γ.
@@ -117,7 +111,7 @@ impl LevelAccumulator {
         self.summaries.push(analyzed.structure.summary);
     }
 
-    /// The level's row, with [`LINDEMANN_NOT_CHOSEN`] as its Lindemann note.
+    /// The level's row.
     pub fn finish(self) -> Result<LevelSummary> {
         let s = &self.summaries;
         let (Some(&time_start), Some(&time_end)) = (self.times.first(), self.times.last()) else {
@@ -157,7 +151,6 @@ impl LevelAccumulator {
             t_z_square: temp(&|f| f.temperature_square, true),
             t_xy_liquid: temp(&|f| f.temperature_liquid, false),
             t_z_liquid: temp(&|f| f.temperature_liquid, true),
-            lindemann: Err(LINDEMANN_NOT_CHOSEN.to_owned()),
         })
     }
 }
@@ -280,7 +273,6 @@ mod tests {
             t_z_square: None,
             t_xy_liquid: None,
             t_z_liquid: None,
-            lindemann: Err(String::new()),
         }
     }
 

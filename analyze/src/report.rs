@@ -7,13 +7,14 @@ use std::path::{Path, PathBuf};
 use serde_json::json;
 
 use crate::analyses::ANALYSES;
+use crate::analyses::{AnalysisOptions, RunAnalysis};
 use crate::columns::Units;
 use crate::error::{Error, Result};
 use crate::extxyz::{ExtxyzWriter, LengthUnit};
 use crate::partial::{Opener, create_partial, write_whole};
 use crate::phase::analyze_frame;
-use crate::pipeline::{AnalysisOptions, FrameSelection, RunAnalysis, selection_note};
 pub use crate::pipeline::{BOTH_FORMATS, ReportOptions};
+use crate::pipeline::{FrameSelection, selection_note};
 use crate::plot::plot_snapshot;
 use crate::read::RunFrames;
 use crate::table::{TableFormat, TableStream, particles_table, write_table_in};

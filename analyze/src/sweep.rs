@@ -29,10 +29,11 @@ use schemas::sweep_dir::{ChainCheck, SweepDir, brief_reason, check_chain};
 use schemas::{ArchiveReader, EventKind, Message, ReadError, RunState};
 use serde::{Deserialize, Serialize};
 
+use crate::analyses::AnalysisOptions;
 use crate::analyses::lindemann::table::lindemann_table;
 use crate::analyses::ramp::table::ramp_table;
 use crate::error::{Error, Result};
-use crate::pipeline::{AnalysisOptions, analyze_run};
+use crate::pipeline::analyze_run;
 use crate::plot::{PhaseSeries, plot_phase_diagram};
 use crate::ramp::{check_transition_threshold, transition_gammas};
 use crate::table::write_table;
@@ -206,7 +207,10 @@ fn analyse_one(
     let steady = steady_stages(chain)?;
     let levels = &analysis.levels;
     let mut df = ramp_table(levels, &options.run.phase)?;
-    let lindemann = lindemann_table(levels)?;
+    // Without the `lindemann` analysis, its columns are nulls.
+    let not_run = vec![Err(String::new()); levels.len()];
+    let ratios = (analysis.results.lindemann.as_ref()).map_or(&not_run, |r| &r.levels);
+    let lindemann = lindemann_table(&levels.iter().zip(ratios).collect::<Vec<_>>())?;
     let table = |source| Error::Table {
         table: table_path.display().to_string(),
         source,

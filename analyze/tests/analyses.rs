@@ -7,6 +7,7 @@ use std::collections::BTreeSet;
 use std::path::PathBuf;
 
 use analyze::analyses::ANALYSES;
+use analyze::pipeline::{self, Analysis, FrameAccumulator, FramePlace};
 use analyze::report::{ReportOptions, figures_not_drawn, write_report};
 use analyze::table::TableFormat;
 use analyze::{Analyses, AnalysisOptions, analyze_run};
@@ -95,17 +96,84 @@ fn each_analysis_alone_writes_its_own_tables_and_figures() {
     std::fs::remove_dir_all(dir).unwrap();
 }
 
+/// The results of a list of analyses defined outside the crate: one typed field.
+#[derive(Debug, Clone, Default)]
+struct Counted {
+    frames: Option<usize>,
+}
+
+/// Counts the frames of the tables' selection.
+struct Count;
+
+impl Analysis<Counted> for Count {
+    fn name(&self) -> &'static str {
+        "count"
+    }
+
+    fn about(&self) -> &'static str {
+        "Counts the frames"
+    }
+
+    fn accumulator(
+        &self,
+        _options: &pipeline::AnalysisOptions<Counted>,
+    ) -> analyze::Result<Option<Box<dyn FrameAccumulator<Counted>>>> {
+        Ok(Some(Box::new(Counter(0))))
+    }
+
+    fn tables(
+        &self,
+        _run: &pipeline::RunAnalysis<Counted>,
+        _options: &pipeline::AnalysisOptions<Counted>,
+    ) -> analyze::Result<Vec<(&'static str, polars::prelude::DataFrame)>> {
+        Ok(Vec::new())
+    }
+}
+
+struct Counter(usize);
+
+impl FrameAccumulator<Counted> for Counter {
+    fn accumulate(&mut self, _: &analyze::AnalyzedFrame, _: &FramePlace) -> analyze::Result<()> {
+        self.0 += 1;
+        Ok(())
+    }
+
+    fn finish(self: Box<Self>, run: &mut pipeline::RunAnalysis<Counted>) -> analyze::Result<()> {
+        run.results.frames = Some(self.0);
+        Ok(())
+    }
+}
+
+const COUNTING: &[&dyn Analysis<Counted>] = &[&Count];
+
 #[test]
-fn a_result_without_a_field_of_its_own_is_read_back_by_name_and_type() {
-    let options = AnalysisOptions {
-        analyses: Analyses::NONE,
-        ..AnalysisOptions::default()
+fn another_list_of_analyses_has_its_own_typed_results() {
+    let defaults = AnalysisOptions::default();
+    let options = pipeline::AnalysisOptions::<Counted> {
+        phase: defaults.phase,
+        profile: defaults.profile,
+        lindemann: defaults.lindemann,
+        selection: defaults.selection,
+        every: defaults.every,
+        from: defaults.from,
+        to: defaults.to,
+        analyses: pipeline::Analyses::all_of(COUNTING),
+        timeline: defaults.timeline,
     };
-    let mut run = analyze_run(&[fixture()], &options, |_| {}).unwrap();
-    assert!(run.extra.is_empty() && run.timeline.is_empty() && run.profiles.is_empty());
-    run.extra
-        .insert("count", std::sync::Arc::new(run.rows.len()));
-    assert_eq!(run.result::<usize>("count"), Some(&run.rows.len()));
-    assert_eq!(run.result::<f64>("count"), None);
-    assert_eq!(run.result::<usize>("other"), None);
+    let run = analyze_run(&[fixture()], &options, |_| {}).unwrap();
+    assert_eq!(run.results.frames, Some(run.rows.len()));
+    let none = pipeline::AnalysisOptions {
+        analyses: pipeline::Analyses::none_of(COUNTING),
+        ..options
+    };
+    let run = analyze_run(&[fixture()], &none, |_| {}).unwrap();
+    assert_eq!(run.results.frames, None);
+    // The crate's list: each chosen analysis fills its own field, the others stay empty.
+    let only = AnalysisOptions {
+        analyses: Analyses::NONE.with("profile", true).unwrap(),
+        ..defaults
+    };
+    let run = analyze_run(&[fixture()], &only, |_| {}).unwrap();
+    let r = &run.results;
+    assert!(r.profile.is_some() && r.lindemann.is_none() && r.frames.is_none());
 }

@@ -285,20 +285,18 @@ fn measured_frames_are_grouped_into_levels() {
     assert_eq!(result.rows.len(), 8, "4 measured frames per level");
     assert!(result.rows.iter().all(|r| r.measuring));
     assert_eq!(result.levels.len(), 2);
-    for (level, (stage, gamma)) in result.levels.iter().zip([(0, 2.0), (1, 2.025)]) {
+    let rated = result.levels.iter().zip(ratios(&result));
+    for ((level, ratio), (stage, gamma)) in rated.zip([(0, 2.0), (1, 2.025)]) {
         assert_eq!(
             (level.stage, level.gamma, level.frames),
             (Some(stage), gamma, 4)
         );
         assert!(level.square_area_fraction.mean > 0.1, "{level:?}");
-        let l = level
-            .lindemann
-            .as_ref()
-            .expect("the patch interior stays square");
+        let l = ratio.as_ref().expect("the patch interior stays square");
         assert!(l.particles >= 100 && (l.lattice_spacing / (0.75 * SIGMA_M) - 1.0).abs() < 0.01);
         assert!(level.t_xy_all.is_some());
     }
-    assert_eq!(result.profiles.len(), 2);
+    assert_eq!(result.results.profile.as_ref().unwrap().levels.len(), 2);
     // The rows agree with analysing the same frame directly.
     let direct = {
         let mut frames = analyze::RunFrames::open(std::slice::from_ref(&file)).unwrap();
@@ -1085,6 +1083,15 @@ fn files_of_different_scenes_are_not_spliced() {
     std::fs::remove_dir_all(dir).unwrap();
 }
 
+/// The Lindemann ratios of each level of `run` (the `lindemann` analysis ran).
+fn ratios(run: &analyze::RunAnalysis) -> &[analyze::analyses::lindemann::LevelRatio] {
+    &run.results
+        .lindemann
+        .as_ref()
+        .expect("lindemann ran")
+        .levels
+}
+
 fn read_parquet(path: &Path) -> DataFrame {
     ParquetReader::new(std::fs::File::open(path).unwrap())
         .finish()
@@ -1219,8 +1226,8 @@ fn a_report_writes_the_issue_tables_in_both_formats_with_the_same_columns() {
     // The Lindemann table: one row per measurement window, both ratios, a and |S|.
     let lindemann = read_parquet(&out.join("lindemann.parquet"));
     assert_eq!(lindemann.height(), 2);
-    for (k, level) in result.levels.iter().enumerate() {
-        let l = level.lindemann.as_ref().unwrap();
+    for (k, ratio) in ratios(&result).iter().enumerate() {
+        let l = ratio.as_ref().unwrap();
         let get = |c: &str| lindemann.column(c).unwrap().f64().unwrap().get(k).unwrap();
         assert_eq!(get("lindemann_classic"), l.classic);
         assert_eq!(get("lindemann_relative"), l.relative);
@@ -1241,13 +1248,12 @@ fn a_report_writes_the_issue_tables_in_both_formats_with_the_same_columns() {
     }
     // Per particle: one row per (level, measured particle), with the window's values.
     let per = read_parquet(&out.join("lindemann_particles.parquet"));
-    let total: usize = result
-        .levels
+    let total: usize = ratios(&result)
         .iter()
-        .map(|l| l.lindemann.as_ref().unwrap().particles)
+        .map(|l| l.as_ref().unwrap().particles)
         .sum();
     assert_eq!(per.height(), total);
-    let first = &result.levels[0].lindemann.as_ref().unwrap().per_particle[0];
+    let first = &ratios(&result)[0].as_ref().unwrap().per_particle[0];
     let id = per.column("id").unwrap().u64().unwrap().get(0).unwrap();
     let classic = per.column("lindemann_classic").unwrap().f64().unwrap();
     assert_eq!(
@@ -1258,11 +1264,8 @@ fn a_report_writes_the_issue_tables_in_both_formats_with_the_same_columns() {
     let conv = read_parquet(&out.join("lindemann_convergence.parquet"));
     assert_eq!(conv.height(), 2);
     let conv_classic = conv.column("lindemann_classic").unwrap().f64().unwrap();
-    for (k, level) in result.levels.iter().enumerate() {
-        assert_eq!(
-            conv_classic.get(k),
-            Some(level.lindemann.as_ref().unwrap().classic)
-        );
+    for (k, ratio) in ratios(&result).iter().enumerate() {
+        assert_eq!(conv_classic.get(k), Some(ratio.as_ref().unwrap().classic));
     }
     // The ramp table: means and standard errors per level, no Lindemann columns.
     let ramp = read_parquet(&out.join("ramp.parquet"));
@@ -1432,10 +1435,8 @@ fn chosen_analyses_skip_their_work_tables_and_figures() {
     };
     let result = analyze_run(std::slice::from_ref(&file), &options, |_| {}).unwrap();
     // Skipped accumulators did no work.
-    assert!(result.profiles.is_empty() && result.pooled_profile.is_none());
-    assert!(result.levels.iter().all(|l| {
-        l.lindemann.as_ref().err().map(String::as_str) == Some(analyze::ramp::LINDEMANN_NOT_CHOSEN)
-    }));
+    let r = &result.results;
+    assert!(r.profile.is_none() && r.lindemann.is_none() && r.frames.is_none());
     assert_eq!(result.levels.len(), 2);
     let out = dir.join("out");
     write_report(
@@ -2233,18 +2234,16 @@ fn figures_of_a_ramp_a_step_and_a_one_level_run() {
         let options = AnalysisOptions::default();
         let result = analyze_run(std::slice::from_ref(&file), &options, |_| {}).unwrap();
         // The timeline: every frame; the tables: the 4 measured frames of each level.
-        let times: Vec<f64> = result.timeline.iter().map(|p| p.time).collect();
+        let timeline = &result.results.frames.as_ref().unwrap().points;
+        let times: Vec<f64> = timeline.iter().map(|p| p.time).collect();
         assert_eq!(
             times,
             steps.iter().map(|s| s.time).collect::<Vec<_>>(),
             "{name}"
         );
         assert_eq!(result.rows.len(), 4 * steps.len() / 7, "{name}");
-        assert!(
-            result.timeline.iter().any(|p| !p.measuring),
-            "{name}: transients"
-        );
-        let changes = analyze::gamma_changes(&result.timeline);
+        assert!(timeline.iter().any(|p| !p.measuring), "{name}: transients");
+        let changes = analyze::gamma_changes(timeline);
         let expected: Vec<(f64, f64)> = steps
             .windows(2)
             .filter(|w| w[0].gamma != w[1].gamma)
@@ -2253,7 +2252,7 @@ fn figures_of_a_ramp_a_step_and_a_one_level_run() {
         assert_eq!(changes, expected, "{name}");
         assert_eq!(changes.len(), usize::from(steps.len() > 7), "{name}");
         assert_eq!(
-            analyze::analyses::frames::figure::measurement_windows(&result.timeline).len(),
+            analyze::analyses::frames::figure::measurement_windows(timeline).len(),
             steps.len() / 7,
             "{name}: one measurement window per level"
         );
@@ -2320,7 +2319,7 @@ fn figures_of_a_ramp_a_step_and_a_one_level_run() {
         ..AnalysisOptions::default()
     };
     let result = analyze_run(std::slice::from_ref(&file), &options, |_| {}).unwrap();
-    assert!(result.timeline.is_empty());
+    assert!(result.results.frames.as_ref().unwrap().points.is_empty());
     let report = ReportOptions::default();
     let why = analyze::report::figures_not_drawn(&result, &options, &report);
     assert_eq!(why.len(), 1);

@@ -28,13 +28,9 @@
 //!      [`FrameAccumulator`] that sees each frame of the tables' selection
 //!      ([`accumulate`](FrameAccumulator::accumulate)), hears where each Γ level ends
 //!      ([`end_level`](FrameAccumulator::end_level), which may add to the level's
-//!      summary) and, at the end, puts what it found into the
-//!      [`RunAnalysis`](crate::pipeline::RunAnalysis)
-//!      ([`finish`](FrameAccumulator::finish)). The first analyses have fields of
-//!      their own there (`timeline`, `profiles`, the levels' `lindemann`); a new one
-//!      stores its result in [`RunAnalysis::extra`](crate::pipeline::RunAnalysis::extra)
-//!      under its name, and its tables read it back with
-//!      [`RunAnalysis::result`](crate::pipeline::RunAnalysis::result);
+//!      summary) and, at the end, puts its result into its own field of [`Results`]
+//!      ([`finish`](FrameAccumulator::finish): `run.results.<name> = Some(…)`), a type
+//!      its folder defines;
 //!    - its [`tables`](Analysis::tables) (name and polars table, built in its
 //!      `table.rs` with the column builders of [`crate::table`]; each table and its
 //!      columns, with their units, go into [`crate::columns::TABLES`], from which
@@ -45,9 +41,10 @@
 //!      `crate::plot::Figure` drawn with `crate::plot::render`);
 //!    - the top-level entries it adds to `analysis.json`
 //!      ([`record_keys`](Analysis::record_keys), [`record`](Analysis::record)).
-//! 2. Declare the folder below (`pub mod`) and add one line, the unit struct, to
-//!    [`ANALYSES`]. Its place there is the order of its tables and of its name in
-//!    `analysis.json` among the others'.
+//! 2. Declare the folder below (`pub mod`), add one line, the unit struct, to
+//!    [`ANALYSES`] (its place there is the order of its tables and of its name in
+//!    `analysis.json` among the others'), and, if it keeps a result, its field to
+//!    [`Results`].
 //! 3. If it has options, add them to [`AnalysisOptions`] (`crate::pipeline`), to its
 //!    default here and to `AnalysisArgs` in `main.rs`, check them in
 //!    [`validate`](Analysis::validate) and record them in
@@ -57,10 +54,9 @@
 //! `analyze/tests/analyses.rs` runs each analysis alone and checks that it writes
 //! exactly its tables and figures, and that their columns are documented.
 
-pub use crate::pipeline::{
-    Analyses, Analysis, ExtraResults, Figure, FrameAccumulator, FramePlace, ReportOptions,
-};
-use crate::pipeline::{AnalysisOptions, FrameSelection};
+use crate::error::{Error, Result};
+use crate::pipeline::{self, FrameSelection};
+pub use crate::pipeline::{Analysis, FrameAccumulator, FramePlace, ReportOptions};
 
 pub mod frames;
 pub mod lindemann;
@@ -70,7 +66,7 @@ pub mod ramp;
 /// Every analysis, in table order: the order of the tables `write_report` writes and
 /// of the names in `analysis.json` (figures have their own [`Figure::place`]). Adding an analysis adds one line here
 /// (module documentation).
-pub const ANALYSES: &[&dyn Analysis] = &[
+pub const ANALYSES: &[&dyn Analysis<Results>] = &[
     &frames::Frames,
     &profile::Profile,
     &lindemann::Lindemann,
@@ -79,6 +75,39 @@ pub const ANALYSES: &[&dyn Analysis] = &[
 
 // [`Analyses`] holds one bit per analysis.
 const _: () = assert!(ANALYSES.len() <= u32::BITS as usize);
+
+/// The results of the analyses of [`ANALYSES`]: one typed field per analysis that keeps
+/// a result of its own, `None` unless it ran, filled by its accumulator's
+/// [`finish`](FrameAccumulator::finish) (`ramp` reads the level summaries every run
+/// collects, and has none). The pipeline is generic over this type
+/// ([`crate::pipeline`], "Typed results"), so it names no analysis.
+#[derive(Debug, Clone, Default)]
+pub struct Results {
+    /// The `frames` analysis's time plot readings.
+    pub frames: Option<frames::Timeline>,
+    /// The `profile` analysis's edge profiles.
+    pub profile: Option<profile::Profiles>,
+    /// The `lindemann` analysis's ratios, one entry per level.
+    pub lindemann: Option<lindemann::LevelRatios>,
+}
+
+/// The result of the analysis `name` that `field` holds, or an error if it did not run
+/// (its tables were asked for without it).
+pub(crate) fn ran<'a, T>(field: &'a Option<T>, name: &'static str) -> Result<&'a T> {
+    field.as_ref().ok_or_else(|| Error::Inconsistent {
+        accumulator: name,
+        reason: "the analysis did not run, so it has no result".to_owned(),
+    })
+}
+
+/// The pipeline's types over the results of [`ANALYSES`].
+pub type RunAnalysis = pipeline::RunAnalysis<Results>;
+/// Options of a run analysis over [`ANALYSES`].
+pub type AnalysisOptions = pipeline::AnalysisOptions<Results>;
+/// A choice among [`ANALYSES`].
+pub type Analyses = pipeline::Analyses<Results>;
+/// A figure of an analysis of [`ANALYSES`].
+pub type Figure = pipeline::Figure<Results>;
 
 impl Analyses {
     /// All analyses of [`ANALYSES`] (the default).

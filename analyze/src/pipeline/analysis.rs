@@ -3,8 +3,12 @@
 //! [`Analyses`], a choice among a list of analyses. The list itself
 //! ([`crate::analyses::ANALYSES`]) lives above the pipeline and the analyses: this
 //! module imports no analysis.
+//!
+//! Every type here is generic over `R`, the results of the list's analyses (the
+//! crate's is [`crate::analyses::Results`], one typed field per analysis): an
+//! accumulator puts its analysis's result into [`RunAnalysis::results`], and the
+//! analysis's tables and figures read it back from there, typed.
 
-use std::any::Any;
 use std::path::Path;
 
 use polars::prelude::DataFrame;
@@ -17,34 +21,38 @@ use crate::ramp::LevelSummary;
 use crate::table::TableFormat;
 
 /// One analysis of a run (module documentation: how to add one).
-pub trait Analysis: Sync {
+pub trait Analysis<R>: Sync {
     /// Its name: the value of `--only`/`--skip`, and its name in `analysis.json`.
     fn name(&self) -> &'static str;
     /// What it computes, in one line (the help of its `--only`/`--skip` value).
     fn about(&self) -> &'static str;
     /// Checks its options. Every analysis's options are checked, chosen or not, before
     /// any frame is read.
-    fn validate(&self, _options: &AnalysisOptions) -> Result<()> {
+    fn validate(&self, _options: &AnalysisOptions<R>) -> Result<()> {
         Ok(())
     }
     /// Its options as recorded in `analysis.json` (`"options"`, under its name); `None`
     /// when it has none. Recorded whether it was chosen or not.
-    fn options_record(&self, _options: &AnalysisOptions) -> Option<serde_json::Value> {
+    fn options_record(&self, _options: &AnalysisOptions<R>) -> Option<serde_json::Value> {
         None
     }
-    /// A fresh accumulator over the run's frames; `None` for an analysis that reads
-    /// only what every run collects (the rows and level summaries of [`RunAnalysis`]).
-    fn accumulator(&self, _options: &AnalysisOptions) -> Result<Option<Box<dyn FrameAccumulator>>> {
+    /// A fresh accumulator over the run's frames, which puts the analysis's result into
+    /// [`RunAnalysis::results`]; `None` for an analysis that reads only what every run
+    /// collects (the rows and level summaries of [`RunAnalysis`]).
+    fn accumulator(
+        &self,
+        _options: &AnalysisOptions<R>,
+    ) -> Result<Option<Box<dyn FrameAccumulator<R>>>> {
         Ok(None)
     }
     /// Its tables, named (the file stem) and in order.
     fn tables(
         &self,
-        run: &RunAnalysis,
-        options: &AnalysisOptions,
+        run: &RunAnalysis<R>,
+        options: &AnalysisOptions<R>,
     ) -> Result<Vec<(&'static str, DataFrame)>>;
     /// Its figures, in order.
-    fn figures(&self) -> &'static [Figure] {
+    fn figures(&self) -> &'static [Figure<R>] {
         &[]
     }
     /// The top-level keys it adds to `analysis.json`. Each is written for every run,
@@ -55,8 +63,8 @@ pub trait Analysis: Sync {
     /// Values of some of its [`Analysis::record_keys`] for this run.
     fn record(
         &self,
-        _run: &RunAnalysis,
-        _options: &AnalysisOptions,
+        _run: &RunAnalysis<R>,
+        _options: &AnalysisOptions<R>,
         _report: &ReportOptions,
     ) -> Vec<(&'static str, serde_json::Value)> {
         Vec::new()
@@ -64,7 +72,7 @@ pub trait Analysis: Sync {
 }
 
 /// A figure of an analysis, written as PNG and SVG under its name.
-pub struct Figure {
+pub struct Figure<R: 'static> {
     /// The file stem, and its name in `analysis.json`'s `figures_not_drawn`.
     pub name: &'static str,
     /// Where the figure comes among the chosen analyses' figures: they are drawn, and
@@ -75,9 +83,9 @@ pub struct Figure {
     pub place: u8,
     /// Why the run has nothing to show in it, if it has not: the figure is then not
     /// drawn, and the reason is printed and recorded.
-    pub left_out: fn(&RunAnalysis, &AnalysisOptions) -> Option<String>,
+    pub left_out: fn(&RunAnalysis<R>, &AnalysisOptions<R>) -> Option<String>,
     /// Draws it to `path` (format by the extension).
-    pub draw: fn(&RunAnalysis, &AnalysisOptions, &Path) -> Result<()>,
+    pub draw: fn(&RunAnalysis<R>, &AnalysisOptions<R>, &Path) -> Result<()>,
 }
 
 /// Where an analysed frame lies in the run.
@@ -94,9 +102,9 @@ pub struct FramePlace {
 /// [wants them](FrameAccumulator::wants_timeline)), [`FrameAccumulator::accumulate`]
 /// for the frames of the tables' selection, [`FrameAccumulator::end_level`] after the
 /// last frame of each Γ level, and [`FrameAccumulator::finish`] once at the end.
-pub trait FrameAccumulator {
-    /// Whether it wants the frames of the time plot ([`crate::RunAnalysis::timeline`]:
-    /// every frame of the time window, transients included). Frames that only the time
+pub trait FrameAccumulator<R> {
+    /// Whether it wants the frames of the time plot (every frame of the time window,
+    /// transients included). Frames that only the time
     /// plot needs are analysed only if some accumulator wants them.
     fn wants_timeline(&self) -> bool {
         false
@@ -109,14 +117,10 @@ pub trait FrameAccumulator {
     fn end_level(&mut self, _level: &mut LevelSummary) -> Result<()> {
         Ok(())
     }
-    /// Puts the results into the run's analysis (its levels are final).
-    fn finish(self: Box<Self>, run: &mut RunAnalysis) -> Result<()>;
+    /// Puts the analysis's result into the run's [`RunAnalysis::results`] (its levels
+    /// are final).
+    fn finish(self: Box<Self>, run: &mut RunAnalysis<R>) -> Result<()>;
 }
-
-/// Results of analyses without a field of their own in [`RunAnalysis`], by analysis
-/// name ([`RunAnalysis::extra`]).
-pub type ExtraResults =
-    std::collections::BTreeMap<&'static str, std::sync::Arc<dyn Any + Send + Sync>>;
 
 /// Which analyses a run computes (and which tables and figures it writes): a subset of
 /// a list of analyses (the crate's is [`crate::analyses::ANALYSES`], whose
@@ -124,17 +128,24 @@ pub type ExtraResults =
 ///
 /// Every analysed frame is always analysed (phases, A_c/A_p, temperatures): the
 /// analyses are accumulators over those frames, and one not chosen is not accumulated.
-#[derive(Clone, Copy)]
-pub struct Analyses {
+pub struct Analyses<R: 'static> {
     /// Every analysis of the list, chosen or not, in table order.
-    list: &'static [&'static dyn Analysis],
+    list: &'static [&'static dyn Analysis<R>],
     /// One bit per analysis of `list`.
     chosen: u32,
 }
 
-impl Analyses {
+impl<R> Clone for Analyses<R> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<R> Copy for Analyses<R> {}
+
+impl<R> Analyses<R> {
     /// Every analysis of `list` (at most 32).
-    pub const fn all_of(list: &'static [&'static dyn Analysis]) -> Self {
+    pub const fn all_of(list: &'static [&'static dyn Analysis<R>]) -> Self {
         assert!(list.len() <= u32::BITS as usize);
         let chosen = if list.is_empty() {
             0
@@ -145,13 +156,13 @@ impl Analyses {
     }
 
     /// No analysis of `list`; enable some with [`Analyses::with`].
-    pub const fn none_of(list: &'static [&'static dyn Analysis]) -> Self {
+    pub const fn none_of(list: &'static [&'static dyn Analysis<R>]) -> Self {
         assert!(list.len() <= u32::BITS as usize);
         Self { list, chosen: 0 }
     }
 
     /// Every analysis of the list, chosen or not, in table order.
-    pub fn list(&self) -> &'static [&'static dyn Analysis] {
+    pub fn list(&self) -> &'static [&'static dyn Analysis<R>] {
         self.list
     }
 
@@ -179,7 +190,7 @@ impl Analyses {
     }
 
     /// The chosen analyses, in table order.
-    pub fn iter(self) -> impl Iterator<Item = &'static dyn Analysis> {
+    pub fn iter(self) -> impl Iterator<Item = &'static dyn Analysis<R>> {
         self.list
             .iter()
             .enumerate()
@@ -193,7 +204,7 @@ impl Analyses {
     }
 
     /// The chosen analyses' figures, in the order they are drawn ([`Figure::place`]).
-    pub fn figures(self) -> Vec<&'static Figure> {
+    pub fn figures(self) -> Vec<&'static Figure<R>> {
         let mut figures: Vec<_> = self.iter().flat_map(|a| a.figures()).collect();
         figures.sort_by_key(|f| f.place);
         figures
@@ -202,7 +213,7 @@ impl Analyses {
 
 /// The same choice among lists of the same analyses (by name, in order; a `const`
 /// list has no one address to compare).
-impl PartialEq for Analyses {
+impl<R> PartialEq for Analyses<R> {
     fn eq(&self, other: &Self) -> bool {
         self.chosen == other.chosen
             && self.list.len() == other.list.len()
@@ -214,11 +225,11 @@ impl PartialEq for Analyses {
     }
 }
 
-impl Eq for Analyses {}
+impl<R> Eq for Analyses<R> {}
 
 /// `Analyses { frames: true, profile: false, … }`, every analysis of the list (a sweep's
 /// cache key holds it).
-impl std::fmt::Debug for Analyses {
+impl<R> std::fmt::Debug for Analyses<R> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let mut s = f.debug_struct("Analyses");
         for a in self.list {

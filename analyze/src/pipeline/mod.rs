@@ -1,6 +1,20 @@
 //! One run, end to end: stream the frames of its files, analyse the selected ones, group
-//! them into Γ levels, and collect per-frame rows, level summaries and edge profiles.
-//! The CLI's `run` command is this function plus writing its results.
+//! them into Γ levels, collect per-frame rows and level summaries, and hand every
+//! analysed frame to the chosen analyses' accumulators, which leave their results in
+//! [`RunAnalysis::results`]. The CLI's `run` command is this function plus writing its
+//! results.
+//!
+//! # Typed results without naming an analysis
+//!
+//! The pipeline is generic over `R`, the results of the analyses of one list: a plain
+//! struct with one typed field per analysis, defined with the list
+//! ([`crate::analyses::Results`]: `Option<…>` per analysis, `None` unless it ran), and
+//! `Default` (all empty) before the first accumulator finishes. An analysis's
+//! accumulator fills its own field in [`FrameAccumulator::finish`]; its tables and
+//! figures read that field back. So each result keeps its type, with no downcast and
+//! no field of an analysis here, and the pipeline names no analysis. The crate fixes `R`
+//! once, with type aliases ([`crate::analyses::RunAnalysis`] and the others), so code
+//! outside the pipeline writes no type parameter.
 
 use std::path::PathBuf;
 
@@ -9,12 +23,11 @@ mod analysis;
 use crate::error::{Error, Result};
 use crate::lindemann::LindemannParams;
 use crate::phase::{AnalyzedFrame, FrameSummary, PhaseParams, analyze_frame};
-use crate::profile::{ProfileParams, ProfileTable};
+use crate::profile::ProfileParams;
 use crate::ramp::{LevelAccumulator, LevelSummary};
 use crate::read::{RunFrames, RunGeometry};
 pub use analysis::{
-    Analyses, Analysis, BOTH_FORMATS, ExtraResults, Figure, FrameAccumulator, FramePlace,
-    ReportOptions,
+    Analyses, Analysis, BOTH_FORMATS, Figure, FrameAccumulator, FramePlace, ReportOptions,
 };
 
 /// Which frames are analysed.
@@ -26,9 +39,8 @@ pub enum FrameSelection {
     All,
 }
 
-/// Options of a run analysis.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct AnalysisOptions {
+/// Options of a run analysis, for the analyses of a list whose results are `R`.
+pub struct AnalysisOptions<R: 'static> {
     pub phase: PhaseParams,
     pub profile: ProfileParams,
     pub lindemann: LindemannParams,
@@ -42,13 +54,58 @@ pub struct AnalysisOptions {
     pub to: f64,
     /// Which analyses to run, among which list ([`Analyses`]; the default is every
     /// analysis of [`crate::analyses::ANALYSES`]).
-    pub analyses: Analyses,
-    /// Whether to collect [`RunAnalysis::timeline`], the readings of every frame for the
-    /// time plot, transients included (with the `frames` analysis). Default `true`.
+    pub analyses: Analyses<R>,
+    /// Whether to collect the readings of every frame for the time plot, transients
+    /// included (the `frames` analysis's timeline). Default `true`.
     pub timeline: bool,
 }
 
-impl AnalysisOptions {
+// By hand, not derived: a derive would ask `R` (the results, not stored here) to be
+// `Copy`, `PartialEq` and `Debug`.
+impl<R> Clone for AnalysisOptions<R> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<R> Copy for AnalysisOptions<R> {}
+
+impl<R> PartialEq for AnalysisOptions<R> {
+    fn eq(&self, o: &Self) -> bool {
+        let Self {
+            phase,
+            profile,
+            lindemann,
+            selection,
+            every,
+            from,
+            to,
+            analyses,
+            timeline,
+        } = self;
+        (phase, profile, lindemann, selection, every)
+            == (&o.phase, &o.profile, &o.lindemann, &o.selection, &o.every)
+            && (from, to, analyses, timeline) == (&o.from, &o.to, &o.analyses, &o.timeline)
+    }
+}
+
+impl<R> std::fmt::Debug for AnalysisOptions<R> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("AnalysisOptions")
+            .field("phase", &self.phase)
+            .field("profile", &self.profile)
+            .field("lindemann", &self.lindemann)
+            .field("selection", &self.selection)
+            .field("every", &self.every)
+            .field("from", &self.from)
+            .field("to", &self.to)
+            .field("analyses", &self.analyses)
+            .field("timeline", &self.timeline)
+            .finish()
+    }
+}
+
+impl<R> AnalysisOptions<R> {
     /// Checks every option before anything is read: the phase thresholds, each
     /// analysis's own parameters (the edge profile's bin count among them), the stride
     /// and the time window (NaN refused).
@@ -99,65 +156,25 @@ pub struct FrameRow {
     pub summary: FrameSummary,
 }
 
-/// The readings of one frame on the time plot ([`RunAnalysis::timeline`]).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TimePoint {
-    pub time: f64,
-    pub gamma: f64,
-    /// Drive phase of the frame, rad in [0, 2π).
-    pub drive_phase: f64,
-    pub stage: Option<u32>,
-    /// Whether the frame lies in a measurement window.
-    pub measuring: bool,
-    pub summary: FrameSummary,
-}
-
-/// The times at which Γ (or the protocol stage) changes along a timeline, with the new
-/// Γ: the first point of every stretch after the first.
-pub fn gamma_changes(timeline: &[TimePoint]) -> Vec<(f64, f64)> {
-    timeline
-        .windows(2)
-        .filter(|w| w[0].gamma != w[1].gamma || w[0].stage != w[1].stage)
-        .map(|w| (w[1].time, w[1].gamma))
-        .collect()
-}
-
-/// Everything a run analysis produces.
+/// Everything a run analysis produces: the run's own data, and the analyses' results
+/// `R` ([`RunAnalysis::results`]).
 #[derive(Debug, Clone)]
-pub struct RunAnalysis {
+pub struct RunAnalysis<R> {
     pub geometry: RunGeometry,
     /// Where the geometry came from ([`crate::read::RunFrames::geometry_source`]).
     pub geometry_source: String,
     pub rows: Vec<FrameRow>,
     pub levels: Vec<LevelSummary>,
-    /// Edge profile per level that had a crystal edge: (level, Γ, profile). Empty
-    /// without the `profile` analysis.
-    pub profiles: Vec<(usize, f64, ProfileTable)>,
-    /// Edge profile pooled over every analysed frame (with the `profile` analysis).
-    pub pooled_profile: Option<ProfileTable>,
     /// The analysed frame with the largest square area (for a snapshot plot).
     pub largest_crystal: Option<AnalyzedFrame>,
-    /// The readings of every frame in the `from`..`to` window (each `every`-th of them),
-    /// measured or not, transients included: the time plot's data. The tables use
-    /// `rows`, the frames of the selection. Empty unless [`AnalysisOptions::timeline`] and
-    /// the `frames` analysis are chosen.
-    pub timeline: Vec<TimePoint>,
     /// Frames read from the files (selected or not, repeats excluded).
     pub frames_read: u64,
     /// Frames skipped as repeats of already-read times (resumed runs).
     pub repeated_frames: u64,
     pub warnings: Vec<String>,
-    /// Results of the analyses that have no field of their own above, under the
-    /// analysis's name (read them with [`RunAnalysis::result`]).
-    pub extra: ExtraResults,
-}
-
-impl RunAnalysis {
-    /// The result the analysis `name` stored in [`RunAnalysis::extra`], if it stored one
-    /// of type `T`.
-    pub fn result<T: std::any::Any>(&self, name: &str) -> Option<&T> {
-        self.extra.get(name)?.downcast_ref()
-    }
+    /// The chosen analyses' results, each in its analysis's field (module
+    /// documentation), put there by its accumulator.
+    pub results: R,
 }
 
 /// Analyses the run stored in `paths` (in order). `progress` sees every row as it is
@@ -165,11 +182,11 @@ impl RunAnalysis {
 ///
 /// Every selected frame is analysed once ([`analyze_frame`]) and handed to the
 /// accumulator of every chosen analysis ([`crate::analyses`]).
-pub fn analyze_run(
+pub fn analyze_run<R: Default>(
     paths: &[PathBuf],
-    options: &AnalysisOptions,
+    options: &AnalysisOptions<R>,
     mut progress: impl FnMut(&FrameRow),
-) -> Result<RunAnalysis> {
+) -> Result<RunAnalysis<R>> {
     options.validate()?;
     let mut frames = RunFrames::open(paths)?;
     let geometry = frames.geometry();
@@ -184,7 +201,7 @@ pub fn analyze_run(
     let (mut read, mut selected, mut in_window) = (0u64, 0u64, 0u64);
     let with_timeline = accumulators.iter().any(|a| a.wants_timeline());
     let close = |level: LevelAccumulator,
-                 accumulators: &mut [Box<dyn FrameAccumulator>],
+                 accumulators: &mut [Box<dyn FrameAccumulator<R>>],
                  levels: &mut Vec<LevelSummary>|
      -> Result<()> {
         let mut summary = level.finish()?;
@@ -309,15 +326,12 @@ pub fn analyze_run(
         geometry,
         rows,
         levels,
-        profiles: Vec::new(),
-        pooled_profile: None,
         largest_crystal: largest,
-        timeline: Vec::new(),
         frames_read: read,
         repeated_frames: frames.repeated_frames(),
         geometry_source: frames.geometry_source(),
         warnings: frames.warnings().to_vec(),
-        extra: ExtraResults::new(),
+        results: R::default(),
     };
     for a in accumulators {
         a.finish(&mut run)?;

@@ -5,8 +5,8 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+use super::TimePoint;
 use crate::error::Result;
-use crate::pipeline::TimePoint;
 use crate::plot::{
     DrawResult, FONT, Figure, HEXAGONAL_LINE, RED_LINE, SQUARE_LINE, WINDOW_FILL, drive_phase_note,
     range, render, short_gamma, titled,
@@ -85,7 +85,7 @@ impl Figure for TimelineFigure<'_> {
             )?
             .label("measurement window")
             .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], WINDOW_FILL.filled()));
-        let changes = crate::pipeline::gamma_changes(points);
+        let changes = super::gamma_changes(points);
         let grey = RGBColor(90, 90, 90);
         chart
             .draw_series(changes.iter().map(|&(t, _)| {
@@ -141,7 +141,7 @@ impl Figure for TimelineFigure<'_> {
 }
 
 /// A_c/A_p, square and hexagonal fractions of every frame of the timeline against time
-/// ([`crate::RunAnalysis::timeline`]: transients included), the measurement windows
+/// ([`super::Timeline`]: transients included), the measurement windows
 /// shaded and each Γ change marked by a dashed vertical line labelled with the new Γ.
 pub fn plot_timeline(timeline: &[TimePoint], path: &Path) -> Result<()> {
     render(&TimelineFigure(timeline), path)

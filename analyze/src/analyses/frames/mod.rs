@@ -7,12 +7,10 @@ pub mod table;
 
 use serde_json::json;
 
+use super::{AnalysisOptions, Figure, Results, RunAnalysis, ran};
 use crate::error::Result;
-use crate::phase::AnalyzedFrame;
-use crate::pipeline::{
-    Analysis, AnalysisOptions, Figure, FrameAccumulator, FramePlace, ReportOptions, RunAnalysis,
-    TimePoint,
-};
+use crate::phase::{AnalyzedFrame, FrameSummary};
+use crate::pipeline::{Analysis, FrameAccumulator, FramePlace, ReportOptions};
 use crate::read::ProtocolKind;
 use figure::plot_timeline;
 use step::step_response;
@@ -20,7 +18,7 @@ use table::frames_table;
 
 pub struct Frames;
 
-impl Analysis for Frames {
+impl Analysis<Results> for Frames {
     fn name(&self) -> &'static str {
         "frames"
     }
@@ -29,8 +27,11 @@ impl Analysis for Frames {
         "Per-frame table and A_c/A_p against time"
     }
 
-    fn accumulator(&self, options: &AnalysisOptions) -> Result<Option<Box<dyn FrameAccumulator>>> {
-        Ok(Some(Box::new(Timeline {
+    fn accumulator(
+        &self,
+        options: &AnalysisOptions,
+    ) -> Result<Option<Box<dyn FrameAccumulator<Results>>>> {
+        Ok(Some(Box::new(TimelineAccumulator {
             wanted: options.timeline,
             points: Vec::new(),
         })))
@@ -49,12 +50,13 @@ impl Analysis for Frames {
             name: "area_vs_time",
             place: 10,
             left_out: |run, _| {
-                run.timeline.is_empty().then(|| {
+                let points = run.results.frames.as_ref().map(|t| &t.points);
+                points.is_none_or(|p| p.is_empty()).then(|| {
                     "the run was analysed without its timeline (AnalysisOptions::timeline off)"
                         .to_owned()
                 })
             },
-            draw: |run, _, path| plot_timeline(&run.timeline, path),
+            draw: |run, _, path| plot_timeline(&ran(&run.results.frames, "frames")?.points, path),
         }]
     }
 
@@ -104,15 +106,47 @@ impl Analysis for Frames {
     }
 }
 
-/// The readings of the time plot's frames ([`RunAnalysis::timeline`]); the per-frame
-/// rows are the run's own.
-struct Timeline {
+/// The readings of one frame on the time plot ([`Timeline`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TimePoint {
+    pub time: f64,
+    pub gamma: f64,
+    /// Drive phase of the frame, rad in [0, 2π).
+    pub drive_phase: f64,
+    pub stage: Option<u32>,
+    /// Whether the frame lies in a measurement window.
+    pub measuring: bool,
+    pub summary: FrameSummary,
+}
+
+/// The times at which Γ (or the protocol stage) changes along a timeline, with the new
+/// Γ: the first point of every stretch after the first.
+pub fn gamma_changes(timeline: &[TimePoint]) -> Vec<(f64, f64)> {
+    timeline
+        .windows(2)
+        .filter(|w| w[0].gamma != w[1].gamma || w[0].stage != w[1].stage)
+        .map(|w| (w[1].time, w[1].gamma))
+        .collect()
+}
+
+/// The `frames` analysis's result ([`Results::frames`]): the time plot's data. The
+/// per-frame rows of its table are the run's own ([`RunAnalysis::rows`]).
+#[derive(Debug, Clone, Default)]
+pub struct Timeline {
+    /// The readings of every frame in the `from`..`to` window (each `every`-th of them),
+    /// measured or not, transients included. The tables use the rows, the frames of the
+    /// selection. Empty unless [`AnalysisOptions::timeline`].
+    pub points: Vec<TimePoint>,
+}
+
+/// Collects the [`Timeline`].
+struct TimelineAccumulator {
     /// [`AnalysisOptions::timeline`].
     wanted: bool,
     points: Vec<TimePoint>,
 }
 
-impl FrameAccumulator for Timeline {
+impl FrameAccumulator<Results> for TimelineAccumulator {
     fn wants_timeline(&self) -> bool {
         self.wanted
     }
@@ -134,7 +168,9 @@ impl FrameAccumulator for Timeline {
     }
 
     fn finish(self: Box<Self>, run: &mut RunAnalysis) -> Result<()> {
-        run.timeline = self.points;
+        run.results.frames = Some(Timeline {
+            points: self.points,
+        });
         Ok(())
     }
 }

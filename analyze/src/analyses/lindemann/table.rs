@@ -4,8 +4,12 @@
 
 use polars::prelude::*;
 
+use super::LevelRatio;
 use crate::error::Result;
 use crate::ramp::LevelSummary;
+
+/// A level and its Lindemann ratios (or why it has none).
+pub type RatedLevel<'a> = (&'a LevelSummary, &'a LevelRatio);
 use crate::table::{
     build, col, col_bool, col_opt, col_str, col_u64, level_columns, row_level_columns,
 };
@@ -23,45 +27,41 @@ use crate::table::{
 /// `_layer` ratios are the classic ones over the in-layer spacing √2 a
 /// (`layer_spacing`), the spacing of each layer's own square lattice. Levels without ratios have nulls and say why
 /// in `lindemann_note`.
-pub fn lindemann_table(levels: &[LevelSummary]) -> Result<DataFrame> {
+pub fn lindemann_table(rated: &[RatedLevel]) -> Result<DataFrame> {
+    let levels: Vec<LevelSummary> = rated.iter().map(|(l, _)| (*l).clone()).collect();
     let lind = |g: &dyn Fn(&crate::LindemannResult) -> f64| {
-        levels
+        rated
             .iter()
-            .map(|l| l.lindemann.as_ref().ok().map(g))
+            .map(|(_, l)| l.as_ref().ok().map(g))
             .collect::<Vec<_>>()
     };
     let count = |name: &str, g: &dyn Fn(&crate::LindemannResult) -> usize| -> Column {
         Series::new(
             name.into(),
-            levels
+            rated
                 .iter()
-                .map(|l| l.lindemann.as_ref().ok().map(|r| g(r) as u64))
+                .map(|(_, l)| l.as_ref().ok().map(|r| g(r) as u64))
                 .collect::<Vec<_>>(),
         )
         .into()
     };
     let crystal = |g: &dyn Fn(&crate::CrystalLindemann) -> f64| {
-        levels
+        rated
             .iter()
-            .map(|l| {
-                l.lindemann
-                    .as_ref()
-                    .ok()
-                    .and_then(|r| r.crystal.as_ref().map(g))
-            })
+            .map(|(_, l)| l.as_ref().ok().and_then(|r| r.crystal.as_ref().map(g)))
             .collect::<Vec<_>>()
     };
     let crystal_count = |name: &str, g: &dyn Fn(&crate::CrystalLindemann) -> usize| -> Column {
-        let values: Vec<Option<u64>> = levels
+        let values: Vec<Option<u64>> = rated
             .iter()
-            .map(|l| {
-                let r = l.lindemann.as_ref().ok()?;
+            .map(|(_, l)| {
+                let r = l.as_ref().ok()?;
                 r.crystal.as_ref().map(|c| g(c) as u64)
             })
             .collect();
         Series::new(name.into(), values).into()
     };
-    let mut columns = level_columns(levels);
+    let mut columns = level_columns(&levels);
     columns.extend([
         col_opt("lindemann_classic", lind(&|r| r.classic)),
         col_opt("lindemann_relative", lind(&|r| r.relative)),
@@ -77,9 +77,9 @@ pub fn lindemann_table(levels: &[LevelSummary]) -> Result<DataFrame> {
         ),
         col_opt(
             "population_share",
-            levels
+            rated
                 .iter()
-                .map(|l| l.lindemann.as_ref().ok().and_then(|r| r.population_share()))
+                .map(|(_, l)| l.as_ref().ok().and_then(|r| r.population_share()))
                 .collect(),
         ),
         col_opt("lattice_spacing", lind(&|r| r.lattice_spacing)),
@@ -101,16 +101,16 @@ pub fn lindemann_table(levels: &[LevelSummary]) -> Result<DataFrame> {
         count("crystallite_merges", &|r| r.merges()),
         col_str(
             "crystallite_events",
-            levels
+            rated
                 .iter()
-                .map(|l| l.lindemann.as_ref().map(events_text).unwrap_or_default())
+                .map(|(_, l)| l.as_ref().map(events_text).unwrap_or_default())
                 .collect(),
         ),
         col_str(
             "lindemann_note",
-            levels
+            rated
                 .iter()
-                .map(|l| l.lindemann.as_ref().err().cloned().unwrap_or_default())
+                .map(|(_, l)| l.as_ref().err().cloned().unwrap_or_default())
                 .collect(),
         ),
     ]);
@@ -145,10 +145,10 @@ pub const EVENTS_LISTED: usize = 20;
 
 /// The Lindemann ratios of every level against sub-window length: one row per (level,
 /// length), the full window first (see [`crate::lindemann`], "Convergence").
-pub fn lindemann_convergence_table(levels: &[LevelSummary]) -> Result<DataFrame> {
-    let rows: Vec<(&LevelSummary, &crate::ConvergenceRow)> = levels
+pub fn lindemann_convergence_table(rated: &[RatedLevel]) -> Result<DataFrame> {
+    let rows: Vec<(&LevelSummary, &crate::ConvergenceRow)> = rated
         .iter()
-        .filter_map(|l| l.lindemann.as_ref().ok().map(|r| (l, r)))
+        .filter_map(|(l, r)| r.as_ref().ok().map(|r| (*l, r)))
         .flat_map(|(l, r)| r.convergence.iter().map(move |c| (l, c)))
         .collect();
     let u = |g: &dyn Fn(&crate::ConvergenceRow) -> usize| {
@@ -176,10 +176,10 @@ pub fn lindemann_convergence_table(levels: &[LevelSummary]) -> Result<DataFrame>
 }
 
 /// Per-window, per-particle Lindemann ratios: one row per (level, measured particle).
-pub fn lindemann_particles_table(levels: &[LevelSummary]) -> Result<DataFrame> {
-    let rows: Vec<(&LevelSummary, &crate::ParticleLindemann)> = levels
+pub fn lindemann_particles_table(rated: &[RatedLevel]) -> Result<DataFrame> {
+    let rows: Vec<(&LevelSummary, &crate::ParticleLindemann)> = rated
         .iter()
-        .filter_map(|l| l.lindemann.as_ref().ok().map(|r| (l, r)))
+        .filter_map(|(l, r)| r.as_ref().ok().map(|r| (*l, r)))
         .flat_map(|(l, r)| r.per_particle.iter().map(move |p| (l, p)))
         .collect();
     let f = |g: &dyn Fn(&crate::ParticleLindemann) -> f64| {

@@ -7,11 +7,10 @@ pub mod table;
 
 use serde_json::json;
 
+use super::{AnalysisOptions, Figure, Results, RunAnalysis, ran};
 use crate::error::{Error, Result};
 use crate::phase::AnalyzedFrame;
-use crate::pipeline::{
-    Analysis, AnalysisOptions, Figure, FrameAccumulator, FramePlace, RunAnalysis, selection_note,
-};
+use crate::pipeline::{Analysis, FrameAccumulator, FramePlace, selection_note};
 use crate::plot::drive_phase_note;
 use crate::profile::{EdgeProfile, ProfileParams, ProfileTable};
 use crate::ramp::LevelSummary;
@@ -20,7 +19,7 @@ use table::profile_table;
 
 pub struct Profile;
 
-impl Analysis for Profile {
+impl Analysis<Results> for Profile {
     fn name(&self) -> &'static str {
         "profile"
     }
@@ -38,8 +37,11 @@ impl Analysis for Profile {
         Some(json!({ "bin_width_sigma": p.bin_width, "min_sigma": p.min, "max_sigma": p.max }))
     }
 
-    fn accumulator(&self, options: &AnalysisOptions) -> Result<Option<Box<dyn FrameAccumulator>>> {
-        Ok(Some(Box::new(Profiles {
+    fn accumulator(
+        &self,
+        options: &AnalysisOptions,
+    ) -> Result<Option<Box<dyn FrameAccumulator<Results>>>> {
+        Ok(Some(Box::new(ProfilesAccumulator {
             params: options.profile,
             level: EdgeProfile::new(options.profile)?,
             pooled: EdgeProfile::new(options.profile)?,
@@ -52,10 +54,8 @@ impl Analysis for Profile {
         run: &RunAnalysis,
         _options: &AnalysisOptions,
     ) -> Result<Vec<(&'static str, polars::prelude::DataFrame)>> {
-        Ok(vec![(
-            "profile",
-            profile_table(&run.profiles, &run.levels)?,
-        )])
+        let profiles = &ran(&run.results.profile, "profile")?.levels;
+        Ok(vec![("profile", profile_table(profiles, &run.levels)?)])
     }
 
     fn figures(&self) -> &'static [Figure] {
@@ -63,16 +63,18 @@ impl Analysis for Profile {
             name: "profile",
             place: 30,
             left_out: |run, _| {
-                run.profiles.is_empty().then(|| {
+                let profiles = run.results.profile.as_ref().map(|p| &p.levels);
+                profiles.is_none_or(|p| p.is_empty()).then(|| {
                     "no level had a crystal edge (no square cluster with a boundary)".to_owned()
                 })
             },
             draw: |run, options, path| {
+                let profiles = &ran(&run.results.profile, "profile")?.levels;
                 // The profile's frames are the tables' frames of the levels with an edge.
                 let phases: Vec<f64> = run
                     .rows
                     .iter()
-                    .filter(|r| run.profiles.iter().any(|p| p.0 == r.level))
+                    .filter(|r| profiles.iter().any(|p| p.0 == r.level))
                     .map(|r| r.drive_phase)
                     .collect();
                 let note = format!(
@@ -81,14 +83,23 @@ impl Analysis for Profile {
                     selection_note(options.selection),
                     drive_phase_note(&phases)
                 );
-                plot_profiles(&run.profiles, &note, path)
+                plot_profiles(profiles, &note, path)
             },
         }]
     }
 }
 
+/// The `profile` analysis's result ([`Results::profile`]).
+#[derive(Debug, Clone, Default)]
+pub struct Profiles {
+    /// Edge profile per level that had a crystal edge: (level, Γ, profile).
+    pub levels: Vec<(usize, f64, ProfileTable)>,
+    /// Edge profile pooled over every analysed frame (`None` if none had an edge).
+    pub pooled: Option<ProfileTable>,
+}
+
 /// The edge profile of the current level, the finished ones, and the pooled one.
-struct Profiles {
+struct ProfilesAccumulator {
     params: ProfileParams,
     level: EdgeProfile,
     pooled: EdgeProfile,
@@ -96,7 +107,7 @@ struct Profiles {
     levels: Vec<(usize, f64, ProfileTable)>,
 }
 
-impl FrameAccumulator for Profiles {
+impl FrameAccumulator<Results> for ProfilesAccumulator {
     fn accumulate(&mut self, frame: &AnalyzedFrame, _place: &FramePlace) -> Result<()> {
         self.level.accumulate(frame);
         self.pooled.accumulate(frame);
@@ -115,8 +126,10 @@ impl FrameAccumulator for Profiles {
     }
 
     fn finish(self: Box<Self>, run: &mut RunAnalysis) -> Result<()> {
-        run.profiles = self.levels;
-        run.pooled_profile = self.pooled.finish().ok();
+        run.results.profile = Some(Profiles {
+            levels: self.levels,
+            pooled: self.pooled.finish().ok(),
+        });
         Ok(())
     }
 }

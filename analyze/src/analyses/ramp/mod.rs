@@ -7,8 +7,9 @@ pub mod table;
 
 use serde_json::json;
 
+use super::{AnalysisOptions, Figure, Results, RunAnalysis};
 use crate::error::Result;
-use crate::pipeline::{Analysis, AnalysisOptions, Figure, ReportOptions, RunAnalysis};
+use crate::pipeline::{Analysis, ReportOptions};
 use crate::ramp::{GONE_AREA_FRACTION, crystal_gone_gamma, disappearance, transition_gammas};
 use crate::read::ProtocolKind;
 use figure::plot_levels;
@@ -16,7 +17,7 @@ use table::ramp_table;
 
 pub struct Ramp;
 
-impl Analysis for Ramp {
+impl Analysis<Results> for Ramp {
     fn name(&self) -> &'static str {
         "ramp"
     }
