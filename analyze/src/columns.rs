@@ -1,7 +1,10 @@
-//! What every column of every table means and its unit: the one list from which
-//! `docs/tables.md` ([`tables_markdown`]) and the Parquet files' unit metadata
-//! ([`unit_metadata`]) derive. A test checks that every table written has exactly the
-//! columns listed here, in order, and that `docs/tables.md` is what this list renders.
+//! What every column of every table means and its unit. Each column is defined once, a
+//! [`Col`] in its table's [`TableDef`] (in the analysis's `table.rs`, or
+//! [`crate::table::PARTICLES`]): name, unit, meaning and how its value is read from a
+//! row. The polars tables ([`TableDef::build`]), the list of every table and its
+//! columns ([`TABLES`]), `docs/tables.md` ([`tables_markdown`]) and the Parquet files'
+//! unit metadata ([`unit_metadata`]) derive from those definitions. A test checks that
+//! `docs/tables.md` is what this list renders.
 //!
 //! Units are SI, as in the run archive: m, s, kg, J (temperatures m⟨δv²⟩ are
 //! energies), rad. `1` marks a dimensionless number, `count` a number of things, `σ`
@@ -12,13 +15,74 @@
 //! energies (temperatures) in m g σ. [`REDUCED`] says what each SI unit becomes;
 //! [`Units::divisor`] is the scale a value is divided by.
 
-/// One column: name, unit, meaning.
+/// One column's documentation: name, unit, meaning.
 pub type ColumnDoc = (&'static str, &'static str, &'static str);
 
-/// A table: name, what a row is, its columns.
-pub type TableDoc = (&'static str, &'static str, &'static [ColumnDoc]);
+/// A table's documentation: name, what a row is, its columns in order.
+pub type TableDoc = (&'static str, &'static str, Vec<ColumnDoc>);
 
-const LEVEL: [ColumnDoc; 6] = [
+/// One column of a table whose rows are `T`, defined once: its documentation (name,
+/// unit, meaning) and how its value is read from a row. The polars table
+/// ([`TableDef::build`], in [`crate::table`]), `docs/tables.md` and the Parquet unit
+/// metadata all derive from it.
+pub struct Col<T: 'static> {
+    pub name: &'static str,
+    pub unit: &'static str,
+    pub meaning: &'static str,
+    pub value: Value<T>,
+}
+
+impl<T> Col<T> {
+    pub const fn new(doc: ColumnDoc, value: Value<T>) -> Self {
+        Self {
+            name: doc.0,
+            unit: doc.1,
+            meaning: doc.2,
+            value,
+        }
+    }
+}
+
+/// How a column's value is read from a row, and so its type in the table: reals (−0.0
+/// written as 0.0), counts (u64), small integers, flags, text; `Opt…` may be null.
+pub enum Value<T: 'static> {
+    Real(fn(&T) -> f64),
+    OptReal(fn(&T) -> Option<f64>),
+    Count(fn(&T) -> u64),
+    OptCount(fn(&T) -> Option<u64>),
+    OptU32(fn(&T) -> Option<u32>),
+    Int(fn(&T) -> i32),
+    Bool(fn(&T) -> bool),
+    Text(fn(&T) -> String),
+}
+
+/// A table whose rows are `T`: its name, what a row is, and its columns, in order, as
+/// consecutive groups (so groups shared by several tables, [`crate::table::LevelRow`],
+/// are defined once).
+pub struct TableDef<T: 'static> {
+    pub name: &'static str,
+    pub rows: &'static str,
+    pub columns: &'static [&'static [Col<T>]],
+}
+
+impl<T> TableDef<T> {
+    /// Its columns, in order.
+    pub fn columns(&self) -> impl Iterator<Item = &'static Col<T>> {
+        self.columns.iter().flat_map(|group| group.iter())
+    }
+
+    /// Its documentation (`docs/tables.md`).
+    pub fn doc(&self) -> TableDoc {
+        let columns = self
+            .columns()
+            .map(|c| (c.name, c.unit, c.meaning))
+            .collect();
+        (self.name, self.rows, columns)
+    }
+}
+
+/// Columns that several tables share (each table reads them from its own rows).
+pub const LEVEL: [ColumnDoc; 6] = [
     (
         "level",
         "count",
@@ -43,13 +107,15 @@ const LEVEL: [ColumnDoc; 6] = [
     ),
 ];
 
-const PHASE: ColumnDoc = (
+/// The drive phase of a frame.
+pub const PHASE: ColumnDoc = (
     "drive_phase",
     "rad",
     "drive phase ωt + φ of the frame in [0, 2π): where the plates are in their stroke",
 );
 
-const LEVEL_PHASE: [ColumnDoc; 2] = [
+/// The drive phase of a level, and its spread.
+pub const LEVEL_PHASE: [ColumnDoc; 2] = [
     (
         "drive_phase",
         "rad",
@@ -62,7 +128,8 @@ const LEVEL_PHASE: [ColumnDoc; 2] = [
     ),
 ];
 
-const RULES: [ColumnDoc; 2] = [
+/// The neighbour rules of the frame and level tables.
+pub const RULES: [ColumnDoc; 2] = [
     (
         "square_rule",
         "text",
@@ -71,427 +138,14 @@ const RULES: [ColumnDoc; 2] = [
     ("hexagonal_rule", "text", "neighbour rule of ψ₆"),
 ];
 
-const FRAMES: &[ColumnDoc] = &[
-    ("time", "s", "simulated time of the frame"),
-    ("step", "count", "integration step of the frame"),
-    ("gamma", "1", "commanded Γ at the frame"),
-    PHASE,
-    LEVEL[1],
-    (
-        "measuring",
-        "bool",
-        "whether the frame lies in a measurement window (steady state)",
-    ),
-    LEVEL[0],
-    ("particles", "count", "particles in the frame"),
-    ("square_fraction", "1", "share of particles labelled square"),
-    (
-        "hexagonal_fraction",
-        "1",
-        "share of particles labelled hexagonal",
-    ),
-    ("liquid_fraction", "1", "share of particles labelled liquid"),
-    (
-        "square_area",
-        "m²",
-        "A_c, sum of the square particles' Voronoi cell areas",
-    ),
-    ("plate_area", "m²", "A_p, the plate area"),
-    ("square_area_fraction", "1", "A_c / A_p"),
-    ("cluster_count", "count", "square clusters in the frame"),
-    (
-        "largest_cluster_size",
-        "count",
-        "particles in the largest square cluster",
-    ),
-    (
-        "largest_cluster_area",
-        "m²",
-        "Voronoi area of the largest square cluster",
-    ),
-    ("mean_psi4", "1", "mean |ψ₄| over all particles"),
-    ("mean_psi6", "1", "mean |ψ₆| over all particles"),
-    (
-        "t_xy_all",
-        "J",
-        "in-plane temperature m⟨|δv_xy|²⟩/2 of all particles",
-    ),
-    (
-        "t_z_all",
-        "J",
-        "vertical temperature m⟨δv_z²⟩ of all particles",
-    ),
-    (
-        "t_xy_square",
-        "J",
-        "in-plane temperature of the square particles",
-    ),
-    (
-        "t_z_square",
-        "J",
-        "vertical temperature of the square particles",
-    ),
-    (
-        "t_xy_liquid",
-        "J",
-        "in-plane temperature of the liquid particles",
-    ),
-    (
-        "t_z_liquid",
-        "J",
-        "vertical temperature of the liquid particles",
-    ),
-    RULES[0],
-    RULES[1],
-];
-
-const PROFILE: &[ColumnDoc] = &[
-    LEVEL[0],
-    LEVEL[2],
-    LEVEL_PHASE[0],
-    (
-        "distance_sigma",
-        "σ",
-        "centre of the bin of signed distance to the crystal boundary (negative inside)",
-    ),
-    ("count", "count", "particle samples in the bin"),
-    ("t_xy", "J", "in-plane temperature of the bin's samples"),
-    ("t_z", "J", "vertical temperature of the bin's samples"),
-    (
-        "density",
-        "1",
-        "local density in units of the packing fraction ρ = N/N_max",
-    ),
-    ("psi4", "1", "mean |ψ₄| of the bin's samples"),
-];
-
-const LINDEMANN: &[ColumnDoc] = &[
-    LEVEL[0],
-    LEVEL[1],
-    LEVEL[2],
-    LEVEL[3],
-    LEVEL[4],
-    LEVEL[5],
-    LEVEL_PHASE[0],
-    LEVEL_PHASE[1],
-    (
-        "lindemann_classic",
-        "1",
-        "√⟨|δ|²⟩ / a, about the time-averaged sites, each crystallite's rigid motion removed",
-    ),
-    (
-        "lindemann_relative",
-        "1",
-        "γ_L = ⟨|Δu_i − Δu_j|²⟩ / (2a²) over bonds within a crystallite",
-    ),
-    (
-        "lindemann_classic_all",
-        "1",
-        "the classic ratio over every particle of the crystallites of the window's mean positions (null without one of min_crystallite)",
-    ),
-    (
-        "lindemann_relative_all",
-        "1",
-        "γ_L over every particle of the crystallites of the window's mean positions",
-    ),
-    (
-        "lindemann_classic_layer",
-        "1",
-        "lindemann_classic over the in-layer spacing √2 a instead of a",
-    ),
-    (
-        "lindemann_classic_all_layer",
-        "1",
-        "lindemann_classic_all over the in-layer spacing √2 a instead of a",
-    ),
-    (
-        "population_share",
-        "1",
-        "crystalline_particles / crystal_particles: the share of the crystal the population keeps",
-    ),
-    (
-        "lattice_spacing",
-        "m",
-        "a, mean bond length between the time-averaged sites (projected: to the other layer's nearest site)",
-    ),
-    (
-        "layer_spacing",
-        "m",
-        "√2 a, the spacing of each layer's own square lattice",
-    ),
-    (
-        "crystalline_particles",
-        "count",
-        "particles measured: square in at least min_share of the frames, in a crystallite",
-    ),
-    (
-        "crystal_particles",
-        "count",
-        "particles of the square crystallites (at least min_crystallite) of the frame of the window's mean positions",
-    ),
-    (
-        "fragment_particles",
-        "count",
-        "particles square often enough but in no crystallite of the minimum size",
-    ),
-    ("bonds", "count", "directed bonds of the relative ratio"),
-    (
-        "crystallites",
-        "count",
-        "crystallites whose rigid motion was removed",
-    ),
-    (
-        "spanning_crystallites",
-        "count",
-        "of those, crystallites that span the periodic box (cannot be made whole): only their drift was removed, not their rotation",
-    ),
-    (
-        "crystallites_all",
-        "count",
-        "crystallites of the window's mean positions",
-    ),
-    (
-        "spanning_crystallites_all",
-        "count",
-        "of those, crystallites that span the periodic box (drift removed, not rotation)",
-    ),
-    (
-        "max_rotation",
-        "rad",
-        "largest rotation removed from a crystallite over the window",
-    ),
-    (
-        "max_drift",
-        "m",
-        "largest centroid displacement removed from a crystallite over the window",
-    ),
-    (
-        "crystallite_splits",
-        "count",
-        "crystallite splits in the window",
-    ),
-    (
-        "crystallite_merges",
-        "count",
-        "crystallite merges in the window",
-    ),
-    (
-        "crystallite_events",
-        "text",
-        "the splits and merges: kind, time (s), crystallite numbers",
-    ),
-    (
-        "lindemann_note",
-        "text",
-        "why the level has no ratio (empty when it has one)",
-    ),
-];
-
-const LINDEMANN_CONVERGENCE: &[ColumnDoc] = &[
-    LEVEL[0],
-    LEVEL[2],
-    LEVEL_PHASE[0],
-    ("window_frames", "count", "frames per sub-window"),
-    ("window_duration", "s", "mean duration of the sub-windows"),
-    ("windows", "count", "sub-windows of this length"),
-    ("windows_measured", "count", "sub-windows that gave a ratio"),
-    (
-        "lindemann_classic",
-        "1",
-        "mean classic ratio over the measured sub-windows",
-    ),
-    (
-        "lindemann_relative",
-        "1",
-        "mean γ_L over the measured sub-windows",
-    ),
-    (
-        "windows_measured_all",
-        "count",
-        "sub-windows that gave the ratios of every particle of the window's crystal",
-    ),
-    (
-        "lindemann_classic_all",
-        "1",
-        "mean classic ratio over those sub-windows, every particle of the crystallites of the whole window's mean positions",
-    ),
-    (
-        "lindemann_relative_all",
-        "1",
-        "mean γ_L over those sub-windows, the same particles",
-    ),
-];
-
-const LINDEMANN_PARTICLES: &[ColumnDoc] = &[
-    LEVEL[0],
-    LEVEL[2],
-    LEVEL_PHASE[0],
-    ("id", "count", "particle id"),
-    ("crystallite", "count", "the particle's crystallite number"),
-    (
-        "crystallite_spans_box",
-        "bool",
-        "its crystallite spans the periodic box: only its drift was removed",
-    ),
-    (
-        "square_share",
-        "1",
-        "share of the window's frames in which the particle was square",
-    ),
-    ("lindemann_classic", "1", "√⟨|δ_i|²⟩_t / a"),
-    (
-        "lindemann_relative",
-        "1",
-        "T/(T−1)⟨|δ_i − δ_j|²⟩/a² over the particle's bonds (null without a bond)",
-    ),
-    ("bonds", "count", "bonds of the particle"),
-    ("x", "m", "time-averaged position x"),
-    ("y", "m", "time-averaged position y"),
-];
-
-const RAMP: &[ColumnDoc] = &[
-    LEVEL[0],
-    LEVEL[1],
-    LEVEL[2],
-    LEVEL[3],
-    LEVEL[4],
-    LEVEL[5],
-    LEVEL_PHASE[0],
-    LEVEL_PHASE[1],
-    ("square_fraction", "1", "mean share of square particles"),
-    ("square_fraction_se", "1", SE),
-    (
-        "hexagonal_fraction",
-        "1",
-        "mean share of hexagonal particles",
-    ),
-    ("hexagonal_fraction_se", "1", SE),
-    ("liquid_fraction", "1", "mean share of liquid particles"),
-    ("liquid_fraction_se", "1", SE),
-    ("square_area_fraction", "1", "mean A_c / A_p"),
-    ("square_area_fraction_se", "1", SE),
-    (
-        "largest_cluster_area_fraction",
-        "1",
-        "mean area of the largest square cluster over A_p",
-    ),
-    ("largest_cluster_area_fraction_se", "1", SE),
-    (
-        "t_xy_all",
-        "J",
-        "mean in-plane temperature of all particles",
-    ),
-    ("t_xy_all_se", "J", SE),
-    ("t_z_all", "J", "mean vertical temperature of all particles"),
-    ("t_z_all_se", "J", SE),
-    (
-        "t_xy_square",
-        "J",
-        "mean in-plane temperature of the square particles",
-    ),
-    ("t_xy_square_se", "J", SE),
-    (
-        "t_z_square",
-        "J",
-        "mean vertical temperature of the square particles",
-    ),
-    ("t_z_square_se", "J", SE),
-    (
-        "t_xy_liquid",
-        "J",
-        "mean in-plane temperature of the liquid particles",
-    ),
-    ("t_xy_liquid_se", "J", SE),
-    (
-        "t_z_liquid",
-        "J",
-        "mean vertical temperature of the liquid particles",
-    ),
-    ("t_z_liquid_se", "J", SE),
-    RULES[0],
-    RULES[1],
-];
-
-const SE: &str =
-    "standard error of the mean before it, s/√n over frames (a lower bound: frames are correlated)";
-
-const PARTICLES: &[ColumnDoc] = &[
-    FRAMES[0],
-    FRAMES[1],
-    FRAMES[2],
-    PHASE,
-    ("id", "count", "particle id"),
-    ("x", "m", "position x"),
-    ("y", "m", "position y"),
-    ("z", "m", "height z"),
-    ("vx", "m/s", "velocity x"),
-    ("vy", "m/s", "velocity y"),
-    ("vz", "m/s", "velocity z"),
-    ("phase", "text", "square, hexagonal or liquid"),
-    ("psi4_abs", "1", "|ψ₄|"),
-    ("psi4_arg", "rad", "arg ψ₄"),
-    ("psi6_abs", "1", "|ψ₆|"),
-    ("psi6_arg", "rad", "arg ψ₆"),
-    ("psi4_coherence", "1", "local ψ₄ coherence c₄"),
-    ("psi6_coherence", "1", "local ψ₆ coherence c₆"),
-    (
-        "layer",
-        "1",
-        "−1 below mid-gap, 0 in the mid-gap band, +1 above",
-    ),
-    (
-        "other_layer_fraction",
-        "1",
-        "weighted share of square-rule bonds into the other layer",
-    ),
-    (
-        "same_layer_fraction",
-        "1",
-        "weighted share of hexagonal-rule bonds within the own layer",
-    ),
-    ("cell_area", "m²", "Voronoi cell area"),
-    (
-        "cluster",
-        "count",
-        "square cluster index, largest first (null for a non-square particle)",
-    ),
-    (
-        "edge_distance_sigma",
-        "σ",
-        "signed distance to the crystal boundary, negative inside (null without a boundary)",
-    ),
-];
-
-/// Every table, in the order of `docs/tables.md`.
-pub const TABLES: &[TableDoc] = &[
-    ("frames", "one row per analysed frame", FRAMES),
-    (
-        "profile",
-        "one row per (level, bin) of the edge profile",
-        PROFILE,
-    ),
-    (
-        "lindemann",
-        "one row per measurement window (Γ level)",
-        LINDEMANN,
-    ),
-    (
-        "lindemann_convergence",
-        "one row per (level, sub-window length), the full window first",
-        LINDEMANN_CONVERGENCE,
-    ),
-    (
-        "lindemann_particles",
-        "one row per (level, measured particle)",
-        LINDEMANN_PARTICLES,
-    ),
-    ("ramp", "one row per Γ level", RAMP),
-    (
-        "particles",
-        "`analyze export` to .parquet/.csv: one row per (frame, particle)",
-        PARTICLES,
-    ),
-];
+/// Every table, in the order of `docs/tables.md`: the tables of every analysis of
+/// [`crate::analyses::ANALYSES`], in list order, then `analyze export`'s `particles`.
+pub static TABLES: std::sync::LazyLock<Vec<TableDoc>> = std::sync::LazyLock::new(|| {
+    let analyses = crate::analyses::ANALYSES.iter();
+    let mut tables: Vec<TableDoc> = analyses.flat_map(|a| a.table_docs()).collect();
+    tables.push(crate::table::PARTICLES.doc());
+    tables
+});
 
 /// What each SI unit of a column becomes in reduced units: (SI unit, reduced unit). Units
 /// not listed (`1`, `count`, `rad`, `σ`, `text`, `bool`) are the same in both.
@@ -704,13 +358,13 @@ pub fn tables_markdown() -> String {
          by σ, σ², 1/ν, σν or m g σ. `analysis.json` records the choice and the scales\n\
          (`units`). Times inside text (`crystallite_events`) stay in s.\n",
     );
-    for (name, rows, columns) in TABLES {
+    for (name, rows, columns) in TABLES.iter() {
         s.push_str(&format!(
             "\n## `{name}`\n\n{}{}.\n\n| column | unit | reduced | meaning |\n|---|---|---|---|\n",
             rows[..1].to_uppercase(),
             &rows[1..]
         ));
-        for (c, unit, meaning) in *columns {
+        for (c, unit, meaning) in columns {
             s.push_str(&format!(
                 "| `{c}` | {unit} | {} | {meaning} |\n",
                 reduced_unit(unit)

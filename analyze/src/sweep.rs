@@ -210,7 +210,7 @@ fn analyse_one(
     // Without the `lindemann` analysis, its columns are nulls.
     let not_run = vec![Err(String::new()); levels.len()];
     let ratios = (analysis.results.lindemann.as_ref()).map_or(&not_run, |r| &r.levels);
-    let lindemann = lindemann_table(&levels.iter().zip(ratios).collect::<Vec<_>>())?;
+    let lindemann = lindemann_table(levels, ratios)?;
     let table = |source| Error::Table {
         table: table_path.display().to_string(),
         source,

@@ -1,14 +1,16 @@
 //! The analysis results as polars tables, and writing them as CSV or Parquet (chosen
 //! by the file extension).
 //!
-//! Each analysis builds its own tables in its folder (`crate::analyses::*::table`,
-//! e.g. [`crate::analyses::frames::table::frames_table`]) from the column builders here;
-//! this module holds the per-particle table of one frame ([`particles_table`], for
+//! A table is a [`TableDef`] ([`crate::columns`]): each column defined once, with its
+//! unit, meaning and getter from the table's row type. Each analysis defines its tables
+//! in its folder (`crate::analyses::*::table`, e.g.
+//! [`crate::analyses::frames::table::FRAMES`]) and builds them here
+//! ([`TableDef::build`]); the columns that identify a level are shared ([`LevelRow`]).
+//! This module also holds the per-particle table of one frame ([`PARTICLES`], for
 //! `analyze export`) and the writers. Units are those of the run (SI); distances in the
-//! profile are in σ. Every column's unit and meaning is in [`crate::columns`] (and
-//! `docs/tables.md`); Parquet files carry the units in their key-value metadata. Missing values (a group without particles, an empty bin) are nulls.
-//! The neighbour rules are columns of the frame and level tables, so every row says how
-//! its ψ_k were computed.
+//! profile are in σ. Parquet files carry the units in their key-value metadata. Missing
+//! values (a group without particles, an empty bin) are nulls. The neighbour rules are
+//! columns of the frame and level tables, so every row says how its ψ_k were computed.
 
 use std::path::{Path, PathBuf};
 
@@ -17,7 +19,7 @@ use polars::io::parquet::write::BatchedWriter as ParquetBatched;
 use polars::io::parquet::write::KeyValueMetadata;
 use polars::prelude::*;
 
-use crate::columns::{UnitSystem, Units};
+use crate::columns::{Col, LEVEL, LEVEL_PHASE, PHASE, TableDef, UnitSystem, Units, Value};
 use crate::error::{Error, Result};
 use crate::partial::{Opener, Partial, PartialWriter, create_partial};
 use crate::phase::AnalyzedFrame;
@@ -57,7 +59,7 @@ fn table_err(table: impl Into<String>) -> impl FnOnce(PolarsError) -> Error {
     move |source| Error::Table { table, source }
 }
 
-pub(crate) fn build(name: &str, columns: Vec<Column>) -> Result<DataFrame> {
+fn build(name: &str, columns: Vec<Column>) -> Result<DataFrame> {
     DataFrame::new_infer_height(columns).map_err(table_err(name))
 }
 
@@ -68,130 +70,233 @@ pub(crate) fn col(name: &str, values: Vec<f64>) -> Column {
     Series::new(name.into(), values).into()
 }
 
-pub(crate) fn col_u64(name: &str, values: Vec<u64>) -> Column {
-    Series::new(name.into(), values).into()
-}
-
+/// A nullable real column, −0.0 written as 0.0 (as [`col`]).
 pub(crate) fn col_opt(name: &str, values: Vec<Option<f64>>) -> Column {
     let values: Vec<Option<f64>> = values.into_iter().map(|v| v.map(|v| v + 0.0)).collect();
     Series::new(name.into(), values).into()
 }
 
-pub(crate) fn col_str(name: &str, values: Vec<String>) -> Column {
-    Series::new(name.into(), values).into()
+impl<T> Col<T> {
+    /// The column of these rows.
+    fn column(&self, rows: &[T]) -> Column {
+        let name = self.name;
+        let series = |s: Series| -> Column { s.into() };
+        match self.value {
+            Value::Real(g) => col(name, rows.iter().map(g).collect()),
+            Value::OptReal(g) => col_opt(name, rows.iter().map(g).collect()),
+            Value::Count(g) => series(Series::new(
+                name.into(),
+                rows.iter().map(g).collect::<Vec<_>>(),
+            )),
+            Value::OptCount(g) => series(Series::new(
+                name.into(),
+                rows.iter().map(g).collect::<Vec<_>>(),
+            )),
+            Value::OptU32(g) => series(Series::new(
+                name.into(),
+                rows.iter().map(g).collect::<Vec<_>>(),
+            )),
+            Value::Int(g) => series(Series::new(
+                name.into(),
+                rows.iter().map(g).collect::<Vec<_>>(),
+            )),
+            Value::Bool(g) => series(Series::new(
+                name.into(),
+                rows.iter().map(g).collect::<Vec<_>>(),
+            )),
+            Value::Text(g) => series(Series::new(
+                name.into(),
+                rows.iter().map(g).collect::<Vec<_>>(),
+            )),
+        }
+    }
 }
 
-pub(crate) fn col_bool(name: &str, values: Vec<bool>) -> Column {
-    Series::new(name.into(), values).into()
+impl<T> TableDef<T> {
+    /// The table of these rows, a column per [`Col`], in order.
+    pub fn build(&self, rows: &[T]) -> Result<DataFrame> {
+        build(self.name, self.columns().map(|c| c.column(rows)).collect())
+    }
 }
 
-pub(crate) fn col_opt_u32(name: &str, values: Vec<Option<u32>>) -> Column {
-    Series::new(name.into(), values).into()
+/// A row of a table with one row per Γ level (or per level and something else): it has
+/// its level's summary, from which the shared level columns read.
+pub trait LevelRow: Sized + 'static {
+    fn summary(&self) -> &LevelSummary;
+
+    /// The columns that identify a level: index, stage, Γ, frames, time span, drive
+    /// phase and its spread.
+    const LEVEL: [Col<Self>; 8] = [
+        Col::new(LEVEL[0], Value::Count(|r| r.summary().level as u64)),
+        Col::new(LEVEL[1], Value::OptU32(|r| r.summary().stage)),
+        Col::new(LEVEL[2], Value::Real(|r| r.summary().gamma)),
+        Col::new(LEVEL[3], Value::Count(|r| r.summary().frames as u64)),
+        Col::new(LEVEL[4], Value::Real(|r| r.summary().time_start)),
+        Col::new(LEVEL[5], Value::Real(|r| r.summary().time_end)),
+        Col::new(LEVEL_PHASE[0], Value::Real(|r| r.summary().drive_phase)),
+        Col::new(
+            LEVEL_PHASE[1],
+            Value::Real(|r| r.summary().drive_phase_spread),
+        ),
+    ];
+
+    /// The columns that say which level a row of a per-row table (one row per window
+    /// length, per particle, …) belongs to: `level`, `gamma`, `drive_phase`.
+    const ROW_LEVEL: [Col<Self>; 3] = [
+        Col::new(LEVEL[0], Value::Count(|r| r.summary().level as u64)),
+        Col::new(LEVEL[2], Value::Real(|r| r.summary().gamma)),
+        Col::new(LEVEL_PHASE[0], Value::Real(|r| r.summary().drive_phase)),
+    ];
 }
 
-/// The columns that identify a level: index, stage, Γ, frames and time span.
-/// The columns that say which level a row of a per-row table (one row per window
-/// length, per particle, …) belongs to: `level`, `gamma`, `drive_phase`.
-pub(crate) fn row_level_columns<'a>(levels: impl Iterator<Item = &'a LevelSummary>) -> Vec<Column> {
-    let levels: Vec<&LevelSummary> = levels.collect();
-    vec![
-        col_u64("level", levels.iter().map(|l| l.level as u64).collect()),
-        col("gamma", levels.iter().map(|l| l.gamma).collect::<Vec<_>>()),
-        col(
-            "drive_phase",
-            levels.iter().map(|l| l.drive_phase).collect::<Vec<_>>(),
-        ),
-    ]
+/// A level and something of it (its neighbour rules, its Lindemann ratios, one
+/// particle's, …).
+impl<X: 'static> LevelRow for (LevelSummary, X) {
+    fn summary(&self) -> &LevelSummary {
+        &self.0
+    }
 }
 
-pub(crate) fn level_columns(levels: &[LevelSummary]) -> Vec<Column> {
-    vec![
-        col_u64("level", levels.iter().map(|l| l.level as u64).collect()),
-        col_opt_u32("stage", levels.iter().map(|l| l.stage).collect()),
-        col("gamma", levels.iter().map(|l| l.gamma).collect::<Vec<_>>()),
-        col_u64("frames", levels.iter().map(|l| l.frames as u64).collect()),
-        col(
-            "time_start",
-            levels.iter().map(|l| l.time_start).collect::<Vec<_>>(),
-        ),
-        col(
-            "time_end",
-            levels.iter().map(|l| l.time_end).collect::<Vec<_>>(),
-        ),
-        col(
-            "drive_phase",
-            levels.iter().map(|l| l.drive_phase).collect::<Vec<_>>(),
-        ),
-        col(
-            "drive_phase_spread",
-            levels
-                .iter()
-                .map(|l| l.drive_phase_spread)
-                .collect::<Vec<_>>(),
-        ),
-    ]
+/// One particle of an analysed frame, with the frame's time: a row of [`PARTICLES`].
+pub struct ParticleRow {
+    pub time: f64,
+    pub step: u64,
+    pub gamma: f64,
+    pub drive_phase: f64,
+    pub id: u32,
+    pub position: [f64; 3],
+    pub velocity: [f64; 3],
+    pub phase: crate::phase::Phase,
+    pub psi4: nalgebra::Complex<f64>,
+    pub psi6: nalgebra::Complex<f64>,
+    pub psi4_coherence: f64,
+    pub psi6_coherence: f64,
+    pub layer: i8,
+    pub other_layer_fraction: f64,
+    pub same_layer_fraction: f64,
+    pub cell_area: f64,
+    pub cluster: Option<u32>,
+    /// Signed distance to the crystal boundary, σ.
+    pub edge_distance_sigma: Option<f64>,
 }
 
-/// One row per particle of an analysed frame.
+/// `analyze export`'s table: one row per particle of a frame.
+pub const PARTICLES: TableDef<ParticleRow> = TableDef {
+    name: "particles",
+    rows: "`analyze export` to .parquet/.csv: one row per (frame, particle)",
+    columns: &[&[
+        Col::new(
+            ("time", "s", "simulated time of the frame"),
+            Value::Real(|r| r.time),
+        ),
+        Col::new(
+            ("step", "count", "integration step of the frame"),
+            Value::Count(|r| r.step),
+        ),
+        Col::new(
+            ("gamma", "1", "commanded Γ at the frame"),
+            Value::Real(|r| r.gamma),
+        ),
+        Col::new(PHASE, Value::Real(|r| r.drive_phase)),
+        Col::new(
+            ("id", "count", "particle id"),
+            Value::Count(|r| r.id as u64),
+        ),
+        Col::new(("x", "m", "position x"), Value::Real(|r| r.position[0])),
+        Col::new(("y", "m", "position y"), Value::Real(|r| r.position[1])),
+        Col::new(("z", "m", "height z"), Value::Real(|r| r.position[2])),
+        Col::new(("vx", "m/s", "velocity x"), Value::Real(|r| r.velocity[0])),
+        Col::new(("vy", "m/s", "velocity y"), Value::Real(|r| r.velocity[1])),
+        Col::new(("vz", "m/s", "velocity z"), Value::Real(|r| r.velocity[2])),
+        Col::new(
+            ("phase", "text", "square, hexagonal or liquid"),
+            Value::Text(|r| r.phase.name().to_owned()),
+        ),
+        Col::new(("psi4_abs", "1", "|ψ₄|"), Value::Real(|r| r.psi4.norm())),
+        Col::new(("psi4_arg", "rad", "arg ψ₄"), Value::Real(|r| r.psi4.arg())),
+        Col::new(("psi6_abs", "1", "|ψ₆|"), Value::Real(|r| r.psi6.norm())),
+        Col::new(("psi6_arg", "rad", "arg ψ₆"), Value::Real(|r| r.psi6.arg())),
+        Col::new(
+            ("psi4_coherence", "1", "local ψ₄ coherence c₄"),
+            Value::Real(|r| r.psi4_coherence),
+        ),
+        Col::new(
+            ("psi6_coherence", "1", "local ψ₆ coherence c₆"),
+            Value::Real(|r| r.psi6_coherence),
+        ),
+        Col::new(
+            (
+                "layer",
+                "1",
+                "−1 below mid-gap, 0 in the mid-gap band, +1 above",
+            ),
+            Value::Int(|r| r.layer as i32),
+        ),
+        Col::new(
+            (
+                "other_layer_fraction",
+                "1",
+                "weighted share of square-rule bonds into the other layer",
+            ),
+            Value::Real(|r| r.other_layer_fraction),
+        ),
+        Col::new(
+            (
+                "same_layer_fraction",
+                "1",
+                "weighted share of hexagonal-rule bonds within the own layer",
+            ),
+            Value::Real(|r| r.same_layer_fraction),
+        ),
+        Col::new(
+            ("cell_area", "m²", "Voronoi cell area"),
+            Value::Real(|r| r.cell_area),
+        ),
+        Col::new(
+            (
+                "cluster",
+                "count",
+                "square cluster index, largest first (null for a non-square particle)",
+            ),
+            Value::OptU32(|r| r.cluster),
+        ),
+        Col::new(
+            (
+                "edge_distance_sigma",
+                "σ",
+                "signed distance to the crystal boundary, negative inside (null without a boundary)",
+            ),
+            Value::OptReal(|r| r.edge_distance_sigma),
+        ),
+    ]],
+};
+
+/// One row per particle of an analysed frame ([`PARTICLES`]).
 pub fn particles_table(a: &AnalyzedFrame) -> Result<DataFrame> {
     let (f, s) = (&a.frame, &a.structure);
-    let n = f.len();
-    let p = |k: usize| f.positions.iter().map(|p| p[k]).collect::<Vec<f64>>();
-    let v = |k: usize| f.velocities.iter().map(|v| v[k]).collect::<Vec<f64>>();
-    build(
-        "particles",
-        vec![
-            col("time", vec![f.time; n]),
-            col_u64("step", vec![f.step; n]),
-            col("gamma", vec![f.gamma; n]),
-            col("drive_phase", vec![f.drive_phase; n]),
-            col_u64("id", f.ids.iter().map(|&i| i as u64).collect()),
-            col("x", p(0)),
-            col("y", p(1)),
-            col("z", p(2)),
-            col("vx", v(0)),
-            col("vy", v(1)),
-            col("vz", v(2)),
-            col_str(
-                "phase",
-                s.phase.iter().map(|p| p.name().to_owned()).collect(),
-            ),
-            col(
-                "psi4_abs",
-                s.psi4.iter().map(|p| p.norm()).collect::<Vec<_>>(),
-            ),
-            col(
-                "psi4_arg",
-                s.psi4.iter().map(|p| p.arg()).collect::<Vec<_>>(),
-            ),
-            col(
-                "psi6_abs",
-                s.psi6.iter().map(|p| p.norm()).collect::<Vec<_>>(),
-            ),
-            col(
-                "psi6_arg",
-                s.psi6.iter().map(|p| p.arg()).collect::<Vec<_>>(),
-            ),
-            col("psi4_coherence", s.psi4_coherence.clone()),
-            col("psi6_coherence", s.psi6_coherence.clone()),
-            Series::new(
-                "layer".into(),
-                s.layer.iter().map(|&l| l as i32).collect::<Vec<_>>(),
-            )
-            .into(),
-            col("other_layer_fraction", s.other_layer_fraction.clone()),
-            col("same_layer_fraction", s.same_layer_fraction.clone()),
-            col("cell_area", s.cell_area.clone()),
-            col_opt_u32("cluster", s.cluster.clone()),
-            col_opt(
-                "edge_distance_sigma",
-                match &s.edge_distance {
-                    Some(d) => d.iter().map(|d| Some(d / f.sigma)).collect(),
-                    None => vec![None; n],
-                },
-            ),
-        ],
-    )
+    let rows: Vec<ParticleRow> = (0..f.len())
+        .map(|k| ParticleRow {
+            time: f.time,
+            step: f.step,
+            gamma: f.gamma,
+            drive_phase: f.drive_phase,
+            id: f.ids[k],
+            position: f.positions[k],
+            velocity: f.velocities[k],
+            phase: s.phase[k],
+            psi4: s.psi4[k],
+            psi6: s.psi6[k],
+            psi4_coherence: s.psi4_coherence[k],
+            psi6_coherence: s.psi6_coherence[k],
+            layer: s.layer[k],
+            other_layer_fraction: s.other_layer_fraction[k],
+            same_layer_fraction: s.same_layer_fraction[k],
+            cell_area: s.cell_area[k],
+            cluster: s.cluster[k],
+            edge_distance_sigma: s.edge_distance.as_ref().map(|d| d[k] / f.sigma),
+        })
+        .collect();
+    PARTICLES.build(&rows)
 }
 
 /// Writes a whole table to `path` (format from the extension).

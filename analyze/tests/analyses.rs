@@ -121,6 +121,10 @@ impl Analysis<Counted> for Count {
         Ok(Some(Box::new(Counter(0))))
     }
 
+    fn table_docs(&self) -> Vec<analyze::columns::TableDoc> {
+        Vec::new()
+    }
+
     fn tables(
         &self,
         _run: &pipeline::RunAnalysis<Counted>,

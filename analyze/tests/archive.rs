@@ -1130,12 +1130,8 @@ fn assert_documented(
         columns, listed,
         "columns of {table} against analyze::columns"
     );
-    for (c, unit, _) in doc.2 {
-        assert_eq!(
-            units.get(*c).map(String::as_str),
-            Some(*unit),
-            "{table}.{c}"
-        );
+    for &(c, unit, _) in &doc.2 {
+        assert_eq!(units.get(c).map(String::as_str), Some(unit), "{table}.{c}");
     }
     assert_eq!(units.len(), columns.len(), "{table}");
 }
@@ -1156,11 +1152,11 @@ fn docs_tables_md_lists_every_column_with_its_unit() {
         }
     }
     let mut seen = std::collections::HashMap::new();
-    for (table, _, columns) in analyze::columns::TABLES {
-        for (c, unit, meaning) in *columns {
+    for (table, _, columns) in analyze::columns::TABLES.iter() {
+        for &(c, unit, meaning) in columns {
             assert!(!meaning.is_empty(), "{table}.{c}");
-            if let Some(other) = seen.insert(*c, *unit) {
-                assert_eq!(other, *unit, "{c} has two units");
+            if let Some(other) = seen.insert(c, unit) {
+                assert_eq!(other, unit, "{c} has two units");
             }
         }
     }
@@ -2063,9 +2059,9 @@ fn assert_reduced(name: &str, si_path: &Path, reduced_path: &Path, gravity: f64)
         .iter()
         .find(|t| t.0 == name)
         .unwrap();
-    for (c, unit, _) in doc.2 {
+    for &(c, unit, _) in &doc.2 {
         assert_eq!(
-            units.get(*c).map(String::as_str),
+            units.get(c).map(String::as_str),
             Some(reduced_unit(unit)),
             "{name}.{c}"
         );

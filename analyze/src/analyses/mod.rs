@@ -31,10 +31,14 @@
 //!      summary) and, at the end, puts its result into its own field of [`Results`]
 //!      ([`finish`](FrameAccumulator::finish): `run.results.<name> = Some(…)`), a type
 //!      its folder defines;
-//!    - its [`tables`](Analysis::tables) (name and polars table, built in its
-//!      `table.rs` with the column builders of [`crate::table`]; each table and its
-//!      columns, with their units, go into [`crate::columns::TABLES`], from which
-//!      `docs/tables.md` is regenerated with
+//!    - its tables: in its `table.rs`, one [`TableDef`](crate::columns::TableDef) per
+//!      table, each column defined once with its name, unit, meaning and getter from
+//!      the table's row type (a [`Col`](crate::columns::Col); the level columns are
+//!      shared, [`LevelRow`](crate::table::LevelRow)); [`tables`](Analysis::tables)
+//!      builds them ([`TableDef::build`](crate::columns::TableDef::build)) and
+//!      [`table_docs`](Analysis::table_docs) gives their documentation, from which
+//!      [`crate::columns::TABLES`], the Parquet unit metadata and `docs/tables.md` derive
+//!      (regenerate it with
 //!      `VLAYER_BLESS=1 cargo test -p analyze --test archive docs_tables_md`);
 //!    - its [`figures`](Analysis::figures) (name, place among the figures, why it is
 //!      left out if it is, how it is drawn: in its `figure.rs`, a type implementing

@@ -14,7 +14,7 @@ use std::path::Path;
 use polars::prelude::DataFrame;
 
 use super::{AnalysisOptions, RunAnalysis};
-use crate::columns::Units;
+use crate::columns::{TableDoc, Units};
 use crate::error::Result;
 use crate::phase::AnalyzedFrame;
 use crate::ramp::LevelSummary;
@@ -45,6 +45,10 @@ pub trait Analysis<R>: Sync {
     ) -> Result<Option<Box<dyn FrameAccumulator<R>>>> {
         Ok(None)
     }
+    /// The documentation of its tables, in the order of [`Analysis::tables`]: each
+    /// table's [`TableDef::doc`](crate::columns::TableDef::doc), the definition its
+    /// table is built from (`docs/tables.md`, the Parquet unit metadata).
+    fn table_docs(&self) -> Vec<TableDoc>;
     /// Its tables, named (the file stem) and in order.
     fn tables(
         &self,

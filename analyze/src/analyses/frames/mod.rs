@@ -37,6 +37,10 @@ impl Analysis<Results> for Frames {
         })))
     }
 
+    fn table_docs(&self) -> Vec<crate::columns::TableDoc> {
+        vec![table::FRAMES.doc()]
+    }
+
     fn tables(
         &self,
         run: &RunAnalysis,

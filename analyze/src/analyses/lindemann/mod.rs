@@ -52,6 +52,14 @@ impl Analysis<Results> for Lindemann {
         })))
     }
 
+    fn table_docs(&self) -> Vec<crate::columns::TableDoc> {
+        vec![
+            table::LINDEMANN.doc(),
+            table::LINDEMANN_CONVERGENCE.doc(),
+            table::LINDEMANN_PARTICLES.doc(),
+        ]
+    }
+
     fn tables(
         &self,
         run: &RunAnalysis,
@@ -68,14 +76,17 @@ impl Analysis<Results> for Lindemann {
                 ),
             });
         }
-        let levels: Vec<_> = run.levels.iter().zip(&ratios.levels).collect();
+        let (levels, ratios) = (&run.levels, &ratios.levels);
         Ok(vec![
-            ("lindemann", lindemann_table(&levels)?),
+            ("lindemann", lindemann_table(levels, ratios)?),
             (
                 "lindemann_convergence",
-                lindemann_convergence_table(&levels)?,
+                lindemann_convergence_table(levels, ratios)?,
             ),
-            ("lindemann_particles", lindemann_particles_table(&levels)?),
+            (
+                "lindemann_particles",
+                lindemann_particles_table(levels, ratios)?,
+            ),
         ])
     }
 }

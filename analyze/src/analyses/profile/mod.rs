@@ -49,6 +49,10 @@ impl Analysis<Results> for Profile {
         })))
     }
 
+    fn table_docs(&self) -> Vec<crate::columns::TableDoc> {
+        vec![table::PROFILE.doc()]
+    }
+
     fn tables(
         &self,
         run: &RunAnalysis,

@@ -26,6 +26,10 @@ impl Analysis<Results> for Ramp {
         "Per-Γ-level means, A_c/A_p against Γ, nucleation and melting Γ"
     }
 
+    fn table_docs(&self) -> Vec<crate::columns::TableDoc> {
+        vec![table::RAMP.doc()]
+    }
+
     fn tables(
         &self,
         run: &RunAnalysis,
