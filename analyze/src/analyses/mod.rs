@@ -68,7 +68,8 @@ pub mod profile;
 pub mod ramp;
 
 /// Every analysis, in table order: the order of the tables `write_report` writes and
-/// of the names in `analysis.json` (figures have their own [`Figure::place`]). Adding an analysis adds one line here
+/// of the names in `analysis.json` (figures have their own [`Figure::place`]). Adding
+/// an analysis adds one line here, and its field to [`Results`] if it keeps a result
 /// (module documentation).
 pub const ANALYSES: &[&dyn Analysis<Results>] = &[
     &frames::Frames,
