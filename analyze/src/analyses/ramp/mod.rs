@@ -7,8 +7,9 @@ pub mod table;
 
 use serde_json::json;
 
+use super::{AnalysisOptions, Figure, Results, RunAnalysis};
 use crate::error::Result;
-use crate::pipeline::{Analysis, AnalysisOptions, Figure, ReportOptions, RunAnalysis};
+use crate::pipeline::{Analysis, ReportOptions};
 use crate::ramp::{GONE_AREA_FRACTION, crystal_gone_gamma, disappearance, transition_gammas};
 use crate::read::ProtocolKind;
 use figure::plot_levels;
@@ -16,13 +17,17 @@ use table::ramp_table;
 
 pub struct Ramp;
 
-impl Analysis for Ramp {
+impl Analysis<Results> for Ramp {
     fn name(&self) -> &'static str {
         "ramp"
     }
 
     fn about(&self) -> &'static str {
         "Per-Γ-level means, A_c/A_p against Γ, nucleation and melting Γ"
+    }
+
+    fn table_docs(&self) -> Vec<crate::columns::TableDoc> {
+        vec![table::RAMP.doc()]
     }
 
     fn tables(
