@@ -140,6 +140,82 @@ pub(crate) fn short_gamma(g: f64) -> String {
     s.trim_end_matches('0').trim_end_matches('.').to_owned()
 }
 
+/// How an axis shows a quantity whose SI unit is `si`: values are drawn divided by
+/// `divisor`, and the label names `unit`.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct AxisScale {
+    pub divisor: f64,
+    pub unit: String,
+}
+
+impl AxisScale {
+    /// The axis label `name / unit`.
+    pub fn label(&self, name: &str) -> String {
+        format!("{name} / {}", self.unit)
+    }
+}
+
+/// The scale of an axis of `values` (in the SI unit `si`) in `units`: in reduced units
+/// the run's own scale (`m g σ`, drive periods, σ); in SI, for J, s and m, the prefix
+/// that puts the largest magnitude among the finite values in [1, 1000), so that ticks
+/// read 120 nJ instead of 1.20e-7 J.
+pub(crate) fn axis_scale(
+    units: &crate::columns::Units,
+    si: &'static str,
+    values: impl IntoIterator<Item = f64>,
+) -> AxisScale {
+    if units.system() == crate::columns::UnitSystem::Reduced {
+        return AxisScale {
+            divisor: units.divisor(si),
+            unit: units.unit(si).to_owned(),
+        };
+    }
+    const PREFIXES: [(f64, &str); 7] = [
+        (1e-12, "p"),
+        (1e-9, "n"),
+        (1e-6, "µ"),
+        (1e-3, "m"),
+        (1.0, ""),
+        (1e3, "k"),
+        (1e6, "M"),
+    ];
+    let top = values
+        .into_iter()
+        .filter(|v| v.is_finite())
+        .map(f64::abs)
+        .fold(0.0, f64::max);
+    let prefixed = matches!(si, "J" | "s" | "m") && top > 0.0;
+    let (divisor, prefix) = if prefixed {
+        PREFIXES
+            .iter()
+            .rev()
+            .find(|(p, _)| top >= *p)
+            .copied()
+            .unwrap_or(PREFIXES[0])
+    } else {
+        (1.0, "")
+    };
+    AxisScale {
+        divisor,
+        unit: format!("{prefix}{si}"),
+    }
+}
+
+/// A tick label: three decimals at most, trailing zeros dropped.
+pub(crate) fn tick(v: f64) -> String {
+    let s = format!("{v:.3}");
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.')
+    } else {
+        &s
+    };
+    if s == "-0" {
+        "0".to_owned()
+    } else {
+        s.to_owned()
+    }
+}
+
 /// `root` below a title and smaller subtitle lines.
 pub(crate) fn titled<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
@@ -543,4 +619,45 @@ impl Figure for PhaseDiagramFigure<'_> {
 /// each value.
 pub fn plot_phase_diagram(series: &[PhaseSeries], x_desc: &str, path: &Path) -> Result<()> {
     render(&PhaseDiagramFigure { series, x_desc }, path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::columns::{Scales, Units};
+
+    #[test]
+    fn si_axes_take_the_prefix_that_makes_their_ticks_readable() {
+        let j = axis_scale(&Units::Si, "J", [1.2e-7, 3.0e-8, f64::NAN]);
+        assert_eq!((j.divisor, j.label("T_xy").as_str()), (1e-9, "T_xy / nJ"));
+        let j = axis_scale(&Units::Si, "J", [2.5e-4]);
+        assert_eq!(j.unit, "µJ");
+        let s = axis_scale(&Units::Si, "s", [12.0, 61.9]);
+        assert_eq!((s.divisor, s.unit.as_str()), (1.0, "s"));
+        // Units without prefixes, and an axis with nothing finite, keep the SI unit.
+        assert_eq!(axis_scale(&Units::Si, "m²", [1e-6]).unit, "m²");
+        assert_eq!(axis_scale(&Units::Si, "J", [f64::NAN]).unit, "J");
+    }
+
+    #[test]
+    fn reduced_axes_use_the_runs_scales() {
+        let s = Scales {
+            sigma: 1.5875e-3,
+            mass: 1.64e-5,
+            gravity: 9.81,
+            period: 1.0 / 60.0,
+        };
+        let j = axis_scale(&Units::Reduced(s), "J", [1.2e-7]);
+        assert_eq!(j.unit, "m g σ");
+        assert_eq!(j.divisor, s.mass * s.gravity * s.sigma);
+        assert_eq!(axis_scale(&Units::Reduced(s), "s", [1.0]).unit, "period");
+    }
+
+    #[test]
+    fn ticks_drop_trailing_zeros() {
+        assert_eq!(tick(120.0), "120");
+        assert_eq!(tick(0.25), "0.25");
+        assert_eq!(tick(1.23456), "1.235");
+        assert_eq!(tick(-0.0001), "0");
+    }
 }

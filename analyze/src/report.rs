@@ -201,7 +201,7 @@ pub fn write_report(
                     continue;
                 }
                 let path = dir.join(format!("{}.{ext}", figure.name));
-                (figure.draw)(analysis, options, &path)?;
+                (figure.draw)(analysis, options, &report.units, &path)?;
                 written.push(path);
             }
             if let Some(a) = analysis

@@ -88,8 +88,9 @@ pub struct Figure<R: 'static> {
     /// Why the run has nothing to show in it, if it has not: the figure is then not
     /// drawn, and the reason is printed and recorded.
     pub left_out: fn(&RunAnalysis<R>, &AnalysisOptions<R>) -> Option<String>,
-    /// Draws it to `path` (format by the extension).
-    pub draw: fn(&RunAnalysis<R>, &AnalysisOptions<R>, &Path) -> Result<()>,
+    /// Draws it to `path` (format by the extension), its axes in `units` (the tables'
+    /// `--units`).
+    pub draw: fn(&RunAnalysis<R>, &AnalysisOptions<R>, &crate::columns::Units, &Path) -> Result<()>,
 }
 
 /// Where an analysed frame lies in the run.

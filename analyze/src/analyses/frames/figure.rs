@@ -6,10 +6,11 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::TimePoint;
+use crate::columns::Units;
 use crate::error::Result;
 use crate::plot::{
-    DrawResult, FONT, Figure, HEXAGONAL_LINE, RED_LINE, SQUARE_LINE, WINDOW_FILL, drive_phase_note,
-    range, render, short_gamma, titled,
+    AxisScale, DrawResult, FONT, Figure, HEXAGONAL_LINE, RED_LINE, SQUARE_LINE, WINDOW_FILL,
+    axis_scale, drive_phase_note, range, render, short_gamma, titled,
 };
 
 /// One quantity of a timeline point.
@@ -30,7 +31,11 @@ pub fn measurement_windows(timeline: &[TimePoint]) -> Vec<(f64, f64)> {
     out
 }
 
-struct TimelineFigure<'a>(&'a [TimePoint]);
+struct TimelineFigure<'a> {
+    points: &'a [TimePoint],
+    /// The time axis: seconds with a readable prefix, or drive periods.
+    time: AxisScale,
+}
 
 impl Figure for TimelineFigure<'_> {
     fn size(&self) -> (u32, u32) {
@@ -39,7 +44,8 @@ impl Figure for TimelineFigure<'_> {
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
         root.fill(&WHITE)?;
-        let points = self.0;
+        let points = self.points;
+        let t = |time: f64| time / self.time.divisor;
         let phases: Vec<f64> = points.iter().map(|p| p.drive_phase).collect();
         let lines = [
             format!(
@@ -52,7 +58,7 @@ impl Figure for TimelineFigure<'_> {
             ),
         ];
         let area = titled(root, "Square phase against time", &[&lines[0], &lines[1]])?;
-        let x = range(points.iter().map(|p| p.time), (0.0, 1.0));
+        let x = range(points.iter().map(|p| t(p.time)), (0.0, 1.0));
         let top = points
             .iter()
             .flat_map(|p| {
@@ -73,24 +79,24 @@ impl Figure for TimelineFigure<'_> {
             .build_cartesian_2d(x, 0.0..y_top)?;
         chart
             .configure_mesh()
-            .x_desc("t / s")
+            .x_desc(self.time.label("t"))
             .y_desc("fraction")
             .label_style((FONT, 15))
             .draw()?;
         chart
             .draw_series(
-                measurement_windows(points)
-                    .into_iter()
-                    .map(|(a, b)| Rectangle::new([(a, 0.0), (b, y_top)], WINDOW_FILL.filled())),
+                measurement_windows(points).into_iter().map(|(a, b)| {
+                    Rectangle::new([(t(a), 0.0), (t(b), y_top)], WINDOW_FILL.filled())
+                }),
             )?
             .label("measurement window")
             .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], WINDOW_FILL.filled()));
         let changes = super::gamma_changes(points);
         let grey = RGBColor(90, 90, 90);
         chart
-            .draw_series(changes.iter().map(|&(t, _)| {
+            .draw_series(changes.iter().map(|&(time, _)| {
                 plotters::element::DashedPathElement::new(
-                    vec![(t, 0.0), (t, y_top)],
+                    vec![(t(time), 0.0), (t(time), y_top)],
                     6,
                     4,
                     grey.stroke_width(1),
@@ -104,10 +110,10 @@ impl Figure for TimelineFigure<'_> {
             first
                 .into_iter()
                 .chain(changes.iter().copied())
-                .map(|(t, g)| {
+                .map(|(time, g)| {
                     Text::new(
                         format!(" Γ = {}", short_gamma(g)),
-                        (t, label_y),
+                        (t(time), label_y),
                         (FONT, 13).into_font(),
                     )
                 }),
@@ -122,7 +128,7 @@ impl Figure for TimelineFigure<'_> {
             }),
         ];
         for (name, color, get) in series {
-            let line: Vec<(f64, f64)> = points.iter().map(|p| (p.time, get(p))).collect();
+            let line: Vec<(f64, f64)> = points.iter().map(|p| (t(p.time), get(p))).collect();
             chart
                 .draw_series(LineSeries::new(line, color.stroke_width(2)))?
                 .label(name)
@@ -143,8 +149,16 @@ impl Figure for TimelineFigure<'_> {
 /// A_c/A_p, square and hexagonal fractions of every frame of the timeline against time
 /// ([`super::Timeline`]: transients included), the measurement windows
 /// shaded and each Γ change marked by a dashed vertical line labelled with the new Γ.
-pub fn plot_timeline(timeline: &[TimePoint], path: &Path) -> Result<()> {
-    render(&TimelineFigure(timeline), path)
+pub fn plot_timeline(timeline: &[TimePoint], units: &Units, path: &Path) -> Result<()> {
+    render(&timeline_figure(timeline, units), path)
+}
+
+/// The figure of `timeline`, its time axis in `units`.
+fn timeline_figure<'a>(timeline: &'a [TimePoint], units: &Units) -> TimelineFigure<'a> {
+    TimelineFigure {
+        points: timeline,
+        time: axis_scale(units, "s", timeline.iter().map(|p| p.time)),
+    }
 }
 
 #[cfg(test)]
@@ -190,11 +204,30 @@ mod tests {
             .collect()
     }
 
+    /// The time axis follows `--units`: seconds in SI, drive periods in reduced units
+    /// (the run's period), the drawn times divided accordingly.
+    #[test]
+    fn the_time_axis_is_in_the_tables_units() {
+        let points = timeline();
+        let si = timeline_figure(&points, &Units::Si);
+        assert_eq!(si.time.label("t"), "t / ms");
+        assert_eq!(si.time.divisor, 1e-3);
+        let scales = crate::columns::Scales {
+            sigma: 1.5e-3,
+            mass: 1.6e-5,
+            gravity: 9.81,
+            period: 1.0 / 60.0,
+        };
+        let reduced = timeline_figure(&points, &Units::Reduced(scales));
+        assert_eq!(reduced.time.label("t"), "t / period");
+        assert_eq!(reduced.time.divisor, 1.0 / 60.0);
+    }
+
     #[test]
     fn a_figure_on_a_full_disk_is_named_and_leaves_no_file() {
         let dir = scratch("plot");
         let points = timeline();
-        let figure = TimelineFigure(&points);
+        let figure = timeline_figure(&points, &Units::Si);
         for name in ["area_vs_time.png", "area_vs_time.svg"] {
             let path = dir.join(name);
             let before = names_in(&dir);
@@ -208,7 +241,7 @@ mod tests {
             // Neither the figure nor its partial file is left.
             assert_eq!(names_in(&dir), before, "{name}");
             // With room it lands under its name, as plotters itself would write it.
-            plot_timeline(&points, &path).unwrap();
+            plot_timeline(&points, &Units::Si, &path).unwrap();
             let direct = dir.join(format!("direct-{name}"));
             if name.ends_with(".png") {
                 let root = BitMapBackend::new(&direct, figure.size()).into_drawing_area();

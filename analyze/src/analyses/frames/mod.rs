@@ -60,7 +60,9 @@ impl Analysis<Results> for Frames {
                         .to_owned()
                 })
             },
-            draw: |run, _, path| plot_timeline(&ran(&run.results.frames, "frames")?.points, path),
+            draw: |run, _, units, path| {
+                plot_timeline(&ran(&run.results.frames, "frames")?.points, units, path)
+            },
         }]
     }
 

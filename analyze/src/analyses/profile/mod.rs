@@ -67,12 +67,11 @@ impl Analysis<Results> for Profile {
             name: "profile",
             place: 30,
             left_out: |run, _| {
-                let profiles = run.results.profile.as_ref().map(|p| &p.levels);
-                profiles.is_none_or(|p| p.is_empty()).then(|| {
-                    "no level had a crystal edge (no square cluster with a boundary)".to_owned()
-                })
+                let none = Vec::new();
+                let profiles = run.results.profile.as_ref().map_or(&none, |p| &p.levels);
+                figure::left_out(profiles)
             },
-            draw: |run, options, path| {
+            draw: |run, options, units, path| {
                 let profiles = &ran(&run.results.profile, "profile")?.levels;
                 // The profile's frames are the tables' frames of the levels with an edge.
                 let phases: Vec<f64> = run
@@ -87,7 +86,7 @@ impl Analysis<Results> for Profile {
                     selection_note(options.selection),
                     drive_phase_note(&phases)
                 );
-                plot_profiles(profiles, &note, path)
+                plot_profiles(profiles, &note, units, path)
             },
         }]
     }

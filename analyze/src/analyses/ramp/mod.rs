@@ -43,7 +43,7 @@ impl Analysis<Results> for Ramp {
             name: "area_vs_gamma",
             place: 20,
             left_out: |run, _| area_vs_gamma_reason(run),
-            draw: |run, _, path| plot_levels(&run.levels, path),
+            draw: |run, _, _, path| plot_levels(&run.levels, path),
         }]
     }
 
