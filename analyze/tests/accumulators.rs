@@ -315,7 +315,7 @@ fn edge_profile_recovers_crystal_and_liquid_temperatures_far_from_the_edge() {
     let pooled = |keep: &dyn Fn(f64) -> bool| {
         let (mut n, mut txy, mut tz) = (0u64, 0.0, 0.0);
         for k in 0..table.distance.len() {
-            if keep(table.distance[k]) && table.count[k] > 0 {
+            if keep(table.distance[k]) && table.t_xy[k].is_finite() {
                 n += table.count[k];
                 txy += table.t_xy[k] * table.count[k] as f64;
                 tz += table.t_z[k] * table.count[k] as f64;
@@ -354,6 +354,27 @@ fn edge_profile_recovers_crystal_and_liquid_temperatures_far_from_the_edge() {
     let zero = table.distance.iter().position(|&d| d > 0.0).unwrap();
     assert_eq!(table.count[zero - 1] + table.count[zero], 0);
     assert!(table.t_xy[zero - 1].is_nan());
+    // A bin of fewer than 10 samples has no means (null in the table), only its count:
+    // in one frame, the deepest bins of the crystal hold a few particles each.
+    let mut one = EdgeProfile::new(ProfileParams::default()).unwrap();
+    one.accumulate(&analyzed(frame(region, pos.clone())));
+    let one = one.finish().unwrap();
+    assert!(
+        one.count.iter().any(|&n| n > 0 && n < 10),
+        "no sparse bin: {:?}",
+        one.count
+    );
+    for table in [&table, &one] {
+        for k in 0..table.count.len() {
+            let means = [table.t_xy[k], table.t_z[k], table.density[k], table.psi4[k]];
+            let enough = table.count[k] >= analyze::temperature::MIN_PARTICLES as u64;
+            assert!(
+                means.iter().all(|m| m.is_finite() == enough),
+                "bin {k}: {} samples, {means:?}",
+                table.count[k]
+            );
+        }
+    }
 }
 
 #[test]

@@ -10,9 +10,16 @@ use crate::pipeline::FrameRow;
 /// A row of [`FRAMES`]: a frame, and the phase parameters it was analysed with.
 pub type FramesRow = (FrameRow, PhaseParams);
 
-/// The in-plane or vertical temperature of a group, if it has particles.
+/// The in-plane or vertical temperature of a group, if it has enough particles
+/// ([`crate::temperature::MIN_PARTICLES`]).
 fn t(g: Option<crate::temperature::GroupTemperature>, z: bool) -> Option<f64> {
     g.map(|t| if z { t.t_z } else { t.t_xy })
+}
+
+/// Whether the frame has enough particles for a mean over them
+/// ([`crate::temperature::MIN_PARTICLES`]).
+fn enough(r: &FramesRow) -> bool {
+    r.0.summary.particles >= crate::temperature::MIN_PARTICLES
 }
 
 /// One row per analysed frame.
@@ -100,18 +107,26 @@ pub const FRAMES: TableDef<FramesRow> = TableDef {
             Value::Real(|r| r.0.summary.largest_cluster_area),
         ),
         Col::new(
-            ("mean_psi4", "1", "mean |ψ₄| over all particles"),
-            Value::Real(|r| r.0.summary.mean_psi4),
+            (
+                "mean_psi4",
+                "1",
+                "mean |ψ₄| over all particles (null for fewer than 10)",
+            ),
+            Value::OptReal(|r| enough(r).then_some(r.0.summary.mean_psi4)),
         ),
         Col::new(
-            ("mean_psi6", "1", "mean |ψ₆| over all particles"),
-            Value::Real(|r| r.0.summary.mean_psi6),
+            (
+                "mean_psi6",
+                "1",
+                "mean |ψ₆| over all particles (null for fewer than 10)",
+            ),
+            Value::OptReal(|r| enough(r).then_some(r.0.summary.mean_psi6)),
         ),
         Col::new(
             (
                 "t_xy_all",
                 "J",
-                "in-plane temperature m⟨|δv_xy|²⟩/2 of all particles",
+                "in-plane temperature m⟨|δv_xy|²⟩/2 of all particles (null for fewer than 10)",
             ),
             Value::OptReal(|r| t(r.0.summary.temperature_all, false)),
         ),
@@ -119,7 +134,7 @@ pub const FRAMES: TableDef<FramesRow> = TableDef {
             (
                 "t_z_all",
                 "J",
-                "vertical temperature m⟨δv_z²⟩ of all particles",
+                "vertical temperature m⟨δv_z²⟩ of all particles (null for fewer than 10)",
             ),
             Value::OptReal(|r| t(r.0.summary.temperature_all, true)),
         ),
@@ -127,7 +142,7 @@ pub const FRAMES: TableDef<FramesRow> = TableDef {
             (
                 "t_xy_square",
                 "J",
-                "in-plane temperature of the square particles",
+                "in-plane temperature of the square particles (null for fewer than 10)",
             ),
             Value::OptReal(|r| t(r.0.summary.temperature_square, false)),
         ),
@@ -135,7 +150,7 @@ pub const FRAMES: TableDef<FramesRow> = TableDef {
             (
                 "t_z_square",
                 "J",
-                "vertical temperature of the square particles",
+                "vertical temperature of the square particles (null for fewer than 10)",
             ),
             Value::OptReal(|r| t(r.0.summary.temperature_square, true)),
         ),
@@ -143,7 +158,7 @@ pub const FRAMES: TableDef<FramesRow> = TableDef {
             (
                 "t_xy_liquid",
                 "J",
-                "in-plane temperature of the liquid particles",
+                "in-plane temperature of the liquid particles (null for fewer than 10)",
             ),
             Value::OptReal(|r| t(r.0.summary.temperature_liquid, false)),
         ),
@@ -151,7 +166,7 @@ pub const FRAMES: TableDef<FramesRow> = TableDef {
             (
                 "t_z_liquid",
                 "J",
-                "vertical temperature of the liquid particles",
+                "vertical temperature of the liquid particles (null for fewer than 10)",
             ),
             Value::OptReal(|r| t(r.0.summary.temperature_liquid, true)),
         ),

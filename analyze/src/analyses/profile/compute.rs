@@ -16,13 +16,16 @@
 //!   Voronoi cells cover, in the units of the packing fraction ρ = N/N_max;
 //! - mean |ψ₄| and the sample count.
 //!
+//! A bin of fewer than [`MIN_PARTICLES`] samples has no means (NaN here, nulls in the
+//! table); its count is kept.
+//!
 //! Frames without a boundary (no square particle, or only square ones) are skipped and
 //! counted; particles beyond the binned range are counted, not silently dropped.
 
 use crate::error::{Error, Result, positive};
 use crate::frame::hexagonal_cell_area;
 use crate::phase::AnalyzedFrame;
-use crate::temperature::mean_velocity;
+use crate::temperature::{MIN_PARTICLES, mean_velocity};
 
 /// Signed distance of each particle to the crystal boundary, which every analysed
 /// frame computes ([`crate::phase`]).
@@ -68,7 +71,8 @@ pub struct EdgeProfile {
     out_of_range: u64,
 }
 
-/// The finished edge profile; empty bins hold NaN means and a zero count.
+/// The finished edge profile; bins of fewer than [`MIN_PARTICLES`] samples hold NaN
+/// means (and their count).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ProfileTable {
     /// Bin centres, units of σ (negative inside the crystal).
@@ -158,7 +162,8 @@ impl EdgeProfile {
                 reason: "no accumulated frame had both square and non-square particles",
             });
         }
-        let mean = |sum: f64, n: u64| if n > 0 { sum / n as f64 } else { f64::NAN };
+        let enough = |n: u64| n >= MIN_PARTICLES as u64;
+        let mean = |sum: f64, n: u64| if enough(n) { sum / n as f64 } else { f64::NAN };
         let p = self.params;
         Ok(ProfileTable {
             distance: (0..self.bins.len())
@@ -171,7 +176,7 @@ impl EdgeProfile {
                 .bins
                 .iter()
                 .map(|b| {
-                    if b.count > 0 {
+                    if enough(b.count) {
                         b.count as f64 / b.area
                     } else {
                         f64::NAN

@@ -8,8 +8,8 @@ use crate::columns::{Col, LEVEL, LEVEL_PHASE, TableDef, Value};
 use crate::error::Result;
 use crate::ramp::LevelSummary;
 
-/// One bin of one level's edge profile: a row of [`PROFILE`]. Means of empty bins are
-/// `None`.
+/// One bin of one level's edge profile: a row of [`PROFILE`]. Means of bins of fewer
+/// than [`crate::temperature::MIN_PARTICLES`] samples are `None`.
 pub struct ProfileRow {
     pub level: usize,
     pub gamma: f64,
@@ -43,23 +43,35 @@ pub const PROFILE: TableDef<ProfileRow> = TableDef {
             Value::Count(|r| r.count),
         ),
         Col::new(
-            ("t_xy", "J", "in-plane temperature of the bin's samples"),
+            (
+                "t_xy",
+                "J",
+                "in-plane temperature of the bin's samples (null for fewer than 10 samples)",
+            ),
             Value::OptReal(|r| r.t_xy),
         ),
         Col::new(
-            ("t_z", "J", "vertical temperature of the bin's samples"),
+            (
+                "t_z",
+                "J",
+                "vertical temperature of the bin's samples (null for fewer than 10 samples)",
+            ),
             Value::OptReal(|r| r.t_z),
         ),
         Col::new(
             (
                 "density",
                 "1",
-                "local density in units of the packing fraction ρ = N/N_max",
+                "local density in units of the packing fraction ρ = N/N_max (null for fewer than 10 samples)",
             ),
             Value::OptReal(|r| r.density),
         ),
         Col::new(
-            ("psi4", "1", "mean |ψ₄| of the bin's samples"),
+            (
+                "psi4",
+                "1",
+                "mean |ψ₄| of the bin's samples (null for fewer than 10 samples)",
+            ),
             Value::OptReal(|r| r.psi4),
         ),
     ]],
