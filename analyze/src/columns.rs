@@ -316,28 +316,113 @@ pub fn unit_of(column: &str) -> Option<&'static str> {
         .map(|c| c.1)
 }
 
-/// The Parquet key-value metadata of a table with these columns in `system`:
-/// `unit.<column>` = unit for every column, `units` = all of them as a JSON object, and
-/// `unit_system` = `si` or `reduced`.
-pub fn unit_metadata<'a>(
+/// A column as a written table states it: its name, its unit in the table's unit system
+/// (`undocumented` for a column no table of [`TABLES`] has) and its meaning (empty when
+/// none of the tables it is looked up in has it).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Stated {
+    pub name: String,
+    pub unit: &'static str,
+    pub meaning: &'static str,
+}
+
+/// The columns `columns` of a table in `system`, their meanings looked up in the tables
+/// named `tables`, in order (a column name means different things in different tables:
+/// `drive_phase` is a frame's in `frames` and a level's first frame's in `ramp`).
+pub fn stated<'a>(
     columns: impl Iterator<Item = &'a str>,
     system: UnitSystem,
-) -> Vec<(String, String)> {
-    let mut all = serde_json::Map::new();
+    tables: &[&str],
+) -> Vec<Stated> {
+    columns
+        .map(|c| {
+            let unit = unit_of(c).map_or("undocumented", |u| match system {
+                UnitSystem::Si => u,
+                UnitSystem::Reduced => reduced_unit(u),
+            });
+            let meaning = tables
+                .iter()
+                .filter_map(|t| TABLES.iter().find(|d| d.0 == *t))
+                .find_map(|d| d.2.iter().find(|doc| doc.0 == c))
+                .map_or("", |doc| doc.2);
+            Stated {
+                name: c.to_owned(),
+                unit,
+                meaning,
+            }
+        })
+        .collect()
+}
+
+/// The Parquet key-value metadata of a table with these columns ([`stated`]) in
+/// `system`: `unit.<column>` = unit for every column, `units` = all of them as a JSON
+/// object, `unit_system` = `si` or `reduced`, and `PANDAS_ATTRS`, which pandas reads
+/// into `DataFrame.attrs`: a JSON object with `unit_system`, `units` and `descriptions`
+/// (column → meaning). Each column's unit and meaning are also in its Arrow field
+/// metadata ([`crate::table`]).
+pub fn unit_metadata(columns: &[Stated], system: UnitSystem) -> Vec<(String, String)> {
+    let mut units = serde_json::Map::new();
+    let mut descriptions = serde_json::Map::new();
     let mut out = vec![("unit_system".to_owned(), system.name().to_owned())];
     for c in columns {
-        let unit = unit_of(c).map_or("undocumented", |u| match system {
-            UnitSystem::Si => u,
-            UnitSystem::Reduced => reduced_unit(u),
-        });
-        all.insert(c.to_owned(), unit.into());
-        out.push((format!("unit.{c}"), unit.to_owned()));
+        units.insert(c.name.clone(), c.unit.into());
+        descriptions.insert(c.name.clone(), c.meaning.into());
+        out.push((format!("unit.{}", c.name), c.unit.to_owned()));
     }
+    let attrs = serde_json::json!({
+        "unit_system": system.name(),
+        "units": units,
+        "descriptions": descriptions,
+    });
     out.push((
         "units".to_owned(),
-        serde_json::Value::Object(all).to_string(),
+        serde_json::Value::Object(units).to_string(),
     ));
+    out.push(("PANDAS_ATTRS".to_owned(), attrs.to_string()));
     out
+}
+
+/// The significant digits a time is written with ([`recorded_time`]).
+pub const TIME_DIGITS: usize = 15;
+
+/// `v` rounded at the decimal place of the [`TIME_DIGITS`]-th significant digit of
+/// `scale` (`v` itself when `scale` is 0 or not finite).
+fn round_at(v: f64, scale: f64) -> f64 {
+    if !(v.is_finite() && scale.is_finite() && scale != 0.0) {
+        return v + 0.0;
+    }
+    // The decimal exponent of `scale` as written with TIME_DIGITS digits (so 9.99…95
+    // rounding up to 10 counts as 10).
+    let written = format!("{:.*e}", TIME_DIGITS - 1, scale.abs());
+    let exponent: i32 = written[written.find('e').expect("an exponent") + 1..]
+        .parse()
+        .expect("an integer exponent");
+    let decimals = TIME_DIGITS as i32 - 1 - exponent;
+    if decimals < 0 {
+        return v;
+    }
+    format!("{:.*}", decimals as usize, v)
+        .parse::<f64>()
+        .expect("a formatted number parses")
+        + 0.0
+}
+
+/// A recorded time as the tables and `analysis.json` give it: rounded to
+/// [`TIME_DIGITS`] significant digits. A frame's time is step × dt in f64, and the
+/// product carries the rounding of the last bit: 30000 × 1e-5 is 0.30000000000000004
+/// (and 0.18333000000000002 for 18333 × 1e-5). Fifteen digits, the decimal precision
+/// of an f64, drop that noise and keep every step apart (a step of 1e-5 s is the
+/// 15th digit only after 10¹⁰ steps).
+pub fn recorded_time(t: f64) -> f64 {
+    round_at(t, t)
+}
+
+/// The duration `later − earlier` of two recorded times, rounded at the place of the
+/// 15th significant digit of the larger one (the difference is no more precise than
+/// its operands).
+pub fn time_between(later: f64, earlier: f64) -> f64 {
+    let (later, earlier) = (recorded_time(later), recorded_time(earlier));
+    round_at(later - earlier, later.abs().max(earlier.abs()))
 }
 
 /// `docs/tables.md`.
@@ -347,9 +432,24 @@ pub fn tables_markdown() -> String {
          Generated from `analyze/src/columns.rs` (a test keeps the two in step). Units are\n\
          SI as in the run archive: m, s, kg, J (temperatures m⟨δv²⟩ are energies), rad;\n\
          `1` is a dimensionless number, `count` a number of things, `σ` a length in sphere\n\
-         diameters. Every Parquet file carries the same units in its key-value metadata:\n\
-         `unit.<column>` for each column, `units`, all of them as a JSON object, and\n\
-         `unit_system` (`si` or `reduced`). Missing values are nulls.\n\n\
+         diameters. Missing values are nulls.\n\n\
+         Each file states its units. In a Parquet file, each column's Arrow field metadata\n\
+         holds its `unit` and `description` (the meaning below), as pyarrow reads them\n\
+         (`pq.read_schema(f).field(\"time\").metadata`); the file's metadata (its\n\
+         key-value metadata, and pyarrow's `schema.metadata`) holds `unit.<column>` for\n\
+         each column, `units`, all of them as a JSON object, `unit_system` (`si` or\n\
+         `reduced`), and `PANDAS_ATTRS`, which pandas reads into `DataFrame.attrs`\n\
+         (`pd.read_parquet(f).attrs[\"units\"]`, and `descriptions`). A\n\
+         CSV file `NAME.csv` has a sidecar `NAME.units.csv` with one row per column\n\
+         (`column`, `unit`, `meaning`): a comment line in the CSV itself would need an\n\
+         option in `pandas.read_csv` and polars, the sidecar needs none.\n\n\
+         Times (unit s; periods in reduced units) are written rounded to 15 significant\n\
+         digits: a frame's time is step × dt in floating point, and the product's last\n\
+         bit (30000 × 1e-5 = 0.30000000000000004) is noise, not resolution. A mean over\n\
+         particles (a temperature, `mean_psi4`, a bin of the edge profile) is null when it\n\
+         would be over fewer than 10 particles (or samples), never 0; a mean over frames\n\
+         skips the frames where the quantity is null and says how many it used\n\
+         (`t_square_frames`, …).\n\n\
          With `--units reduced` (`analyze run` and `analyze export`) every table is in the\n\
          run's reduced units instead, given in the column `reduced`: lengths in σ, areas in\n\
          σ², times in drive periods 1/ν (`period`), velocities in σ per period, energies and\n\

@@ -147,7 +147,7 @@ impl ExtxyzWriter {
             origin[0],
             origin[1],
             f.plate_z * scale,
-            f.time * tscale,
+            crate::columns::recorded_time(f.time * tscale),
             f.step,
             f.gamma,
             units,

@@ -524,6 +524,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             };
             let n = export_particles(&files, &options, &export, &out)?;
             eprintln!("{n} frames exported to {}", out.display());
+            let written = export
+                .format
+                .map_or_else(|| ExportFormat::of_path(&out), Ok)?;
+            if written == ExportFormat::Table(TableFormat::Csv) {
+                let sidecar = analyze::table::units_sidecar(&out);
+                eprintln!("its columns' units in {}", sidecar.display());
+            }
         }
     }
     Ok(())

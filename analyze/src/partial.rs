@@ -206,13 +206,19 @@ impl Drop for Partial {
 
 /// Writes `bytes` as the whole file `path`, through its partial file.
 pub(crate) fn write_whole(path: &Path, bytes: &[u8], open: Opener) -> Result<()> {
+    prepare_whole(path, bytes, open)?.commit()
+}
+
+/// Writes `bytes` to the partial file of `path`, to be committed later (with another
+/// output it goes with).
+pub(crate) fn prepare_whole(path: &Path, bytes: &[u8], open: Opener) -> Result<Partial> {
     let (output, mut writer) = Partial::open(path, open)?;
     writer
         .write_all(bytes)
         .and_then(|()| writer.flush())
         .map_err(|e| output.io_error(e))?;
     drop(writer);
-    output.commit()
+    Ok(output)
 }
 
 /// A disk that fills up, for the tests of every output.

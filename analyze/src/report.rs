@@ -17,7 +17,9 @@ pub use crate::pipeline::{BOTH_FORMATS, ReportOptions};
 use crate::pipeline::{FrameSelection, selection_note};
 use crate::plot::plot_snapshot;
 use crate::read::RunFrames;
-use crate::table::{TableFormat, TableStream, particles_table, write_table_in};
+use crate::table::{
+    PARTICLES, TableFormat, TableStream, particles_table, units_sidecar, write_table_in,
+};
 use crate::view::ViewWriter;
 
 fn options_json(o: &AnalysisOptions) -> serde_json::Value {
@@ -80,7 +82,8 @@ pub fn check_output_dir(dir: &Path, overwrite: bool) -> Result<()> {
 
 /// Every file name [`write_report`] can write in some run: each table of `analyze run`
 /// (those of [`crate::columns::TABLES`] but `analyze export`'s `particles`) in both
-/// formats, `analysis.json`, and every figure, `snapshot` included, as PNG and SVG.
+/// formats with the CSV's units sidecar, `analysis.json`, and every figure, `snapshot`
+/// included, as PNG and SVG.
 fn report_file_names() -> Vec<String> {
     let tables = crate::columns::TABLES
         .iter()
@@ -90,6 +93,7 @@ fn report_file_names() -> Vec<String> {
             BOTH_FORMATS
                 .iter()
                 .map(move |f| format!("{name}.{}", f.extension()))
+                .chain([format!("{name}.units.csv")])
         });
     let figures = ANALYSES
         .iter()
@@ -137,7 +141,10 @@ pub fn write_report(
         for (name, mut df) in a.tables(analysis, options)? {
             for format in report.formats {
                 let path = dir.join(format!("{name}.{}", format.extension()));
-                write_table_in(&mut df, &path, &report.units)?;
+                write_table_in(&mut df, &path, &report.units, &[name])?;
+                if *format == TableFormat::Csv {
+                    written.push(units_sidecar(&path));
+                }
                 written.push(path);
             }
         }
@@ -285,6 +292,9 @@ impl ExportFormat {
     }
 }
 
+/// The table whose columns an export's table holds.
+const PARTICLE_TABLES: &[&str] = &[PARTICLES.name];
+
 enum Sink {
     Table(TableStream),
     Extxyz(ExtxyzWriter),
@@ -312,7 +322,8 @@ pub struct ExportOptions {
 /// Writes the particles of every exported frame to `out`, streaming frame by frame
 /// (each frame is written as soon as it is analysed): as a table, one row per particle
 /// and frame (positions, velocities, phase, ψ₄, ψ₆, coherences, layer, Voronoi area,
-/// cluster, edge distance), as extended XYZ, one block per frame, or as a Foxglove
+/// cluster, edge distance; a CSV table with its units sidecar,
+/// [`crate::table::units_sidecar`]), as extended XYZ, one block per frame, or as a Foxglove
 /// viewer file ([`crate::view`]). Returns the number
 /// of frames written.
 ///
@@ -359,6 +370,7 @@ fn export_through(
         ExportFormat::Table(f) => Sink::Table(
             TableStream::with_format(out, f)
                 .in_units(export.units)
+                .documented_by(PARTICLE_TABLES)
                 .through(open),
         ),
         ExportFormat::Extxyz => {
@@ -469,7 +481,13 @@ mod export_tests {
             let frames =
                 export_particles(&input, &AnalysisOptions::default(), &export, &out).unwrap();
             assert!(frames > 3, "{frames}");
-            assert_eq!(names_in(&dir), [name], "{name}");
+            if format == ExportFormat::Table(TableFormat::Csv) {
+                // A CSV table with its units sidecar.
+                assert_eq!(names_in(&dir), [name, "p.units.csv"], "{name}");
+                std::fs::remove_file(dir.join("p.units.csv")).unwrap();
+            } else {
+                assert_eq!(names_in(&dir), [name], "{name}");
+            }
             std::fs::remove_file(&out).unwrap();
         }
         std::fs::remove_dir_all(dir).unwrap();

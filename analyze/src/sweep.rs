@@ -38,6 +38,9 @@ use crate::plot::{PhaseSeries, plot_phase_diagram};
 use crate::ramp::{check_transition_threshold, transition_gammas};
 use crate::table::write_table;
 
+/// The tables whose columns a sweep's level rows hold (the meanings its files state).
+const LEVEL_TABLES: &[&str] = &["ramp", "lindemann"];
+
 /// Options of a sweep analysis.
 #[derive(Debug, Clone)]
 pub struct SweepOptions {
@@ -233,7 +236,7 @@ fn analyse_one(
         .collect();
     df.with_column(Column::new("steady".into(), flags))
         .map_err(table)?;
-    write_table(&mut df, table_path)?;
+    write_table(&mut df, table_path, LEVEL_TABLES)?;
     let (nucleation, melting) = transition_gammas(levels, options.transition_threshold);
     let result = RunResult {
         key,
@@ -438,17 +441,21 @@ pub fn analyze_sweep(dir: &Path, out: &Path, options: &SweepOptions) -> Result<S
             }
         }
     }
-    let write_both = |df: &mut DataFrame, name: &str, written: &mut Vec<PathBuf>| {
-        for ext in ["parquet", "csv"] {
-            let path = out.join(format!("{name}.{ext}"));
-            write_table(df, &path)?;
-            written.push(path);
-        }
-        Ok::<(), Error>(())
-    };
+    let write_both =
+        |df: &mut DataFrame, name: &str, tables: &[&str], written: &mut Vec<PathBuf>| {
+            for ext in ["parquet", "csv"] {
+                let path = out.join(format!("{name}.{ext}"));
+                write_table(df, &path, tables)?;
+                if ext == "csv" {
+                    written.push(crate::table::units_sidecar(&path));
+                }
+                written.push(path);
+            }
+            Ok::<(), Error>(())
+        };
     if let Some(mut df) = levels {
         df.rechunk_mut();
-        write_both(&mut df, "levels", &mut report.written)?;
+        write_both(&mut df, "levels", LEVEL_TABLES, &mut report.written)?;
     }
 
     // The per-run summary: every run of the manifest.
@@ -501,7 +508,7 @@ pub fn analyze_sweep(dir: &Path, out: &Path, options: &SweepOptions) -> Result<S
         source,
     };
     let mut summary = DataFrame::new_infer_height(columns).map_err(summary_err)?;
-    write_both(&mut summary, "runs", &mut report.written)?;
+    write_both(&mut summary, "runs", &[], &mut report.written)?;
 
     if options.plots && !by_id.is_empty() {
         let x_key = match &options.x_key {

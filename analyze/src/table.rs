@@ -8,9 +8,15 @@
 //! ([`TableDef::build`]); the columns that identify a level are shared ([`LevelRow`]).
 //! This module also holds the per-particle table of one frame ([`PARTICLES`], for
 //! `analyze export`) and the writers. Units are those of the run (SI); distances in the
-//! profile are in σ. Parquet files carry the units in their key-value metadata. Missing
-//! values (a group without particles, an empty bin) are nulls. The neighbour rules are
-//! columns of the frame and level tables, so every row says how its ψ_k were computed.
+//! profile are in σ. Every written table states its columns' units and meanings
+//! ([`crate::columns::stated`]): a Parquet file in each column's Arrow field metadata
+//! (`unit`, `description`; what pyarrow reads) and in its key-value metadata
+//! ([`crate::columns::unit_metadata`], with `PANDAS_ATTRS` for pandas), a CSV file in
+//! its sidecar `NAME.units.csv` ([`units_sidecar`]), so that the CSV itself stays
+//! plain. Times are written as recorded ([`crate::columns::recorded_time`]). Missing
+//! values (a group of fewer than [`crate::temperature::MIN_PARTICLES`] particles, an
+//! empty bin) are nulls. The neighbour rules are columns of the frame and level tables,
+//! so every row says how its ψ_k were computed.
 
 use std::path::{Path, PathBuf};
 
@@ -18,10 +24,13 @@ use polars::io::csv::write::BatchedWriter as CsvBatched;
 use polars::io::parquet::write::BatchedWriter as ParquetBatched;
 use polars::io::parquet::write::KeyValueMetadata;
 use polars::prelude::*;
+use polars_parquet::write::KeyValue;
 
-use crate::columns::{Col, LEVEL, LEVEL_PHASE, PHASE, TableDef, UnitSystem, Units, Value};
+use crate::columns::{
+    Col, LEVEL, LEVEL_PHASE, PHASE, Stated, TableDef, UnitSystem, Units, Value, stated,
+};
 use crate::error::{Error, Result};
-use crate::partial::{Opener, Partial, PartialWriter, create_partial};
+use crate::partial::{Opener, Partial, PartialWriter, create_partial, prepare_whole};
 use crate::phase::AnalyzedFrame;
 use crate::ramp::LevelSummary;
 
@@ -299,35 +308,75 @@ pub fn particles_table(a: &AnalyzedFrame) -> Result<DataFrame> {
     PARTICLES.build(&rows)
 }
 
-/// Writes a whole table to `path` (format from the extension).
+/// Writes a whole table to `path` (format from the extension), its columns' meanings
+/// looked up in the tables named `tables` ([`crate::columns::stated`]); a CSV file gets
+/// its units sidecar ([`units_sidecar`]).
 ///
 /// The table is written to a hidden partial file beside `path` and renamed into place
 /// once complete, so a failure (a full disk, say) leaves no partial table under the
 /// final name; the error is then the file system's ("No space left on device"), not the
 /// encoder's reading of it.
-pub fn write_table(df: &mut DataFrame, path: &Path) -> Result<()> {
-    write_table_in(df, path, &Units::Si)
+pub fn write_table(df: &mut DataFrame, path: &Path, tables: &[&str]) -> Result<()> {
+    write_table_in(df, path, &Units::Si, tables)
 }
 
-/// [`write_table`] of the SI table `df` in `units` ([`in_units`]); a Parquet file's
-/// unit metadata states them.
-pub fn write_table_in(df: &mut DataFrame, path: &Path, units: &Units) -> Result<()> {
-    write_table_through(df, path, units, create_partial)
+/// [`write_table`] of the SI table `df` in `units` ([`in_units`]); its unit metadata
+/// (or sidecar) states them.
+pub fn write_table_in(
+    df: &mut DataFrame,
+    path: &Path,
+    units: &Units,
+    tables: &[&str],
+) -> Result<()> {
+    write_table_through(df, path, units, tables, create_partial)
+}
+
+/// The units sidecar of the CSV table `path`: `NAME.units.csv` beside `NAME.csv`, a
+/// CSV with one row per column of the table: `column`, `unit`, `meaning`. The table
+/// itself has no comment line, so `pandas.read_csv` and polars read it without options.
+pub fn units_sidecar(path: &Path) -> PathBuf {
+    path.with_extension("units.csv")
+}
+
+/// The bytes of a units sidecar ([`units_sidecar`]) of these columns.
+fn sidecar_bytes(columns: &[Stated]) -> std::result::Result<Vec<u8>, PolarsError> {
+    let text = |f: &dyn Fn(&Stated) -> &str| columns.iter().map(f).collect::<Vec<_>>();
+    let mut df = DataFrame::new_infer_height(vec![
+        Column::new("column".into(), text(&|c| c.name.as_str())),
+        Column::new("unit".into(), text(&|c| c.unit)),
+        Column::new("meaning".into(), text(&|c| c.meaning)),
+    ])?;
+    let mut bytes = Vec::new();
+    CsvWriter::new(&mut bytes).finish(&mut df)?;
+    Ok(bytes)
+}
+
+/// The columns of `df` as its file states them.
+fn stated_columns(df: &DataFrame, system: UnitSystem, tables: &[&str]) -> Vec<Stated> {
+    stated(
+        df.get_column_names().into_iter().map(|c| c.as_str()),
+        system,
+        tables,
+    )
 }
 
 /// The SI table `df` in `units`: every real column whose unit ([`crate::columns`])
-/// differs between the systems is divided by its scale ([`Units::divisor`]).
+/// differs between the systems is divided by its scale ([`Units::divisor`]), and every
+/// time (unit `s`) is then rounded as recorded ([`crate::columns::recorded_time`]), in
+/// either system.
 pub fn in_units(df: &DataFrame, units: &Units) -> Result<DataFrame> {
-    if *units == Units::Si {
-        return Ok(df.clone());
-    }
     let columns = df
         .columns()
         .iter()
         .map(|c| {
-            let scale =
-                crate::columns::unit_of(c.name().as_str()).map_or(1.0, |u| units.divisor(u));
+            let unit = crate::columns::unit_of(c.name().as_str());
+            let scale = unit.map_or(1.0, |u| units.divisor(u));
+            let time = unit == Some("s");
             match c.f64() {
+                Ok(values) if time => values
+                    .apply_values(|v| crate::columns::recorded_time(v / scale + 0.0))
+                    .into_series()
+                    .into_column(),
                 Ok(values) if scale != 1.0 => values
                     .apply_values(|v| v / scale + 0.0)
                     .into_series()
@@ -340,41 +389,117 @@ pub fn in_units(df: &DataFrame, units: &Units) -> Result<DataFrame> {
 }
 
 /// [`write_table_in`] through the partial file `open` opens.
-fn write_table_through(df: &mut DataFrame, path: &Path, units: &Units, open: Opener) -> Result<()> {
-    let mut converted;
-    let df = if *units == Units::Si {
-        df
-    } else {
-        converted = in_units(df, units)?;
-        &mut converted
-    };
+fn write_table_through(
+    df: &mut DataFrame,
+    path: &Path,
+    units: &Units,
+    tables: &[&str],
+    open: Opener,
+) -> Result<()> {
+    let df = &mut in_units(df, units)?;
     let format = TableFormat::of_path(path)?;
+    let columns = stated_columns(df, units.system(), tables);
     let (output, mut file) = Partial::open(path, open)?;
     let written = match format {
         TableFormat::Csv => CsvWriter::new(&mut file).finish(df),
-        TableFormat::Parquet => parquet_writer(&mut file, df, units.system())
-            .finish(df)
+        TableFormat::Parquet => parquet_writer(&mut file, df, &columns, units.system())
+            .and_then(|w| w.finish(df))
             .map(|_| ()),
     }
     .and_then(|()| std::io::Write::flush(&mut file).map_err(PolarsError::from));
     drop(file);
-    match written {
-        Err(e) => Err(output.error(table_err(path.display().to_string())(e))),
-        Ok(()) => output.commit(),
+    if let Err(e) = written {
+        return Err(output.error(table_err(path.display().to_string())(e)));
     }
+    commit_with_sidecar(output, format, &columns, open)
 }
 
-/// A Parquet writer that stores every column's unit ([`crate::columns::unit_metadata`]).
+/// Commits a complete table; a CSV table with its units sidecar, which is written
+/// first, so that a failure to write it leaves the table (and any earlier one) as it
+/// was.
+fn commit_with_sidecar(
+    output: Partial,
+    format: TableFormat,
+    columns: &[Stated],
+    open: Opener,
+) -> Result<()> {
+    if format != TableFormat::Csv {
+        return output.commit();
+    }
+    let sidecar = units_sidecar(output.path());
+    let bytes = sidecar_bytes(columns).map_err(table_err(sidecar.display().to_string()))?;
+    let sidecar = prepare_whole(&sidecar, &bytes, open)?;
+    output.commit()?;
+    sidecar.commit()
+}
+
+/// The Arrow schema of `df` as polars writes it to Parquet (`ARROW:schema`), with each
+/// column's unit and meaning in its field metadata (`unit`, `description`).
+fn documented_arrow_schema(df: &DataFrame, columns: &[Stated]) -> ArrowSchema {
+    df.schema()
+        .to_arrow(CompatLevel::newest())
+        .iter_values()
+        .zip(columns)
+        .map(|(field, c)| {
+            let mut metadata = field.metadata.as_deref().cloned().unwrap_or_default();
+            metadata.insert("unit".into(), c.unit.into());
+            metadata.insert("description".into(), c.meaning.into());
+            let field = field.clone().with_metadata(metadata);
+            (field.name.clone(), field)
+        })
+        .collect()
+}
+
+/// A Parquet writer that states every column's unit and meaning: in its Arrow field
+/// metadata and in the file's key-value metadata ([`crate::columns::unit_metadata`]).
+///
+/// Polars keeps no metadata on its fields, but writes a file's Arrow schema (the
+/// `ARROW:schema` key, which pyarrow reads its fields from) from the key-value metadata
+/// it is given when that holds one: so this writer gives the schema polars would write
+/// ([`documented_arrow_schema`]), with the field metadata added.
 fn parquet_writer<W: std::io::Write>(
     file: W,
     df: &DataFrame,
+    columns: &[Stated],
     system: UnitSystem,
-) -> ParquetWriter<W> {
-    let units = crate::columns::unit_metadata(
-        df.get_column_names().into_iter().map(|c| c.as_str()),
-        system,
+) -> std::result::Result<ParquetWriter<W>, PolarsError> {
+    polars_ensure!(
+        columns.len() == df.width(),
+        ComputeError: "{} columns stated for a table of {}", columns.len(), df.width()
     );
-    ParquetWriter::new(file).with_key_value_metadata(Some(KeyValueMetadata::from_static(units)))
+    let units = crate::columns::unit_metadata(columns, system);
+    let schema = arrow_schema_entry(&documented_arrow_schema(df, columns), &units);
+    let entries = std::iter::once(schema)
+        .chain(units.into_iter().map(|(key, value)| KeyValue {
+            key,
+            value: Some(value),
+        }))
+        .collect();
+    Ok(ParquetWriter::new(file).with_key_value_metadata(Some(KeyValueMetadata::Static(entries))))
+}
+
+/// The `ARROW:schema` entry of a Parquet file: `schema`, with `metadata` as its schema
+/// metadata, as an IPC schema message, length-prefixed and base64-encoded, as polars
+/// writes it (`polars_parquet::write::schema_to_metadata_key`, which has no schema
+/// metadata: pyarrow takes a file's schema metadata from there, not from the file's
+/// key-value metadata, when the entry is present).
+fn arrow_schema_entry(schema: &ArrowSchema, metadata: &[(String, String)]) -> KeyValue {
+    use base64::Engine as _;
+    use polars_arrow::io::ipc::write::{default_ipc_fields, schema_to_bytes};
+    let metadata = metadata
+        .iter()
+        .map(|(k, v)| (k.as_str().into(), v.as_str().into()))
+        .collect();
+    let fields = default_ipc_fields(schema.iter_values());
+    let bytes = schema_to_bytes(schema, &fields, Some(&metadata));
+    let mut prefixed = Vec::with_capacity(bytes.len() + 8);
+    prefixed.extend_from_slice(&[255u8; 4]);
+    prefixed.extend_from_slice(&(bytes.len() as u32).to_le_bytes());
+    prefixed.extend_from_slice(&bytes);
+    KeyValue {
+        key: "ARROW:schema".to_owned(),
+        value: Some(base64::engine::general_purpose::STANDARD.encode(&prefixed)),
+    }
 }
 
 enum Batched {
@@ -383,7 +508,8 @@ enum Batched {
 }
 
 /// A table written in batches (one per frame, say) with a fixed schema: the schema of
-/// the first batch. It is written to its partial file ([`crate::partial`]) and renamed
+/// the first batch. A CSV stream writes its units sidecar ([`units_sidecar`]) when it
+/// finishes. It is written to its partial file ([`crate::partial`]) and renamed
 /// into place by [`TableStream::finish`]; a stream dropped unfinished (the input failed
 /// half-way) leaves no file.
 pub struct TableStream {
@@ -393,6 +519,10 @@ pub struct TableStream {
     rows: u64,
     /// The units the (SI) batches are written in.
     units: Units,
+    /// The tables the columns' meanings are looked up in ([`crate::columns::stated`]).
+    tables: &'static [&'static str],
+    /// The columns as the file states them (known with the first batch).
+    columns: Vec<Stated>,
     /// Opens the partial file.
     open: Opener,
     /// The partial file being written (dropped after `writer`, which writes to it).
@@ -413,6 +543,8 @@ impl TableStream {
             writer: None,
             rows: 0,
             units: Units::Si,
+            tables: &[],
+            columns: Vec::new(),
             open: create_partial,
             output: None,
         }
@@ -421,6 +553,11 @@ impl TableStream {
     /// The same stream, writing its SI batches in `units` ([`in_units`]).
     pub fn in_units(self, units: Units) -> Self {
         Self { units, ..self }
+    }
+
+    /// The same stream, its columns' meanings looked up in the tables named `tables`.
+    pub fn documented_by(self, tables: &'static [&'static str]) -> Self {
+        Self { tables, ..self }
     }
 
     /// The same stream, opening its partial file with `open`.
@@ -446,11 +583,14 @@ impl TableStream {
             let (output, file) = Partial::open(&self.path, self.open)?;
             self.output = Some(output);
             let schema = df.schema().as_ref().clone();
+            self.columns = stated_columns(df, self.units.system(), self.tables);
             let writer = match self.format {
                 TableFormat::Csv => CsvWriter::new(file).batched(&schema).map(Batched::Csv),
-                TableFormat::Parquet => parquet_writer(file, df, self.units.system())
-                    .batched(&schema)
-                    .map(|w| Batched::Parquet(Box::new(w))),
+                TableFormat::Parquet => {
+                    parquet_writer(file, df, &self.columns, self.units.system())
+                        .and_then(|w| w.batched(&schema))
+                        .map(|w| Batched::Parquet(Box::new(w)))
+                }
             };
             let writer = writer.map_err(|e| self.failed(e))?;
             self.writer = Some(writer);
@@ -473,10 +613,8 @@ impl TableStream {
             Some(Batched::Parquet(w)) => w.finish().map(|_| ()),
         };
         finished.map_err(|e| self.failed(e))?;
-        self.output
-            .take()
-            .expect("opened with the writer")
-            .commit()?;
+        let output = self.output.take().expect("opened with the writer");
+        commit_with_sidecar(output, self.format, &self.columns, self.open)?;
         Ok(self.rows)
     }
 }
@@ -497,6 +635,183 @@ mod tests {
         assert_eq!(o.f64().unwrap().get(1), None);
     }
 
+    /// A small `frames`-like table: a time with the product's noise, a count, a text.
+    fn timed() -> DataFrame {
+        DataFrame::new_infer_height(vec![
+            col("time", vec![30000.0 * 1e-5, 18333.0 * 1e-5, 7.0 / 60.0]),
+            Column::new("step".into(), vec![30000u64, 18333, 7000]),
+            Column::new("square_rule".into(), vec!["a", "b", "c"]),
+            Column::new("not_a_column".into(), vec![1.0f64, 2.0, 3.0]),
+        ])
+        .unwrap()
+    }
+
+    /// The field metadata of a Parquet file as polars reads its Arrow schema.
+    fn field_metadata(path: &Path) -> Vec<(String, Option<String>, Option<String>)> {
+        let mut reader = ParquetReader::new(std::fs::File::open(path).unwrap());
+        let schema = reader.schema().unwrap();
+        schema
+            .iter_values()
+            .map(|f| {
+                let get = |k: &str| {
+                    f.metadata
+                        .as_ref()
+                        .and_then(|m| m.get(k))
+                        .map(|v| v.to_string())
+                };
+                (f.name.to_string(), get("unit"), get("description"))
+            })
+            .collect()
+    }
+
+    #[test]
+    fn parquet_fields_carry_their_unit_and_meaning_in_their_arrow_metadata() {
+        let dir = crate::partial::full_disk::scratch("field-metadata");
+        let (path, plain) = (dir.join("t.parquet"), dir.join("plain.parquet"));
+        let mut df = timed();
+        write_table(&mut df, &path, &["frames"]).unwrap();
+        let some = |s: &str| Some(s.to_owned());
+        assert_eq!(
+            field_metadata(&path),
+            [
+                (
+                    "time".into(),
+                    some("s"),
+                    some("simulated time of the frame")
+                ),
+                (
+                    "step".into(),
+                    some("count"),
+                    some("integration step of the frame")
+                ),
+                (
+                    "square_rule".into(),
+                    some("text"),
+                    some("neighbour rule of ψ₄, layers, coherence and clusters")
+                ),
+                ("not_a_column".into(), some("undocumented"), some("")),
+            ]
+        );
+        // The schema is polars' own but for the metadata: the file reads back the same.
+        ParquetWriter::new(std::fs::File::create(&plain).unwrap())
+            .finish(&mut in_units(&df, &Units::Si).unwrap())
+            .unwrap();
+        let schema = |p: &Path| {
+            let mut r = ParquetReader::new(std::fs::File::open(p).unwrap());
+            let s = r.schema().unwrap();
+            s.iter_values()
+                .map(|f| (f.name.clone(), f.dtype.clone(), f.is_nullable))
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(schema(&path), schema(&plain));
+        assert!(field_metadata(&plain).iter().all(|f| f.1.is_none()));
+        let back = ParquetReader::new(std::fs::File::open(&path).unwrap())
+            .finish()
+            .unwrap();
+        assert!(back.equals_missing(&in_units(&df, &Units::Si).unwrap()));
+        // A column's meaning is its table's: `drive_phase` of a level, not of a frame.
+        let mut levels = DataFrame::new_infer_height(vec![col("drive_phase", vec![0.5])]).unwrap();
+        write_table(&mut levels, &path, &["ramp"]).unwrap();
+        assert_eq!(
+            field_metadata(&path)[0].2.as_deref(),
+            Some(crate::columns::LEVEL_PHASE[0].2)
+        );
+        // In reduced units, the reduced unit.
+        let reduced = Units::Reduced(crate::columns::Scales {
+            sigma: 1e-3,
+            mass: 1e-6,
+            gravity: 9.81,
+            period: 0.02,
+        });
+        write_table_in(&mut df, &path, &reduced, &["frames"]).unwrap();
+        assert_eq!(field_metadata(&path)[0].1.as_deref(), Some("period"));
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    #[test]
+    fn a_csv_table_has_a_units_sidecar_beside_it() {
+        let dir = crate::partial::full_disk::scratch("sidecar");
+        let path = dir.join("t.csv");
+        write_table(&mut timed(), &path, &["frames"]).unwrap();
+        let sidecar = dir.join("t.units.csv");
+        assert_eq!(units_sidecar(&path), sidecar);
+        let read = |p: &Path| {
+            CsvReadOptions::default()
+                .try_into_reader_with_file_path(Some(p.to_owned()))
+                .unwrap()
+                .finish()
+                .unwrap()
+        };
+        let units = read(&sidecar);
+        let text = |c: &str| -> Vec<String> {
+            let c = units.column(c).unwrap().str().unwrap();
+            (0..c.len())
+                .map(|k| c.get(k).unwrap_or("").to_owned())
+                .collect()
+        };
+        assert_eq!(
+            text("column"),
+            ["time", "step", "square_rule", "not_a_column"]
+        );
+        assert_eq!(text("unit"), ["s", "count", "text", "undocumented"]);
+        // Meanings with commas are quoted, and read back whole.
+        assert_eq!(
+            text("meaning")[2],
+            "neighbour rule of ψ₄, layers, coherence and clusters"
+        );
+        // The table itself is plain: its header is its first line.
+        assert_eq!(read(&path).get_column_names().len(), 4);
+        // A streamed CSV gets its sidecar too, and a stream that fails leaves none.
+        std::fs::remove_file(&sidecar).unwrap();
+        let mut stream = TableStream::new(&path)
+            .unwrap()
+            .documented_by(&["particles"]);
+        stream.write(&timed()).unwrap();
+        stream.finish().unwrap();
+        assert!(sidecar.exists());
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    #[test]
+    fn times_are_written_as_recorded_without_the_products_last_bit() {
+        use crate::columns::{recorded_time, time_between};
+        assert_eq!(30000.0 * 1e-5, 0.30000000000000004);
+        assert_eq!(recorded_time(30000.0 * 1e-5), 0.3);
+        assert_eq!(recorded_time(18333.0 * 1e-5), 0.18333);
+        assert_eq!(recorded_time(-0.0), 0.0);
+        assert!(recorded_time(-0.0).is_sign_positive());
+        assert_eq!(time_between(0.38333, 0.28333), 0.1);
+        // Consecutive steps stay apart, and a time already short is unchanged.
+        for steps in [1u64, 1_000_000_000, 9_999_999_999] {
+            let (t, next) = (steps as f64 * 1e-5, (steps + 1) as f64 * 1e-5);
+            assert!(recorded_time(t) < recorded_time(next), "{steps}");
+            assert!((recorded_time(t) - t).abs() <= 5e-15 * t, "{steps}");
+        }
+        for t in [0.28333, 7.0 / 60.0, 1e-300, f64::MAX] {
+            assert!((recorded_time(t) - t).abs() <= 5e-15 * t, "{t}");
+        }
+        assert!(recorded_time(f64::NAN).is_nan());
+        // In the written tables, SI and reduced.
+        let dir = crate::partial::full_disk::scratch("times");
+        let path = dir.join("t.csv");
+        write_table(&mut timed(), &path, &[]).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(
+            text.contains("\n0.3,30000,") && text.contains("\n0.18333,"),
+            "{text}"
+        );
+        let reduced = Units::Reduced(crate::columns::Scales {
+            sigma: 1e-3,
+            mass: 1e-6,
+            gravity: 9.81,
+            period: 1.0 / 60.0,
+        });
+        write_table_in(&mut timed(), &path, &reduced, &[]).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.contains("\n18.0,30000,"), "{text}");
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+
     #[test]
     fn a_full_disk_is_named_and_leaves_no_partial_table() {
         use crate::partial::full_disk::{full_after, names_in, scratch};
@@ -505,8 +820,8 @@ mod tests {
         for name in ["t.parquet", "t.csv"] {
             let path = dir.join(name);
             let mut df = DataFrame::new_infer_height(vec![column.clone()]).unwrap();
-            let err =
-                write_table_through(&mut df, &path, &Units::Si, full_after::<1000>).unwrap_err();
+            let err = write_table_through(&mut df, &path, &Units::Si, &[], full_after::<1000>)
+                .unwrap_err();
             let text = err.to_string();
             assert!(
                 text.contains("No space left on device") && text.contains(name),
@@ -539,10 +854,24 @@ mod tests {
             drop(stream);
             assert!(!path.exists());
             // With room, the same table lands under its name and nothing else is left.
-            write_table(&mut df, &path).unwrap();
+            write_table(&mut df, &path, &[]).unwrap();
             assert!(path.exists());
         }
-        assert_eq!(names_in(&dir), ["t.csv", "t.parquet"]);
+        assert_eq!(names_in(&dir), ["t.csv", "t.parquet", "t.units.csv"]);
+        // A CSV table that fits when its sidecar does not: neither is written, and the
+        // table already there stays as it was.
+        let path = dir.join("t.csv");
+        let before = std::fs::read(&path).unwrap();
+        let mut small = DataFrame::new_infer_height(vec![col("x", vec![1.0])]).unwrap();
+        let err =
+            write_table_through(&mut small, &path, &Units::Si, &[], full_after::<20>).unwrap_err();
+        let text = err.to_string();
+        assert!(
+            text.contains("No space left on device") && text.contains("t.units.csv"),
+            "{text}"
+        );
+        assert_eq!(std::fs::read(&path).unwrap(), before);
+        assert_eq!(names_in(&dir), ["t.csv", "t.parquet", "t.units.csv"]);
         std::fs::remove_dir_all(dir).unwrap();
     }
 }

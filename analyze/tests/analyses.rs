@@ -51,7 +51,7 @@ fn each_analysis_alone_writes_its_own_tables_and_figures() {
         }
         let mut expected: BTreeSet<String> = tables
             .iter()
-            .map(|(table, _)| format!("{table}.csv"))
+            .flat_map(|(table, _)| [format!("{table}.csv"), format!("{table}.units.csv")])
             .collect();
         for figure in analysis.figures() {
             if !left_out.iter().any(|(f, _)| *f == figure.name) {

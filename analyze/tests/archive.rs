@@ -1162,6 +1162,89 @@ fn docs_tables_md_lists_every_column_with_its_unit() {
     }
 }
 
+/// Every table of a report reads back with its units and meanings as users read them
+/// (`tests/python/read_units.py`): from the Arrow field metadata of its Parquet file in
+/// pyarrow, from `DataFrame.attrs` in pandas, and from the CSV's units sidecar in
+/// pandas, the CSV itself reading in pandas and polars without options; in SI and in
+/// reduced units. Each column's unit and meaning are those `analyze::columns` lists.
+#[test]
+fn units_read_back_in_pyarrow_pandas_and_polars_from_parquet_and_the_csv_sidecar() {
+    let (dir, file) = ramp_fixture("units-python");
+    let options = AnalysisOptions::default();
+    let result = analyze_run(std::slice::from_ref(&file), &options, |_| {}).unwrap();
+    let mut outs = Vec::new();
+    for (name, units) in [
+        ("si", analyze::columns::Units::Si),
+        (
+            "reduced",
+            analyze::columns::Units::of_archive(analyze::columns::UnitSystem::Reduced, &file)
+                .unwrap(),
+        ),
+    ] {
+        let out = dir.join(name);
+        let report = ReportOptions {
+            plots: false,
+            units,
+            ..ReportOptions::default()
+        };
+        let written = write_report(
+            &result,
+            std::slice::from_ref(&file),
+            &options,
+            &report,
+            &out,
+        )
+        .unwrap();
+        for table in RUN_TABLES {
+            let sidecar = out.join(format!("{table}.units.csv"));
+            assert!(written.contains(&sidecar), "{table}: {written:?}");
+            // The CSV itself starts with its header: no comment line.
+            let csv = std::fs::read_to_string(out.join(format!("{table}.csv"))).unwrap();
+            let doc = analyze::columns::TABLES.iter().find(|t| t.0 == table);
+            let header: Vec<&str> = doc.unwrap().2.iter().map(|c| c.0).collect();
+            assert_eq!(
+                csv.lines().next(),
+                Some(header.join(",").as_str()),
+                "{table}"
+            );
+        }
+        outs.push((units, out));
+    }
+    if !tests::python_ready(
+        "pyarrow, pandas, polars",
+        "the units read-back in Python",
+        "pip install pyarrow pandas polars",
+    ) {
+        return;
+    }
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/python/read_units.py");
+    for (units, out) in outs {
+        let read = succeeds(
+            std::process::Command::new("python3")
+                .arg(&script)
+                .arg(&out)
+                .args(RUN_TABLES),
+        );
+        let read: serde_json::Value = serde_json::from_slice(&read.stdout).unwrap();
+        for table in RUN_TABLES {
+            let doc = analyze::columns::TABLES
+                .iter()
+                .find(|t| t.0 == table)
+                .unwrap();
+            let fields = read[table]["fields"].as_object().unwrap();
+            assert_eq!(fields.len(), doc.2.len(), "{table}");
+            for &(c, unit, meaning) in &doc.2 {
+                assert_eq!(
+                    fields[c],
+                    serde_json::json!([units.unit(unit), meaning]),
+                    "{table}.{c}"
+                );
+            }
+        }
+    }
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
 fn column_names(df: &DataFrame) -> Vec<String> {
     df.get_column_names()
         .iter()
@@ -1456,6 +1539,7 @@ fn chosen_analyses_skip_their_work_tables_and_figures() {
             "area_vs_gamma.svg",
             "ramp.csv",
             "ramp.parquet",
+            "ramp.units.csv",
         ]
     );
     let record: serde_json::Value =

@@ -98,7 +98,7 @@ impl Analysis<Results> for Frames {
             json!({
                 "gamma": r.gamma,
                 "gamma_after": r.gamma_after,
-                "step_time": r.step_time,
+                "step_time": crate::columns::recorded_time(r.step_time),
                 "reference_area_fraction": r.reference,
                 "time_to_half": r.time_to_half,
                 "time_to_half_note": not_yet(r.time_to_half),

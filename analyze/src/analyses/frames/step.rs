@@ -19,7 +19,8 @@ pub struct StepResponse {
     pub step_time: f64,
     /// The reference A_c/A_p (see the module docs); `None` without frames.
     pub reference: Option<f64>,
-    /// (t − t_step in s, A_c/A_p) of each analysed frame at the new Γ.
+    /// (t − t_step in s, A_c/A_p) of each analysed frame at the new Γ; t − t_step
+    /// rounded as recorded times are ([`crate::columns::time_between`]).
     pub after: Vec<(f64, f64)>,
     /// First t − t_step with A_c/A_p ≤ reference/2, and with A_c/A_p = 0 (`None`: not
     /// by the last frame).
@@ -42,7 +43,10 @@ pub fn step_response(
     let after: Vec<(f64, f64)> = rows
         .iter()
         .filter(|r| r.time >= step_time && r.gamma == gamma_after)
-        .map(|r| (r.time - step_time, r.summary.square_area_fraction))
+        .map(|r| {
+            let t = crate::columns::time_between(r.time, step_time);
+            (t, r.summary.square_area_fraction)
+        })
         .collect();
     let reference = if before.is_empty() {
         after.first().map(|a| a.1)

@@ -243,7 +243,7 @@ fn events_text(r: &crate::LindemannResult) -> String {
             format!(
                 "{} t={}: {}→{}",
                 e.event.kind.name(),
-                e.time,
+                crate::columns::recorded_time(e.time),
                 e.event.from,
                 e.event.into
             )
