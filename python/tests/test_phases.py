@@ -13,7 +13,10 @@ def test_labels_join_to_the_frames_they_were_computed_on(written):
     frames_table = pd.read_parquet(written.ramp_analysis / "frames.parquet")
     run = vlayer.open_run(written.ramp)
     measured = list(run.frames(measuring=True))
-    assert len(measured) == 9 and phases.times.tolist() == [f.time for f in measured]
+    # Tables give times as recorded, to 15 significant digits (docs/tables.md); frames
+    # are matched by integer nanoseconds, as vlayer.Phases does.
+    ns = lambda t: round(t * 1e9)  # noqa: E731
+    assert len(measured) == 9 and [ns(t) for t in phases.times] == [ns(f.time) for f in measured]
     for frame in measured:
         assert frame in phases
         label = phases.of(frame)
@@ -22,7 +25,7 @@ def test_labels_join_to_the_frames_they_were_computed_on(written):
         assert np.array_equal(phases.of(frame, "x"), frame.positions[:, 0].astype(np.float64))
         assert np.array_equal(phases.of(frame, "y"), frame.positions[:, 1].astype(np.float64))
         # And the labels are those behind analyze's own frame table.
-        row = frames_table[frames_table["time"] == frame.time]
+        row = frames_table[(frames_table["time"] * 1e9).round() == ns(frame.time)]
         assert np.mean(label == "square") == row["square_fraction"].item()
         assert np.mean(label == "liquid") == row["liquid_fraction"].item()
 
