@@ -230,6 +230,12 @@ pub struct Engine<M: ContactModel, B> {
     n: usize,
     radius: f64,
     diameter: f64,
+    /// The largest diameter (σ when monodisperse): the neighbour list's and the
+    /// cells' reach.
+    reach: f64,
+    /// Per-slot sizes of a polydisperse layer, in memory order (empty when
+    /// monodisperse).
+    sizes: Vec<pass::Size>,
     mass: f64,
     inertia: f64,
     gap: f64,
@@ -295,10 +301,25 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
             [state.wx.clone(), state.wy.clone(), state.wz.clone()]
         };
         let wall = scene.side_wall.as_ref().unwrap_or(&scene.plates);
+        let sizes = if scene.diameters.is_empty() {
+            Vec::new()
+        } else {
+            assert_eq!(
+                scene.diameters.len(),
+                n,
+                "one diameter per particle (the scene resolver and the archive reader check it)"
+            );
+            let size = |d| pass::Size::new(d, scene.diameter, scene.mass, scene.gravity);
+            ids.iter()
+                .map(|&id| size(scene.diameters[id as usize]))
+                .collect()
+        };
         let mut e = Engine {
             n,
             radius: scene.diameter / 2.0,
             diameter: scene.diameter,
+            reach: scene.max_diameter(),
+            sizes,
             mass: scene.mass,
             inertia: scene.inertia,
             gap: scene.gap,
@@ -382,7 +403,7 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
     /// Builds the neighbor list from the current positions, with `carried` pair
     /// histories on its entries.
     fn build_list(&mut self, carried: &[PairHistory]) {
-        let cutoff = self.diameter + self.skin;
+        let cutoff = self.reach + self.skin;
         let p = &self.pos[self.cur];
         self.list
             .build(&self.side, &column(p, 0), &column(p, 1), cutoff);
@@ -395,7 +416,7 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
     /// sorts every live array by cell, then rebuilds the neighbor list.
     fn reorder(&mut self, b: usize) {
         let carried = self.carried_pairs();
-        let grid = Grid::new(&self.side, self.diameter + self.skin);
+        let grid = Grid::new(&self.side, self.reach + self.skin);
         for buffer in &mut self.pos {
             if B::PERIODIC {
                 for p in buffer.iter_mut() {
@@ -427,6 +448,7 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
             }
         }
         permute(&mut self.wall_history, &order);
+        permute(&mut self.sizes, &order);
         self.cur = b;
         self.build_list(&carried);
     }
@@ -435,10 +457,12 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
     /// uses, so a resumed run continues bit for bit.
     fn predict_from_loads(&mut self) {
         let (h, dt) = (0.5 * self.dt, self.dt);
-        let inv_m = 1.0 / self.mass;
-        let inv_i = 1.0 / self.inertia;
         let next = 1 - self.cur;
         for i in 0..self.n {
+            let (inv_m, inv_i) = match self.sizes.get(i) {
+                Some(s) => (s.inv_mass, s.inv_inertia),
+                None => (1.0 / self.mass, 1.0 / self.inertia),
+            };
             for d in 0..3 {
                 let (x, vh) = kick_drift(
                     self.pos[self.cur][i][d],
@@ -489,7 +513,8 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
                 && self.list.crosses.len() == n
                 && (!M::HISTORY
                     || (self.pair_history.len() == self.list.neighbors.len()
-                        && self.wall_history.len() == n)),
+                        && self.wall_history.len() == n))
+                && (self.sizes.is_empty() || self.sizes.len() == n),
             "engine arrays out of step with the particle count {n}"
         );
         // Time of the evaluation point.
@@ -528,6 +553,7 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
             crosses: &list.crosses,
             reference_x: &list.reference_x,
             reference_y: &list.reference_y,
+            sizes: &self.sizes,
             pair: self.pair,
             plates: self.plates,
             wall: self.wall,
@@ -555,10 +581,18 @@ impl<M: ContactModel, B: Side> Engine<M, B> {
             pair_history: &mut self.pair_history,
             wall_history: &mut self.wall_history,
         };
-        let chunks: Vec<ChunkStats> = pass::split::<M, OBSERVED>(n, &list.offsets, outputs)
-            .into_par_iter()
-            .map(|out| pass::chunk::<M, B, PRIME, OBSERVED>(inp, out))
-            .collect();
+        // A polydisperse layer runs the stages compiled for per-particle sizes; a
+        // monodisperse one keeps its own, which never read them.
+        let pieces = pass::split::<M, OBSERVED>(n, &list.offsets, outputs).into_par_iter();
+        let chunks: Vec<ChunkStats> = if self.sizes.is_empty() {
+            pieces
+                .map(|out| pass::chunk::<M, B, PRIME, OBSERVED, false>(inp, out))
+                .collect()
+        } else {
+            pieces
+                .map(|out| pass::chunk::<M, B, PRIME, OBSERVED, true>(inp, out))
+                .collect()
+        };
 
         let mut stats = StepStats::default();
         let mut max_disp2 = 0.0f64;

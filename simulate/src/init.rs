@@ -92,7 +92,9 @@ pub fn initial_state(scene: &Scene) -> Result<State, InitError> {
 type Positions = (Vec<f64>, Vec<f64>, Vec<f64>);
 
 fn place<B: Side>(scene: &Scene, side: &B, rng: &mut ChaCha8Rng) -> Result<Positions, InitError> {
-    let r = scene.diameter / 2.0;
+    // A polydisperse layer is placed between the plates (and inside a circular cell)
+    // as if every sphere were the largest; only the pairs' overlaps use the sizes.
+    let r = scene.max_diameter() / 2.0;
     let plate = scene.amplitude(scene.protocol.initial_gamma()) * scene.phase.sin();
     let (z_lo, z_hi) = (plate + r, plate + scene.gap - r);
     let (mut x, mut y, mut z) = match scene.initial.kind {
@@ -116,7 +118,7 @@ fn place<B: Side>(scene: &Scene, side: &B, rng: &mut ChaCha8Rng) -> Result<Posit
 /// Largest distance from the centre a sphere's centre may have in a circular cell.
 fn reach(scene: &Scene) -> Option<f64> {
     match scene.boundary {
-        Boundary::Circular { diameter } => Some(diameter / 2.0 - scene.diameter / 2.0),
+        Boundary::Circular { diameter } => Some(diameter / 2.0 - scene.max_diameter() / 2.0),
         Boundary::Periodic { .. } => None,
     }
 }
@@ -290,7 +292,9 @@ fn relax<B: Side>(
 ) -> Result<(), InitError> {
     let n = x.len();
     let sigma = scene.diameter;
-    let target = TARGET * sigma;
+    // Contact distances: R_i + R_j, σ for every pair of a monodisperse layer.
+    let half = |i: usize| scene.diameters.get(i).map_or(0.5 * sigma, |d| 0.5 * d);
+    let target = TARGET * scene.max_diameter();
     let reach = reach(scene);
     let mut list = NeighborList::default();
     let skin = 0.3 * sigma;
@@ -316,11 +320,13 @@ fn relax<B: Side>(
                 let (dx, dy) = side.separation(x[i] - x[j], y[i] - y[j]);
                 let dz = z[i] - z[j];
                 let r2 = dx * dx + dy * dy + dz * dz;
+                let contact = half(i) + half(j);
+                let target = TARGET * contact;
                 if r2 >= target * target {
                     continue;
                 }
                 let r = r2.sqrt();
-                worst = worst.max(sigma - r);
+                worst = worst.max(contact - r);
                 let push = 0.5 * (target - r);
                 let (ux, uy, uz) = if r > 1e-12 * sigma {
                     (dx / r, dy / r, dz / r)

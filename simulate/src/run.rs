@@ -356,6 +356,16 @@ impl Recorder<'_> {
     }
 }
 
+/// The energies and temperatures of [`diagnostics`].
+struct EnergySums {
+    kinetic_xy: f64,
+    kinetic_z: f64,
+    kinetic_rot: f64,
+    potential_gravity: f64,
+    temperature_xy: f64,
+    temperature_z: f64,
+}
+
 /// Whole-layer diagnostics at the current step.
 pub fn diagnostics(
     scene: &Scene,
@@ -370,28 +380,55 @@ pub fn diagnostics(
     let m = scene.mass;
     let mean = |v: &[f64]| v.iter().sum::<f64>() / n;
     let (mx, my, mz) = (mean(&st.vx), mean(&st.vy), mean(&st.vz));
-    let sq = |v: &[f64], c: f64| v.iter().map(|x| (x - c) * (x - c)).sum::<f64>();
-    let ke = |v: &[f64]| 0.5 * m * v.iter().map(|x| x * x).sum::<f64>();
-    let rot = 0.5
-        * scene.inertia
-        * (st
-            .wx
-            .iter()
-            .chain(&st.wy)
-            .chain(&st.wz)
-            .map(|w| w * w)
-            .sum::<f64>());
+    // A polydisperse layer weighs each sphere by its own mass (m_i = m (d_i/σ)³, I_i =
+    // m_i d_i²/10), velocities measured from the number-mean velocity as in a
+    // monodisperse one, whose sums keep their own arithmetic.
+    let sums = if scene.diameters.is_empty() {
+        let sq = |v: &[f64], c: f64| v.iter().map(|x| (x - c) * (x - c)).sum::<f64>();
+        let ke = |v: &[f64]| 0.5 * m * v.iter().map(|x| x * x).sum::<f64>();
+        let spins = st.wx.iter().chain(&st.wy).chain(&st.wz);
+        EnergySums {
+            kinetic_xy: ke(&st.vx) + ke(&st.vy),
+            kinetic_z: ke(&st.vz),
+            kinetic_rot: 0.5 * scene.inertia * spins.map(|w| w * w).sum::<f64>(),
+            potential_gravity: m * scene.gravity * st.z.iter().sum::<f64>(),
+            temperature_xy: m * (sq(&st.vx, mx) + sq(&st.vy, my)) / (2.0 * n),
+            temperature_z: m * sq(&st.vz, mz) / n,
+        }
+    } else {
+        let masses: Vec<f64> = (scene.diameters.iter())
+            .map(|d| m * (d / scene.diameter).powi(3))
+            .collect();
+        let sq = |v: &[f64], c: f64| {
+            (v.iter().zip(&masses))
+                .map(|(x, mi)| mi * (x - c) * (x - c))
+                .sum::<f64>()
+        };
+        let spin2 = |i: usize| st.wx[i] * st.wx[i] + st.wy[i] * st.wy[i] + st.wz[i] * st.wz[i];
+        let rot = (0..st.wx.len())
+            .map(|i| masses[i] * scene.diameters[i] * scene.diameters[i] / 10.0 * spin2(i))
+            .sum::<f64>();
+        let weight_z = st.z.iter().zip(&masses).map(|(z, mi)| mi * z).sum::<f64>();
+        EnergySums {
+            kinetic_xy: 0.5 * (sq(&st.vx, 0.0) + sq(&st.vy, 0.0)),
+            kinetic_z: 0.5 * sq(&st.vz, 0.0),
+            kinetic_rot: 0.5 * rot,
+            potential_gravity: scene.gravity * weight_z,
+            temperature_xy: (sq(&st.vx, mx) + sq(&st.vy, my)) / (2.0 * n),
+            temperature_z: sq(&st.vz, mz) / n,
+        }
+    };
     Diagnostics {
         time: e.time(),
         step: e.step(),
         gamma,
-        kinetic_xy: ke(&st.vx) + ke(&st.vy),
-        kinetic_z: ke(&st.vz),
-        kinetic_rot: rot,
-        potential_gravity: m * scene.gravity * st.z.iter().sum::<f64>(),
+        kinetic_xy: sums.kinetic_xy,
+        kinetic_z: sums.kinetic_z,
+        kinetic_rot: sums.kinetic_rot,
+        potential_gravity: sums.potential_gravity,
         potential_elastic: stats.elastic_energy,
-        temperature_xy: m * (sq(&st.vx, mx) + sq(&st.vy, my)) / (2.0 * n),
-        temperature_z: m * sq(&st.vz, mz) / n,
+        temperature_xy: sums.temperature_xy,
+        temperature_z: sums.temperature_z,
         contacts_per_particle: stats.pair_contacts as f64 / n,
         wall_contacts_per_particle: stats.wall_contacts as f64 / n,
         max_overlap: totals.max_overlap / scene.diameter,
@@ -797,10 +834,15 @@ fn check_state(c: &Checkpoint, scene: &Scene, gamma: f64) -> Result<(), String> 
 /// checkpoint's among them, so no checkpoint of a run it wrote breaks it; without this
 /// check the continuation's first step would find the overlap and blame the time step.
 ///
-/// Pairs are found on a grid of x–y cells at least σ wide (an overlapping pair is less
+/// Pairs are found on a grid of x–y cells at least the largest diameter wide (an overlapping pair is less
 /// than σ apart), with the periodic box's minimum image.
 fn check_overlaps(c: &Checkpoint, scene: &Scene, bottom: f64, top: f64) -> Result<(), String> {
-    let (sigma, r, most) = (scene.diameter, scene.diameter / 2.0, scene.max_overlap);
+    let (sigma, most) = (scene.diameter, scene.max_overlap);
+    // Radius of the checkpoint's k-th particle (by its id in a polydisperse layer).
+    let radius =
+        |k: usize| (scene.diameters.get(c.ids[k] as usize)).map_or(sigma / 2.0, |d| d / 2.0);
+    // Cells at least as wide as the largest contact distance.
+    let reach = scene.max_diameter();
     let p: Vec<[f64; 3]> = c
         .position
         .chunks_exact(3)
@@ -816,6 +858,7 @@ fn check_overlaps(c: &Checkpoint, scene: &Scene, bottom: f64, top: f64) -> Resul
         )
     };
     for (k, q) in p.iter().enumerate() {
+        let r = radius(k);
         let side = match scene.boundary {
             Boundary::Circular { diameter } => r + q[0].hypot(q[1]) - diameter / 2.0,
             Boundary::Periodic { .. } => f64::NEG_INFINITY,
@@ -842,8 +885,8 @@ fn check_overlaps(c: &Checkpoint, scene: &Scene, bottom: f64, top: f64) -> Resul
             ([-h, -h], [diameter, diameter], false)
         }
     };
-    // At most 2048 cells a side (wider cells are still at least σ).
-    let cells = extent.map(|e| ((e / sigma).floor() as usize).clamp(1, 2048));
+    // At most 2048 cells a side (wider cells are still wide enough).
+    let cells = extent.map(|e| ((e / reach).floor() as usize).clamp(1, 2048));
     let cell_of = |q: &[f64; 3], axis: usize| -> usize {
         let mut u = q[axis] - origin[axis];
         if periodic {
@@ -886,7 +929,9 @@ fn check_overlaps(c: &Checkpoint, scene: &Scene, bottom: f64, top: f64) -> Resul
                             }
                             let (a, b) = (&p[i], &p[j]);
                             let d = [image(a[0] - b[0], 0), image(a[1] - b[1], 1), a[2] - b[2]];
-                            let overlap = sigma - (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+                            let contact = radius(i) + radius(j);
+                            let overlap =
+                                contact - (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
                             if overlap > most {
                                 let (lo, hi) = (c.ids[i].min(c.ids[j]), c.ids[i].max(c.ids[j]));
                                 return Err(refuse(

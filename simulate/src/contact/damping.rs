@@ -26,6 +26,11 @@ pub trait DampingPart {
     /// The coefficient [`DampingPart::force`] takes, for a contact of effective mass
     /// `m_eff` (kg).
     fn coefficient(l: &Self::Law, m_eff: f64) -> f64;
+    /// The factor on that coefficient for a pair of unequal spheres whose effective mass
+    /// is `s_m` times the law's and whose elastic stiffness is `s_k` times the law's
+    /// (the elastic part's [`size_scale`](super::elastic::ElasticPart::size_scale)):
+    /// how the part scales with size at fixed material constants.
+    fn size_scale(s_m: f64, s_k: f64) -> f64;
     /// Its law of force coefficient `c` for effective mass `m_eff` (what its Hertz
     /// calibration, [`HertzDamping::coefficient`], gives).
     fn of_coefficient(c: f64, m_eff: f64) -> Self::Law;

@@ -21,6 +21,9 @@ pub trait ElasticPart {
     fn force(k: f64, g: &ContactGeometry) -> (f64, f64, f64);
     /// The stiffness [`ElasticPart::force`] takes.
     fn stiffness(l: &Self::Law) -> f64;
+    /// The factor on that stiffness for a pair of unequal spheres whose effective radius
+    /// R_eff is `s_r` times the law's (the same material): how the part scales with size.
+    fn size_scale(s_r: f64) -> f64;
     /// The secant stiffness F/δ at the deepest overlap of the law's calibrated impact,
     /// N/m: the stiffness of the linear spring with the same impact.
     fn secant_stiffness(l: &Self::Law) -> f64;

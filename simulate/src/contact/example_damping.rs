@@ -27,6 +27,10 @@ impl DampingPart for Example {
     fn title() -> &'static str {
         "Hertz with a constant dashpot, F_n = k_h δ^{3/2} − c v_n"
     }
+    /// Viscous in form: its coefficient follows the effective mass.
+    fn size_scale(s_m: f64, _: f64) -> f64 {
+        s_m
+    }
     fn coefficient(l: &DampingCoefficient, _: f64) -> f64 {
         l.c
     }

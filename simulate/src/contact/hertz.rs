@@ -69,6 +69,10 @@ impl ElasticPart for HertzSpring {
     fn stiffness(l: &HertzLaw) -> f64 {
         l.stiffness
     }
+    /// k_h = (4/3) E* √R_eff.
+    fn size_scale(s_r: f64) -> f64 {
+        s_r.sqrt()
+    }
     fn secant_stiffness(l: &HertzLaw) -> f64 {
         l.secant_stiffness
     }

@@ -68,6 +68,11 @@ impl ElasticPart for LinearSpring {
     fn stiffness(l: &LinearLaw) -> f64 {
         l.stiffness
     }
+    /// k_n is the same for every pair, as in LAMMPS `gran/hooke` (so t_c and e vary
+    /// with the pair's effective mass).
+    fn size_scale(_: f64) -> f64 {
+        1.0
+    }
     /// k_n: the spring is its own secant.
     fn secant_stiffness(l: &LinearLaw) -> f64 {
         l.stiffness

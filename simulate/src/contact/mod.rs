@@ -249,6 +249,40 @@ pub fn contact<C: NormalClamp, T: TangentialForce>(
     }
 }
 
+/// How one contact of unequal spheres differs from the one its law was resolved for
+/// (two spheres of the reference diameter σ for a pair, one for a wall): its effective
+/// mass and radius over the law's.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PairSize {
+    /// m_eff over the law's m_eff.
+    pub mass: f64,
+    /// R_eff over the law's R_eff.
+    pub radius: f64,
+}
+
+impl PairSize {
+    /// The pair of spheres with diameters `a` and `b` times σ and masses `ma` and `mb`
+    /// times the reference mass: m_eff = m₁m₂/(m₁+m₂) against m/2, R_eff = R₁R₂/(R₁+R₂)
+    /// against σ/4.
+    #[inline(always)]
+    pub fn pair(a: f64, ma: f64, b: f64, mb: f64) -> PairSize {
+        PairSize {
+            mass: 2.0 * ma * mb / (ma + mb),
+            radius: 2.0 * a * b / (a + b),
+        }
+    }
+
+    /// A sphere of diameter `a` times σ and mass `ma` times the reference against a wall
+    /// (m_eff = m₁, R_eff = R₁).
+    #[inline(always)]
+    pub fn wall(a: f64, ma: f64) -> PairSize {
+        PairSize {
+            mass: ma,
+            radius: a,
+        }
+    }
+}
+
 /// A contact law as the engine's force loop sees it: its coefficients, precomputed once
 /// per law, and the force of one contact.
 pub trait ContactModel: Send + Sync + 'static {
@@ -269,6 +303,9 @@ pub trait ContactModel: Send + Sync + 'static {
     /// What the contact described by `g` does to the particle; `history` is the
     /// contact's stored vector (see the module doc), updated by parts with history.
     fn force(law: &Self::Law, g: &ContactGeometry, history: &mut [f64; 3]) -> ContactForce;
+    /// The coefficients of `law` for a contact of unequal spheres `s` (a polydisperse
+    /// layer): each part's coefficient times its size scaling.
+    fn sized(law: &Self::Law, s: PairSize) -> Self::Law;
 }
 
 /// The common laws, monomorphized: a linear spring with viscous damping, clamp `C`,
@@ -286,6 +323,17 @@ impl<C: NormalClamp, T: TangentialForce> ContactModel for Linear<C, T> {
     #[inline(always)]
     fn force(law: &Coefficients, g: &ContactGeometry, _: &mut [f64; 3]) -> ContactForce {
         contact::<C, T>(law, g)
+    }
+    /// k_n and γ_n the same for every pair (LAMMPS `gran/hooke`): c_n = γ_n m_eff and
+    /// c_t = γ_t m_eff follow the effective mass.
+    #[inline(always)]
+    fn sized(law: &Coefficients, s: PairSize) -> Coefficients {
+        Coefficients {
+            k: law.k,
+            c_n: law.c_n * s.mass,
+            c_t: law.c_t * s.mass,
+            mu: law.mu,
+        }
     }
 }
 
@@ -367,6 +415,17 @@ impl<S: SpinFlag> ContactModel for Composite<S> {
     type Law = PartsLaw;
     fn law(l: &ContactLaw, clamp: bool, dt: f64) -> PartsLaw {
         PartsLaw::new(l, clamp, dt)
+    }
+    #[inline(always)]
+    fn sized(law: &PartsLaw, s: PairSize) -> PartsLaw {
+        let s_k = law.elastic.size_scale(s.radius);
+        PartsLaw {
+            k: law.k * s_k,
+            c_n: law.c_n * law.damping.size_scale(s.mass, s_k),
+            c_t: law.c_t * s.mass,
+            c_r: law.c_r * law.rolling.size_scale(s.mass, s.radius),
+            ..*law
+        }
     }
     #[inline(always)]
     fn force(law: &PartsLaw, g: &ContactGeometry, history: &mut [f64; 3]) -> ContactForce {

@@ -141,6 +141,7 @@ registry! {
     }
     dispatch {
         fn force(k: f64, g: &ContactGeometry) -> (f64, f64, f64);
+        fn size_scale(s_r: f64) -> f64;
         fn keys(ct: &RawContact) -> Vec<(&'static str, Option<f64>)>;
         fn hint() -> &'static str;
         fn docs() -> &'static [KeyDoc];
@@ -169,6 +170,7 @@ registry! {
     }
     dispatch {
         fn force(c: f64, g: &ContactGeometry, v_n: f64) -> f64;
+        fn size_scale(s_m: f64, s_k: f64) -> f64;
         fn partners() -> &'static [Elastic];
         fn title() -> &'static str;
         fn hertz() -> Option<super::damping::HertzDamping>;
@@ -227,6 +229,7 @@ registry! {
     }
     dispatch {
         fn torque(c: f64, f_n: f64, w: [f64; 3]) -> [f64; 3];
+        fn size_scale(s_m: f64, s_r: f64) -> f64;
         fn key(ct: &RawContact) -> Option<(&'static str, Option<f64>)>;
         fn docs() -> &'static [KeyDoc];
     }

@@ -49,6 +49,9 @@ pub trait RollingPart {
     /// The coefficient [`RollingPart::torque`] takes (the `rolling_coefficient` of an
     /// archive's law).
     fn coefficient(l: &Self::Law) -> f64;
+    /// The factor on that coefficient for a pair of unequal spheres whose effective mass
+    /// and radius are `s_m` and `s_r` times the law's: how the part scales with size.
+    fn size_scale(s_m: f64, s_r: f64) -> f64;
     /// The law of that coefficient (an archive's law read back).
     fn of_coefficient(c: f64) -> Self::Law;
     /// Its rows of the key table (`docs/scene.md`).
@@ -77,6 +80,9 @@ impl RollingPart for NoRolling {
     }
     fn calibrate(_: f64, _: f64, _: f64) -> NoCoefficients {
         NoCoefficients
+    }
+    fn size_scale(_: f64, _: f64) -> f64 {
+        1.0
     }
     fn coefficient(_: &NoCoefficients) -> f64 {
         0.0
@@ -110,6 +116,10 @@ impl RollingPart for ConstantTorque {
     fn calibrate(value: f64, _: f64, r_eff: f64) -> RollingCoefficient {
         RollingCoefficient { c: value * r_eff }
     }
+    /// μ_r R_eff.
+    fn size_scale(_: f64, s_r: f64) -> f64 {
+        s_r
+    }
     fn coefficient(l: &RollingCoefficient) -> f64 {
         l.c
     }
@@ -138,6 +148,10 @@ impl RollingPart for ViscousRolling {
         RollingCoefficient {
             c: value * m_eff * r_eff * r_eff,
         }
+    }
+    /// γ_r m_eff R_eff².
+    fn size_scale(s_m: f64, s_r: f64) -> f64 {
+        s_m * s_r * s_r
     }
     fn coefficient(l: &RollingCoefficient) -> f64 {
         l.c

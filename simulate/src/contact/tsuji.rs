@@ -22,6 +22,11 @@ impl DampingPart for Tsuji {
     fn title() -> &'static str {
         "Hertz with Tsuji damping, F_n = k_h δ^{3/2} − α √(m_eff k_h) δ^{1/4} v_n"
     }
+    /// c = α √(m_eff k_h) with α fixed by the restitution (which is then the same for
+    /// every pair).
+    fn size_scale(s_m: f64, s_k: f64) -> f64 {
+        (s_m * s_k).sqrt()
+    }
     fn coefficient(l: &DampingCoefficient, _: f64) -> f64 {
         l.c
     }

@@ -34,6 +34,10 @@ impl DampingPart for Viscoelastic {
     fn title() -> &'static str {
         "Hertz with viscoelastic damping, F_n = k_h δ^{3/2} − (3/2) A k_h √δ v_n"
     }
+    /// c = (3/2) A k_h with A a material constant.
+    fn size_scale(_: f64, s_k: f64) -> f64 {
+        s_k
+    }
     fn coefficient(l: &DampingCoefficient, _: f64) -> f64 {
         l.c
     }

@@ -29,6 +29,10 @@ impl DampingPart for Viscous {
         "linear spring-dashpot, F_n = k_n δ − γ_n m_eff v_n"
     }
     /// c = γ_n m_eff.
+    /// γ_n m_eff with γ_n the same for every pair (LAMMPS `gran/hooke`).
+    fn size_scale(s_m: f64, _: f64) -> f64 {
+        s_m
+    }
     fn coefficient(l: &ViscousLaw, m_eff: f64) -> f64 {
         l.damping * m_eff
     }

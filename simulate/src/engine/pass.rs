@@ -23,9 +23,54 @@
 
 use super::{ChunkStats, Fault, V3};
 use crate::boundary::Side;
-use crate::contact::{ContactForce, ContactGeometry, ContactModel, cross};
+use crate::contact::{ContactForce, ContactGeometry, ContactModel, PairSize, cross};
 use crate::history::Wall;
 use crate::neighbors::{CHUNK, IMAGE_SHIFT, INDEX_MASK};
+
+/// One sphere's size in a polydisperse layer, with what the stages derive from it
+/// (computed once, when the engine is built, and kept in memory order).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Size {
+    /// R_i, m.
+    pub r: f64,
+    /// d_i/σ.
+    pub rel: f64,
+    /// m_i/m = (d_i/σ)³.
+    pub mass: f64,
+    /// 1/m_i, 1/kg.
+    pub inv_mass: f64,
+    /// 1/I_i, I_i = m_i d_i²/10.
+    pub inv_inertia: f64,
+    /// −m_i g, N.
+    pub gravity_force: f64,
+}
+
+impl Size {
+    /// Diameter `d` (m) of a layer of reference diameter σ, mass m and gravity g.
+    pub fn new(d: f64, sigma: f64, mass: f64, gravity: f64) -> Size {
+        let rel = d / sigma;
+        let ratio = rel * rel * rel;
+        let m = mass * ratio;
+        Size {
+            r: 0.5 * d,
+            rel,
+            mass: ratio,
+            inv_mass: 1.0 / m,
+            inv_inertia: 10.0 / (m * d * d),
+            gravity_force: -m * gravity,
+        }
+    }
+
+    /// A stand-in for a monodisperse layer's stages, which never read it.
+    const UNUSED: Size = Size {
+        r: 0.0,
+        rel: 0.0,
+        mass: 0.0,
+        inv_mass: 0.0,
+        inv_inertia: 0.0,
+        gravity_force: 0.0,
+    };
+}
 
 /// What every stage of a pass reads: the evaluation point x_{n+1} (positions, half-step
 /// velocities and spins, memory order), the neighbour list and the pass's constants.
@@ -45,6 +90,9 @@ pub(super) struct PassIn<'a, M: ContactModel, B> {
     /// In-plane positions at the last list build (for the skin test).
     pub reference_x: &'a [f64],
     pub reference_y: &'a [f64],
+    /// Per-particle sizes (memory order) of a polydisperse layer, empty for a
+    /// monodisperse one (whose stages use `radius`, `diameter`, `inv_mass`… instead).
+    pub sizes: &'a [Size],
     pub pair: M::Law,
     pub plates: M::Law,
     pub wall: M::Law,
@@ -250,11 +298,17 @@ pub(super) struct ChunkIn<'a> {
     crosses: &'a [bool],
     reference_x: &'a [f64],
     reference_y: &'a [f64],
+    /// Sizes (empty when monodisperse).
+    sizes: &'a [Size],
 }
 
 impl<'a> ChunkIn<'a> {
     #[inline(always)]
-    fn of<M: ContactModel, B>(inp: &PassIn<'a, M, B>, lo: usize, m: usize) -> ChunkIn<'a> {
+    fn of<M: ContactModel, B, const SIZED: bool>(
+        inp: &PassIn<'a, M, B>,
+        lo: usize,
+        m: usize,
+    ) -> ChunkIn<'a> {
         let hi = lo + m;
         ChunkIn {
             pos: &inp.pos[lo..hi],
@@ -268,6 +322,7 @@ impl<'a> ChunkIn<'a> {
             crosses: &inp.crosses[lo..hi],
             reference_x: &inp.reference_x[lo..hi],
             reference_y: &inp.reference_y[lo..hi],
+            sizes: if SIZED { &inp.sizes[lo..hi] } else { &[] },
         }
     }
 }
@@ -285,18 +340,21 @@ pub(super) struct Particle {
     /// Its place in the chunk (for the chunk's other per-particle inputs, read where
     /// they are needed: loaded early, they would hold registers across the row).
     pub k: usize,
+    /// Its size (polydisperse layers; unused otherwise).
+    pub size: Size,
 }
 
 impl Particle {
     /// Particle k of the chunk starting at `lo`.
     #[inline(always)]
-    fn at<M: ContactModel>(c: &ChunkIn<'_>, lo: usize, k: usize) -> Particle {
+    fn at<M: ContactModel, const SIZED: bool>(c: &ChunkIn<'_>, lo: usize, k: usize) -> Particle {
         Particle {
             i: lo + k,
             x: c.pos[k],
             v: c.half[k],
             w: if M::SPINS { c.half_spin[k] } else { [0.0; 3] },
             k,
+            size: if SIZED { c.sizes[k] } else { Size::UNUSED },
         }
     }
 }
@@ -360,10 +418,10 @@ impl Loads {
 
 /// Neighbour `j`'s entry of `v`.
 #[inline(always)]
-fn neighbor(v: &[V3], j: usize) -> V3 {
+fn neighbor<T: Copy>(v: &[T], j: usize) -> T {
     // SAFETY: the list was built from arrays of length n (every array `PassIn` holds
-    // has that length, asserted at the start of the pass), so every index it stores
-    // is < n. A checked read here costs a compare and a branch per list entry, the
+    // has that length, asserted at the start of the pass; `sizes` too when it is read,
+    // in a polydisperse layer), so every index it stores is < n. A checked read here costs a compare and a branch per list entry, the
     // loop's most frequent operation.
     unsafe { *v.get_unchecked(j) }
 }
@@ -371,7 +429,7 @@ fn neighbor(v: &[V3], j: usize) -> V3 {
 /// The contacts of particle `p` with its neighbours (row `p.i` of the list), summed
 /// into `acc`. `history` is the row's history (empty without history).
 #[inline(always)]
-pub(super) fn pair_row<M: ContactModel, B: Side>(
+pub(super) fn pair_row<M: ContactModel, B: Side, const SIZED: bool>(
     inp: &PassIn<'_, M, B>,
     cin: &ChunkIn<'_>,
     p: &Particle,
@@ -390,16 +448,16 @@ pub(super) fn pair_row<M: ContactModel, B: Side>(
     // loop per answer: the compiler does not always do it, and inside the loop it costs
     // a tenth of an entry's instructions.
     if B::PERIODIC && cin.crosses[p.k] {
-        row_contacts::<M, B, true>(inp, p, row, acc, s, history);
+        row_contacts::<M, B, true, SIZED>(inp, p, row, acc, s, history);
     } else {
-        row_contacts::<M, B, false>(inp, p, row, acc, s, history);
+        row_contacts::<M, B, false, SIZED>(inp, p, row, acc, s, history);
     }
 }
 
 /// The entries of one row, with (`CROSSES`) or without periodic images among them,
 /// added to `acc`.
 #[inline(always)]
-fn row_contacts<M: ContactModel, B: Side, const CROSSES: bool>(
+fn row_contacts<M: ContactModel, B: Side, const CROSSES: bool, const SIZED: bool>(
     inp: &PassIn<'_, M, B>,
     p: &Particle,
     row: &[u32],
@@ -409,20 +467,20 @@ fn row_contacts<M: ContactModel, B: Side, const CROSSES: bool>(
 ) {
     if M::HISTORY {
         for (&entry, h) in row.iter().zip(history.iter_mut()) {
-            pair::<M, B, CROSSES>(inp, p, entry, acc, s, h);
+            pair::<M, B, CROSSES, SIZED>(inp, p, entry, acc, s, h);
         }
     } else {
         // A scratch vector for models without history, which never read it.
         let mut scratch = [0.0; 3];
         for &entry in row {
-            pair::<M, B, CROSSES>(inp, p, entry, acc, s, &mut scratch);
+            pair::<M, B, CROSSES, SIZED>(inp, p, entry, acc, s, &mut scratch);
         }
     }
 }
 
 /// One neighbour-list entry of particle `p`.
 #[inline(always)]
-fn pair<M: ContactModel, B: Side, const CROSSES: bool>(
+fn pair<M: ContactModel, B: Side, const CROSSES: bool, const SIZED: bool>(
     inp: &PassIn<'_, M, B>,
     p: &Particle,
     entry: u32,
@@ -442,8 +500,15 @@ fn pair<M: ContactModel, B: Side, const CROSSES: bool>(
     }
     let dz = zi - zj;
     let d2 = dx * dx + dy * dy + dz * dz;
-    let sigma = inp.diameter;
-    if d2 >= inp.diameter2 {
+    // The pair's contact distance R_i + R_j (σ when monodisperse).
+    let (sigma, sigma2, rj) = if SIZED {
+        let rj = neighbor(inp.sizes, j).r;
+        let sum = p.size.r + rj;
+        (sum, sum * sum, rj)
+    } else {
+        (inp.diameter, inp.diameter2, inp.radius)
+    };
+    if d2 >= sigma2 {
         if M::HISTORY {
             // The pair is apart: its spring, if any, is gone.
             *history = [0.0; 3];
@@ -453,8 +518,16 @@ fn pair<M: ContactModel, B: Side, const CROSSES: bool>(
     let d = d2.sqrt();
     let inv = 1.0 / d;
     let normal = [dx * inv, dy * inv, dz * inv];
-    let (r, wi) = (inp.radius, p.w);
-    let spin_sum = if M::SPINS {
+    let r = if SIZED { p.size.r } else { inp.radius };
+    let wi = p.w;
+    let spin_sum = if M::SPINS && SIZED {
+        let wj = inp.half_spin[j];
+        [
+            r * wi[0] + rj * wj[0],
+            r * wi[1] + rj * wj[1],
+            r * wi[2] + rj * wj[2],
+        ]
+    } else if M::SPINS {
         let wj = inp.half_spin[j];
         [
             r * (wi[0] + wj[0]),
@@ -482,7 +555,16 @@ fn pair<M: ContactModel, B: Side, const CROSSES: bool>(
     };
     acc.touch(g.overlap);
     s.pair_visits += 1;
-    let c = M::force(&inp.pair, &g, history);
+    let c = if SIZED {
+        let sj = neighbor(inp.sizes, j);
+        let law = M::sized(
+            &inp.pair,
+            PairSize::pair(p.size.rel, p.size.mass, sj.rel, sj.mass),
+        );
+        M::force(&law, &g, history)
+    } else {
+        M::force(&inp.pair, &g, history)
+    };
     acc.add::<M>(s, c, normal, r, 0.5);
 }
 
@@ -500,7 +582,7 @@ fn spin_self<M: ContactModel>(r: f64, w: V3) -> V3 {
 /// infinite mass. `walls` holds the particle's wall histories; `touching` records which
 /// walls it touches.
 #[inline(always)]
-pub(super) fn plates<M: ContactModel, B>(
+pub(super) fn plates<M: ContactModel, B, const SIZED: bool>(
     inp: &PassIn<'_, M, B>,
     p: &Particle,
     acc: &mut Loads,
@@ -508,7 +590,8 @@ pub(super) fn plates<M: ContactModel, B>(
     walls: &mut [V3; 3],
     touching: &mut [bool; 3],
 ) {
-    let (r, zi) = (inp.radius, p.x[2]);
+    let r = if SIZED { p.size.r } else { inp.radius };
+    let zi = p.x[2];
     let below = r - (zi - inp.plate_z);
     let above = r - (inp.plate_z + inp.gap - zi);
     if below > 0.0 || above > 0.0 {
@@ -526,7 +609,13 @@ pub(super) fn plates<M: ContactModel, B>(
                     spin_sum: spin,
                     spin_difference: p.w,
                 };
-                let c = M::force(&inp.plates, &g, &mut walls[w as usize]);
+                let history = &mut walls[w as usize];
+                let c = if SIZED {
+                    let law = M::sized(&inp.plates, PairSize::wall(p.size.rel, p.size.mass));
+                    M::force(&law, &g, history)
+                } else {
+                    M::force(&inp.plates, &g, history)
+                };
                 s.power_in += c.force[2] * inp.plate_v;
                 s.wall_contacts += 1;
                 acc.touch(overlap);
@@ -538,7 +627,7 @@ pub(super) fn plates<M: ContactModel, B>(
 
 /// The contact of particle `p` with the container's side wall, if it has one.
 #[inline(always)]
-pub(super) fn side<M: ContactModel, B: Side>(
+pub(super) fn side<M: ContactModel, B: Side, const SIZED: bool>(
     inp: &PassIn<'_, M, B>,
     p: &Particle,
     acc: &mut Loads,
@@ -546,7 +635,7 @@ pub(super) fn side<M: ContactModel, B: Side>(
     walls: &mut [V3; 3],
     touching: &mut [bool; 3],
 ) {
-    let r = inp.radius;
+    let r = if SIZED { p.size.r } else { inp.radius };
     if B::WALL
         && let Some((overlap, n2)) = inp.side.wall_contact(p.x[0], p.x[1], r)
     {
@@ -561,7 +650,13 @@ pub(super) fn side<M: ContactModel, B: Side>(
         s.wall_contacts += 1;
         acc.touch(overlap);
         touching[Wall::Side as usize] = true;
-        let c = M::force(&inp.wall, &g, &mut walls[Wall::Side as usize]);
+        let history = &mut walls[Wall::Side as usize];
+        let c = if SIZED {
+            let law = M::sized(&inp.wall, PairSize::wall(p.size.rel, p.size.mass));
+            M::force(&law, &g, history)
+        } else {
+            M::force(&inp.wall, &g, history)
+        };
         acc.add::<M>(s, c, normal, r, 1.0);
     }
 }
@@ -571,7 +666,13 @@ pub(super) fn side<M: ContactModel, B: Side>(
 /// slot `k` of the chunk. With `PRIME`, the evaluation velocities are the full-step
 /// ones. Returns x_{n+2}.
 #[inline(always)]
-pub(super) fn integrate<M: ContactModel, B, const PRIME: bool, const OBSERVED: bool>(
+pub(super) fn integrate<
+    M: ContactModel,
+    B,
+    const PRIME: bool,
+    const OBSERVED: bool,
+    const SIZED: bool,
+>(
     inp: &PassIn<'_, M, B>,
     p: &Particle,
     acc: &Loads,
@@ -579,10 +680,15 @@ pub(super) fn integrate<M: ContactModel, B, const PRIME: bool, const OBSERVED: b
     k: usize,
 ) -> V3 {
     let (h, dt) = (0.5 * inp.dt, inp.dt);
+    let (inv_mass, inv_inertia) = if SIZED {
+        (p.size.inv_mass, p.size.inv_inertia)
+    } else {
+        (inp.inv_mass, inp.inv_inertia)
+    };
     let mut xn = [0.0; 3];
     let mut vn = [0.0; 3];
     for d in 0..3 {
-        let a = acc.force[d] * inp.inv_mass;
+        let a = acc.force[d] * inv_mass;
         let v = if PRIME { p.v[d] } else { p.v[d] + h * a };
         let (x, vh) = super::kick_drift(p.x[d], v, a, h, dt);
         xn[d] = x;
@@ -597,7 +703,7 @@ pub(super) fn integrate<M: ContactModel, B, const PRIME: bool, const OBSERVED: b
     if M::SPINS {
         let mut wn = [0.0; 3];
         for d in 0..3 {
-            let alpha = acc.torque[d] * inp.inv_inertia;
+            let alpha = acc.torque[d] * inv_inertia;
             let w = if PRIME { p.w[d] } else { p.w[d] + h * alpha };
             if OBSERVED {
                 out.spin[d][k] = w;
@@ -654,14 +760,20 @@ pub(super) fn health<M: ContactModel, B: Side>(
 
 /// One chunk of a pass: every stage for each of its particles, in index order.
 #[inline(always)]
-pub(super) fn chunk<M: ContactModel, B: Side, const PRIME: bool, const OBSERVED: bool>(
+pub(super) fn chunk<
+    M: ContactModel,
+    B: Side,
+    const PRIME: bool,
+    const OBSERVED: bool,
+    const SIZED: bool,
+>(
     inp: PassIn<'_, M, B>,
     out: ChunkOut<'_>,
 ) -> ChunkStats {
     let mut s = ChunkStats::default();
     let (lo, m) = (out.lo, out.len());
     let mut out = out.exact::<M, OBSERVED>(m);
-    let cin = ChunkIn::of(&inp, lo, m);
+    let cin = ChunkIn::of::<M, B, SIZED>(&inp, lo, m);
     // Every view has the chunk's length (`ChunkIn::of` and `ChunkOut::exact` cut them
     // so); said once here, it lets the compiler drop the loop's bounds checks.
     assert!(
@@ -672,18 +784,23 @@ pub(super) fn chunk<M: ContactModel, B: Side, const PRIME: bool, const OBSERVED:
             && cin.crosses.len() == m
             && cin.reference_x.len() == m
             && cin.reference_y.len() == m
+            && (!SIZED || cin.sizes.len() == m)
     );
     let first_entry = cin.starts[0] as usize;
     for k in 0..m {
-        let p = Particle::at::<M>(&cin, lo, k);
-        let mut acc = Loads::gravity(inp.gravity_force);
+        let p = Particle::at::<M, SIZED>(&cin, lo, k);
+        let mut acc = Loads::gravity(if SIZED {
+            p.size.gravity_force
+        } else {
+            inp.gravity_force
+        });
         let row_history: &mut [V3] = if M::HISTORY {
             let (start, end) = (cin.starts[k] as usize, cin.starts[k + 1] as usize);
             &mut out.pair_history[start - first_entry..end - first_entry]
         } else {
             &mut []
         };
-        pair_row(&inp, &cin, &p, &mut acc, &mut s, row_history);
+        pair_row::<M, B, SIZED>(&inp, &cin, &p, &mut acc, &mut s, row_history);
         // The particle's wall histories, each kept only while it touches its wall
         // (updated in place; a scratch value without history).
         let mut scratch = [[0.0; 3]; 3];
@@ -693,8 +810,8 @@ pub(super) fn chunk<M: ContactModel, B: Side, const PRIME: bool, const OBSERVED:
             &mut scratch
         };
         let mut touching = [false; 3];
-        plates(&inp, &p, &mut acc, &mut s, walls, &mut touching);
-        side(&inp, &p, &mut acc, &mut s, walls, &mut touching);
+        plates::<M, B, SIZED>(&inp, &p, &mut acc, &mut s, walls, &mut touching);
+        side::<M, B, SIZED>(&inp, &p, &mut acc, &mut s, walls, &mut touching);
         if M::HISTORY {
             for w in Wall::ALL {
                 if !touching[w as usize] {
@@ -705,7 +822,7 @@ pub(super) fn chunk<M: ContactModel, B: Side, const PRIME: bool, const OBSERVED:
         if acc.worst > s.max_overlap {
             s.max_overlap = acc.worst;
         }
-        let xn = integrate::<M, B, PRIME, OBSERVED>(&inp, &p, &acc, &mut out, k);
+        let xn = integrate::<M, B, PRIME, OBSERVED, SIZED>(&inp, &p, &acc, &mut out, k);
         health(&inp, &cin, &p, &acc, xn, &mut s);
     }
     s

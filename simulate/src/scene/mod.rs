@@ -117,9 +117,17 @@ pub struct Scene {
     pub protocol: Protocol,
     pub steady: Steady,
     pub output: Output,
+    /// Per-particle diameters d_i by particle id, m; empty for a monodisperse scene.
+    /// Not serialized: the archive's geometry record carries them, and resume refills this.
+    #[serde(skip)]
+    pub diameters: Vec<f64>,
 }
 
 impl Scene {
+    /// The largest diameter (σ when monodisperse), m.
+    pub fn max_diameter(&self) -> f64 {
+        self.diameters.iter().copied().fold(self.diameter, f64::max)
+    }
     /// Drive amplitude A = Γ g/ω², m.
     pub fn amplitude(&self, gamma: f64) -> f64 {
         drive::amplitude(gamma, self.gravity, self.omega)
@@ -481,6 +489,7 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
         protocol,
         steady,
         output,
+        diameters: Vec::new(),
     })
 }
 

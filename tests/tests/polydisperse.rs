@@ -1,0 +1,234 @@
+//! Unequal spheres (a polydisperse layer's per-particle diameters) against the analytic
+//! linear spring-dashpot with the pair's own effective mass (docs/physics.md §2): k_n and
+//! γ_n are the same for every pair, as in LAMMPS `gran/hooke`, so an unequal pair's
+//! contact time and restitution follow m_eff = m₁m₂/(m₁+m₂), and a sphere on a plate
+//! follows its own mass. Also: a monodisperse engine is not changed by the sized
+//! stages (a layer whose diameters are all σ gives the monodisperse bits).
+
+use simulate::contact::linear::spring_dashpot;
+use simulate::engine::{Dynamics, State};
+use simulate::scene::Scene;
+use tests::{SIGMA, blank_state, engine, small_box};
+
+/// Head-on approach speed, m/s.
+const U: f64 = 0.1;
+
+/// Two spheres (or one above the plate) without gravity, at `steps_per_contact` of the
+/// reference pair.
+fn isolated(count: usize, steps_per_contact: f64, diameters: Vec<f64>) -> Scene {
+    let mut s = small_box(
+        count,
+        20.0,
+        Some(0.0),
+        0.0,
+        &format!(
+            "[contact]\ncontact_time = 5.0e-4\ndamping = 200.0\ntangential = \"none\"\n\
+             [integration]\nsteps_per_contact = {steps_per_contact:?}"
+        ),
+    );
+    s.diameters = diameters;
+    s
+}
+
+/// Time at which `values` crosses `level` (linear interpolation), from index `from`.
+fn crossing(t: &[f64], v: &[f64], level: f64, from: usize) -> (f64, usize) {
+    (from.max(1)..v.len())
+        .find_map(|k| {
+            let (a, b) = (v[k - 1] - level, v[k] - level);
+            (a.signum() != b.signum()).then(|| (t[k - 1] + a / (a - b) * (t[k] - t[k - 1]), k))
+        })
+        .expect("the contact opens and closes")
+}
+
+struct Measured {
+    restitution: f64,
+    contact_time: f64,
+    /// Total x momentum before and after (pair), kg m/s.
+    momentum: (f64, f64),
+}
+
+/// A head-on collision of spheres of diameters `d` at relative speed [`U`]; the first
+/// touch falls `offset` of a step after a step.
+fn pair(d: [f64; 2], offset: f64, steps_per_contact: f64) -> Measured {
+    let s = isolated(2, steps_per_contact, d.to_vec());
+    let contact = 0.5 * (d[0] + d[1]);
+    let t_touch = 2.0 * s.pair.contact_time + offset * s.dt;
+    let mid = 10.0 * SIGMA;
+    let mut st: State = blank_state(&s);
+    let gap0 = U * t_touch;
+    let masses = d.map(|di| s.mass * (di / s.diameter).powi(3));
+    // Centre-of-mass frame: v₁ m₁ + v₂ m₂ = 0 with v₁ − v₂ = U.
+    let total = masses[0] + masses[1];
+    st.x = vec![mid - (contact + gap0) / 2.0, mid + (contact + gap0) / 2.0];
+    st.y = vec![mid, mid];
+    st.z = vec![0.5 * s.gap; 2];
+    st.vx = vec![U * masses[1] / total, -U * masses[0] / total];
+    let p0 = masses[0] * st.vx[0] + masses[1] * st.vx[1];
+    let mut e = engine(&s, &st);
+    let steps = (6.0 * s.pair.contact_time / s.dt).ceil() as usize + 2;
+    let (mut t, mut sep) = (vec![0.0], vec![st.x[1] - st.x[0]]);
+    for _ in 0..steps {
+        e.advance(1).unwrap();
+        t.push(e.time());
+        let now = e.state();
+        sep.push(now.x[1] - now.x[0]);
+    }
+    let (t_in, k) = crossing(&t, &sep, contact, 1);
+    let (t_out, _) = crossing(&t, &sep, contact, k + 1);
+    let end = e.state();
+    Measured {
+        restitution: (end.vx[1] - end.vx[0]) / U,
+        contact_time: t_out - t_in,
+        momentum: (p0, masses[0] * end.vx[0] + masses[1] * end.vx[1]),
+    }
+}
+
+/// A sphere of diameter `d` falling on the static bottom plate at [`U`].
+fn plate(d: f64, offset: f64, steps_per_contact: f64) -> Measured {
+    let s = isolated(1, steps_per_contact, vec![d]);
+    let t_touch = 2.0 * s.plates.contact_time + offset * s.dt;
+    let mut st = blank_state(&s);
+    st.x = vec![10.0 * SIGMA];
+    st.y = vec![10.0 * SIGMA];
+    st.z = vec![d / 2.0 + U * t_touch];
+    st.vz = vec![-U];
+    let mut e: Box<dyn Dynamics> = engine(&s, &st);
+    let steps = (6.0 * s.plates.contact_time / s.dt).ceil() as usize + 2;
+    let (mut t, mut z) = (vec![0.0], vec![st.z[0]]);
+    for _ in 0..steps {
+        e.advance(1).unwrap();
+        t.push(e.time());
+        z.push(e.state().z[0]);
+    }
+    let (t_in, k) = crossing(&t, &z, d / 2.0, 1);
+    let (t_out, _) = crossing(&t, &z, d / 2.0, k + 1);
+    Measured {
+        restitution: e.state().vz[0] / U,
+        contact_time: t_out - t_in,
+        momentum: (0.0, 0.0),
+    }
+}
+
+/// Worst relative errors in e and t_c over 16 phases of the first touch.
+fn worst(measure: impl Fn(f64) -> Measured, e0: f64, t0: f64) -> (f64, f64) {
+    let phases = 16;
+    (0..phases).fold((0.0f64, 0.0f64), |(we, wt), k| {
+        let m = measure((k as f64 + 0.5) / phases as f64);
+        (
+            we.max(((m.restitution - e0) / e0).abs()),
+            wt.max(((m.contact_time - t0) / t0).abs()),
+        )
+    })
+}
+
+/// An unequal pair (0.8 σ and 1.25 σ: masses 0.512 m and 1.95 m) and an equal pair of
+/// small spheres (0.8 σ) against the spring-dashpot with their own m_eff, at 100 steps
+/// per contact of the reference pair: e and t_c within 0.3 % at every phase (the
+/// monodisperse collisions are within 0.5 % at 50 steps and first order in dt, so 0.3 %
+/// leaves room for the unequal pairs' shorter contacts), and the momentum conserved to
+/// 1e-12 relative.
+#[test]
+fn unequal_pairs_collide_with_their_own_effective_mass() {
+    let spc = 100.0;
+    let s = isolated(2, spc, vec![SIGMA; 2]);
+    let (k, gamma) = (s.pair.elastic_stiffness(), s.pair.equivalent_damping());
+    for d in [[0.8, 1.25], [0.8, 0.8], [1.25, 1.25]] {
+        let d = d.map(|x| x * SIGMA);
+        let m = d.map(|di| s.mass * (di / SIGMA).powi(3));
+        let m_eff = m[0] * m[1] / (m[0] + m[1]);
+        let (t0, e0) = spring_dashpot(k, gamma, m_eff).unwrap();
+        let (we, wt) = worst(|o| pair(d, o, spc), e0, t0);
+        println!(
+            "pair {:.2} σ + {:.2} σ: m_eff = {:.4} m, analytic e = {e0:.5}, t_c = {t0:.4e} s; worst errors e {we:.2e}, t_c {wt:.2e}",
+            d[0] / SIGMA,
+            d[1] / SIGMA,
+            m_eff / s.mass
+        );
+        assert!(
+            we < 3e-3 && wt < 3e-3,
+            "pair {d:?}: e error {we:.3e}, t_c error {wt:.3e}"
+        );
+        let p = pair(d, 0.25, spc).momentum;
+        assert!((p.1 - p.0).abs() <= 1e-12 * (m[0] * U), "momentum {p:?}");
+    }
+    // The unequal pair's contact really differs from the reference pair's (the test
+    // would not pass a law that ignored the sizes).
+    let (t_ref, _) = spring_dashpot(k, gamma, s.mass / 2.0).unwrap();
+    let d = [0.8 * SIGMA, 1.25 * SIGMA];
+    let m_eff = {
+        let m = d.map(|di| s.mass * (di / SIGMA).powi(3));
+        m[0] * m[1] / (m[0] + m[1])
+    };
+    let (t_unequal, _) = spring_dashpot(k, gamma, m_eff).unwrap();
+    assert!((t_unequal - t_ref).abs() > 10.0 * 3e-3 * t_ref);
+}
+
+/// A small and a large sphere on the plate: e and t_c of the plate law with m_eff = m_i.
+#[test]
+fn unequal_spheres_bounce_on_the_plate_with_their_own_mass() {
+    let spc = 100.0;
+    let s = isolated(1, spc, vec![SIGMA]);
+    let (k, gamma) = (s.plates.elastic_stiffness(), s.plates.equivalent_damping());
+    for rel in [0.8, 1.25] {
+        let d = rel * SIGMA;
+        let m = s.mass * rel * rel * rel;
+        let (t0, e0) = spring_dashpot(k, gamma, m).unwrap();
+        let (we, wt) = worst(|o| plate(d, o, spc), e0, t0);
+        println!(
+            "plate, {rel} σ: analytic e = {e0:.5}, t_c = {t0:.4e} s; worst errors e {we:.2e}, t_c {wt:.2e}"
+        );
+        assert!(
+            we < 3e-3 && wt < 3e-3,
+            "{rel} σ: e error {we:.3e}, t_c error {wt:.3e}"
+        );
+    }
+}
+
+/// A dense driven layer whose diameters are all exactly σ runs the sized stages.
+/// Without spins they give the monodisperse stages' bits over 3000 steps (every size
+/// factor is exactly 1 and every R_i + R_j is σ). With friction the sized spin sum
+/// R_i ω_i + R_j ω_j rounds differently from the monodisperse R (ω_i + ω_j), so after
+/// 50 steps the two agree to 1e-9 of each quantity's scale instead.
+#[test]
+fn equal_diameters_through_the_sized_stages_match_the_monodisperse_stages() {
+    for (tangential, steps) in [("none", 3000), ("coulomb_viscous", 50)] {
+        let mono = tests::scene(&format!(
+            "[particles]\ncount = 300\n[container]\npacking_fraction = 0.8\n[initial]\nseed = 3\n\
+             [protocol]\ngamma = 3.0\nduration = 1.0\n[contact]\ntangential = \"{tangential}\"\n"
+        ));
+        let mut sized = mono.clone();
+        sized.diameters = vec![mono.diameter; mono.count];
+        let st = simulate::init::initial_state(&mono).unwrap();
+        let (mut a, mut b) = (engine(&mono, &st), engine(&sized, &st));
+        a.advance(steps).unwrap();
+        b.advance(steps).unwrap();
+        let (sa, sb, la, lb) = (a.state(), b.state(), a.loads(), b.loads());
+        let pairs = [
+            ("x", &sa.x, &sb.x),
+            ("z", &sa.z, &sb.z),
+            ("vx", &sa.vx, &sb.vx),
+            ("vz", &sa.vz, &sb.vz),
+            ("wx", &sa.wx, &sb.wx),
+            ("fx", &la.fx, &lb.fx),
+            ("fz", &la.fz, &lb.fz),
+            ("tx", &la.tx, &lb.tx),
+        ];
+        for (what, u, v) in pairs {
+            let scale = u.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let worst = u
+                .iter()
+                .zip(v.iter())
+                .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+            if tangential == "none" {
+                assert!(u == v, "{tangential}: {what} differs by up to {worst:e}");
+            } else {
+                assert!(
+                    worst <= 1e-9 * scale,
+                    "{tangential}: {what} differs by {worst:e} of {scale:e}"
+                );
+            }
+        }
+        let contacts = a.last_stats().pair_contacts;
+        assert!(contacts > 20, "{tangential}: only {contacts} contacts");
+    }
+}
