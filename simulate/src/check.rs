@@ -244,6 +244,9 @@ pub fn report(scene: &Scene, path: &str, threads: Option<usize>) -> Result<Strin
         s.max_overlap / sigma
     );
     collisions(&mut out, s);
+    if !s.diameters.is_empty() {
+        unequal_contacts(&mut out, s);
+    }
     measured_accuracy(&mut out, s);
     let _ = writeln!(out, "protocol");
     let desc = match &s.protocol {
@@ -346,6 +349,70 @@ fn collisions(out: &mut String, s: &Scene) {
                 let _ = writeln!(out, "    {:<5} collision failed: {e}", partner.name());
             }
         }
+    }
+}
+
+/// The contacts of the extreme sizes of a polydisperse layer: the laws' k_n and γ_n are
+/// the same for every pair (LAMMPS `gran/hooke`), so contact time and restitution vary
+/// with the pair's effective mass. Each is measured in isolated collisions at this dt
+/// (the mean over the touch phases), with the time-step estimate beside it.
+fn unequal_contacts(out: &mut String, s: &Scene) {
+    let (lo, hi) =
+        (s.diameters.iter()).fold((f64::INFINITY, 0.0f64), |(a, b), &d| (a.min(d), b.max(d)));
+    let sigma = s.diameter;
+    let _ = writeln!(
+        out,
+        "  unequal contacts (diameters {:.4} … {:.4} σ; measured at this dt, mean over {CHECK_PHASES} phases; estimate from the size scaling in brackets):",
+        lo / sigma,
+        hi / sigma
+    );
+    let rows = [
+        ("pair", Partner::Pair, [lo, lo]),
+        ("pair", Partner::Pair, [lo, hi]),
+        ("pair", Partner::Pair, [hi, hi]),
+        ("plate", Partner::Plate, [lo, lo]),
+        ("plate", Partner::Plate, [hi, hi]),
+    ];
+    for (what, partner, d) in rows {
+        let law = match partner {
+            Partner::Pair => &s.pair,
+            Partner::Plate => &s.plates,
+        };
+        let (a, b) = (d[0] / sigma, d[1] / sigma);
+        let size = match partner {
+            Partner::Pair => crate::contact::PairSize::pair(a, a * a * a, b, b * b * b),
+            Partner::Plate => crate::contact::PairSize::wall(a, a * a * a),
+        };
+        let label = match partner {
+            Partner::Pair => format!("{what} {a:.4} σ + {b:.4} σ"),
+            Partner::Plate => format!("{what}, {a:.4} σ"),
+        };
+        let mut sum = (0.0, 0.0);
+        let mut failed = None;
+        for k in 0..CHECK_PHASES {
+            let offset = (k as f64 + 0.5) / CHECK_PHASES as f64;
+            let speed = law.calibration_speed;
+            match collision::collide_unequal(s, partner, offset, speed, Some(d)) {
+                Ok(c) => {
+                    sum.0 += c.restitution / CHECK_PHASES as f64;
+                    sum.1 += c.contact_time / CHECK_PHASES as f64;
+                }
+                Err(e) => failed = Some(e),
+            }
+        }
+        let estimate = law.sized_contact_time(size);
+        let _ = match failed {
+            Some(e) => writeln!(out, "    {label}: collision failed: {e}"),
+            None => writeln!(
+                out,
+                "    {label}: m_eff = {:.4} × the law's   t_c = {:.4e} s ({:.1} steps) [{:.4e} s]   e = {:.5}",
+                size.mass,
+                sum.1,
+                sum.1 / s.dt,
+                estimate,
+                sum.0
+            ),
+        };
     }
 }
 

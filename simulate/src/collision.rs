@@ -100,6 +100,20 @@ pub fn collide_at(
     offset: f64,
     u: f64,
 ) -> Result<Collision, Unstable> {
+    collide_unequal(scene, partner, offset, u, None)
+}
+
+/// [`collide_at`] between spheres of diameters `sizes` (m; the second is unused for a
+/// plate), which are given per-particle diameters as in a polydisperse layer, with
+/// masses following at the scene's material density; `None` is two spheres of σ
+/// with the monodisperse stages. The pair meets head-on in its centre-of-mass frame.
+pub fn collide_unequal(
+    scene: &Scene,
+    partner: Partner,
+    offset: f64,
+    u: f64,
+    sizes: Option<[f64; 2]>,
+) -> Result<Collision, Unstable> {
     let law = match partner {
         Partner::Pair => scene.pair,
         Partner::Plate => scene.plates,
@@ -108,8 +122,24 @@ pub fn collide_at(
         Partner::Pair => 2,
         Partner::Plate => 1,
     };
-    let s = isolated_scene(scene, count);
+    let mut s = isolated_scene(scene, count);
     let sigma = s.diameter;
+    let d = sizes.unwrap_or([sigma; 2]);
+    if let Some(d) = sizes {
+        s.diameters = d[..count].to_vec();
+    }
+    // The contact distance, and the share of the approach speed each partner has.
+    let (contact, reach) = match partner {
+        Partner::Pair => (0.5 * (d[0] + d[1]), d[0] + d[1]),
+        Partner::Plate => (0.5 * d[0], d[0]),
+    };
+    let cube = |x: f64| x * x * x;
+    let (m0, m1) = (cube(d[0] / sigma), cube(d[1] / sigma));
+    let (share0, share1) = if sizes.is_some() {
+        (m1 / (m0 + m1), m0 / (m0 + m1))
+    } else {
+        (0.5, 0.5)
+    };
     // First touch after two contact times, separation after one more; follow four.
     let touch = 2.0 * law.contact_time + offset * s.dt;
     let steps = ((6.0 * law.contact_time) / s.dt).ceil() as u64 + 2;
@@ -118,15 +148,18 @@ pub fn collide_at(
     let gap0 = u * touch;
     match partner {
         Partner::Pair => {
-            st.x = vec![mid - (sigma + gap0) / 2.0, mid + (sigma + gap0) / 2.0];
+            st.x = vec![
+                mid - (reach / 2.0 + gap0) / 2.0,
+                mid + (reach / 2.0 + gap0) / 2.0,
+            ];
             st.y = vec![mid, mid];
             st.z = vec![zc, zc];
-            st.vx = vec![u / 2.0, -u / 2.0];
+            st.vx = vec![u * share0, -u * share1];
         }
         Partner::Plate => {
             st.x = vec![mid];
             st.y = vec![mid];
-            st.z = vec![sigma / 2.0 + gap0];
+            st.z = vec![reach / 2.0 + gap0];
             st.vz = vec![-u];
         }
     }
@@ -140,21 +173,25 @@ pub fn collide_at(
     )?;
     let separation = |st: &State| match partner {
         Partner::Pair => st.x[1] - st.x[0],
-        Partner::Plate => st.z[0] + sigma / 2.0,
+        Partner::Plate => st.z[0] + contact,
     };
     let mut t = Vec::with_capacity(steps as usize + 1);
-    let mut d = Vec::with_capacity(steps as usize + 1);
+    let mut gaps = Vec::with_capacity(steps as usize + 1);
     t.push(0.0);
-    d.push(separation(&st));
+    gaps.push(separation(&st));
     for _ in 0..steps {
         e.advance(1)?;
         t.push(e.time());
-        d.push(separation(&e.state()));
+        gaps.push(separation(&e.state()));
     }
     // NaN when the contact did not close within the followed time (it cannot for a
     // valid scene: the spheres are set to meet after two contact times).
-    let (t_in, k) = crossing(&t, &d, sigma, 1).unwrap_or((f64::NAN, usize::MAX - 1));
-    let (t_out, _) = crossing(&t, &d, sigma, k + 1).unwrap_or((f64::NAN, 0));
+    let level = match partner {
+        Partner::Pair => contact,
+        Partner::Plate => 2.0 * contact,
+    };
+    let (t_in, k) = crossing(&t, &gaps, level, 1).unwrap_or((f64::NAN, usize::MAX - 1));
+    let (t_out, _) = crossing(&t, &gaps, level, k + 1).unwrap_or((f64::NAN, 0));
     let end = e.state();
     let restitution = match partner {
         Partner::Pair => (end.vx[1] - end.vx[0]) / u,

@@ -24,6 +24,11 @@ pub trait ElasticPart {
     /// The factor on that stiffness for a pair of unequal spheres whose effective radius
     /// R_eff is `s_r` times the law's (the same material): how the part scales with size.
     fn size_scale(s_r: f64) -> f64;
+    /// The factor on the undamped contact time for a contact whose effective mass and
+    /// stiffness are `s_m` and `s_k` times the law's (the damped contact follows it to
+    /// within the damping's own change, exactly for a damping whose restitution does not
+    /// depend on size): what sizes the time step of a polydisperse layer.
+    fn contact_time_scale(s_m: f64, s_k: f64) -> f64;
     /// The secant stiffness F/δ at the deepest overlap of the law's calibrated impact,
     /// N/m: the stiffness of the linear spring with the same impact.
     fn secant_stiffness(l: &Self::Law) -> f64;

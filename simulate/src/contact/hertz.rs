@@ -73,6 +73,10 @@ impl ElasticPart for HertzSpring {
     fn size_scale(s_r: f64) -> f64 {
         s_r.sqrt()
     }
+    /// t₀ ∝ (m_eff²/(k_h² v))^{1/5}.
+    fn contact_time_scale(s_m: f64, s_k: f64) -> f64 {
+        (s_m / s_k).powf(0.4)
+    }
     fn secant_stiffness(l: &HertzLaw) -> f64 {
         l.secant_stiffness
     }

@@ -179,6 +179,14 @@ impl ContactLaw {
         (self.secant_stiffness() / self.effective_mass).sqrt()
     }
 
+    /// The contact time of this law's calibrated impact for a contact of unequal
+    /// spheres `s` (a polydisperse layer), as the elastic part scales it
+    /// ([`ElasticPart::contact_time_scale`](super::elastic::ElasticPart::contact_time_scale)), s.
+    pub fn sized_contact_time(&self, s: super::PairSize) -> f64 {
+        let part = self.elastic.part();
+        self.contact_time * part.contact_time_scale(s.mass, part.size_scale(s.radius))
+    }
+
     /// Restitution and duration (s) of an isolated unclamped collision at relative
     /// normal speed `v` (m/s); `None` if it sticks.
     pub fn impact(&self, v: f64) -> Option<(f64, f64)> {

@@ -73,6 +73,10 @@ impl ElasticPart for LinearSpring {
     fn size_scale(_: f64) -> f64 {
         1.0
     }
+    /// π √(m_eff/k_n).
+    fn contact_time_scale(s_m: f64, s_k: f64) -> f64 {
+        (s_m / s_k).sqrt()
+    }
     /// k_n: the spring is its own secant.
     fn secant_stiffness(l: &LinearLaw) -> f64 {
         l.stiffness

@@ -142,6 +142,7 @@ registry! {
     dispatch {
         fn force(k: f64, g: &ContactGeometry) -> (f64, f64, f64);
         fn size_scale(s_r: f64) -> f64;
+        fn contact_time_scale(s_m: f64, s_k: f64) -> f64;
         fn keys(ct: &RawContact) -> Vec<(&'static str, Option<f64>)>;
         fn hint() -> &'static str;
         fn docs() -> &'static [KeyDoc];
