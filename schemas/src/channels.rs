@@ -11,12 +11,18 @@
 //! here, and give it a layout in the Python package (`python/src/vlayer/layout.py`; its
 //! tests check that layout against this text). Readers of older builds skip the new
 //! channel with a warning.
+//!
+//! **A new version of a message type** that keeps its Rust type and its [`Message`]
+//! variant (as `vlayer.Geometry/v2` does): a `later` kind on the type's row. The type
+//! then says which kind each value is written as and decodes each kind itself
+//! ([`ChannelMessage::schema_kind`], [`ChannelMessage::encode_message`],
+//! [`ChannelMessage::decode_kind`]). Readers of older builds refuse the new version.
 
 use crate::codec::{CodecError, decode, encode};
-use crate::geometry::{CHANNEL_GEOMETRY, Geometry, SCHEMA_GEOMETRY};
+use crate::geometry::{CHANNEL_GEOMETRY, Geometry, SCHEMA_GEOMETRY, SCHEMA_GEOMETRY_V2};
 use crate::layout::{
     TEXT_CHECKPOINT, TEXT_CONTACT_HISTORY, TEXT_DIAGNOSTICS, TEXT_EVENT, TEXT_GEOMETRY,
-    TEXT_PARTICLES_F32, TEXT_PARTICLES_F64, TEXT_PLATE,
+    TEXT_GEOMETRY_V2, TEXT_PARTICLES_F32, TEXT_PARTICLES_F64, TEXT_PLATE,
 };
 use crate::messages::*;
 
@@ -27,25 +33,51 @@ pub trait ChannelMessage {
     fn check_shape(&self) -> Result<(), crate::ShapeError> {
         Ok(())
     }
+
+    /// The kind this value is written as: its row's kind, unless the type has several
+    /// versions and this value needs a `later` one.
+    fn schema_kind(&self, row: SchemaKind) -> SchemaKind {
+        row
+    }
+
+    /// The value's bytes in the layout of [`Self::schema_kind`].
+    fn encode_message(&self) -> Result<Vec<u8>, CodecError>
+    where
+        Self: serde::Serialize + Sized,
+    {
+        encode(self)
+    }
+
+    /// Decodes the bytes of a message of schema `kind` (one of the type's kinds).
+    fn decode_kind(kind: SchemaKind, bytes: &[u8]) -> Result<Self, CodecError>
+    where
+        Self: serde::de::DeserializeOwned + Sized,
+    {
+        let _ = kind;
+        decode(bytes)
+    }
 }
 
 macro_rules! channels {
     ($(
         $(#[$doc:meta])*
-        $kind:ident => $variant:ident($ty:ty), schema $schema:expr, channel $channel:expr, text $text:expr;
+        $kind:ident => $variant:ident($ty:ty), schema $schema:expr, channel $channel:expr, text $text:expr
+        $(, later $(#[$ldoc:meta])* $lkind:ident schema $lschema:expr, text $ltext:expr)*;
     )*) => {
-        /// One message type of the archive, identified by its versioned schema name.
+        /// One message type of the archive in one version, identified by its versioned
+        /// schema name.
         #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
         pub enum SchemaKind {
-            $($(#[$doc])* $kind,)*
+            $($(#[$doc])* $kind, $($(#[$ldoc])* $lkind,)*)*
         }
 
         impl SchemaKind {
             /// How many message types there are.
-            pub const COUNT: usize = [$(stringify!($kind)),*].len();
+            pub const COUNT: usize = [$(stringify!($kind), $(stringify!($lkind),)*)*].len();
 
             /// Every message type, in declaration order (the order of [`Self::index`]).
-            pub const ALL: [SchemaKind; Self::COUNT] = [$(SchemaKind::$kind),*];
+            pub const ALL: [SchemaKind; Self::COUNT] =
+                [$(SchemaKind::$kind, $(SchemaKind::$lkind,)*)*];
 
             /// The position of the kind in [`Self::ALL`].
             pub fn index(self) -> usize {
@@ -55,21 +87,21 @@ macro_rules! channels {
             /// The versioned schema name, e.g. `vlayer.PlateSample/v1`.
             pub fn name(self) -> &'static str {
                 match self {
-                    $(SchemaKind::$kind => $schema,)*
+                    $(SchemaKind::$kind => $schema, $(SchemaKind::$lkind => $lschema,)*)*
                 }
             }
 
             /// The channel (MCAP topic) this message type is written on.
             pub fn channel(self) -> &'static str {
                 match self {
-                    $(SchemaKind::$kind => $channel,)*
+                    $(SchemaKind::$kind $(| SchemaKind::$lkind)* => $channel,)*
                 }
             }
 
             /// The layout description stored in the schema record.
             pub fn text(self) -> &'static str {
                 match self {
-                    $(SchemaKind::$kind => $text,)*
+                    $(SchemaKind::$kind => $text, $(SchemaKind::$lkind => $ltext,)*)*
                 }
             }
         }
@@ -81,10 +113,11 @@ macro_rules! channels {
         }
 
         impl Message {
-            /// The schema of this message.
+            /// The schema of this message (for a type with several versions, the one
+            /// the value is written as).
             pub fn kind(&self) -> SchemaKind {
                 match self {
-                    $(Message::$variant(_) => SchemaKind::$kind,)*
+                    $(Message::$variant(m) => ChannelMessage::schema_kind(m, SchemaKind::$kind),)*
                 }
             }
 
@@ -105,14 +138,15 @@ macro_rules! channels {
             /// Decodes the data of a message whose schema is `kind`.
             pub fn decode(kind: SchemaKind, bytes: &[u8]) -> Result<Self, CodecError> {
                 Ok(match kind {
-                    $(SchemaKind::$kind => Message::$variant(decode(bytes)?),)*
+                    $(SchemaKind::$kind $(| SchemaKind::$lkind)* =>
+                        Message::$variant(<$ty as ChannelMessage>::decode_kind(kind, bytes)?),)*
                 })
             }
 
             /// Encodes the message as it is stored in the archive.
             pub fn encode(&self) -> Result<Vec<u8>, CodecError> {
                 match self {
-                    $(Message::$variant(m) => encode(m),)*
+                    $(Message::$variant(m) => ChannelMessage::encode_message(m),)*
                 }
             }
 
@@ -140,7 +174,8 @@ channels! {
     Checkpoint => Checkpoint(Checkpoint),
         schema SCHEMA_CHECKPOINT, channel CHANNEL_CHECKPOINT, text TEXT_CHECKPOINT;
     Geometry => Geometry(Geometry),
-        schema SCHEMA_GEOMETRY, channel CHANNEL_GEOMETRY, text TEXT_GEOMETRY;
+        schema SCHEMA_GEOMETRY, channel CHANNEL_GEOMETRY, text TEXT_GEOMETRY,
+        later GeometryV2 schema SCHEMA_GEOMETRY_V2, text TEXT_GEOMETRY_V2;
     ContactHistory => ContactHistory(ContactHistory),
         schema SCHEMA_CONTACT_HISTORY, channel CHANNEL_CONTACT_HISTORY, text TEXT_CONTACT_HISTORY;
 }

@@ -16,6 +16,11 @@ pub enum CodecError {
     Encode(#[from] bincode::error::EncodeError),
     #[error("cannot decode message: {0}")]
     Decode(#[from] bincode::error::DecodeError),
+    #[error("not a valid {schema} message: {reason}")]
+    Invalid {
+        schema: &'static str,
+        reason: &'static str,
+    },
     #[error("message has {extra} trailing bytes after a {consumed}-byte {what}")]
     Trailing {
         what: &'static str,

@@ -10,13 +10,27 @@
 //! On the wire the choices are `u8` codes and the sizes plain arrays, as in every other
 //! message; [`Geometry::boundary`] and [`Geometry::protocol`] give them back as checked
 //! Rust values, and [`Geometry::new`] builds a message from those values.
+//!
+//! Two versions share the channel: `vlayer.Geometry/v1`, the record of a run of equal
+//! spheres, and `vlayer.Geometry/v2` ([`SCHEMA_GEOMETRY_V2`]), the same fields followed
+//! by the per-particle diameters of a polydisperse run. One [`Geometry`] type carries
+//! both: [`Geometry::with_diameters`] makes a v2 record, [`Geometry::diameters`] tells
+//! them apart, and the writer and reader pick the version from the record. A v2 file is
+//! refused by the builds that know only v1 (a known type in an unknown version), rather
+//! than skipped, which would read the run as one of equal spheres.
 
 use serde::{Deserialize, Serialize};
 
 /// Channel of the run's geometry and constants.
 pub const CHANNEL_GEOMETRY: &str = "/geometry";
-/// Schema name of [`Geometry`].
+/// Schema name of [`Geometry`] without per-particle diameters (equal spheres).
 pub const SCHEMA_GEOMETRY: &str = "vlayer.Geometry/v1";
+/// Schema name of [`Geometry`] with per-particle diameters (a polydisperse run).
+pub const SCHEMA_GEOMETRY_V2: &str = "vlayer.Geometry/v2";
+
+/// Largest relative difference allowed between a v2 record's `diameter` and the number
+/// mean of its `diameters` (room for the summation order of whoever computed the mean).
+pub const MEAN_DIAMETER_TOLERANCE: f64 = 1e-9;
 
 /// Geometry and constants of a run (SI units), as written on `/geometry`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -27,7 +41,7 @@ pub struct Geometry {
     pub step: u64,
     /// Number of spheres N.
     pub count: u64,
-    /// Sphere diameter σ, m.
+    /// Sphere diameter σ, m; in a polydisperse run (v2) the number mean of `diameters`.
     pub diameter: f64,
     /// Sphere mass m, kg.
     pub mass: f64,
@@ -60,6 +74,12 @@ pub struct Geometry {
     pub stage_durations: Vec<f64>,
     /// Unit system of every message.
     pub units: String,
+    /// Per-particle diameters by particle id, m (element i is particle i's), for a
+    /// polydisperse run; empty for a run of equal spheres. Not a v1 field: a record
+    /// with diameters is written as `vlayer.Geometry/v2`, their count and values
+    /// following `units` (see [`Geometry::with_diameters`]).
+    #[serde(skip)]
+    pub diameters: Vec<f64>,
 }
 
 /// The side boundary codes of [`Geometry::boundary`]: (code, name, sizes).
@@ -123,6 +143,20 @@ pub enum GeometryError {
     },
     #[error("`{field}` = {value} is not a positive finite number")]
     NotPositive { field: &'static str, value: f64 },
+    #[error(
+        "`diameters` holds {found} values, but {SCHEMA_GEOMETRY_V2} needs one per particle: \
+         count = {count}"
+    )]
+    DiameterCount { found: usize, count: u64 },
+    #[error(
+        "`diameters[{id}]` (particle {id}) = {value} is not a positive finite number of metres"
+    )]
+    BadDiameter { id: usize, value: f64 },
+    #[error(
+        "`diameter` = {diameter} m is not the number mean of `diameters` ({mean} m), which \
+         {SCHEMA_GEOMETRY_V2} requires (relative tolerance {MEAN_DIAMETER_TOLERANCE:e})"
+    )]
+    MeanDiameter { diameter: f64, mean: f64 },
 }
 
 fn allowed(codes: impl IntoIterator<Item = (u8, &'static str)>) -> String {
@@ -234,6 +268,59 @@ impl Geometry {
             levels,
             stage_durations,
             units,
+            diameters: Vec::new(),
+        }
+    }
+
+    /// The same record carrying per-particle diameters (by id, m): written as v2. Empty = v1.
+    pub fn with_diameters(self, diameters: Vec<f64>) -> Geometry {
+        Geometry { diameters, ..self }
+    }
+
+    /// The per-particle diameters of a v2 record; None for v1 (monodisperse).
+    pub fn diameters(&self) -> Option<&[f64]> {
+        (!self.diameters.is_empty()).then_some(self.diameters.as_slice())
+    }
+
+    /// The schema this record is written with: v2 when it carries diameters, else v1.
+    pub fn kind(&self) -> crate::SchemaKind {
+        if self.diameters.is_empty() {
+            crate::SchemaKind::Geometry
+        } else {
+            crate::SchemaKind::GeometryV2
+        }
+    }
+
+    /// The record's bytes in the layout of its version ([`Geometry::kind`]): v1's
+    /// fields, and for v2 the diameters after them.
+    pub fn encode(&self) -> Result<Vec<u8>, crate::CodecError> {
+        // `diameters` is not a serde field: `self` encodes as exactly v1's fields.
+        if self.diameters.is_empty() {
+            crate::encode(self)
+        } else {
+            crate::encode(&(self, &self.diameters))
+        }
+    }
+
+    /// Decodes a record of schema `kind` (v1 or v2; any other kind is refused).
+    pub fn decode(kind: crate::SchemaKind, bytes: &[u8]) -> Result<Geometry, crate::CodecError> {
+        match kind {
+            crate::SchemaKind::Geometry => crate::decode(bytes),
+            crate::SchemaKind::GeometryV2 => {
+                let (g, diameters): (Geometry, Vec<f64>) = crate::decode(bytes)?;
+                if diameters.is_empty() {
+                    // It would read back as, and re-encode to, a v1 record.
+                    return Err(crate::CodecError::Invalid {
+                        schema: SCHEMA_GEOMETRY_V2,
+                        reason: "it holds no diameters; a record of equal spheres is v1",
+                    });
+                }
+                Ok(g.with_diameters(diameters))
+            }
+            other => Err(crate::CodecError::Invalid {
+                schema: other.name(),
+                reason: "it is not a geometry schema",
+            }),
         }
     }
 
@@ -296,7 +383,9 @@ impl Geometry {
         }
     }
 
-    /// Checks the amplitude convention code and that σ, m, h are positive numbers.
+    /// Checks the amplitude convention code, that σ, m, h are positive numbers, the
+    /// boundary and protocol, and for a v2 record its diameters: one per particle, each
+    /// positive and finite, with σ their number mean.
     pub fn check(&self) -> Result<(), GeometryError> {
         if !AMPLITUDE_CONVENTIONS
             .iter()
@@ -313,11 +402,67 @@ impl Geometry {
         positive("gap", self.gap)?;
         self.boundary()?;
         self.protocol()?;
+        self.check_diameters()
+    }
+
+    fn check_diameters(&self) -> Result<(), GeometryError> {
+        let Some(d) = self.diameters() else {
+            return Ok(());
+        };
+        if d.len() as u64 != self.count {
+            return Err(GeometryError::DiameterCount {
+                found: d.len(),
+                count: self.count,
+            });
+        }
+        if let Some((id, &value)) = d
+            .iter()
+            .enumerate()
+            .find(|(_, v)| !(v.is_finite() && **v > 0.0))
+        {
+            return Err(GeometryError::BadDiameter { id, value });
+        }
+        let mean = d.iter().sum::<f64>() / d.len() as f64;
+        if (self.diameter - mean).abs() > MEAN_DIAMETER_TOLERANCE * mean {
+            return Err(GeometryError::MeanDiameter {
+                diameter: self.diameter,
+                mean,
+            });
+        }
         Ok(())
     }
 }
 
-impl crate::ChannelMessage for Geometry {}
+/// A v2 record's diameters must be one per particle (the reader checks it on every
+/// record, as it checks the frames' arrays); their values are [`Geometry::check`]'s.
+impl crate::ChannelMessage for Geometry {
+    fn schema_kind(&self, _row: crate::SchemaKind) -> crate::SchemaKind {
+        self.kind()
+    }
+
+    fn encode_message(&self) -> Result<Vec<u8>, crate::CodecError> {
+        self.encode()
+    }
+
+    fn decode_kind(kind: crate::SchemaKind, bytes: &[u8]) -> Result<Self, crate::CodecError> {
+        Geometry::decode(kind, bytes)
+    }
+
+    fn check_shape(&self) -> Result<(), crate::ShapeError> {
+        let (found, count) = (self.diameters.len(), self.count);
+        if found == 0 || found as u64 == count {
+            Ok(())
+        } else {
+            Err(crate::ShapeError {
+                field: "diameters",
+                found,
+                expected: usize::try_from(count).unwrap_or(usize::MAX),
+                particles: usize::try_from(count).unwrap_or(usize::MAX),
+                optional: true,
+            })
+        }
+    }
+}
 
 #[cfg(test)]
 mod tests {

@@ -21,14 +21,17 @@ impl SchemaKind {
                 name: name.to_owned(),
             });
         };
-        let known_base = Self::ALL
+        let versions: Vec<&str> = Self::ALL
             .into_iter()
-            .any(|kind| kind.name().rsplit_once('/').map(|(b, _)| b) == Some(base));
-        if known_base {
+            .filter_map(|kind| kind.name().rsplit_once('/'))
+            .filter(|(b, _)| *b == base)
+            .map(|(_, v)| v)
+            .collect();
+        if !versions.is_empty() {
             Err(SchemaNameError::UnsupportedVersion {
                 name: name.to_owned(),
                 found: version.to_owned(),
-                known: known_versions(),
+                known: versions.join(", "),
             })
         } else {
             Err(SchemaNameError::Unknown {
@@ -71,11 +74,13 @@ pub fn known_versions() -> String {
 pub enum SchemaNameError {
     #[error(
         "schema `{name}` is version {found} of its format, but this build of vlayer reads only \
-         {known} (written by format version {FORMAT_VERSION}); use a newer vlayer to read it"
+         {known} of it (written by format version {FORMAT_VERSION}); use a newer vlayer to \
+         read it"
     )]
     UnsupportedVersion {
         name: String,
         found: String,
+        /// The versions of that message type this build reads: `v1`, `v1, v2`, ….
         known: String,
     },
     #[error("unknown schema `{name}`; this build of vlayer knows {}", known.join(", "))]
@@ -434,6 +439,78 @@ A code outside these tables is not defined by version v1.
 "
 );
 
+pub(crate) const TEXT_GEOMETRY_V2: &str = concat!(
+    "vlayer.Geometry/v2 -- the geometry and constants of a run of unequal spheres
+Channel /geometry: one message, the first message of the file (a resumed run's file
+repeats it at its first step), written instead of vlayer.Geometry/v1 by a polydisperse
+run. Its fields are those of vlayer.Geometry/v1, in the same order and with the same
+meaning, followed by the diameter of every particle. `diameter` is the number mean of
+`diameters` (to a relative 1e-9). A run of equal spheres writes vlayer.Geometry/v1.
+
+",
+    encoding_rules!(),
+    "
+FIELDS
+B is the number of boundary sizes (2 for a periodic box, 1 for a circular cell), G the
+number of Gamma levels, D the number of stage durations (G for the fixed and step
+protocols, 0 for a ramp), L the byte length of units and N the number of spheres
+(`count`). Write P = 57 + 8B for the end of `boundary_size` and Q = P + 70 + 8G + 8D + L
+for the end of `units`.
+  offset               type      field                 meaning
+  0                    f64       time                  simulated time of the file's first step, s
+  8                    u64       step                  the file's first integration step (0 for a
+                                                       fresh run)
+  16                   u64       count                 number of spheres N
+  24                   f64       diameter              number-mean sphere diameter sigma, m
+  32                   f64       mass                  sphere mass m, kg, as in v1 (the resolved
+                                                       scene says how the particles' masses
+                                                       follow from their diameters)
+  40                   f64       gap                   plate-to-plate gap h, m
+  48                   u8        boundary              side boundary code, see below
+  49                   u64       B                     count of boundary sizes
+  57                   f64 x B   boundary_size         m: lx ly (periodic box [0, lx) x [0, ly)) or
+                                                       the diameter of a circular cell centred on
+                                                       the origin
+  P                    f64       packing_fraction      rho = N / N_max, N_max = A_p / ((sqrt(3)/2)
+                                                       sigma^2), A_p the plate area
+  P + 8                f64       gravity               g, m/s^2
+  P + 16               f64       frequency             drive frequency nu, Hz (omega = 2 pi nu)
+  P + 24               f64       drive_phase           drive phase phi at t = 0, rad
+  P + 32               u8        amplitude_convention  how Gamma gives the plate motion, see below
+  P + 33               f64       frame_phase           drive phase (omega t + phi mod 2 pi) at which
+                                                       particle frames are taken, rad
+  P + 41               u32       frame_every_periods   drive periods between particle frames
+  P + 45               u8        protocol              protocol code, see below
+  P + 46               u64       G                     count of Gamma levels
+  P + 54               f64 x G   levels                the protocol's Gamma levels as the scene
+                                                       wrote them, in order
+  P + 54 + 8G          u64       D                     count of stage durations
+  P + 62 + 8G          f64 x D   stage_durations       scheduled duration of each level, s
+  P + 62 + 8G + 8D     u64       L                     byte length of units
+  P + 70 + 8G + 8D     u8 x L    units                 unit system of every message, UTF-8
+  Q                    u64       N                     count of diameters (equal to count)
+  Q + 8                f64 x N   diameters             diameter of each sphere by particle id,
+                                                       m: element i is particle i's; each
+                                                       positive and finite
+  Q + 8 + 8N           (end of message)
+
+BOUNDARY CODES (field `boundary`)
+  0  periodic  boundary_size = lx ly
+  1  circular  boundary_size = diameter
+
+PROTOCOL CODES (field `protocol`)
+  0  fixed  one level for stage_durations[0] s
+  1  step   levels[0] for stage_durations[0] s, then levels[1] for stage_durations[1] s
+  2  ramp   a staircase of levels; each ends when the steady-state rule and the
+            measurement say so (the /events channel marks them), so D = 0
+
+AMPLITUDE CONVENTIONS (field `amplitude_convention`)
+  0  plate z = A sin(omega t + phi), Gamma = A omega^2 / g (A is half the peak-to-peak
+     travel)
+A code outside these tables is not defined by version v2.
+"
+);
+
 pub(crate) const TEXT_CONTACT_HISTORY: &str = concat!(
     "vlayer.ContactHistory/v1 -- per-contact history at a checkpoint, for resuming
 Channel /contact_history: written only by runs whose contact law keeps history (the
@@ -481,11 +558,35 @@ mod tests {
             assert_eq!(SchemaKind::from_name(kind.name()), Ok(kind));
             assert_eq!(schema_text(kind.name()), Some(kind.text()));
             assert!(kind.text().starts_with(kind.name()), "{kind}");
-            assert!(
-                kind.name().ends_with(&format!("/v{FORMAT_VERSION}")),
-                "{kind} lacks the format version"
+            // Every type has version v1, the format version's, and its later versions
+            // follow it in order (v2 right after v1, …).
+            let (base, version) = kind.name().rsplit_once("/v").unwrap();
+            let version: u32 = version.parse().unwrap();
+            if version == FORMAT_VERSION {
+                continue;
+            }
+            let previous = SchemaKind::ALL[kind.index() - 1];
+            assert_eq!(
+                previous.name(),
+                format!("{base}/v{}", version - 1),
+                "{kind} follows its previous version"
             );
+            assert_eq!(previous.channel(), kind.channel(), "{kind}");
         }
+    }
+
+    #[test]
+    fn an_unknown_geometry_version_lists_the_two_known_ones() {
+        let err = SchemaKind::from_name("vlayer.Geometry/v3").unwrap_err();
+        assert!(matches!(
+            &err,
+            SchemaNameError::UnsupportedVersion { found, known, .. } if found == "v3" && known == "v1, v2"
+        ));
+        assert!(err.to_string().contains("reads only v1, v2 of it"), "{err}");
+        assert_eq!(
+            SchemaKind::from_name(crate::geometry::SCHEMA_GEOMETRY_V2),
+            Ok(SchemaKind::GeometryV2)
+        );
     }
 
     #[test]
@@ -576,8 +677,8 @@ mod tests {
             .filter_map(|line| {
                 let tokens: Vec<&str> = line.split_whitespace().collect();
                 let first = *tokens.first()?;
-                // Offsets start with a number or a named offset (P, A, B).
-                if !["P", "A", "B"].contains(&first) && !first.chars().all(|c| c.is_ascii_digit()) {
+                // Offsets start with a number or a named offset (P, Q, A, B).
+                if !["P", "Q", "A", "B"].contains(&first) && !first.chars().all(|c| c.is_ascii_digit()) {
                     return None;
                 }
                 let at = tokens
@@ -638,6 +739,12 @@ mod tests {
             (SchemaKind::Diagnostics, json_keys(&diagnostics)),
             (SchemaKind::Checkpoint, json_keys(&checkpoint)),
             (SchemaKind::Geometry, json_keys(&geometry())),
+            (SchemaKind::GeometryV2, {
+                // `diameters` is not a serde field: the v2 codec appends it.
+                let mut keys = json_keys(&geometry());
+                keys.push("diameters".to_owned());
+                keys
+            }),
             (
                 SchemaKind::ContactHistory,
                 json_keys(&contact_history(2, 1)),
@@ -862,22 +969,53 @@ mod tests {
     }
 
     #[test]
+    fn geometry_v2_offsets_match_the_text() {
+        for n in [1usize, 3, 48] {
+            let g = geometry();
+            let diameters: Vec<f64> = (0..n).map(|i| 1e-3 + i as f64 * 1e-5).collect();
+            let v1 = encode(&g).unwrap();
+            let mut g2 = g.with_diameters(diameters.clone());
+            g2.count = n as u64;
+            let bytes = g2.encode().unwrap();
+            // Q: the end of `units`, where v1's message ends (count aside, v1's bytes).
+            let q = v1.len();
+            assert_eq!(bytes[..8], v1[..8]);
+            assert_eq!(u64_at(&bytes, 16), n as u64);
+            assert_eq!(bytes[24..q], v1[24..q]);
+            assert_eq!(u64_at(&bytes, q), n as u64);
+            for (i, d) in diameters.iter().enumerate() {
+                assert_eq!(f64_at(&bytes, q + 8 + 8 * i), *d);
+            }
+            assert_eq!(bytes.len(), q + 8 + 8 * n);
+            // The v1 table's rows, then the diameters.
+            let v1_rows = TEXT_GEOMETRY.split("  offset").nth(1).unwrap();
+            let v1_rows = v1_rows.split("(end of message)").next().unwrap();
+            let units_row = "  P + 70 + 8G + 8D     u8 x L    units                 unit system of every message, UTF-8\n";
+            assert!(v1_rows.ends_with(&format!("{units_row}  P + 70 + 8G + 8D + L  ")));
+            assert!(TEXT_GEOMETRY_V2.contains(units_row));
+            assert!(TEXT_GEOMETRY_V2.contains("Q = P + 70 + 8G + 8D + L"));
+            assert!(TEXT_GEOMETRY_V2.contains("  Q                    u64       N "));
+            assert!(TEXT_GEOMETRY_V2.contains("  Q + 8                f64 x N   diameters "));
+            assert!(TEXT_GEOMETRY_V2.contains("  Q + 8 + 8N           (end of message)"));
+        }
+    }
+
+    #[test]
     fn geometry_code_tables_list_every_code() {
         use crate::geometry::{AMPLITUDE_CONVENTIONS, BOUNDARY_CODES, PROTOCOL_CODES};
-        for (code, name, sizes) in BOUNDARY_CODES {
-            let row = format!("  {code}  {name}  boundary_size = {sizes}");
-            assert!(TEXT_GEOMETRY.contains(&row), "{row}");
-        }
-        for (code, name) in PROTOCOL_CODES {
-            assert!(
-                TEXT_GEOMETRY.contains(&format!("  {code}  {name}  ")),
-                "{name}"
-            );
-        }
-        let conventions = TEXT_GEOMETRY.split("AMPLITUDE CONVENTIONS").nth(1).unwrap();
-        let flat = conventions.split_whitespace().collect::<Vec<_>>().join(" ");
-        for (code, meaning) in AMPLITUDE_CONVENTIONS {
-            assert!(flat.contains(&format!("{code} {meaning}")), "{meaning}");
+        for text in [TEXT_GEOMETRY, TEXT_GEOMETRY_V2] {
+            for (code, name, sizes) in BOUNDARY_CODES {
+                let row = format!("  {code}  {name}  boundary_size = {sizes}");
+                assert!(text.contains(&row), "{row}");
+            }
+            for (code, name) in PROTOCOL_CODES {
+                assert!(text.contains(&format!("  {code}  {name}  ")), "{name}");
+            }
+            let conventions = text.split("AMPLITUDE CONVENTIONS").nth(1).unwrap();
+            let flat = conventions.split_whitespace().collect::<Vec<_>>().join(" ");
+            for (code, meaning) in AMPLITUDE_CONVENTIONS {
+                assert!(flat.contains(&format!("{code} {meaning}")), "{meaning}");
+            }
         }
     }
 

@@ -64,7 +64,9 @@ message encoding `bincode2-fixint-le`)
   /checkpoint   vlayer.Checkpoint/v1: full f64 state for resuming the run
   /geometry     vlayer.Geometry/v1: the run's geometry and constants (sigma, m, gap,
                 side boundary, N, rho, g, drive, Gamma levels, the frames' drive
-                phase); one message, the first of the file
+                phase); one message, the first of the file. A polydisperse run writes
+                vlayer.Geometry/v2 instead: the same fields, then every particle's
+                diameter by id
   /contact_history  vlayer.ContactHistory/v1: per-contact history at each checkpoint
                 (only when the contact law keeps one: the tangential spring)
 

@@ -5,7 +5,11 @@
 //! chunk, so writing them later would leave small chunks behind. Every stream gets
 //! its channel and schema record up front, except the [`ON_DEMAND`] ones, which get
 //! theirs with their first message (a run that never writes one has no such channel,
-//! and an older reader has nothing to skip). Messages go into zstd chunks of bounded
+//! and an older reader has nothing to skip). The geometry is one of them because its
+//! schema depends on the record (v1, or v2 with per-particle diameters): its first
+//! record registers the one version the file uses. Written as the file's first
+//! message, as a run writes it, it gets the schema and channel ids and the record
+//! order it had when it was registered up front. Messages go into zstd chunks of bounded
 //! size; [`ArchiveWriter::flush`] closes the open chunk, so that a writer killed
 //! afterwards loses only what it wrote since. [`ArchiveWriter::finish`] writes the
 //! summary and footer and must be called: dropping the writer does not report errors.
@@ -27,7 +31,7 @@ use crate::messages::{
 use crate::metadata::{
     FramePrecision, METADATA_ARCHIVE, MetadataError, PROFILE, SCENE_MEDIA_TYPE, archive_record,
 };
-use crate::{FORMAT_VERSION, ShapeError};
+use crate::{ChannelMessage, FORMAT_VERSION, ShapeError};
 
 /// Compression of the message chunks.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -164,6 +168,14 @@ pub enum WriteError {
         chunk_size: u64,
         limit: u64,
     },
+    #[error(
+        "a {schema} record cannot follow the file's {written} record: the /geometry channel \
+         of a file has one schema"
+    )]
+    GeometryVersion {
+        schema: SchemaKind,
+        written: SchemaKind,
+    },
     #[error("the run metadata declares format version {found}, but this build writes {expected}")]
     FormatVersion { expected: u32, found: u32 },
     #[error("invalid run metadata: {0}")]
@@ -179,7 +191,11 @@ pub enum WriteError {
 
 /// Streams registered with their first message rather than up front: those that only
 /// some runs write.
-pub const ON_DEMAND: [SchemaKind; 1] = [SchemaKind::ContactHistory];
+pub const ON_DEMAND: [SchemaKind; 3] = [
+    SchemaKind::Geometry,
+    SchemaKind::GeometryV2,
+    SchemaKind::ContactHistory,
+];
 
 /// Channel id and next sequence number of one stream.
 #[derive(Debug, Clone, Copy)]
@@ -438,8 +454,25 @@ impl<W: Write + Seek> ArchiveWriter<W> {
     }
 
     /// Writes the run's geometry; the writer of a run makes it the file's first message.
+    /// A record with per-particle diameters is written as `vlayer.Geometry/v2`, one
+    /// without as v1; a file holds records of one version only.
     pub fn write_geometry(&mut self, geometry: &crate::Geometry) -> Result<(), WriteError> {
-        self.write_encoded(SchemaKind::Geometry, geometry.time, encode(geometry))
+        let kind = geometry.kind();
+        let other = match kind {
+            SchemaKind::Geometry => SchemaKind::GeometryV2,
+            _ => SchemaKind::Geometry,
+        };
+        if self.streams[other.index()].is_some() {
+            return Err(WriteError::GeometryVersion {
+                schema: kind,
+                written: other,
+            });
+        }
+        geometry.check_shape().map_err(|source| WriteError::Shape {
+            schema: kind,
+            source,
+        })?;
+        self.write_encoded(kind, geometry.time, geometry.encode())
     }
 
     /// Writes any message (dispatching to the typed methods).

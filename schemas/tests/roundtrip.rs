@@ -166,6 +166,8 @@ fn geometry() -> impl Strategy<Value = Geometry> {
         proptest::collection::vec(real64(), 0..12),
         proptest::collection::vec(real64(), 0..3),
         "\\PC{0,20}",
+        // Empty: a v1 record; else a v2 one, of that many particles.
+        proptest::collection::vec(real64(), 0..5),
     )
         .prop_map(
             |(
@@ -176,10 +178,15 @@ fn geometry() -> impl Strategy<Value = Geometry> {
                 levels,
                 stage_durations,
                 units,
+                diameters,
             )| Geometry {
                 time,
                 step,
-                count,
+                count: if diameters.is_empty() {
+                    count
+                } else {
+                    diameters.len() as u64
+                },
                 diameter: v[0],
                 mass: v[1],
                 gap: v[2],
@@ -196,6 +203,7 @@ fn geometry() -> impl Strategy<Value = Geometry> {
                 levels,
                 stage_durations,
                 units,
+                diameters,
             },
         )
 }
