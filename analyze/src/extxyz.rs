@@ -21,7 +21,9 @@
 //! periods. `Lz` is the gap h and `Origin` the plate's corner at the bottom
 //! plate's height. A periodic box is `[0, Lx) × [0, Ly)`, periodic in x and y
 //! (`pbc="T T F"`); a circular plate (centred on the origin) gets its bounding square
-//! and `pbc="F F F"`. `Radius` is σ/2. `type` is the phase as an integer, 1 square, 2
+//! and `pbc="F F F"`. `Radius` is σ/2, or for a polydisperse run each particle's own
+//! d_i/2 ([`ExtxyzWriter::with_diameters`]; lengths in σ are still in units of the
+//! number-mean σ). `type` is the phase as an integer, 1 square, 2
 //! hexagonal, 3 liquid ([`phase_type`]), for OVITO's colour-by-type. `layer` is −1
 //! (bottom), 0 (mid-gap band) or 1 (top); `cluster` is −1 for a particle in no square
 //! cluster; `edge_distance_sigma` (σ in either unit) is NaN in a frame without a
@@ -64,6 +66,35 @@ impl LengthUnit {
     }
 }
 
+/// The radius of each particle of `f`, in the frame's order: half its own diameter
+/// (`diameters[id]`) in a polydisperse run, else σ/2. An id without a diameter is an
+/// error of `what`.
+pub(crate) fn radii(
+    f: &crate::Frame,
+    diameters: Option<&[f64]>,
+    what: &'static str,
+) -> Result<Vec<f64>> {
+    let Some(d) = diameters else {
+        return Ok(vec![0.5 * f.sigma; f.len()]);
+    };
+    f.ids
+        .iter()
+        .map(|&id| {
+            d.get(id as usize).map(|d| 0.5 * d).ok_or_else(|| {
+                crate::error::Error::Inconsistent {
+                    accumulator: what,
+                    reason: format!(
+                        "particle id {id} at t = {} s has no diameter: the run's geometry record gives {} (ids 0 … {})",
+                        f.time,
+                        d.len(),
+                        d.len().saturating_sub(1)
+                    ),
+                }
+            })
+        })
+        .collect()
+}
+
 /// The integer particle type of a phase: 1 square, 2 hexagonal, 3 liquid.
 pub fn phase_type(p: Phase) -> u8 {
     match p {
@@ -87,6 +118,8 @@ pub struct ExtxyzWriter {
     open: Opener,
     /// The partial file `out` writes (dropped after it).
     output: Option<Partial>,
+    /// Per-particle diameters by id (a polydisperse run), m; `None`: every sphere σ.
+    diameters: Option<Vec<f64>>,
 }
 
 impl ExtxyzWriter {
@@ -102,7 +135,14 @@ impl ExtxyzWriter {
             line: String::new(),
             open: create_partial,
             output: None,
+            diameters: None,
         }
+    }
+
+    /// The same writer, giving each particle the radius d_i/2 of its own diameter
+    /// (`diameters[id]`, m, a polydisperse run's) instead of σ/2; `None` keeps σ/2.
+    pub fn with_diameters(self, diameters: Option<Vec<f64>>) -> Self {
+        Self { diameters, ..self }
     }
 
     /// The same writer, opening its partial file with `open`.
@@ -112,6 +152,7 @@ impl ExtxyzWriter {
 
     /// Appends one frame block.
     pub fn write(&mut self, a: &AnalyzedFrame) -> Result<()> {
+        let radii = radii(&a.frame, self.diameters.as_deref(), "extxyz export")?;
         if self.out.is_none() {
             let (output, file) = Partial::open(&self.path, self.open)?;
             self.output = Some(output);
@@ -173,7 +214,7 @@ impl ExtxyzWriter {
                 v[0] * vscale,
                 v[1] * vscale,
                 v[2] * vscale,
-                0.5 * f.sigma * scale,
+                radii[k] * scale,
                 phase_type(s.phase[k]),
                 s.phase[k].name(),
                 s.psi4[k].norm(),

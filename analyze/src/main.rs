@@ -524,6 +524,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             };
             let n = export_particles(&files, &options, &export, &out)?;
             eprintln!("{n} frames exported to {}", out.display());
+            // The exported phase, ψ and cell columns are those analyses' too.
+            let geometry = analyze::read::RunFrames::open(&files)?.geometry();
+            if let Some(w) = analyze::read::polydisperse_warning(&files[0], &geometry) {
+                eprintln!("warning: {w}");
+            }
             let written = export
                 .format
                 .map_or_else(|| ExportFormat::of_path(&out), Ok)?;

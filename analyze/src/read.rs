@@ -8,8 +8,13 @@
 //! `mass`, `gap`, `boundary` = `{"Periodic": {"lx", "ly"}}` or `{"Circular":
 //! {"diameter"}}`, SI units), which is read instead.
 //!
+//! A polydisperse run's record (`vlayer.Geometry/v2`) also gives every particle's
+//! diameter ([`RunGeometry::diameters`]); the exports draw each sphere at its own size,
+//! while the analyses still take every sphere to be of the number-mean diameter σ, and
+//! the reader says so in a warning ([`polydisperse_warning`]).
+//!
 //! Several files are read as one run in the order given (a run and its resumed
-//! continuations); they must share the geometry. A frame whose time is not later than
+//! continuations); they must share the geometry, per-particle diameters included. A frame whose time is not later than
 //! the last one yielded is skipped and counted: a resumed run repeats, bit for bit, the
 //! frames its killed predecessor wrote after its last checkpoint.
 //!
@@ -36,9 +41,9 @@ use crate::error::{Error, Result};
 use crate::frame::Frame;
 
 /// The per-run constants a frame needs.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct RunGeometry {
-    /// Sphere diameter σ, m.
+    /// Sphere diameter σ, m; for a polydisperse run the number mean of `diameters`.
     pub sigma: f64,
     /// Sphere mass, kg.
     pub mass: f64,
@@ -55,6 +60,9 @@ pub struct RunGeometry {
     pub frequency: Option<f64>,
     /// Gravitational acceleration g, m/s², when the file says.
     pub gravity: Option<f64>,
+    /// Per-particle diameters by particle id (element i is particle i's), m, for a
+    /// polydisperse run (a `vlayer.Geometry/v2` record); `None` for equal spheres.
+    pub diameters: Option<Vec<f64>>,
 }
 
 /// The kind of Γ protocol of a run (from the resolved scene's `protocol`).
@@ -144,7 +152,17 @@ impl RunGeometry {
             packing_fraction: Some(g.packing_fraction),
             frequency: Some(g.frequency),
             gravity: Some(g.gravity),
+            diameters: g.diameters().map(<[f64]>::to_vec),
         })
+    }
+
+    /// The diameter of particle `id`, m: its own in a polydisperse run, else σ. `None`
+    /// for an id the geometry has no diameter for.
+    pub fn diameter_of(&self, id: u32) -> Option<f64> {
+        match &self.diameters {
+            Some(d) => d.get(id as usize).copied(),
+            None => Some(self.sigma),
+        }
     }
 
     /// Extracts the geometry from a resolved scene (JSON), the fallback for files without
@@ -178,6 +196,7 @@ impl RunGeometry {
             packing_fraction: scene.get("packing_fraction").and_then(Value::as_f64),
             frequency: scene.get("frequency").and_then(Value::as_f64),
             gravity: scene.get("gravity").and_then(Value::as_f64),
+            diameters: None,
         };
         for (key, v) in [
             ("diameter", geometry.sigma),
@@ -298,6 +317,52 @@ impl GeometrySource {
     }
 }
 
+/// Why the per-particle diameters of two files of one run differ, or `None` when they
+/// agree (bit for bit: a continuation repeats its predecessor's record).
+fn diameters_differ(first: &RunGeometry, next: &RunGeometry) -> Option<String> {
+    match (&first.diameters, &next.diameters) {
+        (None, None) => None,
+        (Some(_), None) => Some(
+            "it has no per-particle diameters (a vlayer.Geometry/v1 record: equal spheres), the first file has them (v2): it is another run".into(),
+        ),
+        (None, Some(_)) => Some(
+            "it has per-particle diameters (a vlayer.Geometry/v2 record), the first file has none (v1: equal spheres): it is another run".into(),
+        ),
+        (Some(a), Some(b)) if a.len() != b.len() => Some(format!(
+            "it has {} per-particle diameters, the first file {}: it is another run",
+            b.len(),
+            a.len()
+        )),
+        (Some(a), Some(b)) => a
+            .iter()
+            .zip(b)
+            .enumerate()
+            .find(|(_, (x, y))| x.to_bits() != y.to_bits())
+            .map(|(id, (x, y))| {
+                format!(
+                    "the diameter of particle {id} is {y} m, in the first file {x} m: the per-particle diameters differ, it is another run"
+                )
+            }),
+    }
+}
+
+/// The warning of a polydisperse run (`path` its first file): the analyses are not yet
+/// size-aware. `None` for a run of equal spheres.
+pub fn polydisperse_warning(path: &Path, g: &RunGeometry) -> Option<String> {
+    let d = g.diameters.as_ref()?;
+    let (lo, hi) = d
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
+            (lo.min(x), hi.max(x))
+        });
+    Some(format!(
+        "{}: a polydisperse run ({} spheres with diameters from {lo:e} m to {hi:e} m): the phase (ψ4, ψ6, Voronoi), density and Lindemann analyses treat every sphere as of the number-mean diameter σ = {:e} m; only the exports (extxyz Radius, viewer spheres) use each particle's own diameter",
+        path.display(),
+        d.len(),
+        g.sigma
+    ))
+}
+
 /// What one archive holds, for `analyze info`.
 #[derive(Debug, Clone)]
 pub struct ArchiveInfo {
@@ -346,6 +411,17 @@ impl std::fmt::Display for ArchiveInfo {
             g.mass,
             g.gap / g.sigma
         )?;
+        if let Some(d) = &g.diameters {
+            let (lo, hi) = d
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
+                    (lo.min(x), hi.max(x))
+                });
+            writeln!(
+                f,
+                "  diameters       per particle (polydisperse, vlayer.Geometry/v2): {lo:e} m … {hi:e} m, number mean σ"
+            )?;
+        }
         writeln!(f, "  geometry from   {}", self.geometry_source.name())?;
         if let Some(w) = &self.geometry_warning {
             writeln!(f, "  warning         {w}")?;
@@ -482,6 +558,13 @@ impl RunFrames {
             let (g, source, warning) = RunGeometry::of_archive(p, &reader, &meta)?;
             sources.push(source);
             warnings.extend(warning);
+            if let Some(reason) = diameters_differ(&geometry, &g) {
+                return Err(Error::NotOneRun {
+                    first: first.clone(),
+                    second: p.clone(),
+                    reason,
+                });
+            }
             if g != geometry {
                 return Err(Error::NotOneRun {
                     first: first.clone(),
@@ -511,6 +594,7 @@ impl RunFrames {
             }
             before = (p, scene);
         }
+        warnings.extend(polydisperse_warning(first, &geometry));
         Ok(Self {
             paths: paths.to_vec(),
             geometry,
@@ -533,7 +617,7 @@ impl RunFrames {
     }
 
     pub fn geometry(&self) -> RunGeometry {
-        self.geometry
+        self.geometry.clone()
     }
 
     /// Where the geometry came from: one source's name when every file's is the same,

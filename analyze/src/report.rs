@@ -150,7 +150,7 @@ pub fn write_report(
         }
     }
 
-    let g = analysis.geometry;
+    let g = &analysis.geometry;
     let region = match g.region {
         crate::PlaneBox::Periodic { lx, ly } => json!({ "kind": "periodic", "lx": lx, "ly": ly }),
         crate::PlaneBox::Disk { diameter } => json!({ "kind": "disk", "diameter": diameter }),
@@ -366,6 +366,9 @@ fn export_through(
     }
     // Before anything is opened: the foxglove writer truncates its file at once.
     vlayer_cli::output::check_output(out, paths.iter().map(PathBuf::as_path), "archive")?;
+    let frames = RunFrames::open(paths)?;
+    // A polydisperse run's spheres are drawn at their own sizes.
+    let diameters = frames.geometry().diameters;
     let mut sink = match format {
         ExportFormat::Table(f) => Sink::Table(
             TableStream::with_format(out, f)
@@ -373,13 +376,17 @@ fn export_through(
                 .documented_by(PARTICLE_TABLES)
                 .through(open),
         ),
-        ExportFormat::Extxyz => {
-            Sink::Extxyz(ExtxyzWriter::new(out, export.lengths, export.units).through(open))
-        }
-        ExportFormat::Foxglove => Sink::Foxglove(ViewWriter::through(out, export.units, open)?),
+        ExportFormat::Extxyz => Sink::Extxyz(
+            ExtxyzWriter::new(out, export.lengths, export.units)
+                .through(open)
+                .with_diameters(diameters),
+        ),
+        ExportFormat::Foxglove => Sink::Foxglove(
+            ViewWriter::through(out, export.units, open)?.with_diameters(diameters),
+        ),
     };
     let (mut selected, mut written) = (0u64, 0u64);
-    for stamped in RunFrames::open(paths)? {
+    for stamped in frames {
         let stamped = stamped?;
         let t = stamped.frame.time;
         if (export.selection == FrameSelection::Measured && !stamped.measuring)

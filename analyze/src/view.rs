@@ -8,7 +8,9 @@
 //!   the origin at the plate's centre for a circular plate and at the box corner for a
 //!   periodic box:
 //!   - one entity per phase, `square`, `hexagonal`, `liquid`, holding a sphere of
-//!     diameter 1 (σ) per particle of that phase, coloured [`PHASE_COLOURS`];
+//!     diameter 1 (σ) per particle of that phase, coloured [`PHASE_COLOURS`]; in a
+//!     polydisperse run ([`ViewWriter::with_diameters`]) each sphere has its own
+//!     diameter d_i/σ, σ the number-mean diameter;
 //!   - `plates`: the two plates at their height of the moment (bottom surface at
 //!     plate_z, top at plate_z + h), translucent, as boxes for a periodic box and
 //!     cylinders for a circular plate;
@@ -95,6 +97,8 @@ pub struct ViewWriter {
     frames: u64,
     /// The partial file `handle` writes (dropped after it, which closes the file).
     output: Partial,
+    /// Per-particle diameters by id (a polydisperse run), m; `None`: every sphere σ.
+    diameters: Option<Vec<f64>>,
 }
 
 fn viewer_error(path: &Path) -> impl Fn(foxglove::FoxgloveError) -> Error + '_ {
@@ -140,12 +144,20 @@ impl ViewWriter {
             units,
             frames: 0,
             output,
+            diameters: None,
         })
+    }
+
+    /// The same writer, drawing each sphere at its own diameter (`diameters[id]`, m, a
+    /// polydisperse run's) instead of σ; `None` keeps σ.
+    pub fn with_diameters(self, diameters: Option<Vec<f64>>) -> Self {
+        Self { diameters, ..self }
     }
 
     /// Writes one frame's scene and readings.
     pub fn write(&mut self, a: &AnalyzedFrame) -> Result<()> {
         let (f, s) = (&a.frame, &a.structure);
+        let radii = crate::extxyz::radii(f, self.diameters.as_deref(), "viewer export")?;
         if !(f.time.is_finite() && f.time >= 0.0) {
             return Err(Error::InvalidParameter {
                 name: "frame time (viewer export)",
@@ -179,13 +191,10 @@ impl ViewWriter {
                 .filter(|&i| s.phase[i] == phase)
                 .map(|i| {
                     let p = f.positions[i];
+                    let d = 2.0 * radii[i] / unit;
                     SpherePrimitive {
                         pose: Some(pose([p[0] / unit, p[1] / unit, p[2] / unit])),
-                        size: Some(Vector3 {
-                            x: 1.0,
-                            y: 1.0,
-                            z: 1.0,
-                        }),
+                        size: Some(Vector3 { x: d, y: d, z: d }),
                         color: Some(colour(rgba)),
                     }
                 })

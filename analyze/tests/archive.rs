@@ -1918,6 +1918,7 @@ fn foxglove_export_decodes_in_python_with_the_phase_counts_and_colours() {
         // The fixture is a square patch in a liquid: both phases really drawn.
         assert!(summary["spheres"]["square"].as_u64().unwrap() > 14 * 100);
         assert!(summary["spheres"]["liquid"].as_u64().unwrap() > 14 * 100);
+        summary
     };
     check(&view, &csv, &[SIGMA_M.to_string(), colours.clone()]);
     // In reduced units the readings' times are in drive periods, as the CSV export's
@@ -1934,8 +1935,42 @@ fn foxglove_export_decodes_in_python_with_the_phase_counts_and_colours() {
     check(
         &view,
         &csv,
-        &["1".to_owned(), colours, (1.0 / 60.0).to_string()],
+        &["1".to_owned(), colours.clone(), (1.0 / 60.0).to_string()],
     );
+    // A polydisperse run: every sphere at its own diameter, in units of the mean σ.
+    let (poly_dir, poly, diameters) = polydisperse_fixture("foxglove-polydisperse");
+    let (view, csv) = (poly_dir.join("run.view.mcap"), poly_dir.join("particles.csv"));
+    for out in [&view, &csv] {
+        succeeds(
+            std::process::Command::new(bin)
+                .args(["export", "--all-frames", "-o"])
+                .arg(out)
+                .arg(&poly),
+        );
+    }
+    let sigma = diameters.iter().sum::<f64>() / diameters.len() as f64;
+    let sizes: Vec<f64> = diameters.iter().map(|d| d / sigma).collect();
+    let summary = check(
+        &view,
+        &csv,
+        &[
+            SIGMA_M.to_string(),
+            colours,
+            "1".to_owned(),
+            serde_json::json!(sizes).to_string(),
+        ],
+    );
+    for phase in ["square", "liquid"] {
+        let seen: Vec<f64> = summary["sizes"][phase]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        assert_eq!(seen.len(), 2, "{phase}: {seen:?}");
+        assert!((seen[0] - 0.9).abs() < 1e-6 && (seen[1] - 1.1).abs() < 1e-6, "{seen:?}");
+    }
+    std::fs::remove_dir_all(poly_dir).unwrap();
 }
 
 /// A step protocol (Γ 2 → 3 at the second level's first frame): no nucleation or
@@ -2709,5 +2744,204 @@ fn a_damaged_or_junk_member_is_listed_and_the_good_ones_are_merged() {
     let (code, err) = analyse();
     assert_eq!(code, Some(0), "{err}");
     assert_eq!(read_parquet(&out.join("levels.parquet")).height(), 8);
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+/// The fixture's particles as a polydisperse layer: even ids 0.9 σ, odd ids 1.1 σ, so
+/// the number mean is σ (to rounding); the record's `diameter` is that mean.
+fn polydisperse_geometry() -> (Geometry, Vec<f64>) {
+    let n = configuration(9).0.len();
+    let diameters: Vec<f64> = (0..n)
+        .map(|i| if i % 2 == 0 { 0.9 } else { 1.1 } * SIGMA_M)
+        .collect();
+    let mut g = geometry().with_diameters(diameters.clone());
+    g.diameter = diameters.iter().sum::<f64>() / n as f64;
+    assert_eq!(g.check(), Ok(()));
+    (g, diameters)
+}
+
+/// A scratch directory `name` holding `run.mcap`, the ramp fixture written with the
+/// polydisperse record of [`polydisperse_geometry`].
+fn polydisperse_fixture(name: &str) -> (PathBuf, PathBuf, Vec<f64>) {
+    let dir = scratch(name);
+    let file = dir.join("run.mcap");
+    let (g, diameters) = polydisperse_geometry();
+    write_fixture_of(&file, &ramp_steps(), true, 1 << 20, g);
+    (dir, file, diameters)
+}
+
+/// A polydisperse archive (a `vlayer.Geometry/v2` record) reads with its diameters;
+/// `analyze run` says on stderr, naming the file, that the phase, density and Lindemann
+/// analyses take every sphere as of the number-mean σ, and records it in
+/// `analysis.json`; a run of equal spheres gets no such warning. `analyze info` shows
+/// the diameters' range.
+#[test]
+fn a_polydisperse_run_warns_that_the_analyses_take_the_mean_diameter() {
+    let (dir, file, diameters) = polydisperse_fixture("polydisperse-run");
+    let frames = analyze::RunFrames::open(std::slice::from_ref(&file)).unwrap();
+    assert_eq!(frames.geometry().diameters.as_deref(), Some(&diameters[..]));
+    assert_eq!(frames.geometry().diameter_of(1), Some(1.1 * SIGMA_M));
+    let bin = env!("CARGO_BIN_EXE_analyze");
+    let run = |file: &Path, out: &Path| {
+        succeeds(
+            std::process::Command::new(bin)
+                .args(["--threads", "1", "run", "--format", "csv", "--no-plots", "-o"])
+                .arg(out)
+                .arg(file),
+        )
+    };
+    let out = dir.join("out");
+    let stderr = String::from_utf8(run(&file, &out).stderr).unwrap();
+    let warning = stderr
+        .lines()
+        .find(|l| l.contains("polydisperse"))
+        .unwrap_or_else(|| panic!("no polydisperse warning:\n{stderr}"));
+    println!("{warning}");
+    assert!(
+        warning.starts_with("warning: ")
+            && warning.contains(&file.display().to_string())
+            && warning.contains("phase")
+            && warning.contains("density")
+            && warning.contains("Lindemann")
+            && warning.contains("number-mean diameter σ"),
+        "{warning}"
+    );
+    let record: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("analysis.json")).unwrap())
+            .unwrap();
+    let warnings: Vec<&str> = record["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w.as_str().unwrap())
+        .collect();
+    assert!(
+        warnings.contains(&warning.trim_start_matches("warning: ")),
+        "{warnings:?}"
+    );
+    let info = succeeds(std::process::Command::new(bin).arg("info").arg(&file));
+    let text = String::from_utf8(info.stdout).unwrap();
+    assert!(
+        text.contains("diameters       per particle (polydisperse")
+            && text.contains(&format!("{:e} m … {:e} m", 0.9 * SIGMA_M, 1.1 * SIGMA_M))
+            && text.contains("vlayer.Geometry/v2"),
+        "{text}"
+    );
+    // Equal spheres: no warning, and the record is v1.
+    let (mono_dir, mono) = ramp_fixture("monodisperse-run");
+    let stderr = String::from_utf8(run(&mono, &mono_dir.join("out")).stderr).unwrap();
+    assert!(!stderr.contains("polydisperse"), "{stderr}");
+    let info = succeeds(std::process::Command::new(bin).arg("info").arg(&mono));
+    let text = String::from_utf8(info.stdout).unwrap();
+    assert!(
+        text.contains("vlayer.Geometry/v1") && !text.contains("diameters  "),
+        "{text}"
+    );
+    std::fs::remove_dir_all(dir).unwrap();
+    std::fs::remove_dir_all(mono_dir).unwrap();
+}
+
+/// The extxyz export of a polydisperse run gives each particle its own radius d_i/2
+/// (in metres, and in units of the mean σ), the two sizes of the fixture both present.
+#[test]
+fn a_polydisperse_extxyz_gives_each_particle_its_own_radius() {
+    let (dir, file, diameters) = polydisperse_fixture("polydisperse-extxyz");
+    use analyze::extxyz::LengthUnit;
+    let sigma = diameters.iter().sum::<f64>() / diameters.len() as f64;
+    for (lengths, scale, name) in [
+        (LengthUnit::Metre, 1.0, "p.xyz"),
+        (LengthUnit::Sigma, 1.0 / sigma, "sigma.xyz"),
+    ] {
+        let export = ExportOptions {
+            format: None,
+            selection: FrameSelection::Measured,
+            every: 3,
+            from: 0.0,
+            to: f64::INFINITY,
+            lengths,
+            units: analyze::columns::Units::Si,
+        };
+        let xyz = dir.join(name);
+        let n = export_particles(
+            std::slice::from_ref(&file),
+            &AnalysisOptions::default(),
+            &export,
+            &xyz,
+        )
+        .unwrap();
+        assert_eq!(n, 3);
+        let text = std::fs::read_to_string(&xyz).unwrap();
+        let mut lines = text.lines();
+        let (mut frames, mut radii) = (0, std::collections::BTreeSet::new());
+        while let Some(count) = lines.next() {
+            let count: usize = count.trim().parse().unwrap();
+            let header = extxyz_header(lines.next().unwrap());
+            assert!(header["Properties"].contains(":Radius:R:1:"));
+            for _ in 0..count {
+                let cols: Vec<&str> = lines.next().unwrap().split_whitespace().collect();
+                let id: usize = cols[0].parse().unwrap();
+                let radius: f64 = cols[7].parse().unwrap();
+                assert_eq!(radius, 0.5 * diameters[id] * scale, "particle {id}");
+                radii.insert(radius.to_bits());
+            }
+            frames += 1;
+        }
+        assert_eq!((frames, radii.len()), (3, 2), "{name}");
+    }
+    std::fs::remove_dir_all(dir).unwrap();
+}
+
+/// The files of one polydisperse run (a run and its continuation) must carry the same
+/// per-particle diameters; a continuation with other diameters, or none, is another run.
+#[test]
+fn chained_files_of_other_diameters_are_not_one_run() {
+    let dir = scratch("polydisperse-chain");
+    let steps = ramp_steps();
+    let rest: Vec<Step> = steps[6..].to_vec();
+    let (g, diameters) = polydisperse_geometry();
+    let write = |path: &Path, steps: &[Step], g: Geometry, checkpoints, resumed_from| {
+        write_fixture_full(
+            path,
+            steps,
+            true,
+            1 << 20,
+            (g, run_metadata()),
+            checkpoints,
+            resumed_from,
+        )
+    };
+    let (first, second) = (dir.join("a.mcap"), dir.join("b.mcap"));
+    write(&first, &steps[..9], g.clone(), true, None);
+    write(&second, &rest, g.clone(), false, Some(600));
+    let all = AnalysisOptions {
+        selection: FrameSelection::All,
+        ..AnalysisOptions::default()
+    };
+    let r = analyze_run(&[first.clone(), second.clone()], &all, |_| {}).unwrap();
+    assert_eq!(r.geometry.diameters.as_deref(), Some(&diameters[..]));
+    assert_eq!(r.rows.len(), 14);
+    // One particle of another size.
+    let mut other = diameters.clone();
+    other.swap(0, 1);
+    let mut changed = g.clone().with_diameters(other);
+    changed.diameter = g.diameter;
+    let third = dir.join("c.mcap");
+    write(&third, &rest, changed, false, Some(600));
+    let err = analyze_run(&[first.clone(), third], &all, |_| {}).unwrap_err();
+    let text = err.to_string();
+    assert!(matches!(err, Error::NotOneRun { .. }), "{text}");
+    assert!(
+        text.contains("diameter of particle 0") && text.contains("c.mcap"),
+        "{text}"
+    );
+    // A continuation of equal spheres (v1) continues no polydisperse run.
+    let fourth = dir.join("d.mcap");
+    write(&fourth, &rest, geometry(), false, Some(600));
+    let err = analyze_run(&[first, fourth], &all, |_| {}).unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("it has no per-particle diameters (a vlayer.Geometry/v1 record"),
+        "{err}"
+    );
     std::fs::remove_dir_all(dir).unwrap();
 }

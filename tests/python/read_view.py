@@ -1,12 +1,14 @@
 """Decode an `analyze export --format foxglove` viewer file with the Foxglove protobuf
 schemas and check it against a CSV particle export of the same frames.
 
-Usage: read_view.py VIEW.mcap PARTICLES.csv SIGMA COLOURS_JSON [PERIOD]
+Usage: read_view.py VIEW.mcap PARTICLES.csv SIGMA COLOURS_JSON [PERIOD [SIZES_JSON]]
 
 COLOURS_JSON maps a phase name to its [r, g, b, a]. SIGMA is σ in the CSV's length
 unit (1 for an export in reduced units). PERIOD, for exports in reduced units, is the
 drive period in s: the CSV's and the readings' times are then in periods, the log
-times still in s. Needs `pip install mcap foxglove-schemas-protobuf protobuf`. Prints a JSON summary; exits non-zero (with the
+times still in s (pass 1 for an export in SI). SIZES_JSON, for a polydisperse run,
+lists each particle's sphere diameter in sigma by particle id; without it every sphere
+must be 1 sigma. Needs `pip install mcap foxglove-schemas-protobuf protobuf`. Prints a JSON summary; exits non-zero (with the
 reason) on the first mismatch.
 """
 
@@ -30,6 +32,7 @@ def main():
     view, particles, sigma, colours = sys.argv[1:5]
     sigma = float(sigma)
     period = float(sys.argv[5]) if len(sys.argv) > 5 else 1.0
+    sizes = json.loads(sys.argv[6]) if len(sys.argv) > 6 else None
     colours = json.loads(colours)
 
     # The CSV export: per frame time, the particles of each phase.
@@ -37,7 +40,8 @@ def main():
     with open(particles, newline="") as f:
         for row in csv.DictReader(f):
             point = tuple(float(row[c]) / sigma for c in ("x", "y", "z"))
-            expected[float(row["time"])][row["phase"]].append(point)
+            size = 1.0 if sizes is None else sizes[int(row["id"])]
+            expected[float(row["time"])][row["phase"]].append(point + (size,))
 
     scenes, readings = [], []
     with open(view, "rb") as f:
@@ -60,6 +64,7 @@ def main():
     if len(scenes) != len(times) or len(readings) != len(times):
         fail(f"{len(scenes)} scenes and {len(readings)} readings for {len(times)} exported frames")
     counts = defaultdict(int)
+    sizes_seen = defaultdict(set)
     for (log_time, update), (reading_time, reading), time in zip(scenes, readings, times):
         # Exact in s; within a nanosecond of rounding when the times are in periods.
         slack = 0 if period == 1.0 else 1
@@ -75,19 +80,23 @@ def main():
             phase = entity.id
             want = sorted(expected[time].get(phase, []))
             got = sorted(
-                (s.pose.position.x, s.pose.position.y, s.pose.position.z) for s in entity.spheres
+                (s.pose.position.x, s.pose.position.y, s.pose.position.z, s.size.x)
+                for s in entity.spheres
             )
             if len(got) != len(want):
                 fail(f"t = {time}: {len(got)} {phase} spheres, the export has {len(want)}")
             for g, w in zip(got, want):
-                if max(abs(a - b) for a, b in zip(g, w)) > 1e-9 * max(1.0, max(map(abs, w))):
-                    fail(f"t = {time}: {phase} sphere at {g}, the export has {w}")
+                if max(abs(a - b) for a, b in zip(g[:3], w[:3])) > 1e-9 * max(1.0, max(map(abs, w[:3]))):
+                    fail(f"t = {time}: {phase} sphere at {g[:3]}, the export has {w[:3]}")
+                if abs(g[3] - w[3]) > 1e-12 * w[3]:
+                    fail(f"t = {time}: {phase} sphere at {g[:3]} of size {g[3]} σ, the particle's is {w[3]} σ")
+                sizes_seen[phase].add(round(g[3], 9))
             for s in entity.spheres:
                 rgba = [s.color.r, s.color.g, s.color.b, s.color.a]
                 if max(abs(a - b) for a, b in zip(rgba, colours[phase])) > 1e-12:
                     fail(f"t = {time}: {phase} sphere coloured {rgba}, expected {colours[phase]}")
-                if (s.size.x, s.size.y, s.size.z) != (1.0, 1.0, 1.0):
-                    fail(f"t = {time}: sphere of size {s.size}, expected 1 σ")
+                if s.size.x != s.size.y or s.size.x != s.size.z:
+                    fail(f"t = {time}: sphere of size {s.size}, not round")
             fraction = reading[f"{phase}_fraction"]
             if abs(fraction * total - len(got)) > 1e-9:
                 fail(f"t = {time}: {phase}_fraction {fraction} for {len(got)} of {total}")
@@ -97,7 +106,8 @@ def main():
             fail(f"t = {time}: {len(plates.cubes)} cubes and {len(plates.cylinders)} cylinders as plates")
         if len(update.entities[4].lines) != 3:
             fail(f"t = {time}: the walls have {len(update.entities[4].lines)} lines")
-    print(json.dumps({"frames": len(scenes), "spheres": counts}))
+    print(json.dumps({"frames": len(scenes), "spheres": counts,
+                      "sizes": {p: sorted(v) for p, v in sizes_seen.items()}}))
 
 
 if __name__ == "__main__":
