@@ -13,6 +13,8 @@ pub struct Defaults {
     pub diameter: f64,
     /// ρ_s, kg/m³.
     pub density: f64,
+    /// Truncation of a Gaussian size law, in widths of the Gaussian.
+    pub size_truncate: f64,
     pub gap_diameters: f64,
     pub side: &'static str,
     pub aspect: f64,
@@ -69,6 +71,7 @@ pub const DEFAULTS: Defaults = Defaults {
     gravity: 9.81,
     diameter: 1.5875e-3,
     density: 7900.0,
+    size_truncate: 2.0,
     gap_diameters: 1.75,
     side: "periodic",
     aspect: 1.0,

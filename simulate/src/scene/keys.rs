@@ -27,15 +27,57 @@ const BEFORE_CONTACT: &[KeyDoc] = &[
         "particles.diameter",
         "m",
         Number(D.diameter),
-        "1e-9 … 1",
-        "sphere diameter σ"
+        "1e-9 … 1; not with sizes law bidisperse or list",
+        "sphere diameter σ; with a size law, the number-mean diameter"
     ),
     key!(
         "particles.density",
         "kg/m³",
         Number(D.density),
         "1e-3 … 1e5",
-        "material density; m = ρ_s π σ³/6"
+        "material density; m = ρ_s π σ³/6 (sphere i: ρ_s π d_i³/6)"
+    ),
+    key!(
+        "particles.sizes.law",
+        "",
+        Text("— (equal spheres)"),
+        "\"uniform\", \"gaussian\", \"bidisperse\", \"list\"",
+        "size distribution (see Size distributions below); leave [particles.sizes] out for equal spheres"
+    ),
+    key!(
+        "particles.sizes.spread",
+        "",
+        Text("required (uniform, gaussian)"),
+        "0 < s ≤ 0.2",
+        "relative standard deviation s = std/mean of the diameters"
+    ),
+    key!(
+        "particles.sizes.truncate",
+        "",
+        Text("2 (gaussian)"),
+        "0.5 … 4; 1 − truncate·width > 0.3",
+        "a Gaussian law is cut at this many of its widths (draws outside are redrawn)"
+    ),
+    key!(
+        "particles.sizes.diameters",
+        "m",
+        Text("required (bidisperse)"),
+        "[d_small, d_large], each 1e-9 … 1, 1 < d_large/d_small ≤ 2",
+        "the two diameters of a bidisperse layer"
+    ),
+    key!(
+        "particles.sizes.fraction",
+        "",
+        Text("required (bidisperse)"),
+        "0 < f < 1, at least one sphere of each diameter",
+        "number fraction of d_small: round(f N) spheres, picked by a seeded shuffle"
+    ),
+    key!(
+        "particles.sizes.file",
+        "",
+        Text("required (list)"),
+        "one diameter per particle, each 1e-9 … 1 m",
+        "text file of diameters in m, one a line (blank lines and # comments allowed), relative to the scene file's directory"
     ),
     key!(
         "container.gap_diameters",
@@ -321,5 +363,41 @@ pub fn reference_markdown() -> String {
             cell(k.meaning.to_string())
         ));
     }
+    s.push_str(SIZES_PROSE);
     s
 }
+
+/// The `docs/scene.md` section on size distributions, after the key table.
+const SIZES_PROSE: &str = "
+## Size distributions
+
+Without a `[particles.sizes]` table every sphere has the diameter σ =
+`particles.diameter`. With one, each sphere gets its own diameter d_i, drawn once when
+the scene is resolved:
+
+- `law = \"uniform\"`: d_i uniform on σ(1 ± √3 s), s = `spread`.
+- `law = \"gaussian\"`: a Gaussian cut at `truncate` of its widths (a draw outside is
+  redrawn). Its width w is chosen so that the diameters, after the cut, have the relative
+  standard deviation s: w = s/c(t), where c(t) is the standard deviation of a unit
+  Gaussian cut at ±t (c(2) ≈ 0.880). The smallest possible diameter, σ(1 − t w), must
+  exceed 0.3 σ.
+- `law = \"bidisperse\"`: round(f N) spheres of `diameters[0]` and the others of
+  `diameters[1]`; which spheres get which is a shuffle seeded from `initial.seed`.
+- `law = \"list\"`: the diameters read from `file`, one per particle, in particle order.
+
+σ is always the number-mean diameter. For `uniform` and `gaussian` it is
+`particles.diameter`, and the drawn diameters are shifted and scaled so that their mean is
+σ and their standard deviation (over the N diameters) s σ, both exactly up to rounding.
+For `bidisperse` and `list`, σ is the mean of the diameters, so `particles.diameter` may
+not be given. Everything written in diameters (`container.gap_diameters`, the skin, the
+overlap limit, the jitter), the packing fraction ρ = N/N_max with N_max = A_p/((√3/2)σ²),
+the reduced units and the reference mass m = ρ_s π σ³/6 that calibrates the contact law
+use this σ. Each sphere's mass follows its diameter at the fixed material density,
+m_i = ρ_s π d_i³/6.
+
+The draws use their own random stream of `initial.seed` (not the one that places the
+spheres, so the start of an equal-sphere scene does not change), and only arithmetic
+that gives the same bits on every machine: the same scene and seed give the same
+diameters everywhere. The largest diameter must be smaller than the plate gap, and
+every diameter within 1e-9 … 1 m.
+";

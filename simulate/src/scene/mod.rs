@@ -5,8 +5,9 @@
 //! `steps_per_contact`, `skin_diameters`, …). Unknown keys are errors (typos).
 //! Every key is listed in [`KEYS`], from which `docs/scene.md` is generated.
 //!
-//! One file per table resolves it (`particles`, `container`, `drive`, `contact`,
-//! `walls`, `integration`, `initial`, `protocol`, `output`), in the order of
+//! One file per table resolves it (`particles` with its `sizes` sub-table, `container`,
+//! `drive`, `contact`, `walls`, `integration`, `initial`, `protocol`, `output`), in the
+//! order of
 //! `resolve`, which is the order problems are reported in; `raw` is the file layout,
 //! `keys` the key table, `problems` the error values, `law` and `spring_dashpot` the
 //! resolved contact law and its formulas.
@@ -21,6 +22,7 @@ mod output;
 mod particles;
 mod protocol;
 mod raw;
+mod sizes;
 mod walls;
 
 pub use crate::contact::linear::{
@@ -40,9 +42,10 @@ pub use output::{Output, Precision};
 pub use protocol::{MAX_RAMP_LEVELS, Protocol, Steady};
 pub use raw::{
     RawContainer, RawDrive, RawInitial, RawIntegration, RawOutput, RawParticles, RawProtocol,
-    RawScene,
+    RawScene, RawSizes,
 };
 use serde::{Deserialize, Serialize};
+pub use sizes::{SIZES_STREAM, Sizes};
 use std::f64::consts::PI;
 use std::path::Path;
 
@@ -74,11 +77,20 @@ pub const MAX_RUN_STEPS: f64 = 1e13;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Scene {
     pub count: usize,
-    /// σ, m.
+    /// σ, m: the number-mean diameter (every sphere's when monodisperse).
     pub diameter: f64,
+    /// The resolved size law (serialized with the scene; `Sizes::Mono` when the table is
+    /// absent, and then left out of the JSON, so a monodisperse scene's JSON is what it
+    /// was before size laws existed).
+    #[serde(default, skip_serializing_if = "Sizes::is_mono")]
+    pub sizes: Sizes,
+    /// Per-particle diameters d_i by particle id, m; empty for a monodisperse scene.
+    /// Not serialized: the archive's geometry record carries them, and resume refills this.
+    #[serde(skip)]
+    pub diameters: Vec<f64>,
     /// Material density, kg/m³.
     pub material_density: f64,
-    /// m, kg.
+    /// m = ρ_s π σ³/6, kg (the reference mass; sphere i has ρ_s π d_i³/6).
     pub mass: f64,
     /// Moment of inertia of a solid sphere, m σ²/10, kg m².
     pub inertia: f64,
@@ -135,6 +147,29 @@ impl Scene {
         self.period() / self.dt
     }
 
+    /// The largest diameter (σ when monodisperse), m.
+    pub fn max_diameter(&self) -> f64 {
+        self.diameters
+            .iter()
+            .copied()
+            .reduce(f64::max)
+            .unwrap_or(self.diameter)
+    }
+
+    /// The smallest diameter (σ when monodisperse), m.
+    pub fn min_diameter(&self) -> f64 {
+        self.diameters
+            .iter()
+            .copied()
+            .reduce(f64::min)
+            .unwrap_or(self.diameter)
+    }
+
+    /// Whether the scene is polydisperse (diameters non-empty).
+    pub fn polydisperse(&self) -> bool {
+        !self.diameters.is_empty()
+    }
+
     /// Checks a resolved scene read back from an archive's metadata (which no validator
     /// saw when it was written by hand or damaged): every derived constant finite, the
     /// counts within the validator's bounds, and the box consistent with N and ρ.
@@ -168,6 +203,7 @@ impl Scene {
             ));
         }
         self.check_resolved_geometry()?;
+        self.check_resolved_sizes()?;
         let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs());
         let hex = HEX_AREA_FACTOR * self.diameter * self.diameter;
         if !close(box_area, self.plate_area)
@@ -303,6 +339,87 @@ impl Scene {
         Ok(())
     }
 
+    /// The size law of a resolved scene within a scene file's bounds, and the diameters,
+    /// when present (resume refills them from the archive), consistent with it: one per
+    /// particle, each within the diameter bounds and below the gap, their mean σ.
+    fn check_resolved_sizes(&self) -> Result<(), String> {
+        let bad = |what: String| Err(format!("its size law {:?} {what}", self.sizes));
+        match self.sizes {
+            Sizes::Mono => {
+                if !self.diameters.is_empty() {
+                    return Err(format!(
+                        "it is monodisperse but carries {} diameters",
+                        self.diameters.len()
+                    ));
+                }
+                return Ok(());
+            }
+            Sizes::Uniform { spread } | Sizes::Gaussian { spread, .. }
+                if !(spread > 0.0 && spread <= sizes::MAX_SPREAD) =>
+            {
+                return bad(format!(
+                    "has spread = {spread}, not within 0 < spread ≤ 0.2"
+                ));
+            }
+            Sizes::Gaussian { truncate, .. }
+                if !(sizes::TRUNCATE_RANGE.0..=sizes::TRUNCATE_RANGE.1).contains(&truncate) =>
+            {
+                return bad(format!("has truncate = {truncate}, not within 0.5 … 4"));
+            }
+            Sizes::Bidisperse {
+                diameters: [a, b],
+                fraction,
+            } if !((sizes::DIAMETER_BOUNDS.0..=sizes::DIAMETER_BOUNDS.1).contains(&a)
+                && (sizes::DIAMETER_BOUNDS.0..=sizes::DIAMETER_BOUNDS.1).contains(&b)
+                && b / a > 1.0
+                && b / a <= sizes::MAX_BIDISPERSE_RATIO
+                && fraction > 0.0
+                && fraction < 1.0) =>
+            {
+                return bad("is outside a scene file's bounds (diameters within 1e-9 … 1 m, 1 < ratio ≤ 2, 0 < fraction < 1)".into());
+            }
+            _ => {}
+        }
+        if self.diameters.is_empty() {
+            return Ok(());
+        }
+        if self.diameters.len() != self.count {
+            return Err(format!(
+                "it carries {} diameters for N = {} particles",
+                self.diameters.len(),
+                self.count
+            ));
+        }
+        let (lo, hi, mean, _) = sizes::stats(&self.diameters).expect("non-empty");
+        if !(lo >= sizes::DIAMETER_BOUNDS.0 && hi <= sizes::DIAMETER_BOUNDS.1) {
+            return Err(format!(
+                "its diameters span {lo:e} … {hi:e} m, not within 1e-9 … 1 m"
+            ));
+        }
+        if hi >= self.gap {
+            return Err(format!(
+                "its largest diameter {hi:e} m does not fit the gap h = {:e} m",
+                self.gap
+            ));
+        }
+        if (mean - self.diameter).abs() > 1e-9 * self.diameter {
+            return Err(format!(
+                "its diameters' mean {mean:e} m is not σ = {:e} m",
+                self.diameter
+            ));
+        }
+        if let Sizes::Bidisperse {
+            diameters: [a, b], ..
+        } = self.sizes
+            && self.diameters.iter().any(|&d| d != a && d != b)
+        {
+            return Err(format!(
+                "is bidisperse [{a:e}, {b:e}] m but carries other diameters"
+            ));
+        }
+        Ok(())
+    }
+
     /// Whether particles carry spins (some contact has a tangential force).
     pub fn has_spins(&self) -> bool {
         self.tangential.spins()
@@ -320,22 +437,40 @@ impl Scene {
             path: name.clone(),
             source,
         })?;
-        let scene = Scene::from_toml(&text, &name)?;
+        let dir = path.parent().unwrap_or(Path::new(""));
+        let scene = Scene::from_toml_in(&text, &name, dir)?;
         Ok((scene, text))
     }
 
-    /// Validates and resolves a scene from TOML text; `name` labels errors.
+    /// Validates and resolves a scene from TOML text; `name` labels errors and is taken
+    /// for the scene file's path: a list of diameters (`particles.sizes.file`) is read
+    /// relative to its directory (the working directory when `name` has none).
     pub fn from_toml(text: &str, name: &str) -> Result<Scene, SceneError> {
+        Scene::from_toml_in(
+            text,
+            name,
+            Path::new(name).parent().unwrap_or(Path::new("")),
+        )
+    }
+
+    /// [`Scene::from_toml`] with the directory files named by the scene are read from.
+    pub fn from_toml_in(text: &str, name: &str, dir: &Path) -> Result<Scene, SceneError> {
         let raw: RawScene = toml::from_str(text).map_err(|e| SceneError::Parse {
             path: name.to_string(),
             message: raw::truncate_long_lines(&parse_message(text, &e)),
         })?;
-        Scene::from_raw(&raw, name)
+        Scene::from_raw_in(&raw, name, dir)
     }
 
-    /// Validates and resolves an already-parsed scene; `name` labels errors.
+    /// Validates and resolves an already-parsed scene; `name` labels errors and is taken
+    /// for the scene file's path, as in [`Scene::from_toml`].
     pub fn from_raw(raw: &RawScene, name: &str) -> Result<Scene, SceneError> {
-        resolve(raw).map_err(|problems| SceneError::Invalid {
+        Scene::from_raw_in(raw, name, Path::new(name).parent().unwrap_or(Path::new("")))
+    }
+
+    /// [`Scene::from_raw`] with the directory files named by the scene are read from.
+    pub fn from_raw_in(raw: &RawScene, name: &str, dir: &Path) -> Result<Scene, SceneError> {
+        resolve(raw, dir).map_err(|problems| SceneError::Invalid {
             path: name.to_string(),
             problems,
         })
@@ -343,16 +478,20 @@ impl Scene {
 }
 
 /// Resolves every table, in the order problems are reported, then checks the counts that
-/// depend on several tables.
-fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
+/// depend on several tables. `dir` is the scene file's directory.
+fn resolve(raw: &RawScene, dir: &Path) -> Result<Scene, Vec<Problem>> {
     let mut c = Check {
         problems: Vec::new(),
     };
     let gravity = c.num("gravity", raw.gravity, D.gravity, |x| x >= 0.0, "≥ 0 m/s²");
-    let particles = particles::resolve(&mut c, &raw.particles);
+    // The diameters are drawn from initial.seed; a bad seed is reported by [initial], and
+    // the draws then use the default one.
+    let seed = raw.initial.seed.filter(|s| *s >= 0).unwrap_or(D.seed) as u64;
+    let particles = particles::resolve(&mut c, &raw.particles, seed, dir);
     let diameter = particles.diameter;
     let (skin, max_overlap) = integration::lengths(&mut c, &raw.integration, diameter);
     let container = container::resolve(&mut c, &raw.container, &particles, skin);
+    largest_sphere_fits(&mut c, &particles, &container, skin);
     let (frequency, phase, omega) = drive::resolve(&mut c, &raw.drive);
     let contacts = contact::resolve(
         &mut c,
@@ -456,6 +595,8 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
     Ok(Scene {
         count: particles.count,
         diameter,
+        sizes: particles.sizes,
+        diameters: particles.diameters,
         material_density: particles.material_density,
         mass: particles.mass,
         inertia: particles.inertia,
@@ -482,6 +623,56 @@ fn resolve(raw: &RawScene) -> Result<Scene, Vec<Problem>> {
         steady,
         output,
     })
+}
+
+/// The largest sphere of a polydisperse layer fits between the plates, and a periodic
+/// box (or circular cell) holds it with the Verlet skin, as σ must for equal spheres:
+/// each problem names the sizes key that set the largest diameter, and both values.
+fn largest_sphere_fits(
+    c: &mut Check,
+    particles: &particles::Particles,
+    container: &container::Container,
+    skin: f64,
+) {
+    let Some(largest) = particles.diameters.iter().copied().reduce(f64::max) else {
+        return;
+    };
+    let key = sizes::key_of(&particles.sizes);
+    let value = format!("largest diameter {} m", shown(largest));
+    if container.gap.is_finite() && largest >= container.gap {
+        c.fail(
+            key,
+            &value,
+            format!(
+                "< the plate gap h = {:.6e} m (container.gap_diameters × σ, σ = {:.6e} m the mean diameter)",
+                container.gap, particles.diameter
+            ),
+        );
+    }
+    match container.boundary {
+        Boundary::Periodic { lx, ly } => {
+            let narrowest = 2.0 * (largest + skin);
+            let side = lx.min(ly);
+            if side.is_finite() && side < narrowest {
+                c.fail(
+                    key,
+                    &value,
+                    format!(
+                        "a periodic box side of at least 2(largest diameter + skin) = {narrowest:.6e} m, so minimum-image distances are unique; the box's shorter side is {side:.6e} m (raise N or lower packing_fraction)"
+                    ),
+                );
+            }
+        }
+        Boundary::Circular { diameter } => {
+            if diameter.is_finite() && diameter <= largest {
+                c.fail(
+                    key,
+                    &value,
+                    format!("< the circular cell diameter {diameter:.6e} m"),
+                );
+            }
+        }
+    }
 }
 
 /// toml's message for a scene that does not parse, with its "unknown field `x`, expected

@@ -33,6 +33,19 @@ pub struct RawParticles {
     pub count: Option<i64>,
     pub diameter: Option<f64>,
     pub density: Option<f64>,
+    pub sizes: RawSizes,
+}
+
+/// The `[particles.sizes]` sub-table; every key absent means equal spheres.
+#[derive(Debug, Default, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RawSizes {
+    pub law: Option<String>,
+    pub spread: Option<f64>,
+    pub truncate: Option<f64>,
+    pub diameters: Option<Vec<f64>>,
+    pub fraction: Option<f64>,
+    pub file: Option<String>,
 }
 
 #[derive(Debug, Default, Clone, Serialize, Deserialize)]
