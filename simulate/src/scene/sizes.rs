@@ -810,7 +810,7 @@ mod tests {
         );
         assert!((s.mass - s.material_density * PI_6 * mean.powi(3)).abs() < 1e-18);
         // A shuffle, not the small ones first.
-        assert!(s.diameters[..300].iter().any(|&d| d == 1.4e-3));
+        assert!(s.diameters[..300].contains(&1.4e-3));
         assert_eq!(
             s.sizes,
             Sizes::Bidisperse {
