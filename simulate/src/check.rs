@@ -18,7 +18,8 @@ pub const TIMING_SECONDS: f64 = 0.5;
 pub const TIMING_SAMPLE_MAX: usize = 20_000;
 
 /// The scene shrunk to `n` particles at the same density, box shape and everything
-/// else (lengths in the plane scaled by √(n/N)).
+/// else (lengths in the plane scaled by √(n/N); a polydisperse layer keeps its first n
+/// diameters).
 pub fn sample_of(scene: &Scene, n: usize) -> Scene {
     let f = (n as f64 / scene.count as f64).sqrt();
     let mut s = scene.clone();
@@ -34,6 +35,9 @@ pub fn sample_of(scene: &Scene, n: usize) -> Scene {
     };
     s.plate_area = scene.plate_area * f * f;
     s.n_max = scene.n_max * f * f;
+    // A polydisperse layer's sample keeps the first n diameters (a sample of the same
+    // distribution: the laws draw them independently or shuffled).
+    s.diameters.truncate(n);
     s
 }
 
@@ -155,6 +159,13 @@ pub fn report(scene: &Scene, path: &str, threads: Option<usize>) -> Result<Strin
         "  N = {}   σ = {:.6e} m   material density = {} kg/m³   m = {:.6e} kg   I = mσ²/10 = {:.6e} kg m²",
         s.count, sigma, s.material_density, s.mass, s.inertia
     );
+    if s.polydisperse() {
+        let _ = writeln!(
+            out,
+            "  sizes: {} (σ is the number-mean diameter; m and I are a σ sphere's, sphere i has m (d_i/σ)³)",
+            s.sizes.describe(&s.diameters, sigma)
+        );
+    }
     let _ = writeln!(out, "container");
     let _ = writeln!(out, "  gap h = {:.4} σ = {:.6e} m", s.gap / sigma, s.gap);
     match s.boundary {

@@ -64,6 +64,8 @@ fn isolated_scene(scene: &Scene, count: usize) -> Scene {
     let mut s = scene.clone();
     let side = 20.0 * s.diameter + 4.0 * s.skin;
     s.count = count;
+    // Two spheres of σ unless the caller sizes them.
+    s.diameters = Vec::new();
     s.gravity = 0.0;
     s.boundary = Boundary::Periodic { lx: side, ly: side };
     s.plate_area = side * side;

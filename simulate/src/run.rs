@@ -481,7 +481,12 @@ pub fn geometry_of(scene: &Scene, time: f64, step: u64) -> Geometry {
         frame_every_periods: scene.output.frame_every_periods,
         units: UNITS.into(),
     };
-    Geometry::new(values, boundary, protocol, scene.protocol.levels())
+    let g = Geometry::new(values, boundary, protocol, scene.protocol.levels());
+    if scene.diameters.is_empty() {
+        g
+    } else {
+        g.with_diameters(scene.diameters.clone())
+    }
 }
 
 fn metadata(scene: &Scene) -> RunMetadata {
@@ -633,7 +638,7 @@ fn resume_point_before(
         reason,
     };
     let meta = reader.run_metadata()?;
-    let scene: Scene = serde_json::from_str(&meta.scene_json).map_err(|e| {
+    let mut scene: Scene = serde_json::from_str(&meta.scene_json).map_err(|e| {
         bad(format!(
             "its scene_json metadata does not describe a scene of this version: {e}"
         ))
@@ -654,8 +659,14 @@ fn resume_point_before(
     let mut history_of_last = None;
     let mut last_event = None;
     let mut truncated = false;
+    // The per-particle diameters of a polydisperse run, from its geometry record (the
+    // first: a continuation's file repeats it).
+    let mut diameters: Option<Option<Vec<f64>>> = None;
     for m in reader.messages()? {
         match m {
+            Ok(Message::Geometry(g)) if diameters.is_none() => {
+                diameters = Some(g.diameters().map(<[f64]>::to_vec));
+            }
             Ok(Message::ContactHistory(h)) => last_history = Some(h),
             Ok(Message::Checkpoint(c)) => {
                 let history = last_history.take().filter(|h| h.step == c.step);
@@ -685,6 +696,30 @@ fn resume_point_before(
             // Only the index after the messages is bad.
             Err(ReadError::SummaryDamaged { .. }) => break,
             Err(e) => return Err(e.into()),
+        }
+    }
+    match (diameters.flatten(), scene.sizes.is_mono()) {
+        (None, true) => {}
+        (Some(d), false) => {
+            scene.diameters = d;
+            scene.check_resolved().map_err(|why| {
+                bad(format!(
+                    "its geometry record's diameters do not fit its scene: {why}"
+                ))
+            })?;
+        }
+        (Some(d), true) => {
+            return Err(bad(format!(
+                "its geometry record carries {} per-particle diameters, but its scene is monodisperse",
+                d.len()
+            )));
+        }
+        (None, false) => {
+            return Err(bad(format!(
+                "its scene is polydisperse ({:?}), but the file has no {} geometry record with the particles' diameters, so the run cannot be rebuilt",
+                scene.sizes,
+                schemas::geometry::SCHEMA_GEOMETRY_V2
+            )));
         }
     }
     let point = ResumePoint {

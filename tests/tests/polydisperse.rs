@@ -232,3 +232,66 @@ fn equal_diameters_through_the_sized_stages_match_the_monodisperse_stages() {
         assert!(contacts > 20, "{tangential}: only {contacts} contacts");
     }
 }
+
+/// A polydisperse layer with friction (spins, so torques use each sphere's radius and
+/// inertia): Gaussian diameters of 3 % spread, dense, driven.
+const POLY_SCENE: &str = "[particles]\ncount = 400\n[particles.sizes]\nlaw = \"gaussian\"\nspread = 0.03\n\
+    [container]\npacking_fraction = 0.8\n[contact]\ncontact_time = 5.0e-4\ndamping = 200.0\n\
+    [initial]\nseed = 11\n[protocol]\nkind = \"fixed\"\ngamma = 2.5\nduration = 0.3\n\
+    settle_min = 0.05\nsteady_window_periods = 3\n";
+
+/// Stopped and resumed, a polydisperse run writes exactly what the uninterrupted run
+/// wrote after the stop (the continuation rebuilds the diameters from the archive's
+/// geometry record, not from the scene), and its geometry records are v2 with the
+/// scene's diameters.
+#[test]
+fn a_polydisperse_run_resumes_to_the_same_messages() {
+    use schemas::Message;
+    let trip = tests::stop_and_resume("poly-resume", POLY_SCENE, 0.12);
+    let scene = tests::scene(POLY_SCENE);
+    let (Message::Geometry(g0), Message::Geometry(g1)) = (&trip.all[0], &trip.resumed[0]) else {
+        panic!("a run's first message is its geometry");
+    };
+    assert_eq!(g0.diameters(), Some(scene.diameters.as_slice()));
+    assert_eq!(g1.diameters(), g0.diameters());
+    let spread = {
+        let d = g0.diameters().unwrap();
+        let mean = d.iter().sum::<f64>() / d.len() as f64;
+        (d.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / d.len() as f64).sqrt() / mean
+    };
+    assert!((spread - 0.03).abs() < 0.006, "spread {spread}");
+    let t_stop = trip.stopped.time;
+    let after: Vec<&Message> = trip.all.iter().filter(|m| m.time() > t_stop).collect();
+    let continued: Vec<&Message> = trip.resumed[2..].iter().collect();
+    assert_eq!(after.len(), continued.len());
+    let frames = after
+        .iter()
+        .filter(|m| matches!(m, Message::Frame64(_) | Message::Frame32(_)))
+        .count();
+    assert!(frames >= 5, "only {frames} frames compared");
+    for (k, (x, y)) in after.iter().zip(&continued).enumerate() {
+        assert!(x == y, "message {k} after the stop differs");
+    }
+}
+
+/// A polydisperse layer gives the same bits on 1 and 2 threads.
+#[test]
+fn a_polydisperse_layer_does_not_depend_on_the_thread_count() {
+    let scene = tests::scene(POLY_SCENE);
+    assert!(scene.polydisperse());
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let st = simulate::init::initial_state(&scene).unwrap();
+            let mut e = engine(&scene, &st);
+            e.advance(2000).unwrap();
+            (e.state(), e.loads(), e.last_stats().pair_contacts)
+        })
+    };
+    let (a, b) = (run(1), run(2));
+    assert!(a.2 > 30, "only {} contacts", a.2);
+    assert!(a.0 == b.0 && a.1 == b.1, "1 and 2 threads differ");
+}

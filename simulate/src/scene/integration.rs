@@ -5,6 +5,7 @@
 use super::raw::RawIntegration;
 use super::{Check, D, MIN_STEPS_PER_CONTACT};
 use crate::contact::ContactLaw;
+use crate::contact::PairSize;
 
 /// (skin, max overlap), m, for particles of σ = `diameter` m.
 pub(super) fn lengths(c: &mut Check, i: &RawIntegration, diameter: f64) -> (f64, f64) {
@@ -28,18 +29,43 @@ pub(super) fn lengths(c: &mut Check, i: &RawIntegration, diameter: f64) -> (f64,
     (skin, max_overlap)
 }
 
-/// (dt s, shortest contact time over dt) for these contact laws.
+/// (dt s, shortest contact time over dt) for these contact laws, among spheres of
+/// `diameters` (a polydisperse layer's, m; empty when every sphere is σ): there the
+/// shortest contacts are the smallest spheres' (with each other and with a wall), as
+/// the elastic part scales a law's contact time with the pair's effective mass and
+/// radius.
 pub(super) fn time_step(
     c: &mut Check,
     i: &RawIntegration,
     pair: &ContactLaw,
     plates: &ContactLaw,
     side_wall: Option<&ContactLaw>,
+    diameters: &[f64],
+    sigma: f64,
 ) -> (f64, f64) {
+    // The smallest spheres' contacts (a polydisperse layer's shortest: a contact's
+    // time falls with its effective mass, for both elastic parts).
+    let smallest = diameters
+        .iter()
+        .copied()
+        .reduce(f64::min)
+        .map(|d| d / sigma);
+    let time = |l: &ContactLaw, wall: bool| match smallest {
+        None => l.contact_time,
+        Some(a) => {
+            let m = a * a * a;
+            let size = if wall {
+                PairSize::wall(a, m)
+            } else {
+                PairSize::pair(a, m, a, m)
+            };
+            l.sized_contact_time(size)
+        }
+    };
     let shortest = [
-        Some(pair.contact_time),
-        Some(plates.contact_time),
-        side_wall.map(|w| w.contact_time),
+        Some(time(pair, false)),
+        Some(time(plates, true)),
+        side_wall.map(|w| time(w, true)),
     ]
     .into_iter()
     .flatten()

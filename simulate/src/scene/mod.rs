@@ -129,17 +129,9 @@ pub struct Scene {
     pub protocol: Protocol,
     pub steady: Steady,
     pub output: Output,
-    /// Per-particle diameters d_i by particle id, m; empty for a monodisperse scene.
-    /// Not serialized: the archive's geometry record carries them, and resume refills this.
-    #[serde(skip)]
-    pub diameters: Vec<f64>,
 }
 
 impl Scene {
-    /// The largest diameter (σ when monodisperse), m.
-    pub fn max_diameter(&self) -> f64 {
-        self.diameters.iter().copied().fold(self.diameter, f64::max)
-    }
     /// Drive amplitude A = Γ g/ω², m.
     pub fn amplitude(&self, gamma: f64) -> f64 {
         drive::amplitude(gamma, self.gravity, self.omega)
@@ -514,6 +506,8 @@ fn resolve(raw: &RawScene, dir: &Path) -> Result<Scene, Vec<Problem>> {
         &contacts.pair,
         &contacts.plates,
         contacts.side_wall.as_ref(),
+        &particles.diameters,
+        diameter,
     );
     let initial = initial::resolve(&mut c, &raw.initial, diameter, container.packing_fraction);
     let (protocol, steady) = protocol::resolve(&mut c, &raw.protocol);
@@ -630,7 +624,6 @@ fn resolve(raw: &RawScene, dir: &Path) -> Result<Scene, Vec<Problem>> {
         protocol,
         steady,
         output,
-        diameters: Vec::new(),
     })
 }
 
