@@ -2,6 +2,8 @@
 //! instruction counting (`valgrind --tool=callgrind`) and profiling:
 //! `steps N FRICTION WARM_STEPS STEPS`, FRICTION 0 (frictionless), 1 (the reference
 //! scene's Coulomb-viscous friction) or 2 (the Cundall–Strack tangential spring).
+//! `SPREAD=s` makes the layer polydisperse (Gaussian diameters of relative spread s),
+//! `SKIN=x` sets the Verlet skin in diameters, `THREADS` the pool.
 
 use simulate::engine::build;
 use simulate::init::initial_state;
@@ -22,6 +24,10 @@ fn main() {
     let scene = reference::scene(n, |raw| {
         if let Some(skin) = std::env::var("SKIN").ok().and_then(|v| v.parse().ok()) {
             raw.integration.skin_diameters = Some(skin);
+        }
+        if let Some(spread) = std::env::var("SPREAD").ok().and_then(|v| v.parse().ok()) {
+            raw.particles.sizes.law = Some("gaussian".into());
+            raw.particles.sizes.spread = Some(spread);
         }
         if friction == 2 {
             raw.contact.tangential = Some("spring".into());
