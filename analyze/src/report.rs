@@ -381,9 +381,9 @@ fn export_through(
                 .through(open)
                 .with_diameters(diameters),
         ),
-        ExportFormat::Foxglove => Sink::Foxglove(
-            ViewWriter::through(out, export.units, open)?.with_diameters(diameters),
-        ),
+        ExportFormat::Foxglove => {
+            Sink::Foxglove(ViewWriter::through(out, export.units, open)?.with_diameters(diameters))
+        }
     };
     let (mut selected, mut written) = (0u64, 0u64);
     for stamped in frames {

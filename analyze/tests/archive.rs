@@ -1939,7 +1939,10 @@ fn foxglove_export_decodes_in_python_with_the_phase_counts_and_colours() {
     );
     // A polydisperse run: every sphere at its own diameter, in units of the mean σ.
     let (poly_dir, poly, diameters) = polydisperse_fixture("foxglove-polydisperse");
-    let (view, csv) = (poly_dir.join("run.view.mcap"), poly_dir.join("particles.csv"));
+    let (view, csv) = (
+        poly_dir.join("run.view.mcap"),
+        poly_dir.join("particles.csv"),
+    );
     for out in [&view, &csv] {
         succeeds(
             std::process::Command::new(bin)
@@ -1968,7 +1971,10 @@ fn foxglove_export_decodes_in_python_with_the_phase_counts_and_colours() {
             .map(|v| v.as_f64().unwrap())
             .collect();
         assert_eq!(seen.len(), 2, "{phase}: {seen:?}");
-        assert!((seen[0] - 0.9).abs() < 1e-6 && (seen[1] - 1.1).abs() < 1e-6, "{seen:?}");
+        assert!(
+            (seen[0] - 0.9).abs() < 1e-6 && (seen[1] - 1.1).abs() < 1e-6,
+            "{seen:?}"
+        );
     }
     std::fs::remove_dir_all(poly_dir).unwrap();
 }
@@ -2785,7 +2791,15 @@ fn a_polydisperse_run_warns_that_the_analyses_take_the_mean_diameter() {
     let run = |file: &Path, out: &Path| {
         succeeds(
             std::process::Command::new(bin)
-                .args(["--threads", "1", "run", "--format", "csv", "--no-plots", "-o"])
+                .args([
+                    "--threads",
+                    "1",
+                    "run",
+                    "--format",
+                    "csv",
+                    "--no-plots",
+                    "-o",
+                ])
                 .arg(out)
                 .arg(file),
         )
@@ -2807,8 +2821,7 @@ fn a_polydisperse_run_warns_that_the_analyses_take_the_mean_diameter() {
         "{warning}"
     );
     let record: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("analysis.json")).unwrap())
-            .unwrap();
+        serde_json::from_str(&std::fs::read_to_string(out.join("analysis.json")).unwrap()).unwrap();
     let warnings: Vec<&str> = record["warnings"]
         .as_array()
         .unwrap()

@@ -678,7 +678,9 @@ mod tests {
                 let tokens: Vec<&str> = line.split_whitespace().collect();
                 let first = *tokens.first()?;
                 // Offsets start with a number or a named offset (P, Q, A, B).
-                if !["P", "Q", "A", "B"].contains(&first) && !first.chars().all(|c| c.is_ascii_digit()) {
+                if !["P", "Q", "A", "B"].contains(&first)
+                    && !first.chars().all(|c| c.is_ascii_digit())
+                {
                     return None;
                 }
                 let at = tokens

@@ -125,7 +125,10 @@ fn a_v2_geometry_round_trips_through_a_file() {
     let summary = reader.summary().unwrap();
     std::fs::remove_file(&path).ok();
     // One /geometry channel, of the v2 schema.
-    assert_eq!(summary.channels[CHANNEL_GEOMETRY].schema, SCHEMA_GEOMETRY_V2);
+    assert_eq!(
+        summary.channels[CHANNEL_GEOMETRY].schema,
+        SCHEMA_GEOMETRY_V2
+    );
     assert_eq!(summary.message_count(CHANNEL_GEOMETRY), 1);
     let (name, text, data) = raw_geometry(&bytes);
     assert_eq!(name, SCHEMA_GEOMETRY_V2);
@@ -277,9 +280,8 @@ fn the_v2_record_decodes_from_the_layout_text_in_its_file() {
     let bytes = write(&[Message::Geometry(g.clone()), frame(0.3)]);
     let (_, text, data) = raw_geometry(&bytes);
     let fields = decode_from_text(&text, &data);
-    let f64s = |name: &str| -> Vec<f64> {
-        fields[name].iter().map(|&b| f64::from_bits(b)).collect()
-    };
+    let f64s =
+        |name: &str| -> Vec<f64> { fields[name].iter().map(|&b| f64::from_bits(b)).collect() };
     assert_eq!(f64s("diameters"), DIAMETERS);
     assert_eq!(fields["count"], [N as u64]);
     assert_eq!(f64s("diameter"), [g.diameter]);
@@ -300,7 +302,10 @@ fn the_v2_record_decodes_from_the_layout_text_in_its_file() {
     v1_keys.sort();
     // v2 has v1's fields and v1's counts, plus the count N of the diameters.
     assert_eq!(
-        without.into_iter().filter(|k| *k != "N").collect::<Vec<_>>(),
+        without
+            .into_iter()
+            .filter(|k| *k != "N")
+            .collect::<Vec<_>>(),
         v1_keys
     );
 }
