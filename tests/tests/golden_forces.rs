@@ -148,3 +148,81 @@ fn dense_state_forces_match_stored_per_particle_values() {
     r.advance(200).unwrap();
     assert_eq!(loads(e.as_ref()), loads(r.as_ref()));
 }
+
+/// The same dense state with unequal spheres: diameters σ (1 + 0.03 u), u uniform in
+/// [−1, 1) from the fixed sequence, on the same lattice (overlaps from −2 % to 4 % of σ),
+/// so every part's per-pair size scaling and the per-particle radii of the plate and
+/// torque terms act at step 0. Stored in `data/golden/dense-forces-polydisperse.json`,
+/// with the same tolerance, and the same checkpoint round trip.
+#[test]
+fn dense_polydisperse_state_forces_match_stored_per_particle_values() {
+    let mut s = scene(&scene_text());
+    let mut rng = Lcg(0xD1A);
+    s.diameters = (0..s.count)
+        .map(|_| SIGMA * (1.0 + 0.03 * rng.next()))
+        .collect();
+    let mut state = blank_state(&s);
+    for row in 0..ROWS {
+        for col in 0..COLUMNS {
+            let i = row * COLUMNS + col;
+            let shift = if row % 2 == 1 { 0.5 } else { 0.0 };
+            state.x[i] = (col as f64 + shift) * SPACING;
+            state.y[i] = row as f64 * SPACING * 3f64.sqrt() / 2.0;
+            // Pressed 0.5 % of its own diameter into the bottom plate.
+            state.z[i] = s.diameters[i] * (0.495 + 0.002 * rng.next());
+            state.vx[i] = 0.05 * rng.next();
+            state.vy[i] = 0.05 * rng.next();
+            state.vz[i] = 0.05 * rng.next();
+            state.wx[i] = 60.0 * rng.next();
+            state.wy[i] = 60.0 * rng.next();
+            state.wz[i] = 60.0 * rng.next();
+        }
+    }
+    let start = Start::Fresh {
+        state: &state,
+        step: 0,
+    };
+    let mut e = build(&s, start, 2.5).unwrap();
+    let contacts0 = e.last_stats().pair_contacts;
+    assert!(
+        contacts0 as usize >= 2 * COLUMNS * ROWS,
+        "the dense start has {contacts0} pair contacts"
+    );
+    let mut got = BTreeMap::new();
+    got.insert("step0".to_string(), loads(e.as_ref()));
+    e.advance(1000).unwrap();
+    got.insert("step1000".to_string(), loads(e.as_ref()));
+    let path = workspace().join("data/golden/dense-forces-polydisperse.json");
+    if std::env::var_os("VLAYER_BLESS").is_some() {
+        std::fs::write(&path, serde_json::to_string_pretty(&got).unwrap() + "\n").unwrap();
+        return;
+    }
+    let stored: BTreeMap<String, BTreeMap<String, Vec<f64>>> =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    for (when, values) in &got {
+        for kind in ["f", "t"] {
+            let keys: Vec<String> = ["x", "y", "z"]
+                .iter()
+                .map(|a| format!("{kind}{a}"))
+                .collect();
+            let scale = (keys.iter().flat_map(|k| stored[when][k].iter()))
+                .fold(0.0f64, |m, v| m.max(v.abs()));
+            assert!(scale > 0.0, "{when}: no {kind} at all");
+            for k in &keys {
+                let (now, want) = (&values[k], &stored[when][k]);
+                assert_eq!(now.len(), want.len(), "{when}.{k}: particle count");
+                for (i, (a, b)) in now.iter().zip(want).enumerate() {
+                    assert!(
+                        (a - b).abs() <= 1e-9 * scale,
+                        "{when}.{k}[{i}] = {a:e}, stored {b:e} (scale {scale:e})"
+                    );
+                }
+            }
+        }
+    }
+    let snap = e.snapshot();
+    let mut r = build(&s, Start::Resume(&snap), 2.5).unwrap();
+    e.advance(200).unwrap();
+    r.advance(200).unwrap();
+    assert_eq!(loads(e.as_ref()), loads(r.as_ref()));
+}
