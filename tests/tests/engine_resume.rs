@@ -57,18 +57,30 @@ duration = 1.0
 }
 
 /// The archive stores the resolved scene as JSON and `resume` rebuilds it from there:
-/// every constant must come back to the last bit (serde_json's `float_roundtrip`).
+/// every constant must come back to the last bit (serde_json's `float_roundtrip`). The
+/// per-particle diameters of a polydisperse scene are not in the JSON (the archive's
+/// geometry record carries them), so they come back empty and its size law whole.
 #[test]
 fn scene_json_round_trip_is_exact() {
+    let mut polydisperse = 0;
     for entry in std::fs::read_dir(tests::workspace().join("data/scenes")).unwrap() {
         let path = entry.unwrap().path();
-        let (s, _) = simulate::scene::Scene::from_file(&path).unwrap();
+        let (mut s, _) = simulate::scene::Scene::from_file(&path).unwrap();
         let back: simulate::scene::Scene =
             serde_json::from_str(&serde_json::to_string_pretty(&s).unwrap()).unwrap();
+        if s.polydisperse() {
+            polydisperse += 1;
+            assert!(back.diameters.is_empty() && !back.sizes.is_mono());
+            s.diameters.clear();
+        }
         assert!(
             back == s,
             "{} does not round-trip through JSON",
             path.display()
         );
     }
+    assert!(
+        polydisperse >= 1,
+        "no polydisperse example scene was read back"
+    );
 }
