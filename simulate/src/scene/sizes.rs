@@ -905,7 +905,7 @@ mod tests {
     ];
 
     #[test]
-    fn a_size_law_changes_only_the_sizes_of_a_scene() {
+    fn a_size_law_changes_only_the_sizes_of_a_scene_and_the_time_step() {
         let mono = scene(400, "", "", 4);
         assert!(mono.sizes.is_mono() && mono.diameters.is_empty() && !mono.polydisperse());
         assert_eq!((mono.min_diameter(), mono.max_diameter()), (SIGMA, SIGMA));
@@ -917,8 +917,13 @@ mod tests {
         ] {
             let mut poly = scene(400, "", law, 4);
             assert!(poly.polydisperse());
+            // The time step is the one other change: it is sized by the smallest
+            // spheres' contacts, shorter than the reference pair's.
+            assert!(poly.dt < mono.dt, "{law}: dt {} vs {}", poly.dt, mono.dt);
+            assert_eq!(poly.steps_per_contact, mono.steps_per_contact);
             poly.sizes = Sizes::Mono;
             poly.diameters.clear();
+            poly.dt = mono.dt;
             assert_eq!(
                 poly, mono,
                 "{law}: σ and everything derived from it unchanged"
