@@ -18,7 +18,8 @@ pub const TIMING_SECONDS: f64 = 0.5;
 pub const TIMING_SAMPLE_MAX: usize = 20_000;
 
 /// The scene shrunk to `n` particles at the same density, box shape and everything
-/// else (lengths in the plane scaled by √(n/N)).
+/// else (lengths in the plane scaled by √(n/N); a polydisperse layer keeps its first n
+/// diameters).
 pub fn sample_of(scene: &Scene, n: usize) -> Scene {
     let f = (n as f64 / scene.count as f64).sqrt();
     let mut s = scene.clone();
@@ -34,6 +35,9 @@ pub fn sample_of(scene: &Scene, n: usize) -> Scene {
     };
     s.plate_area = scene.plate_area * f * f;
     s.n_max = scene.n_max * f * f;
+    // A polydisperse layer's sample keeps the first n diameters (a sample of the same
+    // distribution: the laws draw them independently or shuffled).
+    s.diameters.truncate(n);
     s
 }
 
@@ -155,6 +159,13 @@ pub fn report(scene: &Scene, path: &str, threads: Option<usize>) -> Result<Strin
         "  N = {}   σ = {:.6e} m   material density = {} kg/m³   m = {:.6e} kg   I = mσ²/10 = {:.6e} kg m²",
         s.count, sigma, s.material_density, s.mass, s.inertia
     );
+    if s.polydisperse() {
+        let _ = writeln!(
+            out,
+            "  sizes: {} (σ is the number-mean diameter; m and I are a σ sphere's, sphere i has m (d_i/σ)³)",
+            s.sizes.describe(&s.diameters, sigma)
+        );
+    }
     let _ = writeln!(out, "container");
     let _ = writeln!(out, "  gap h = {:.4} σ = {:.6e} m", s.gap / sigma, s.gap);
     match s.boundary {
@@ -244,6 +255,9 @@ pub fn report(scene: &Scene, path: &str, threads: Option<usize>) -> Result<Strin
         s.max_overlap / sigma
     );
     collisions(&mut out, s);
+    if !s.diameters.is_empty() {
+        unequal_contacts(&mut out, s);
+    }
     measured_accuracy(&mut out, s);
     let _ = writeln!(out, "protocol");
     let desc = match &s.protocol {
@@ -346,6 +360,70 @@ fn collisions(out: &mut String, s: &Scene) {
                 let _ = writeln!(out, "    {:<5} collision failed: {e}", partner.name());
             }
         }
+    }
+}
+
+/// The contacts of the extreme sizes of a polydisperse layer: the laws' k_n and γ_n are
+/// the same for every pair (LAMMPS `gran/hooke`), so contact time and restitution vary
+/// with the pair's effective mass. Each is measured in isolated collisions at this dt
+/// (the mean over the touch phases), with the time-step estimate beside it.
+fn unequal_contacts(out: &mut String, s: &Scene) {
+    let (lo, hi) =
+        (s.diameters.iter()).fold((f64::INFINITY, 0.0f64), |(a, b), &d| (a.min(d), b.max(d)));
+    let sigma = s.diameter;
+    let _ = writeln!(
+        out,
+        "  unequal contacts (diameters {:.4} … {:.4} σ; measured at this dt, mean over {CHECK_PHASES} phases; estimate from the size scaling in brackets):",
+        lo / sigma,
+        hi / sigma
+    );
+    let rows = [
+        ("pair", Partner::Pair, [lo, lo]),
+        ("pair", Partner::Pair, [lo, hi]),
+        ("pair", Partner::Pair, [hi, hi]),
+        ("plate", Partner::Plate, [lo, lo]),
+        ("plate", Partner::Plate, [hi, hi]),
+    ];
+    for (what, partner, d) in rows {
+        let law = match partner {
+            Partner::Pair => &s.pair,
+            Partner::Plate => &s.plates,
+        };
+        let (a, b) = (d[0] / sigma, d[1] / sigma);
+        let size = match partner {
+            Partner::Pair => crate::contact::PairSize::pair(a, a * a * a, b, b * b * b),
+            Partner::Plate => crate::contact::PairSize::wall(a, a * a * a),
+        };
+        let label = match partner {
+            Partner::Pair => format!("{what} {a:.4} σ + {b:.4} σ"),
+            Partner::Plate => format!("{what}, {a:.4} σ"),
+        };
+        let mut sum = (0.0, 0.0);
+        let mut failed = None;
+        for k in 0..CHECK_PHASES {
+            let offset = (k as f64 + 0.5) / CHECK_PHASES as f64;
+            let speed = law.calibration_speed;
+            match collision::collide_unequal(s, partner, offset, speed, Some(d)) {
+                Ok(c) => {
+                    sum.0 += c.restitution / CHECK_PHASES as f64;
+                    sum.1 += c.contact_time / CHECK_PHASES as f64;
+                }
+                Err(e) => failed = Some(e),
+            }
+        }
+        let estimate = law.sized_contact_time(size);
+        let _ = match failed {
+            Some(e) => writeln!(out, "    {label}: collision failed: {e}"),
+            None => writeln!(
+                out,
+                "    {label}: m_eff = {:.4} × the law's   t_c = {:.4e} s ({:.1} steps) [{:.4e} s]   e = {:.5}",
+                size.mass,
+                sum.1,
+                sum.1 / s.dt,
+                estimate,
+                sum.0
+            ),
+        };
     }
 }
 
