@@ -295,3 +295,63 @@ fn a_polydisperse_layer_does_not_depend_on_the_thread_count() {
     assert!(a.2 > 30, "only {} contacts", a.2);
     assert!(a.0 == b.0 && a.1 == b.1, "1 and 2 threads differ");
 }
+
+/// Hertz with Tsuji damping between unequal spheres: k_h ∝ √R_eff and c ∝ √(m_eff k_h)
+/// leave the scaled impact unchanged, so the restitution is the law's at every size and
+/// the contact time is the law's times (s_m/s_k)^{2/5} exactly (the scene's calibration
+/// speed, `data/scenes/soft-hertz.toml`): both within 0.5 % over 16 touch phases, for
+/// an unequal pair and for the small sphere on the plate, at a dt giving the smallest
+/// pair 100 steps. The unequal contact time differs from the law's by far more than
+/// that, so a law that ignored the sizes would fail.
+#[test]
+fn unequal_hertz_tsuji_contacts_follow_the_hertz_size_scaling() {
+    use simulate::collision::{Partner, collide_unequal};
+    use simulate::contact::PairSize;
+    let path = tests::workspace().join("data/scenes/soft-hertz.toml");
+    let mut s = Scene::from_file(&path).unwrap().0;
+    s.dt = s.pair.contact_time / 200.0;
+    let sigma = s.diameter;
+    let (a, b) = (0.8, 1.25);
+    let cases = [
+        (
+            Partner::Pair,
+            [a, b],
+            PairSize::pair(a, a * a * a, b, b * b * b),
+            s.pair,
+        ),
+        (
+            Partner::Plate,
+            [a, a],
+            PairSize::wall(a, a * a * a),
+            s.plates,
+        ),
+    ];
+    for (partner, d, size, law) in cases {
+        let t0 = law.sized_contact_time(size);
+        let e0 = law.restitution;
+        assert!(
+            (t0 / law.contact_time - 1.0).abs() > 0.05,
+            "the sizes change t_c"
+        );
+        let (mut we, mut wt) = (0.0f64, 0.0f64);
+        for k in 0..16 {
+            let c = collide_unequal(
+                &s,
+                partner,
+                (k as f64 + 0.5) / 16.0,
+                law.calibration_speed,
+                Some(d.map(|x| x * sigma)),
+            )
+            .unwrap();
+            we = we.max((c.restitution / e0 - 1.0).abs());
+            wt = wt.max((c.contact_time / t0 - 1.0).abs());
+        }
+        println!(
+            "{partner:?} {d:?} σ: e₀ = {e0:.5}, t₀ = {t0:.4e} s; worst errors e {we:.2e}, t_c {wt:.2e}"
+        );
+        assert!(
+            we < 5e-3 && wt < 5e-3,
+            "{partner:?}: e error {we:.3e}, t_c error {wt:.3e}"
+        );
+    }
+}
