@@ -106,7 +106,7 @@ pub fn phase_type(p: Phase) -> u8 {
 
 /// An extended-XYZ file written frame by frame; the file is created with the first
 /// frame, so a writer that saw no frame leaves no file. It is written to its partial
-/// file ([`crate::partial`]) and renamed into place by [`ExtxyzWriter::finish`]: a
+/// file (`partial.rs`) and renamed into place by [`ExtxyzWriter::finish`]: a
 /// failed write, or a writer dropped unfinished, leaves no file.
 pub struct ExtxyzWriter {
     path: PathBuf,

@@ -1,5 +1,5 @@
 //! Figures, PNG or SVG by the file extension: what every figure shares (the font, the
-//! [`Figure`] trait and [`render`], ranges, titles, legends), the snapshot of one frame
+//! `Figure` trait and `render`, ranges, titles, legends), the snapshot of one frame
 //! coloured by phase, and the figures of `studies` and `analyze sweep`. An analysis's
 //! own figures are in its folder (`crate::analyses::*::figure`).
 //!

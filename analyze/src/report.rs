@@ -328,7 +328,7 @@ pub struct ExportOptions {
 /// of frames written.
 ///
 /// The file is written under a hidden partial name and renamed to `out` once complete
-/// ([`crate::partial`]): an export that fails (a full disk, a damaged archive, no frame
+/// (`partial.rs`): an export that fails (a full disk, a damaged archive, no frame
 /// selected) leaves no file, and a file already at `out` as it was.
 pub fn export_particles(
     paths: &[PathBuf],

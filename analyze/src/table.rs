@@ -509,7 +509,7 @@ enum Batched {
 
 /// A table written in batches (one per frame, say) with a fixed schema: the schema of
 /// the first batch. A CSV stream writes its units sidecar ([`units_sidecar`]) when it
-/// finishes. It is written to its partial file ([`crate::partial`]) and renamed
+/// finishes. It is written to its partial file (`partial.rs`) and renamed
 /// into place by [`TableStream::finish`]; a stream dropped unfinished (the input failed
 /// half-way) leaves no file.
 pub struct TableStream {

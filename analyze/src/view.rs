@@ -85,7 +85,7 @@ fn readings_schema(units: &Units) -> String {
 }
 
 /// Streams analysed frames into a viewer file. It is written to its partial file
-/// ([`crate::partial`]) and renamed into place by [`ViewWriter::finish`]: a failed
+/// (`partial.rs`) and renamed into place by [`ViewWriter::finish`]: a failed
 /// write, or a writer dropped unfinished (the input was damaged), leaves no file.
 pub struct ViewWriter {
     // Kept so the channels stay registered until the file is closed.

@@ -2,7 +2,7 @@
 //! [`SchemaKind`] enum and its names, channels and layout texts, the [`Message`] enum
 //! with its decoding, encoding, time and step (re-exported, with its helpers, by
 //! `any_message.rs`), and the writer's per-channel streams (`write.rs`) — is generated
-//! from the [`channels!`] invocation below.
+//! from the `channels!` invocation below.
 //!
 //! **Adding a channel**: define the message struct (plain fields, `time` and `step`
 //! among them) with its schema-name and channel constants in `messages.rs`, write its

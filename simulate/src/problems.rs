@@ -1,5 +1,5 @@
 //! The problems of a scene file: each names the key, the value and what is allowed.
-//! [`Check`] collects every problem while the tables are resolved, so one report lists
+//! `Check` collects every problem while the tables are resolved, so one report lists
 //! them all; [`SceneError`] is what reading a scene returns.
 
 use std::fmt;
