@@ -136,8 +136,22 @@ pub(crate) fn short_angle(a: f64) -> String {
 /// Γ for a label: at most six decimals, trailing zeros dropped (1.9000000000000001 is
 /// 1.9).
 pub(crate) fn short_gamma(g: f64) -> String {
-    let s = format!("{g:.6}");
-    s.trim_end_matches('0').trim_end_matches('.').to_owned()
+    trimmed(g, 6)
+}
+
+/// `v` with `digits` decimals, trailing zeros and a bare point dropped, and −0 as 0.
+fn trimmed(v: f64, digits: usize) -> String {
+    let s = format!("{v:.digits$}");
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.')
+    } else {
+        &s
+    };
+    if s == "-0" {
+        "0".to_owned()
+    } else {
+        s.to_owned()
+    }
 }
 
 /// How an axis shows a quantity whose SI unit is `si`: values are drawn divided by
@@ -203,17 +217,7 @@ pub(crate) fn axis_scale(
 
 /// A tick label: three decimals at most, trailing zeros dropped.
 pub(crate) fn tick(v: f64) -> String {
-    let s = format!("{v:.3}");
-    let s = if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.')
-    } else {
-        &s
-    };
-    if s == "-0" {
-        "0".to_owned()
-    } else {
-        s.to_owned()
-    }
+    trimmed(v, 3)
 }
 
 /// `root` below a title and smaller subtitle lines.
@@ -659,5 +663,8 @@ mod tests {
         assert_eq!(tick(0.25), "0.25");
         assert_eq!(tick(1.23456), "1.235");
         assert_eq!(tick(-0.0001), "0");
+        assert_eq!(short_gamma(2.0), "2");
+        assert_eq!(short_gamma(1.85), "1.85");
+        assert_eq!(short_gamma(262.5), "262.5");
     }
 }
