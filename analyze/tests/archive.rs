@@ -2900,6 +2900,31 @@ fn a_polydisperse_extxyz_gives_each_particle_its_own_radius() {
             frames += 1;
         }
         assert_eq!((frames, radii.len()), (3, 2), "{name}");
+        // ASE reads the same radii, particle by particle, from every frame.
+        if tests::python_ready("ase.io", "the extxyz ASE check", "pip install ase") {
+            let want: Vec<f64> = diameters.iter().map(|d| 0.5 * d * scale).collect();
+            let script = "import sys, json, ase.io\n\
+                frames = ase.io.read(sys.argv[1], index=':')\n\
+                want = json.loads(sys.argv[2])\n\
+                for f in frames:\n\
+                \x20   got = [float(r) for r in f.arrays['Radius']]\n\
+                \x20   ids = [int(i) for i in f.arrays['id']]\n\
+                \x20   assert all(got[k] == want[i] for k, i in enumerate(ids)), (got[:4], ids[:4])\n\
+                print(len(frames), len(frames[0]))\n";
+            let out = std::process::Command::new("python3")
+                .args(["-c", script])
+                .arg(&xyz)
+                .arg(serde_json::to_string(&want).unwrap())
+                .output()
+                .unwrap();
+            assert!(
+                out.status.success(),
+                "ASE: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            let seen = String::from_utf8_lossy(&out.stdout);
+            assert_eq!(seen.trim(), format!("3 {}", diameters.len()), "{name}");
+        }
     }
     std::fs::remove_dir_all(dir).unwrap();
 }
