@@ -355,3 +355,46 @@ fn unequal_hertz_tsuji_contacts_follow_the_hertz_size_scaling() {
         );
     }
 }
+
+/// Constant-torque rolling resistance on unequal spheres: a sphere of diameter d_i
+/// resting on the plate (at its static overlap) and spinning about a horizontal axis is
+/// braked by M = μ_r R_eff |F_n| with R_eff = R_i and F_n = m_i g, so
+/// dω/dt = −μ_r R_i m_i g / I_i = −5 μ_r g / d_i. Friction is 1e-12 (spins integrated,
+/// the tangential force negligible). Over 0.1 s the measured deceleration is within 0.1 % of
+/// that, for 0.8 σ and 1.25 σ; a law that ignored the sizes (R_eff = σ/2) would be 25 %
+/// and 20 % off.
+#[test]
+fn unequal_spheres_feel_rolling_resistance_with_their_own_radius() {
+    let (mu_r, omega0, duration) = (0.01, 100.0, 0.1);
+    for rel in [0.8, 1.25] {
+        let mut s = small_box(
+            1,
+            5.0,
+            None,
+            0.0,
+            &format!(
+                "[contact]\ncontact_time = 5.0e-4\ndamping = 200.0\n\
+                 tangential = \"coulomb_viscous\"\nfriction = 1e-12\n\
+                 rolling = \"constant_torque\"\nrolling_friction = {mu_r:?}"
+            ),
+        );
+        assert!(s.has_spins());
+        let d = rel * SIGMA;
+        s.diameters = vec![d];
+        let m = s.mass * rel * rel * rel;
+        let mut st = blank_state(&s);
+        st.x = vec![2.5 * SIGMA];
+        st.y = vec![2.5 * SIGMA];
+        st.z = vec![d / 2.0 - m * s.gravity / s.plates.secant_stiffness()];
+        st.wy = vec![omega0];
+        let mut e = engine(&s, &st);
+        e.advance((duration / s.dt).round() as u64).unwrap();
+        let measured = (omega0 - e.state().wy[0]) / e.time();
+        let want = 5.0 * mu_r * s.gravity / d;
+        println!("{rel} σ: dω/dt = {measured:.4} rad/s², analytic {want:.4}");
+        assert!(
+            (measured / want - 1.0).abs() < 1e-3,
+            "{rel} σ: {measured} against {want}"
+        );
+    }
+}
