@@ -69,6 +69,52 @@ fn loads(e: &dyn Dynamics) -> BTreeMap<String, Vec<f64>> {
     .collect()
 }
 
+/// Compares `got` (loads by step and component) with the golden file `name` in
+/// `data/golden/`: each component within 1e-9 of the largest magnitude of its kind at
+/// that step. With `VLAYER_BLESS=1` it writes the file instead and returns false.
+fn matches_golden(got: &BTreeMap<String, BTreeMap<String, Vec<f64>>>, name: &str) -> bool {
+    let path = workspace().join("data/golden").join(name);
+    if std::env::var_os("VLAYER_BLESS").is_some() {
+        std::fs::write(&path, serde_json::to_string_pretty(got).unwrap() + "\n").unwrap();
+        return false;
+    }
+    let stored: BTreeMap<String, BTreeMap<String, Vec<f64>>> =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    for (when, values) in got {
+        for kind in ["f", "t"] {
+            let keys: Vec<String> = ["x", "y", "z"]
+                .iter()
+                .map(|a| format!("{kind}{a}"))
+                .collect();
+            let scale = keys
+                .iter()
+                .flat_map(|k| stored[when][k].iter())
+                .fold(0.0f64, |m, v| m.max(v.abs()));
+            assert!(scale > 0.0, "{when}: no {kind} at all");
+            for k in &keys {
+                let (now, want) = (&values[k], &stored[when][k]);
+                assert_eq!(now.len(), want.len(), "{when}.{k}: particle count");
+                for (i, (a, b)) in now.iter().zip(want).enumerate() {
+                    assert!(
+                        (a - b).abs() <= 1e-9 * scale,
+                        "{when}.{k}[{i}] = {a:e}, stored {b:e} (scale {scale:e})"
+                    );
+                }
+            }
+        }
+    }
+    true
+}
+
+/// A checkpoint round trip of `e` (of scene `s`) continues to the bit over 200 steps.
+fn round_trip_continues_to_the_bit(e: &mut Box<dyn Dynamics>, s: &simulate::scene::Scene) {
+    let snap = e.snapshot();
+    let mut r = build(s, Start::Resume(&snap), 2.5).unwrap();
+    e.advance(200).unwrap();
+    r.advance(200).unwrap();
+    assert_eq!(loads(e.as_ref()), loads(r.as_ref()));
+}
+
 #[test]
 fn dense_state_forces_match_stored_per_particle_values() {
     let s = scene(&scene_text());
@@ -111,42 +157,10 @@ fn dense_state_forces_match_stored_per_particle_values() {
     let contacts = e.last_stats().pair_contacts;
     assert!(contacts > 20, "{contacts} pair contacts act at step 1000");
 
-    let path = workspace().join("data/golden/dense-forces.json");
-    if std::env::var_os("VLAYER_BLESS").is_some() {
-        std::fs::write(&path, serde_json::to_string_pretty(&got).unwrap() + "\n").unwrap();
-        return;
+    if matches_golden(&got, "dense-forces.json") {
+        // A checkpoint round trip continues to the bit.
+        round_trip_continues_to_the_bit(&mut e, &s);
     }
-    let stored: BTreeMap<String, BTreeMap<String, Vec<f64>>> =
-        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
-    for (when, values) in &got {
-        for kind in ["f", "t"] {
-            let keys: Vec<String> = ["x", "y", "z"]
-                .iter()
-                .map(|a| format!("{kind}{a}"))
-                .collect();
-            let scale = keys
-                .iter()
-                .flat_map(|k| stored[when][k].iter())
-                .fold(0.0f64, |m, v| m.max(v.abs()));
-            assert!(scale > 0.0, "{when}: no {kind} at all");
-            for k in &keys {
-                let (now, want) = (&values[k], &stored[when][k]);
-                assert_eq!(now.len(), want.len(), "{when}.{k}: particle count");
-                for (i, (a, b)) in now.iter().zip(want).enumerate() {
-                    assert!(
-                        (a - b).abs() <= 1e-9 * scale,
-                        "{when}.{k}[{i}] = {a:e}, stored {b:e} (scale {scale:e})"
-                    );
-                }
-            }
-        }
-    }
-    // A checkpoint round trip continues to the bit.
-    let snap = e.snapshot();
-    let mut r = build(&s, Start::Resume(&snap), 2.5).unwrap();
-    e.advance(200).unwrap();
-    r.advance(200).unwrap();
-    assert_eq!(loads(e.as_ref()), loads(r.as_ref()));
 }
 
 /// The same dense state with unequal spheres: diameters σ (1 + 0.03 u), u uniform in
@@ -192,37 +206,7 @@ fn dense_polydisperse_state_forces_match_stored_per_particle_values() {
     got.insert("step0".to_string(), loads(e.as_ref()));
     e.advance(1000).unwrap();
     got.insert("step1000".to_string(), loads(e.as_ref()));
-    let path = workspace().join("data/golden/dense-forces-polydisperse.json");
-    if std::env::var_os("VLAYER_BLESS").is_some() {
-        std::fs::write(&path, serde_json::to_string_pretty(&got).unwrap() + "\n").unwrap();
-        return;
+    if matches_golden(&got, "dense-forces-polydisperse.json") {
+        round_trip_continues_to_the_bit(&mut e, &s);
     }
-    let stored: BTreeMap<String, BTreeMap<String, Vec<f64>>> =
-        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
-    for (when, values) in &got {
-        for kind in ["f", "t"] {
-            let keys: Vec<String> = ["x", "y", "z"]
-                .iter()
-                .map(|a| format!("{kind}{a}"))
-                .collect();
-            let scale = (keys.iter().flat_map(|k| stored[when][k].iter()))
-                .fold(0.0f64, |m, v| m.max(v.abs()));
-            assert!(scale > 0.0, "{when}: no {kind} at all");
-            for k in &keys {
-                let (now, want) = (&values[k], &stored[when][k]);
-                assert_eq!(now.len(), want.len(), "{when}.{k}: particle count");
-                for (i, (a, b)) in now.iter().zip(want).enumerate() {
-                    assert!(
-                        (a - b).abs() <= 1e-9 * scale,
-                        "{when}.{k}[{i}] = {a:e}, stored {b:e} (scale {scale:e})"
-                    );
-                }
-            }
-        }
-    }
-    let snap = e.snapshot();
-    let mut r = build(&s, Start::Resume(&snap), 2.5).unwrap();
-    e.advance(200).unwrap();
-    r.advance(200).unwrap();
-    assert_eq!(loads(e.as_ref()), loads(r.as_ref()));
 }
