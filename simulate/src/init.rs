@@ -130,8 +130,10 @@ fn random(scene: &Scene, rng: &mut ChaCha8Rng, z_lo: f64, z_hi: f64) -> Position
         Vec::with_capacity(n),
         Vec::with_capacity(n),
     );
+    // Once, not per sphere: a polydisperse layer's reach scans every diameter.
+    let reach = reach(scene);
     for _ in 0..n {
-        match (scene.boundary, reach(scene)) {
+        match (scene.boundary, reach) {
             (Boundary::Periodic { lx, ly }, _) => {
                 x.push(rng.random::<f64>() * lx);
                 y.push(rng.random::<f64>() * ly);
